@@ -1,0 +1,37 @@
+//! The octorotor plant: twistor algebra and the vehicle model.
+//!
+//! Pure and `no_std`-capable: no clock, no I/O, no allocation. Time enters as
+//! seconds computed by the caller; randomness only from a seeded generator.
+//!
+//! - [`dual`]: dual numbers and dual vectors (velocities `ω + ε v`, wrenches
+//!   `f + ε τ`);
+//! - [`dual_quaternion`]: quaternions and dual quaternions (conventions of
+//!   MATH.md D1, D2);
+//! - [`twistor`]: the pose twistor, its conversions, the shadow switch and the
+//!   kinematics of eq. 15;
+//! - [`mass`]: the dual mass operator of eqs. 18-20;
+//! - [`dynamics`]: the plant state, eq. 17 and the RK4 step;
+//! - [`disturbance`], [`measurement`]: the disturbance wrench, what a sensor
+//!   reports and its seeded noise;
+//! - [`rotors`]: the output-only rotor allocation.
+//!
+//! The `std` feature (default) only selects the platform's float functions
+//! instead of libm's.
+#![cfg_attr(not(feature = "std"), no_std)]
+
+pub mod disturbance;
+pub mod dual;
+pub mod dual_quaternion;
+pub mod dynamics;
+pub mod mass;
+pub mod measurement;
+pub mod rotors;
+pub mod twistor;
+
+pub use dual::{Dual, DualVector};
+pub use dual_quaternion::DualQuaternion;
+pub use dynamics::{PlantParams, PlantRate, PlantState};
+pub use mass::MassProperties;
+pub use measurement::{Measurement, MeasurementNoise, NoiseLevels};
+pub use nalgebra;
+pub use twistor::Twistor;
