@@ -17,7 +17,7 @@ pub mod relative;
 
 pub use laws::{CoshTerm, ControlModel, Fdsm, Fsm, Lsm, Pd, PdError, PowMode};
 pub use reference::{DesiredState, HelixTrajectory};
-pub use relative::RelativeState;
+pub use relative::{relative_pose, RelativeState};
 
 use plant::DualVector;
 

@@ -39,11 +39,7 @@ impl RelativeState {
     #[must_use]
     pub fn new(measured: &Measurement, desired: &DesiredState) -> Self {
         let q_b = measured.attitude;
-        let mut q_bd = desired.attitude.conjugate() * q_b;
-        if q_bd.w < 0.0 {
-            q_bd = -q_bd; // D4: the controller flips q_BD, never divides by 1+q0 < 0.
-        }
-        let r_bd = rotate_inverse(&q_b, &(measured.position - desired.position));
+        let (q_bd, r_bd) = relative_pose(measured, desired);
         let pose = Twistor::from_attitude_position(&q_bd, &r_bd);
 
         let q_d = &desired.attitude;
@@ -72,4 +68,18 @@ impl RelativeState {
             attitude_error: q_bd,
         }
     }
+}
+
+/// The relative attitude `q_{BD} = q_D* q_B` (flipped to `w >= 0`, D4) and the
+/// relative position `r^B_{BD} = R_B^T (r_B - r_D)` [m]: the pose part of
+/// [`RelativeState::new`] alone, for the metrics of the true state.
+#[inline]
+#[must_use]
+pub fn relative_pose(measured: &Measurement, desired: &DesiredState) -> (Quaternion<f64>, Vector3<f64>) {
+    let mut q_bd = desired.attitude.conjugate() * measured.attitude;
+    if q_bd.w < 0.0 {
+        q_bd = -q_bd; // D4: the controller flips q_BD, never divides by 1+q0 < 0.
+    }
+    let r_bd = rotate_inverse(&measured.attitude, &(measured.position - desired.position));
+    (q_bd, r_bd)
 }

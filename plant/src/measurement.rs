@@ -137,13 +137,6 @@ impl Rng {
         (r * libm::cos(theta), r * libm::sin(theta))
     }
 
-    /// A standard normal 3-vector.
-    #[inline]
-    pub fn normal_vector(&mut self) -> Vector3<f64> {
-        let (a, b) = self.normal_pair();
-        let (c, _) = self.normal_pair();
-        Vector3::new(a, b, c)
-    }
 }
 
 /// A seeded noise source that corrupts measurements.
@@ -173,10 +166,15 @@ impl MeasurementNoise {
     /// small rotation composed on the body side, `q ⊗ exp(δθ/2)`), velocity and
     /// angular velocity, in that order of draws.
     pub fn corrupt(&mut self, truth: &Measurement) -> Measurement {
-        let dp = self.rng.normal_vector() * self.levels.position_m;
-        let dtheta = self.rng.normal_vector() * self.levels.attitude_rad;
-        let dv = self.rng.normal_vector() * self.levels.velocity_mps;
-        let dw = self.rng.normal_vector() * self.levels.angular_velocity_radps;
+        let mut z = [0.0; 12];
+        for pair in z.chunks_exact_mut(2) {
+            (pair[0], pair[1]) = self.rng.normal_pair();
+        }
+        let l = &self.levels;
+        let dp = Vector3::new(z[0], z[1], z[2]) * l.position_m;
+        let dtheta = Vector3::new(z[3], z[4], z[5]) * l.attitude_rad;
+        let dv = Vector3::new(z[6], z[7], z[8]) * l.velocity_mps;
+        let dw = Vector3::new(z[9], z[10], z[11]) * l.angular_velocity_radps;
         let mut attitude = truth.attitude * from_rotation_vector(&dtheta);
         if attitude.w < 0.0 {
             attitude = -attitude;

@@ -1,0 +1,17 @@
+//! The `octohil` runtime: configuration, the scenario runner and the
+//! command-line tool's pieces.
+//!
+//! - [`config`]: the TOML schema, its defaults and validation;
+//! - [`sim`]: the closed loop in one process, as fast as possible;
+//! - [`report`]: the JSON object and the table a run prints, and the trace;
+//! - [`batch`]: `sweep` and `compare`, many runs spread over the cores;
+//! - [`paper`]: the paper's tables, embedded, for side-by-side reports.
+//!
+//! The real-time executive (separate processes over iceoryx2) comes with the
+//! executive issue and builds on these.
+
+pub mod batch;
+pub mod config;
+pub mod paper;
+pub mod report;
+pub mod sim;

@@ -1,0 +1,168 @@
+//! The paper's scenario in one process, as fast as possible.
+//!
+//! Owns the closed loop of `octohil sim`: each cycle k measures the plant
+//! (with seeded noise), forms the relative state against the desired pose at
+//! `t_k = k / rate`, runs the control law, saturates, records, and integrates
+//! `[t_k, t_k + T]` with that wrench held. It allocates nothing inside the
+//! loop and reads no clock: what it produces depends on the scenario alone.
+//! Whatever a caller wants per cycle (a trace, a log) it gets through the
+//! observer, after the cycle's wrench is decided and before the plant steps.
+
+use controller::{relative_pose, Command, RelativeState};
+use logs::{Metrics, MetricsAccumulator};
+use plant::nalgebra::Vector3;
+use plant::rotors::RotorReport;
+use plant::twistor::mrp_from_quaternion;
+use plant::{Measurement, MeasurementNoise};
+
+use crate::config::Scenario;
+
+/// |r_BD| beyond which a run is declared diverged [m].
+pub const DIVERGENCE_DISTANCE_M: f64 = 1000.0;
+
+/// What the observer sees of one cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct CycleRecord {
+    /// Cycle number, from 0.
+    pub k: u64,
+    /// `t_k = k / rate` [s].
+    pub t: f64,
+    /// True relative position r^B_BD at t_k, body frame [m].
+    pub position_error: Vector3<f64>,
+    /// True relative MRP p_BD at t_k, |p| <= 1.
+    pub attitude_error: Vector3<f64>,
+    /// What the controller measured.
+    pub measured: Measurement,
+    /// The controller's output; `command.wrench` is applied over `[t_k, t_k+T]`.
+    pub command: Command,
+    /// What the rotors would do to make the applied wrench.
+    pub rotors: RotorReport,
+}
+
+/// Why a run stopped early.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Divergence {
+    /// The plant state has a NaN or an infinity.
+    NonFiniteState,
+    /// |r_BD| exceeded [`DIVERGENCE_DISTANCE_M`]; the distance [m].
+    TooFar(f64),
+    /// The controller produced a NaN or an infinity.
+    NonFiniteWrench,
+}
+
+impl Divergence {
+    /// A short reason for reports.
+    #[must_use]
+    pub fn reason(&self) -> String {
+        match self {
+            Self::NonFiniteState => "non-finite plant state".to_string(),
+            Self::TooFar(d) => format!("|r_BD| = {d:.6e} m exceeds {DIVERGENCE_DISTANCE_M} m"),
+            Self::NonFiniteWrench => "non-finite control wrench".to_string(),
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Outcome {
+    /// Every planned cycle ran.
+    Completed,
+    /// Stopped at `cycle` for `why`; cycles before it were recorded.
+    Diverged {
+        /// The first cycle that could not run.
+        cycle: u64,
+        /// Why.
+        why: Divergence,
+    },
+}
+
+/// Rotor figures over a run.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct RotorSummary {
+    /// Cycles whose wrench the rotors could not make (negative thrust or over
+    /// the speed limit).
+    pub infeasible_cycles: u64,
+    /// Highest rotor speed asked for [rad/s].
+    pub max_rotor_speed_radps: f64,
+}
+
+/// The result of a run.
+#[derive(Clone, Copy, Debug)]
+pub struct RunResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Cycles recorded.
+    pub cycles_run: u64,
+    /// Tracking metrics over the recorded cycles.
+    pub metrics: Metrics,
+    /// Rotor figures.
+    pub rotors: RotorSummary,
+}
+
+/// Runs the scenario, calling `observe` once per recorded cycle.
+pub fn run(scenario: &Scenario, mut observe: impl FnMut(&CycleRecord)) -> RunResult {
+    let h = scenario.step_s();
+    let mut x = scenario.initial;
+    let mut noise = MeasurementNoise::new(scenario.noise, scenario.seed);
+    let mut controller = scenario.controller;
+    let mut metrics = MetricsAccumulator::new(scenario.rate_hz, scenario.cycles);
+    let mut rotors = RotorSummary::default();
+    let mut outcome = Outcome::Completed;
+
+    for k in 0..scenario.cycles {
+        let t = k as f64 / scenario.rate_hz;
+        if !x.is_finite() {
+            outcome = Outcome::Diverged {
+                cycle: k,
+                why: Divergence::NonFiniteState,
+            };
+            break;
+        }
+        let truth = x.measure();
+        let desired = scenario.trajectory.at(t);
+        let (q_bd, r_bd) = relative_pose(&truth, &desired);
+        if r_bd.norm() > DIVERGENCE_DISTANCE_M {
+            outcome = Outcome::Diverged {
+                cycle: k,
+                why: Divergence::TooFar(r_bd.norm()),
+            };
+            break;
+        }
+        let measured = noise.corrupt(&truth);
+        let relative = RelativeState::new(&measured, &desired);
+        let command = controller.command(&relative);
+        if !command.wrench.is_finite() {
+            outcome = Outcome::Diverged {
+                cycle: k,
+                why: Divergence::NonFiniteWrench,
+            };
+            break;
+        }
+        let p_bd = mrp_from_quaternion(&q_bd);
+        let report = scenario.rotors.allocate(&command.wrench);
+        if !report.feasible {
+            rotors.infeasible_cycles += 1;
+        }
+        for s in report.rotor_speed {
+            rotors.max_rotor_speed_radps = rotors.max_rotor_speed_radps.max(s);
+        }
+        metrics.push(k, r_bd.into(), p_bd.into(), command.wrench.to_array());
+        observe(&CycleRecord {
+            k,
+            t,
+            position_error: r_bd,
+            attitude_error: p_bd,
+            measured,
+            command,
+            rotors: report,
+        });
+        x = scenario.plant.step(&x, &command.wrench, t, h);
+    }
+
+    RunResult {
+        outcome,
+        cycles_run: metrics.cycles(),
+        metrics: metrics.finish(outcome == Outcome::Completed),
+        rotors,
+    }
+}
