@@ -11,7 +11,9 @@ use std::time::Instant;
 use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
 
+use executive::batch;
 use executive::config::{default_toml, Config, LawName, NoisePreset, Scenario};
+use executive::paper::PaperTables;
 use executive::report::{SimReport, TraceWriter};
 use executive::sim::{self, Outcome};
 
@@ -29,8 +31,26 @@ enum Command {
     /// Run the paper's scenario in one process, as fast as possible, and
     /// print its tracking metrics (Tables 4-6).
     Sim(SimArgs),
+    /// Table 4: FDSM with one parameter changed at a time, and extra rows,
+    /// next to the paper's figures.
+    Sweep(BatchArgs),
+    /// Tables 5-6: the four controllers, with and without noise, next to the
+    /// paper's figures.
+    Compare(BatchArgs),
     /// Work with configuration files.
     Config(ConfigArgs),
+}
+
+#[derive(Args, Debug)]
+struct BatchArgs {
+    #[command(flatten)]
+    run: RunOptions,
+    /// Print `{"rows":[{"id","params","metrics"}, ...]}` instead of markdown.
+    #[arg(long)]
+    json: bool,
+    /// Worker threads [default: the number of cores].
+    #[arg(long)]
+    jobs: Option<usize>,
 }
 
 /// Options every scenario run takes; each overrides the configuration file.
@@ -154,6 +174,43 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn batch_command(args: &BatchArgs, sweep: bool) -> Result<ExitCode, UsageError> {
+    let (config, source) = args.run.config().map_err(UsageError)?;
+    // Check the base configuration once, so its errors name it and not a row.
+    config.scenario(&source).map_err(|e| UsageError(e.into()))?;
+    let rows = if sweep {
+        batch::sweep_rows(&config)
+    } else {
+        // Both noise levels unless the user chose one.
+        let noise = match args.run.noise {
+            Some(n) => vec![n],
+            None => vec![NoisePreset::Off, NoisePreset::Default],
+        };
+        batch::compare_rows(&config, &noise)
+    };
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let results = batch::run_rows(&rows, threads, &source).map_err(|e| UsageError(e.into()))?;
+    if args.json {
+        let json = batch::to_json(&results)
+            .context("cannot encode the rows")
+            .map_err(UsageError)?;
+        println!("{json}");
+    } else {
+        let paper = PaperTables::load()
+            .context("embedded paper tables")
+            .map_err(UsageError)?;
+        let table = if sweep {
+            batch::sweep_markdown(&results, &paper)
+        } else {
+            batch::compare_markdown(&results, &paper)
+        };
+        print!("{table}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn config_command(args: &ConfigArgs) -> Result<ExitCode, UsageError> {
     if let Some(path) = &args.check {
         Config::load(path).map_err(|e| UsageError(e.into()))?;
@@ -173,6 +230,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Sim(a) => sim_command(a),
+        Command::Sweep(a) => batch_command(a, true),
+        Command::Compare(a) => batch_command(a, false),
         Command::Config(a) => config_command(a),
     };
     match result {
