@@ -76,7 +76,9 @@ pub fn sweep_rows(base: &Config) -> Vec<Row> {
         ("alpha=0.3", |c| c.controller.fdsm.alpha = 0.3),
         ("alpha=0.7", |c| c.controller.fdsm.alpha = 0.7),
         ("surface_gain=1", |c| c.controller.fdsm.surface_gain = 1.0),
-        ("cosh=literal", |c| c.controller.fdsm.cosh = CoshReading::Literal),
+        ("cosh=literal", |c| {
+            c.controller.fdsm.cosh = CoshReading::Literal
+        }),
     ];
     changes
         .into_iter()
@@ -158,7 +160,9 @@ pub fn run_rows(rows: &[Row], threads: usize, source: &str) -> Result<Vec<RowRes
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    let results = results.into_inner().unwrap_or_else(|poisoned| poisoned.into_inner());
+    let results = results
+        .into_inner()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     Ok(results.into_iter().flatten().collect())
 }
 
@@ -236,7 +240,10 @@ pub fn compare_markdown(results: &[RowResult], paper: &PaperTables) -> String {
         o,
         "| controller | noise | source | var fx | var fy | var fz | var τ1 | var τ2 | var τ3 | pos ST (s) | pos SSE (m) | att ST (s) | att SSE | outcome |"
     );
-    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        o,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in results {
         let m = &r.metrics.metrics;
         let (f, t) = (m.force_variance, m.torque_variance);
@@ -263,7 +270,8 @@ pub fn compare_markdown(results: &[RowResult], paper: &PaperTables) -> String {
                 paper.force_variance.rows.get(&r.id),
                 paper.torque_variance.rows.get(&r.id),
             ) {
-                let g = |v: &Vec<Option<f64>>, i: usize, d: usize| cell(v.get(i).copied().flatten(), d);
+                let g =
+                    |v: &Vec<Option<f64>>, i: usize, d: usize| cell(v.get(i).copied().flatten(), d);
                 let _ = writeln!(
                     o,
                     "| {} | (paper) | paper | {} | {} | {} | {} | {} | {} | | | | | |",
@@ -305,7 +313,10 @@ mod tests {
 
     #[test]
     fn compare_rows_cover_every_controller_at_every_noise() {
-        let rows = compare_rows(&Config::default(), &[NoisePreset::Off, NoisePreset::Default]);
+        let rows = compare_rows(
+            &Config::default(),
+            &[NoisePreset::Off, NoisePreset::Default],
+        );
         assert_eq!(rows.len(), 8);
         assert_eq!(rows[0].config.controller.law, LawName::Fdsm);
         assert_eq!(rows[7].config.scenario.noise, NoisePreset::Default);

@@ -672,7 +672,10 @@ impl Config {
         let s = &self.scenario;
         let rate_hz = c.positive("scenario.rate_hz", s.rate_hz)?;
         if rate_hz > 1e6 {
-            return Err(c.fail("scenario.rate_hz", format!("must be at most 1e6 Hz, got {rate_hz}")));
+            return Err(c.fail(
+                "scenario.rate_hz",
+                format!("must be at most 1e6 Hz, got {rate_hz}"),
+            ));
         }
         let duration = c.positive("scenario.duration_s", s.duration_s)?;
         let cycles_f = (duration * rate_hz).round();
@@ -697,8 +700,13 @@ impl Config {
         c.positive("vehicle.mass_kg", v.mass_kg)?;
         c.all_positive("vehicle.inertia_kg_m2", &v.inertia_kg_m2)?;
         let gravity = c.non_negative("vehicle.gravity_mps2", v.gravity_mps2)?;
-        let body = MassProperties::try_diagonal(v.mass_kg, v3(v.inertia_kg_m2))
-            .ok_or_else(|| c.fail("vehicle", "mass and inertia do not form a rigid body".into()))?;
+        let body =
+            MassProperties::try_diagonal(v.mass_kg, v3(v.inertia_kg_m2)).ok_or_else(|| {
+                c.fail(
+                    "vehicle",
+                    "mass and inertia do not form a rigid body".into(),
+                )
+            })?;
 
         let d = &self.disturbance;
         c.all_finite("disturbance.force_n", &d.force_n)?;
@@ -728,7 +736,10 @@ impl Config {
         if p0.norm() > 1.0 {
             return Err(c.fail(
                 "initial.attitude_mrp",
-                format!("|p| must be at most 1 (use the shadow set), got {}", p0.norm()),
+                format!(
+                    "|p| must be at most 1 (use the shadow set), got {}",
+                    p0.norm()
+                ),
             ));
         }
         let mut initial = PlantState::at_rest(&p0, &v3(i.position_m));
@@ -756,7 +767,10 @@ impl Config {
         c.all_positive("controller.model.inertia_kg_m2", &model_inertia)?;
         let model = ControlModel {
             body: MassProperties::try_diagonal(model_mass, v3(model_inertia)).ok_or_else(|| {
-                c.fail("controller.model", "mass and inertia do not form a rigid body".into())
+                c.fail(
+                    "controller.model",
+                    "mass and inertia do not form a rigid body".into(),
+                )
             })?,
             gravity: c.non_negative(
                 "controller.model.gravity_mps2",
@@ -800,7 +814,8 @@ impl Config {
         let rotor_params = RotorParams {
             arm_length_m: c.positive("rotors.arm_length_m", r.arm_length_m)?,
             thrust_coefficient: c.positive("rotors.thrust_coefficient", r.thrust_coefficient)?,
-            moment_coefficient_m: c.positive("rotors.moment_coefficient_m", r.moment_coefficient_m)?,
+            moment_coefficient_m: c
+                .positive("rotors.moment_coefficient_m", r.moment_coefficient_m)?,
             max_speed_radps: c.positive("rotors.max_speed_radps", r.max_speed_radps)?,
         };
         let rotors = RotorModel::try_new(rotor_params)
@@ -819,11 +834,7 @@ impl Config {
             },
             initial,
             trajectory,
-            controller: Controller {
-                law,
-                model,
-                limits,
-            },
+            controller: Controller { law, model, limits },
             law: ctl.law,
             rotors,
         })
@@ -833,7 +844,10 @@ impl Config {
         let f = &self.controller.fdsm;
         let alpha = c.finite("controller.fdsm.alpha", f.alpha)?;
         if !(alpha > 0.0 && alpha < 1.0) {
-            return Err(c.fail("controller.fdsm.alpha", format!("must be in (0, 1), got {alpha}")));
+            return Err(c.fail(
+                "controller.fdsm.alpha",
+                format!("must be in (0, 1), got {alpha}"),
+            ));
         }
         Ok(Fdsm {
             k1: c.positive("controller.fdsm.k1", f.k1)?,
@@ -905,60 +919,116 @@ pub fn default_toml() -> String {
     line("# A rotation vector composed on the body side.");
     line(&format!("attitude_rad = {}", fmt_f64(d.noise.attitude_rad)));
     line(&format!("velocity_mps = {}", fmt_f64(d.noise.velocity_mps)));
-    line(&format!("angular_velocity_radps = {}", fmt_f64(d.noise.angular_velocity_radps)));
+    line(&format!(
+        "angular_velocity_radps = {}",
+        fmt_f64(d.noise.angular_velocity_radps)
+    ));
     line("");
     line("[vehicle]");
     line("# The simulated octorotor (Table 3; J read as x1e-3, D19).");
     line(&format!("mass_kg = {}", fmt_f64(d.vehicle.mass_kg)));
     line("# Diagonal of the inertia about the centre of mass, body axes.");
-    line(&format!("inertia_kg_m2 = {}", fmt_arr(&d.vehicle.inertia_kg_m2)));
+    line(&format!(
+        "inertia_kg_m2 = {}",
+        fmt_arr(&d.vehicle.inertia_kg_m2)
+    ));
     line("# Gravity along -z of the inertial frame (z up, D16).");
-    line(&format!("gravity_mps2 = {}", fmt_f64(d.vehicle.gravity_mps2)));
+    line(&format!(
+        "gravity_mps2 = {}",
+        fmt_f64(d.vehicle.gravity_mps2)
+    ));
     line("");
     line("[initial]");
     line("# Position in the inertial frame.");
     line(&format!("position_m = {}", fmt_arr(&d.initial.position_m)));
     line("# Attitude as modified Rodrigues parameters, |p| <= 1 (Table 3).");
-    line(&format!("attitude_mrp = {}", fmt_arr(&d.initial.attitude_mrp)));
+    line(&format!(
+        "attitude_mrp = {}",
+        fmt_arr(&d.initial.attitude_mrp)
+    ));
     line("# Body-axes velocities.");
-    line(&format!("velocity_mps = {}", fmt_arr(&d.initial.velocity_mps)));
-    line(&format!("angular_velocity_radps = {}", fmt_arr(&d.initial.angular_velocity_radps)));
+    line(&format!(
+        "velocity_mps = {}",
+        fmt_arr(&d.initial.velocity_mps)
+    ));
+    line(&format!(
+        "angular_velocity_radps = {}",
+        fmt_arr(&d.initial.angular_velocity_radps)
+    ));
     line("");
     line("[trajectory]");
     line("# Desired pose (eqs. 49-50): r = [cx + R cos(w t), cy + R sin(w t), z0 + vz t],");
     line("# attitude rolling about x at roll_rate_radps (eq. 50: pi/5 rad/s).");
     line(&format!("center_m = {}", fmt_arr(&d.trajectory.center_m)));
     line(&format!("radius_m = {}", fmt_f64(d.trajectory.radius_m)));
-    line(&format!("circle_rate_radps = {}", fmt_f64(d.trajectory.circle_rate_radps)));
-    line(&format!("start_height_m = {}", fmt_f64(d.trajectory.start_height_m)));
-    line(&format!("climb_rate_mps = {}", fmt_f64(d.trajectory.climb_rate_mps)));
-    line(&format!("roll_rate_radps = {}", fmt_f64(d.trajectory.roll_rate_radps)));
+    line(&format!(
+        "circle_rate_radps = {}",
+        fmt_f64(d.trajectory.circle_rate_radps)
+    ));
+    line(&format!(
+        "start_height_m = {}",
+        fmt_f64(d.trajectory.start_height_m)
+    ));
+    line(&format!(
+        "climb_rate_mps = {}",
+        fmt_f64(d.trajectory.climb_rate_mps)
+    ));
+    line(&format!(
+        "roll_rate_radps = {}",
+        fmt_f64(d.trajectory.roll_rate_radps)
+    ));
     line("");
     line("[disturbance]");
     line("# External wrench on the vehicle, body axes, unknown to the controller.");
     line("# kind: \"none\", \"constant\" (force_n, torque_nm) or \"sinusoidal\"");
-    line("# (force_n + amplitude_force_n * sin(2 pi frequency_hz t + phase_rad), same for torque).");
+    line(
+        "# (force_n + amplitude_force_n * sin(2 pi frequency_hz t + phase_rad), same for torque).",
+    );
     line("kind = \"none\"");
     line(&format!("force_n = {}", fmt_arr(&d.disturbance.force_n)));
-    line(&format!("torque_nm = {}", fmt_arr(&d.disturbance.torque_nm)));
-    line(&format!("amplitude_force_n = {}", fmt_arr(&d.disturbance.amplitude_force_n)));
-    line(&format!("amplitude_torque_nm = {}", fmt_arr(&d.disturbance.amplitude_torque_nm)));
-    line(&format!("frequency_hz = {}", fmt_f64(d.disturbance.frequency_hz)));
+    line(&format!(
+        "torque_nm = {}",
+        fmt_arr(&d.disturbance.torque_nm)
+    ));
+    line(&format!(
+        "amplitude_force_n = {}",
+        fmt_arr(&d.disturbance.amplitude_force_n)
+    ));
+    line(&format!(
+        "amplitude_torque_nm = {}",
+        fmt_arr(&d.disturbance.amplitude_torque_nm)
+    ));
+    line(&format!(
+        "frequency_hz = {}",
+        fmt_f64(d.disturbance.frequency_hz)
+    ));
     line(&format!("phase_rad = {}", fmt_f64(d.disturbance.phase_rad)));
     line("");
     line("[controller]");
     line("# Control law: \"fdsm\", \"lsm\", \"fsm\" or \"pd\".");
     line(&format!("law = \"{}\"", d.controller.law.as_str()));
     line("# Per-axis saturation of the applied wrench (Table 3).");
-    line(&format!("force_limit_n = {}", fmt_f64(d.controller.force_limit_n)));
-    line(&format!("torque_limit_nm = {}", fmt_f64(d.controller.torque_limit_nm)));
+    line(&format!(
+        "force_limit_n = {}",
+        fmt_f64(d.controller.force_limit_n)
+    ));
+    line(&format!(
+        "torque_limit_nm = {}",
+        fmt_f64(d.controller.torque_limit_nm)
+    ));
     line("");
     line("[controller.model]");
     line("# The controller's own model of the vehicle, for robustness studies.");
     line("# Unset keys take the [vehicle] values.");
     line(&format!("# mass_kg = {}", fmt_f64(d.vehicle.mass_kg)));
-    line(&format!("# inertia_kg_m2 = {}", fmt_arr(&d.vehicle.inertia_kg_m2)));
-    line(&format!("# gravity_mps2 = {}", fmt_f64(d.vehicle.gravity_mps2)));
+    line(&format!(
+        "# inertia_kg_m2 = {}",
+        fmt_arr(&d.vehicle.inertia_kg_m2)
+    ));
+    line(&format!(
+        "# gravity_mps2 = {}",
+        fmt_f64(d.vehicle.gravity_mps2)
+    ));
     line("");
     let f = &d.controller.fdsm;
     line("[controller.fdsm]");
@@ -1011,9 +1081,15 @@ pub fn default_toml() -> String {
     line("# Output-only rotor model (D15, D21): reported, never fed back.");
     line(&format!("arm_length_m = {}", fmt_f64(r.arm_length_m)));
     line("# k_f in T = k_f * Omega^2 per rotor.");
-    line(&format!("thrust_coefficient = {}", fmt_f64(r.thrust_coefficient)));
+    line(&format!(
+        "thrust_coefficient = {}",
+        fmt_f64(r.thrust_coefficient)
+    ));
     line("# C_M: yaw moment per newton of rotor thrust (Table 3).");
-    line(&format!("moment_coefficient_m = {}", fmt_f64(r.moment_coefficient_m)));
+    line(&format!(
+        "moment_coefficient_m = {}",
+        fmt_f64(r.moment_coefficient_m)
+    ));
     line(&format!("max_speed_radps = {}", fmt_f64(r.max_speed_radps)));
     o
 }
@@ -1038,8 +1114,8 @@ mod tests {
 
     #[test]
     fn an_unknown_key_is_named() {
-        let err = Config::parse("[controller.fdsm]\nk4 = 1.0\n", "bad.toml")
-            .expect_err("unknown key");
+        let err =
+            Config::parse("[controller.fdsm]\nk4 = 1.0\n", "bad.toml").expect_err("unknown key");
         let msg = err.to_string();
         assert!(msg.contains("bad.toml") && msg.contains("k4"), "{msg}");
     }
@@ -1064,7 +1140,8 @@ mod tests {
         }
         let err = Config::parse("[vehicle]\nmass_kg = -1.0\n", "cfg.toml").expect_err("range");
         assert!(err.to_string().contains("vehicle.mass_kg"));
-        let err = Config::parse("[initial]\nattitude_mrp = [2.0, 0.0, 0.0]\n", "c").expect_err("mrp");
+        let err =
+            Config::parse("[initial]\nattitude_mrp = [2.0, 0.0, 0.0]\n", "c").expect_err("mrp");
         assert!(err.to_string().contains("initial.attitude_mrp"));
     }
 }

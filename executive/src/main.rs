@@ -162,13 +162,19 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     }
     let report = SimReport::new(&scenario, &result, wall);
     if args.json {
-        let json = report.to_json().context("cannot encode the report").map_err(UsageError)?;
+        let json = report
+            .to_json()
+            .context("cannot encode the report")
+            .map_err(UsageError)?;
         println!("{json}");
     } else {
         print!("{}", report.to_table());
     }
     if let Outcome::Diverged { cycle, why } = result.outcome {
-        eprintln!("octohil: the run diverged at cycle {cycle}: {}", why.reason());
+        eprintln!(
+            "octohil: the run diverged at cycle {cycle}: {}",
+            why.reason()
+        );
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)

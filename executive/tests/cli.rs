@@ -1,0 +1,243 @@
+//! The `octohil` command line, run as a user runs it: JSON shape, exit codes,
+//! byte-identical traces, errors that name the file and the key.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn octohil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_octohil"))
+        .args(args)
+        .output()
+        .expect("octohil starts")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octohil-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    let text = String::from_utf8(out.stdout.clone()).expect("utf-8 stdout");
+    assert_eq!(
+        text.trim_end().lines().count(),
+        1,
+        "exactly one line: {text}"
+    );
+    serde_json::from_str(&text).expect("stdout is one JSON object")
+}
+
+#[test]
+fn sim_json_has_the_documented_keys() {
+    let out = octohil(&["sim", "--json", "--duration", "2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    assert_eq!(v["controller"], "fdsm");
+    assert_eq!(v["noise"], "default");
+    assert_eq!(v["seed"], 2025);
+    assert_eq!(v["formulation"], "twistor");
+    assert_eq!(v["cycles"], 2000);
+    assert_eq!(v["rate_hz"], 1000.0);
+    assert_eq!(v["duration_s"], 2.0);
+    assert_eq!(v["outcome"], "completed");
+    for key in [
+        "overshoot_m",
+        "settling_time_s",
+        "settling_time_5pct_s",
+        "steady_state_error_m",
+        "force_variance_sum",
+    ] {
+        assert!(v["position"].get(key).is_some(), "position.{key}");
+    }
+    for key in [
+        "overshoot",
+        "settling_time_s",
+        "settling_time_5pct_s",
+        "steady_state_error",
+        "torque_variance_sum",
+    ] {
+        assert!(v["attitude"].get(key).is_some(), "attitude.{key}");
+    }
+    assert_eq!(v["force_variance"].as_array().map(Vec::len), Some(3));
+    assert_eq!(v["torque_variance"].as_array().map(Vec::len), Some(3));
+}
+
+#[test]
+fn same_seed_gives_byte_identical_traces_and_another_seed_does_not() {
+    let (a, b, c) = (temp("a.csv"), temp("b.csv"), temp("c.csv"));
+    for (path, seed) in [(&a, "7"), (&b, "7"), (&c, "8")] {
+        let out = octohil(&[
+            "sim",
+            "--duration",
+            "1",
+            "--seed",
+            seed,
+            "--trace",
+            path.to_str().expect("utf-8 path"),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (ta, tb, tc) = (
+        std::fs::read(&a).expect("trace a"),
+        std::fs::read(&b).expect("trace b"),
+        std::fs::read(&c).expect("trace c"),
+    );
+    assert_eq!(ta, tb, "same seed, same bytes");
+    assert_ne!(ta, tc, "another seed, other noise");
+    let text = String::from_utf8(ta).expect("utf-8");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,rx,ry,rz,px,py,pz,fx,fy,fz,tx,ty,tz"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 1000);
+    assert!(rows[0].starts_with("0.0000000000000000e0,"), "{}", rows[0]);
+    assert_eq!(rows[999].split(',').count(), 13);
+}
+
+#[test]
+fn noise_free_traces_do_not_depend_on_the_seed() {
+    let (a, b) = (temp("off-a.csv"), temp("off-b.csv"));
+    for (path, seed) in [(&a, "1"), (&b, "2")] {
+        let out = octohil(&[
+            "sim",
+            "--noise",
+            "off",
+            "--duration",
+            "0.5",
+            "--seed",
+            seed,
+            "--trace",
+            path.to_str().expect("utf-8 path"),
+        ]);
+        assert!(out.status.success());
+    }
+    assert_eq!(std::fs::read(&a).expect("a"), std::fs::read(&b).expect("b"));
+}
+
+#[test]
+fn a_diverged_run_exits_1_and_reports_the_cycle() {
+    let cfg = temp("diverge.toml");
+    std::fs::write(
+        &cfg,
+        "[controller.fdsm]\ncosh = \"literal\"\nk2 = 10.0\nk3 = 10.0\n",
+    )
+    .expect("write config");
+    let out = octohil(&["sim", "--json", "--config", cfg.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(1));
+    let v = json(&out);
+    assert_eq!(v["outcome"], "diverged");
+    assert!(v["diverged_at_cycle"].as_u64().is_some_and(|c| c > 0));
+}
+
+#[test]
+fn config_errors_name_the_file_and_the_key_and_exit_2() {
+    let cfg = temp("typo.toml");
+    std::fs::write(&cfg, "[controller.fdsm]\nk_one = 5.0\n").expect("write config");
+    let out = octohil(&["sim", "--config", cfg.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("typo.toml") && err.contains("k_one"), "{err}");
+
+    std::fs::write(&cfg, "[scenario]\nrate_hz = -5.0\n").expect("write config");
+    let out = octohil(&["sim", "--config", cfg.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("typo.toml") && err.contains("scenario.rate_hz"),
+        "{err}"
+    );
+
+    let out = octohil(&["sim", "--config", "/nonexistent/octohil.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = octohil(&["sim", "--controller", "mpc"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = octohil(&["sim", "--rate", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn printed_defaults_are_a_valid_config_that_reproduces_the_default_run() {
+    let out = octohil(&["config", "--print-default"]);
+    assert!(out.status.success());
+    let cfg = temp("default.toml");
+    std::fs::write(&cfg, &out.stdout).expect("write defaults");
+    let with_file = octohil(&[
+        "sim",
+        "--json",
+        "--duration",
+        "1",
+        "--config",
+        cfg.to_str().expect("utf-8"),
+    ]);
+    let without = octohil(&["sim", "--json", "--duration", "1"]);
+    let (mut a, mut b) = (json(&with_file), json(&without));
+    for v in [&mut a, &mut b] {
+        let o = v.as_object_mut().expect("object");
+        o.remove("wall_time_s");
+        o.remove("realtime_factor");
+    }
+    assert_eq!(a, b);
+}
+
+#[test]
+fn sweep_json_rows_carry_the_paper_ids() {
+    let out = octohil(&["sweep", "--json", "--duration", "1", "--noise", "off"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    let rows = v["rows"].as_array().expect("rows");
+    let ids: Vec<&str> = rows.iter().filter_map(|r| r["id"].as_str()).collect();
+    for id in [
+        "original",
+        "k1=1",
+        "k1=10",
+        "k2=10",
+        "k2=50",
+        "k3=1",
+        "k3=10",
+        "a=20",
+        "a=1",
+        "b=0.01",
+        "b=1",
+        "k3=5",
+        "k3=20",
+        "alpha=0.3",
+        "alpha=0.7",
+        "surface_gain=1",
+        "cosh=literal",
+    ] {
+        assert!(ids.contains(&id), "row {id}");
+    }
+    assert_eq!(rows[1]["params"]["k1"], 1.0);
+    assert_eq!(rows[0]["metrics"]["controller"], "fdsm");
+}
+
+#[test]
+fn compare_runs_four_controllers_at_two_noise_levels() {
+    let out = octohil(&["compare", "--json", "--duration", "1"]);
+    assert!(out.status.success());
+    let v = json(&out);
+    let rows = v["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 8);
+    let pairs: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["id"].as_str().unwrap_or("").to_string(),
+                r["params"]["noise"].as_str().unwrap_or("").to_string(),
+            )
+        })
+        .collect();
+    assert!(pairs.contains(&("pd".into(), "off".into())));
+    assert!(pairs.contains(&("fsm".into(), "default".into())));
+}
