@@ -302,10 +302,12 @@ impl Fsm {
         let e = x.pose.error_vector().to_array();
         let v = x.velocity.to_array();
         let s_arr = s.to_array();
-        let reach: [f64; 6] = core::array::from_fn(|i| {
-            -l.k2 * self.gain_factor(e[i], v[i]) * sat(s_arr[i], l.sigma)
-        });
-        (DualVector::from_array(reach) - drift + x.desired_acceleration, s)
+        let reach: [f64; 6] =
+            core::array::from_fn(|i| -l.k2 * self.gain_factor(e[i], v[i]) * sat(s_arr[i], l.sigma));
+        (
+            DualVector::from_array(reach) - drift + x.desired_acceleration,
+            s,
+        )
     }
 }
 

@@ -15,7 +15,7 @@ pub mod laws;
 pub mod reference;
 pub mod relative;
 
-pub use laws::{CoshTerm, ControlModel, Fdsm, Fsm, Lsm, Pd, PdError, PowMode};
+pub use laws::{ControlModel, CoshTerm, Fdsm, Fsm, Lsm, Pd, PdError, PowMode};
 pub use reference::{DesiredState, HelixTrajectory};
 pub use relative::{relative_pose, RelativeState};
 
@@ -70,8 +70,11 @@ impl Limits {
     /// True when every component is finite and within the limits.
     #[must_use]
     pub fn admits(&self, w: &DualVector) -> bool {
-        w.re.iter().all(|x| x.is_finite() && x.abs() <= self.force_n)
-            && w.du.iter().all(|x| x.is_finite() && x.abs() <= self.torque_nm)
+        w.re.iter()
+            .all(|x| x.is_finite() && x.abs() <= self.force_n)
+            && w.du
+                .iter()
+                .all(|x| x.is_finite() && x.abs() <= self.torque_nm)
     }
 }
 
@@ -146,7 +149,10 @@ mod tests {
     #[test]
     fn saturation_clips_each_axis_and_keeps_nan_visible() {
         let l = Limits::default();
-        let w = DualVector::new(Vector3::new(150.0, -150.0, 5.0), Vector3::new(2.0, -0.5, f64::NAN));
+        let w = DualVector::new(
+            Vector3::new(150.0, -150.0, 5.0),
+            Vector3::new(2.0, -0.5, f64::NAN),
+        );
         let s = l.saturate(&w);
         assert_eq!(s.re, Vector3::new(100.0, -100.0, 5.0));
         assert_eq!((s.du.x, s.du.y), (1.0, -0.5));

@@ -95,7 +95,12 @@ mod tests {
         assert!((acc - m.acceleration).norm() < 1e-9);
         // q̇ = ½ q ω^D
         let qdot = (b.attitude - a.attitude) / (2.0 * h);
-        let w = Quaternion::new(0.0, m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z);
+        let w = Quaternion::new(
+            0.0,
+            m.angular_velocity.x,
+            m.angular_velocity.y,
+            m.angular_velocity.z,
+        );
         assert!((qdot - m.attitude * w * 0.5).norm() < 1e-9);
     }
 

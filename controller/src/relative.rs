@@ -54,8 +54,8 @@ impl RelativeState {
             desired.angular_acceleration,
             rotate_inverse(q_d, &desired.acceleration) - desired.angular_velocity.cross(&v_d_in_d),
         );
-        let desired_acceleration = transform_to_inner(&q_bd, &r_bd, &desired_rate_d)
-            + desired_velocity.cross(&velocity);
+        let desired_acceleration =
+            transform_to_inner(&q_bd, &r_bd, &desired_rate_d) + desired_velocity.cross(&velocity);
 
         Self {
             pose,
@@ -75,7 +75,10 @@ impl RelativeState {
 /// [`RelativeState::new`] alone, for the metrics of the true state.
 #[inline]
 #[must_use]
-pub fn relative_pose(measured: &Measurement, desired: &DesiredState) -> (Quaternion<f64>, Vector3<f64>) {
+pub fn relative_pose(
+    measured: &Measurement,
+    desired: &DesiredState,
+) -> (Quaternion<f64>, Vector3<f64>) {
     let mut q_bd = desired.attitude.conjugate() * measured.attitude;
     if q_bd.w < 0.0 {
         q_bd = -q_bd; // D4: the controller flips q_BD, never divides by 1+q0 < 0.

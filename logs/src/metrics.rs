@@ -230,16 +230,36 @@ impl MetricsAccumulator {
         Metrics {
             position: PositionMetrics {
                 overshoot_m: max3(self.position.overshoot),
-                settling_time_s: settling(self.position.last_outside_2pct, n, self.rate_hz, completed),
-                settling_time_5pct_s: settling(self.position.last_outside_5pct, n, self.rate_hz, completed),
+                settling_time_s: settling(
+                    self.position.last_outside_2pct,
+                    n,
+                    self.rate_hz,
+                    completed,
+                ),
+                settling_time_5pct_s: settling(
+                    self.position.last_outside_5pct,
+                    n,
+                    self.rate_hz,
+                    completed,
+                ),
                 steady_state_error_m: mean_tail(&self.position),
                 force_variance_sum: fsum,
                 force_variance_mean: fsum / 3.0,
             },
             attitude: AttitudeMetrics {
                 overshoot: max3(self.attitude.overshoot),
-                settling_time_s: settling(self.attitude.last_outside_2pct, n, self.rate_hz, completed),
-                settling_time_5pct_s: settling(self.attitude.last_outside_5pct, n, self.rate_hz, completed),
+                settling_time_s: settling(
+                    self.attitude.last_outside_2pct,
+                    n,
+                    self.rate_hz,
+                    completed,
+                ),
+                settling_time_5pct_s: settling(
+                    self.attitude.last_outside_5pct,
+                    n,
+                    self.rate_hz,
+                    completed,
+                ),
                 steady_state_error: mean_tail(&self.attitude),
                 torque_variance_sum: tsum,
                 torque_variance_mean: tsum / 3.0,

@@ -227,11 +227,7 @@ impl Neg for DualQuaternion {
 /// `R^T x_r + ε (R^T x_d + (R^T x_r) × r^A)` (MATH.md D6).
 #[inline]
 #[must_use]
-pub fn transform_to_inner(
-    q: &Quaternion<f64>,
-    r_a: &Vector3<f64>,
-    x: &DualVector,
-) -> DualVector {
+pub fn transform_to_inner(q: &Quaternion<f64>, r_a: &Vector3<f64>, x: &DualVector) -> DualVector {
     let re = rotate_inverse(q, &x.re);
     DualVector::new(re, rotate_inverse(q, &x.du) + re.cross(r_a))
 }

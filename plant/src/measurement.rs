@@ -136,7 +136,6 @@ impl Rng {
         let theta = 2.0 * core::f64::consts::PI * self.uniform_open0();
         (r * libm::cos(theta), r * libm::sin(theta))
     }
-
 }
 
 /// A seeded noise source that corrupts measurements.

@@ -220,9 +220,7 @@ impl Twistor {
     #[inline]
     #[must_use]
     pub fn to_array(&self) -> [f64; 6] {
-        [
-            self.p.x, self.p.y, self.p.z, self.b.x, self.b.y, self.b.z,
-        ]
+        [self.p.x, self.p.y, self.p.z, self.b.x, self.b.y, self.b.z]
     }
 
     /// True when all six components are finite.
