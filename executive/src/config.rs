@@ -679,7 +679,7 @@ impl Config {
         }
         let duration = c.positive("scenario.duration_s", s.duration_s)?;
         let cycles_f = (duration * rate_hz).round();
-        if cycles_f < 1.0 || cycles_f > MAX_CYCLES {
+        if !(1.0..=MAX_CYCLES).contains(&cycles_f) {
             return Err(c.fail(
                 "scenario.duration_s",
                 format!("gives {cycles_f} cycles at {rate_hz} Hz; must be 1 to {MAX_CYCLES}"),

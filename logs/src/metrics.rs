@@ -48,6 +48,8 @@ impl Welford {
 struct ErrorTrack {
     initial: [f64; 3],
     initial_norm: f64,
+    /// Components whose initial error is at least 5 % of the largest.
+    significant: [bool; 3],
     overshoot: [f64; 3],
     last_outside_2pct: Option<u64>,
     last_outside_5pct: Option<u64>,
@@ -60,6 +62,7 @@ impl ErrorTrack {
         Self {
             initial: [0.0; 3],
             initial_norm: 0.0,
+            significant: [false; 3],
             overshoot: [0.0; 3],
             last_outside_2pct: None,
             last_outside_5pct: None,
@@ -74,14 +77,20 @@ impl ErrorTrack {
             self.initial = x;
             self.initial_norm = norm;
         }
-        let largest = self.initial.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for i in 0..3 {
-            let x0 = self.initial[i];
-            if largest > 0.0 && x0.abs() >= 0.05 * largest {
-                let crossed = -x0.signum() * x[i];
-                if crossed > self.overshoot[i] {
-                    self.overshoot[i] = crossed;
-                }
+        if k == 0 {
+            let largest = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            self.significant = x.map(|v| largest > 0.0 && v.abs() >= 0.05 * largest);
+        }
+        for (((x0, xi), best), significant) in self
+            .initial
+            .iter()
+            .zip(x)
+            .zip(self.overshoot.iter_mut())
+            .zip(self.significant)
+        {
+            let crossed = -x0.signum() * xi;
+            if significant && crossed > *best {
+                *best = crossed;
             }
         }
         if norm > 0.02 * self.initial_norm {
