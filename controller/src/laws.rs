@@ -13,6 +13,7 @@
 
 use plant::disturbance::weight;
 use plant::dual_quaternion::rotate_inverse;
+use plant::math;
 use plant::{DualVector, MassProperties};
 
 use crate::relative::RelativeState;
@@ -217,20 +218,26 @@ impl Fdsm {
     /// The reaching law of eq. 31 on the surface value `s`.
     #[must_use]
     pub fn reach(&self, s: &DualVector) -> DualVector {
+        // α = 0.5 (the default) is a square root, which is exact and several
+        // times cheaper than a general power.
+        let power = |x: f64| {
+            if self.alpha == 0.5 {
+                math::sqrt(x)
+            } else {
+                math::pow(x, self.alpha)
+            }
+        };
         let pow = match self.pow_mode {
-            PowMode::Elementwise => s.map(|x| libm::pow(libm::fabs(x), self.alpha)),
+            PowMode::Elementwise => s.map(|x| power(x.abs())),
             PowMode::Norm => {
-                let (pr, pd) = (
-                    libm::pow(s.re.norm(), self.alpha),
-                    libm::pow(s.du.norm(), self.alpha),
-                );
+                let (pr, pd) = (power(s.re.norm()), power(s.du.norm()));
                 DualVector::from_array([pr, pr, pr, pd, pd, pd])
             }
         };
         let (k2, k3, a, b) = (self.k2, self.k3, self.a, self.b);
         let shape = match self.cosh {
-            CoshTerm::Odd => s.map(|x| k2 * libm::tanh(a * x) + k3 * libm::cosh(b * x) * sign(x)),
-            CoshTerm::Literal => s.map(|x| k2 * libm::tanh(a * x) + k3 * libm::cosh(b * x)),
+            CoshTerm::Odd => s.map(|x| k2 * math::tanh(a * x) + k3 * math::cosh(b * x) * sign(x)),
+            CoshTerm::Literal => s.map(|x| k2 * math::tanh(a * x) + k3 * math::cosh(b * x)),
         };
         -pow.component_mul(&shape)
     }
@@ -268,7 +275,7 @@ const FUZZY_RULES: [[f64; 5]; 5] = [
 #[inline]
 fn memberships(x: f64) -> (usize, f64, f64) {
     let u = (x.clamp(-1.0, 1.0) + 1.0) * 2.0; // in [0, 4]
-    let j = (libm::floor(u) as usize).min(3);
+    let j = (math::floor(u) as usize).min(3);
     let frac = u - j as f64;
     (j, 1.0 - frac, frac)
 }

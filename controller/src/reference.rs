@@ -5,6 +5,7 @@
 //! 1 m/s and rolls about x at π/5 rad/s; every number is a parameter.
 //! Time comes in as seconds computed by the caller from its cycle counter.
 
+use plant::math;
 use plant::nalgebra::{Quaternion, Vector3};
 
 /// The desired frame D at one instant.
@@ -63,10 +64,10 @@ impl HelixTrajectory {
     #[must_use]
     pub fn at(&self, t: f64) -> DesiredState {
         let (r, w) = (self.radius_m, self.circle_rate_radps);
-        let (s, c) = (libm::sin(w * t), libm::cos(w * t));
-        let half = 0.5 * self.roll_rate_radps * t;
+        let (s, c) = math::sin_cos(w * t);
+        let (half_s, half_c) = math::sin_cos(0.5 * self.roll_rate_radps * t);
         DesiredState {
-            attitude: Quaternion::new(libm::cos(half), libm::sin(half), 0.0, 0.0),
+            attitude: Quaternion::new(half_c, half_s, 0.0, 0.0),
             position: Vector3::new(
                 self.center_m[0] + r * c,
                 self.center_m[1] + r * s,

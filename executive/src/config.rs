@@ -135,6 +135,8 @@ pub struct ScenarioSection {
     pub seed: u64,
     /// Noise preset.
     pub noise: NoisePreset,
+    /// RK4 steps of the plant per control cycle.
+    pub plant_substeps: u32,
 }
 
 /// `[noise]`: the 1σ levels the `default` preset uses (D17).
@@ -393,6 +395,7 @@ impl Default for ScenarioSection {
             duration_s: 20.0,
             seed: 2025,
             noise: NoisePreset::Default,
+            plant_substeps: 1,
         }
     }
 }
@@ -550,6 +553,8 @@ pub struct Scenario {
     pub cycles: u64,
     /// Noise seed.
     pub seed: u64,
+    /// RK4 steps of the plant per cycle.
+    pub plant_substeps: u32,
     /// Noise preset in use.
     pub noise_preset: NoisePreset,
     /// Noise levels in use.
@@ -686,6 +691,12 @@ impl Config {
             ));
         }
 
+        if !(1..=1000).contains(&s.plant_substeps) {
+            return Err(c.fail(
+                "scenario.plant_substeps",
+                format!("must be 1 to 1000, got {}", s.plant_substeps),
+            ));
+        }
         let n = &self.noise;
         let levels = NoiseLevels {
             position_m: c.non_negative("noise.position_m", n.position_m)?,
@@ -825,6 +836,7 @@ impl Config {
             rate_hz,
             cycles: cycles_f as u64,
             seed: s.seed,
+            plant_substeps: s.plant_substeps,
             noise_preset: s.noise,
             noise: levels,
             plant: PlantParams {
@@ -912,6 +924,8 @@ pub fn default_toml() -> String {
     line(&format!("seed = {}", d.scenario.seed));
     line("# Noise preset: \"off\", \"default\" (the [noise] levels) or \"x10\".");
     line(&format!("noise = \"{}\"", d.scenario.noise.as_str()));
+    line("# RK4 steps of the plant per control cycle, each 1 / (rate_hz * plant_substeps) s long.");
+    line(&format!("plant_substeps = {}", d.scenario.plant_substeps));
     line("");
     line("[noise]");
     line("# White Gaussian measurement noise, 1 sigma (D17; the paper gives none).");

@@ -2,6 +2,8 @@
 //! command-line tool's pieces.
 //!
 //! - [`config`]: the TOML schema, its defaults and validation;
+//! - [`cycle`]: the plant, controller and record parts of one cycle, shared
+//!   by every way of running them;
 //! - [`sim`]: the closed loop in one process, as fast as possible;
 //! - [`report`]: the JSON object and the table a run prints, and the trace;
 //! - [`batch`]: `sweep` and `compare`, many runs spread over the cores;
@@ -12,6 +14,7 @@
 
 pub mod batch;
 pub mod config;
+pub mod cycle;
 pub mod paper;
 pub mod report;
 pub mod sim;

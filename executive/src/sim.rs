@@ -8,14 +8,14 @@
 //! Whatever a caller wants per cycle (a trace, a log) it gets through the
 //! observer, after the cycle's wrench is decided and before the plant steps.
 
-use controller::{relative_pose, Command, RelativeState};
-use logs::{Metrics, MetricsAccumulator};
+use controller::Command;
+use logs::Metrics;
 use plant::nalgebra::Vector3;
 use plant::rotors::RotorReport;
-use plant::twistor::mrp_from_quaternion;
-use plant::{Measurement, MeasurementNoise};
+use plant::Measurement;
 
 use crate::config::Scenario;
+use crate::cycle::{ControllerCore, PlantCore, Recorder};
 
 /// |r_BD| beyond which a run is declared diverged [m].
 pub const DIVERGENCE_DISTANCE_M: f64 = 1000.0;
@@ -101,68 +101,29 @@ pub struct RunResult {
 
 /// Runs the scenario, calling `observe` once per recorded cycle.
 pub fn run(scenario: &Scenario, mut observe: impl FnMut(&CycleRecord)) -> RunResult {
-    let h = scenario.step_s();
-    let mut x = scenario.initial;
-    let mut noise = MeasurementNoise::new(scenario.noise, scenario.seed);
-    let mut controller = scenario.controller;
-    let mut metrics = MetricsAccumulator::new(scenario.rate_hz, scenario.cycles);
-    let mut rotors = RotorSummary::default();
+    let mut plant = PlantCore::new(scenario);
+    let mut control = ControllerCore::new(scenario);
+    let mut recorder = Recorder::new(scenario);
     let mut outcome = Outcome::Completed;
 
     for k in 0..scenario.cycles {
-        let t = k as f64 / scenario.rate_hz;
-        if !x.is_finite() {
-            outcome = Outcome::Diverged {
-                cycle: k,
-                why: Divergence::NonFiniteState,
-            };
-            break;
-        }
-        let truth = x.measure();
-        let desired = scenario.trajectory.at(t);
-        let (q_bd, r_bd) = relative_pose(&truth, &desired);
-        if r_bd.norm() > DIVERGENCE_DISTANCE_M {
-            outcome = Outcome::Diverged {
-                cycle: k,
-                why: Divergence::TooFar(r_bd.norm()),
-            };
-            break;
-        }
-        let measured = noise.corrupt(&truth);
-        let relative = RelativeState::new(&measured, &desired);
-        let command = controller.command(&relative);
+        let diverged = |why| Outcome::Diverged { cycle: k, why };
+        let truth = plant.truth();
+        let errors = match recorder.check(k, &truth) {
+            Ok(e) => e,
+            Err(why) => {
+                outcome = diverged(why);
+                break;
+            }
+        };
+        let measured = plant.measure(&truth);
+        let command = control.update(k, &measured);
         if !command.wrench.is_finite() {
-            outcome = Outcome::Diverged {
-                cycle: k,
-                why: Divergence::NonFiniteWrench,
-            };
+            outcome = diverged(Divergence::NonFiniteWrench);
             break;
         }
-        let p_bd = mrp_from_quaternion(&q_bd);
-        let report = scenario.rotors.allocate(&command.wrench);
-        if !report.feasible {
-            rotors.infeasible_cycles += 1;
-        }
-        for s in report.rotor_speed {
-            rotors.max_rotor_speed_radps = rotors.max_rotor_speed_radps.max(s);
-        }
-        metrics.push(k, r_bd.into(), p_bd.into(), command.wrench.to_array());
-        observe(&CycleRecord {
-            k,
-            t,
-            position_error: r_bd,
-            attitude_error: p_bd,
-            measured,
-            command,
-            rotors: report,
-        });
-        x = scenario.plant.step(&x, &command.wrench, t, h);
+        observe(&recorder.record(k, &errors, &measured, &command));
+        plant.advance(k, &command.wrench);
     }
-
-    RunResult {
-        outcome,
-        cycles_run: metrics.cycles(),
-        metrics: metrics.finish(outcome == Outcome::Completed),
-        rotors,
-    }
+    recorder.finish(outcome)
 }

@@ -43,7 +43,8 @@ impl Disturbance {
                 frequency_hz,
                 phase_rad,
             } => {
-                let s = libm::sin(2.0 * core::f64::consts::PI * frequency_hz * t + phase_rad);
+                let s =
+                    crate::math::sin(2.0 * core::f64::consts::PI * frequency_hz * t + phase_rad);
                 *offset + amplitude.scale(s)
             }
         }

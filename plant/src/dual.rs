@@ -37,7 +37,7 @@ impl Dual {
     #[inline]
     #[must_use]
     pub fn tan(self) -> Self {
-        let t = libm::tan(self.re);
+        let t = crate::math::tan(self.re);
         Self::new(t, self.du * (1.0 + t * t))
     }
 
@@ -45,14 +45,16 @@ impl Dual {
     #[inline]
     #[must_use]
     pub fn sin(self) -> Self {
-        Self::new(libm::sin(self.re), self.du * libm::cos(self.re))
+        let (s, c) = crate::math::sin_cos(self.re);
+        Self::new(s, self.du * c)
     }
 
     /// `cos` of a dual number.
     #[inline]
     #[must_use]
     pub fn cos(self) -> Self {
-        Self::new(libm::cos(self.re), -self.du * libm::sin(self.re))
+        let (s, c) = crate::math::sin_cos(self.re);
+        Self::new(c, -self.du * s)
     }
 
     /// Multiplicative inverse; `None` when the real part is zero (pure dual

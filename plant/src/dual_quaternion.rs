@@ -73,7 +73,7 @@ pub fn from_rotation_vector(v: &Vector3<f64>) -> Quaternion<f64> {
         let h = 0.5 * v;
         return Quaternion::new(1.0 - 0.125 * angle * angle, h.x, h.y, h.z);
     }
-    let (s, c) = (libm::sin(0.5 * angle), libm::cos(0.5 * angle));
+    let (s, c) = crate::math::sin_cos(0.5 * angle);
     let n = v * (s / angle);
     Quaternion::new(c, n.x, n.y, n.z)
 }

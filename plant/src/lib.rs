@@ -16,7 +16,7 @@
 //! - [`rotors`]: the output-only rotor allocation.
 //!
 //! The `std` feature (default) only selects the platform's float functions
-//! instead of libm's.
+//! instead of libm's ([`math`]).
 #![cfg_attr(not(feature = "std"), no_std)]
 
 pub mod disturbance;
@@ -24,6 +24,7 @@ pub mod dual;
 pub mod dual_quaternion;
 pub mod dynamics;
 pub mod mass;
+pub mod math;
 pub mod measurement;
 pub mod rotors;
 pub mod twistor;

@@ -4,12 +4,14 @@
 //! Owns the measured absolute state (the message a flight board receives) and
 //! a deterministic noise source: a xoshiro256++ generator seeded through
 //! splitmix64, Gaussian samples by Box-Muller. The same seed gives the same
-//! noise on every platform; twelve samples are drawn per measurement whatever
-//! the levels, so changing a level rescales the noise without reshuffling it.
+//! noise stream; twelve samples are drawn per measurement whatever the
+//! (non-zero) levels, so changing a level rescales the noise without
+//! reshuffling it. With every level zero nothing is drawn.
 
 use nalgebra::{Quaternion, Vector3};
 
 use crate::dual_quaternion::from_rotation_vector;
+use crate::math;
 
 /// The vehicle's absolute state as measured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,12 +131,95 @@ impl Rng {
         ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Two independent standard normal samples (Box-Muller).
+    /// Two independent standard normal samples (Box-Muller). Kept as a
+    /// reference for the tests of [`Ziggurat`].
     #[inline]
     pub fn normal_pair(&mut self) -> (f64, f64) {
-        let r = libm::sqrt(-2.0 * libm::log(self.uniform_open0()));
-        let theta = 2.0 * core::f64::consts::PI * self.uniform_open0();
-        (r * libm::cos(theta), r * libm::sin(theta))
+        let r = math::sqrt(-2.0 * math::ln(self.uniform_open0()));
+        let (s, c) = math::sin_cos(2.0 * core::f64::consts::PI * self.uniform_open0());
+        (r * c, r * s)
+    }
+}
+
+/// Layers of the ziggurat.
+const LAYERS: usize = 128;
+/// Start of the tail, for 128 layers.
+const TAIL_START: f64 = 3.442_619_855_899;
+/// Area of each layer, for 128 layers.
+const LAYER_AREA: f64 = 9.912_563_035_262_17e-3;
+
+/// Standard normal samples by the ziggurat method (Marsaglia and Tsang, with
+/// Doornik's exact-tail construction): one 64-bit draw and a table look-up
+/// for 98 % of the samples, against a logarithm, a square root and a sine
+/// per sample for Box-Muller. The measurement noise is most of a cycle's cost
+/// otherwise. The tables are computed once, without allocation.
+#[derive(Clone, Debug)]
+pub struct Ziggurat {
+    /// Right edges of the layers, `x[0]` the base's equivalent width.
+    x: [f64; LAYERS + 1],
+    /// `x[i+1] / x[i]`: below it a sample is inside the layer's rectangle.
+    ratio: [f64; LAYERS],
+}
+
+impl Default for Ziggurat {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Ziggurat {
+    /// Builds the tables.
+    #[must_use]
+    pub fn new() -> Self {
+        let mut x = [0.0; LAYERS + 1];
+        let mut f = math::exp(-0.5 * TAIL_START * TAIL_START);
+        x[0] = LAYER_AREA / f;
+        x[1] = TAIL_START;
+        for i in 2..LAYERS {
+            x[i] = math::sqrt(-2.0 * math::ln(LAYER_AREA / x[i - 1] + f));
+            f = math::exp(-0.5 * x[i] * x[i]);
+        }
+        x[LAYERS] = 0.0;
+        let ratio = core::array::from_fn(|i| x[i + 1] / x[i]);
+        Self { x, ratio }
+    }
+
+    /// One standard normal sample.
+    #[inline]
+    pub fn sample(&self, rng: &mut Rng) -> f64 {
+        loop {
+            let bits = rng.next_u64();
+            let i = (bits & (LAYERS as u64 - 1)) as usize;
+            // 53 high bits: uniform on [0, 1), then on [-1, 1).
+            let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+            if u.abs() < self.ratio[i] {
+                return u * self.x[i];
+            }
+            if i == 0 {
+                return Self::tail(rng, u < 0.0);
+            }
+            let x = u * self.x[i];
+            let f0 = math::exp(-0.5 * (self.x[i] * self.x[i] - x * x));
+            let f1 = math::exp(-0.5 * (self.x[i + 1] * self.x[i + 1] - x * x));
+            if f1 + rng.uniform_open0() * (f0 - f1) < 1.0 {
+                return x;
+            }
+        }
+    }
+
+    /// A sample beyond the tail start (Marsaglia's method).
+    fn tail(rng: &mut Rng, negative: bool) -> f64 {
+        loop {
+            let x = math::ln(rng.uniform_open0()) / TAIL_START;
+            let y = math::ln(rng.uniform_open0());
+            if -2.0 * y >= x * x {
+                return if negative {
+                    x - TAIL_START
+                } else {
+                    TAIL_START - x
+                };
+            }
+        }
     }
 }
 
@@ -143,6 +228,7 @@ impl Rng {
 pub struct MeasurementNoise {
     levels: NoiseLevels,
     rng: Rng,
+    normal: Ziggurat,
 }
 
 impl MeasurementNoise {
@@ -152,6 +238,7 @@ impl MeasurementNoise {
         Self {
             levels,
             rng: Rng::seeded(seed),
+            normal: Ziggurat::new(),
         }
     }
 
@@ -165,10 +252,11 @@ impl MeasurementNoise {
     /// small rotation composed on the body side, `q ⊗ exp(δθ/2)`), velocity and
     /// angular velocity, in that order of draws.
     pub fn corrupt(&mut self, truth: &Measurement) -> Measurement {
-        let mut z = [0.0; 12];
-        for pair in z.chunks_exact_mut(2) {
-            (pair[0], pair[1]) = self.rng.normal_pair();
+        if self.levels.is_off() {
+            // Nothing to add, so nothing to draw.
+            return *truth;
         }
+        let z: [f64; 12] = core::array::from_fn(|_| self.normal.sample(&mut self.rng));
         let l = &self.levels;
         let dp = Vector3::new(z[0], z[1], z[2]) * l.position_m;
         let dtheta = Vector3::new(z[3], z[4], z[5]) * l.attitude_rad;
@@ -201,21 +289,64 @@ mod tests {
         assert_ne!(xs, zs);
     }
 
-    #[test]
-    fn normal_samples_have_unit_variance() {
-        let mut rng = Rng::seeded(2025);
-        let n = 200_000;
-        let (mut sum, mut sum2) = (0.0, 0.0);
-        for _ in 0..n / 2 {
-            let (a, b) = rng.normal_pair();
-            sum += a + b;
-            sum2 += a * a + b * b;
+    fn moments(samples: impl Iterator<Item = f64>) -> (f64, f64, f64, f64) {
+        let (mut n, mut s1, mut s2, mut s4, mut tail) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for x in samples {
+            n += 1.0;
+            s1 += x;
+            s2 += x * x;
+            s4 += x * x * x * x;
+            if x.abs() > 3.0 {
+                tail += 1.0;
+            }
         }
-        let mean = sum / n as f64;
-        let var = sum2 / n as f64 - mean * mean;
+        (s1 / n, s2 / n, s4 / n, tail / n)
+    }
+
+    #[test]
+    fn box_muller_samples_are_standard_normal() {
+        let mut rng = Rng::seeded(2025);
+        let (mean, var, m4, tail) = moments((0..100_000).flat_map(|_| {
+            let (a, b) = rng.normal_pair();
+            [a, b]
+        }));
         // 5σ bounds for n = 2e5: mean ±0.011, variance ±0.016.
         assert!(mean.abs() < 0.011, "mean {mean}");
         assert!((var - 1.0).abs() < 0.016, "variance {var}");
+        assert!((m4 - 3.0).abs() < 0.12, "fourth moment {m4}");
+        assert!((tail - 0.0027).abs() < 0.0006, "share beyond 3σ {tail}");
+    }
+
+    #[test]
+    fn ziggurat_samples_are_standard_normal() {
+        let mut rng = Rng::seeded(2025);
+        let z = Ziggurat::new();
+        let (mean, var, m4, tail) = moments((0..200_000).map(|_| z.sample(&mut rng)));
+        // Same bounds as Box-Muller: mean, variance, the fourth moment (3 for a
+        // normal; a wrong layer table shows here) and the 3σ tail share.
+        assert!(mean.abs() < 0.011, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.016, "variance {var}");
+        assert!((m4 - 3.0).abs() < 0.12, "fourth moment {m4}");
+        assert!((tail - 0.0027).abs() < 0.0006, "share beyond 3σ {tail}");
+    }
+
+    #[test]
+    fn ziggurat_tail_is_reached_and_symmetric() {
+        let mut rng = Rng::seeded(9);
+        let z = Ziggurat::new();
+        let (mut above, mut below) = (0, 0);
+        for _ in 0..2_000_000 {
+            let x = z.sample(&mut rng);
+            if x > TAIL_START {
+                above += 1;
+            } else if x < -TAIL_START {
+                below += 1;
+            }
+        }
+        // P(x > 3.4426) = 2.88e-4: about 576 of 2e6 draws on each side.
+        for (side, count) in [("above", above), ("below", below)] {
+            assert!((450..=710).contains(&count), "{side}: {count}");
+        }
     }
 
     #[test]

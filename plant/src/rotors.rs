@@ -124,7 +124,7 @@ impl RotorModel {
             if t < 0.0 {
                 feasible = false;
             } else {
-                let s = libm::sqrt(t / self.params.thrust_coefficient);
+                let s = crate::math::sqrt(t / self.params.thrust_coefficient);
                 feasible &= s <= self.params.max_speed_radps;
                 rotor_speed[j] = s;
             }

@@ -1,0 +1,205 @@
+//! The three parts of one cycle, each a thin core over the pure crates, so
+//! that the one-process `sim` and the multi-process `run` execute the very
+//! same arithmetic in the same order and give the same numbers bit for bit.
+//!
+//! - [`PlantCore`]: integrates the vehicle over the last cycle with the
+//!   applied wrench, then samples its true and its measured (noisy) state;
+//! - [`ControllerCore`]: forms the relative state against the desired pose at
+//!   `t_k` and runs the control law;
+//! - [`Recorder`]: the executive's record of a cycle: divergence checks, the
+//!   true tracking errors, metrics and rotor figures.
+//!
+//! None of them reads a clock or allocates.
+
+use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
+use logs::MetricsAccumulator;
+use plant::nalgebra::Vector3;
+use plant::rotors::RotorModel;
+use plant::twistor::mrp_from_quaternion;
+use plant::{DualVector, Measurement, MeasurementNoise, PlantParams, PlantState};
+
+use crate::config::Scenario;
+use crate::sim::{
+    CycleRecord, Divergence, Outcome, RotorSummary, RunResult, DIVERGENCE_DISTANCE_M,
+};
+
+/// The simulated vehicle.
+#[derive(Clone, Debug)]
+pub struct PlantCore {
+    params: PlantParams,
+    state: PlantState,
+    noise: MeasurementNoise,
+    rate_hz: f64,
+    substeps: u32,
+}
+
+impl PlantCore {
+    /// The vehicle at the scenario's initial state.
+    #[must_use]
+    pub fn new(s: &Scenario) -> Self {
+        Self {
+            params: s.plant,
+            state: s.initial,
+            noise: MeasurementNoise::new(s.noise, s.seed),
+            rate_hz: s.rate_hz,
+            substeps: s.plant_substeps.max(1),
+        }
+    }
+
+    /// Integrates `[t_k, t_{k+1}]` with `applied` held, in `substeps` RK4 steps.
+    pub fn advance(&mut self, k: u64, applied: &DualVector) {
+        let h = 1.0 / self.rate_hz;
+        if self.substeps == 1 {
+            self.state = self
+                .params
+                .step(&self.state, applied, k as f64 / self.rate_hz, h);
+            return;
+        }
+        let n = f64::from(self.substeps);
+        let sub = h / n;
+        let t0 = k as f64 / self.rate_hz;
+        for j in 0..self.substeps {
+            self.state = self
+                .params
+                .step(&self.state, applied, t0 + f64::from(j) * sub, sub);
+        }
+    }
+
+    /// The true state now, as a sensor without noise would report it.
+    #[must_use]
+    pub fn truth(&self) -> Measurement {
+        self.state.measure()
+    }
+
+    /// The measured state: `truth` with the next draw of seeded noise.
+    pub fn measure(&mut self, truth: &Measurement) -> Measurement {
+        self.noise.corrupt(truth)
+    }
+
+    /// True when the state is finite.
+    #[must_use]
+    pub fn is_finite(&self) -> bool {
+        self.state.is_finite()
+    }
+}
+
+/// The control side: desired pose, relative state, control law.
+#[derive(Clone, Debug)]
+pub struct ControllerCore {
+    trajectory: HelixTrajectory,
+    controller: Controller,
+    rate_hz: f64,
+}
+
+impl ControllerCore {
+    /// The scenario's controller.
+    #[must_use]
+    pub fn new(s: &Scenario) -> Self {
+        Self {
+            trajectory: s.trajectory,
+            controller: s.controller,
+            rate_hz: s.rate_hz,
+        }
+    }
+
+    /// The command for cycle `k` from the measured state.
+    pub fn update(&mut self, k: u64, measured: &Measurement) -> Command {
+        let desired = self.trajectory.at(k as f64 / self.rate_hz);
+        let relative = RelativeState::new(measured, &desired);
+        self.controller.command(&relative)
+    }
+}
+
+/// The executive's record of the run.
+#[derive(Clone, Debug)]
+pub struct Recorder {
+    trajectory: HelixTrajectory,
+    rotors: RotorModel,
+    rate_hz: f64,
+    metrics: MetricsAccumulator,
+    rotor_summary: RotorSummary,
+}
+
+/// The true tracking errors of one cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrueErrors {
+    /// r^B_BD [m].
+    pub position: Vector3<f64>,
+    /// p_BD, |p| <= 1.
+    pub attitude: Vector3<f64>,
+}
+
+impl Recorder {
+    /// An empty record for the scenario.
+    #[must_use]
+    pub fn new(s: &Scenario) -> Self {
+        Self {
+            trajectory: s.trajectory,
+            rotors: s.rotors,
+            rate_hz: s.rate_hz,
+            metrics: MetricsAccumulator::new(s.rate_hz, s.cycles),
+            rotor_summary: RotorSummary::default(),
+        }
+    }
+
+    /// The true errors of cycle `k`, or why the run cannot go on.
+    pub fn check(&self, k: u64, truth: &Measurement) -> Result<TrueErrors, Divergence> {
+        if !truth.is_finite() {
+            return Err(Divergence::NonFiniteState);
+        }
+        let desired = self.trajectory.at(k as f64 / self.rate_hz);
+        let (q_bd, r_bd) = relative_pose(truth, &desired);
+        let distance = r_bd.norm();
+        if distance > DIVERGENCE_DISTANCE_M {
+            return Err(Divergence::TooFar(distance));
+        }
+        Ok(TrueErrors {
+            position: r_bd,
+            attitude: mrp_from_quaternion(&q_bd),
+        })
+    }
+
+    /// Records cycle `k` with the command whose wrench is applied.
+    pub fn record(
+        &mut self,
+        k: u64,
+        errors: &TrueErrors,
+        measured: &Measurement,
+        command: &Command,
+    ) -> CycleRecord {
+        let report = self.rotors.allocate(&command.wrench);
+        if !report.feasible {
+            self.rotor_summary.infeasible_cycles += 1;
+        }
+        for s in report.rotor_speed {
+            self.rotor_summary.max_rotor_speed_radps =
+                self.rotor_summary.max_rotor_speed_radps.max(s);
+        }
+        self.metrics.push(
+            k,
+            errors.position.into(),
+            errors.attitude.into(),
+            command.wrench.to_array(),
+        );
+        CycleRecord {
+            k,
+            t: k as f64 / self.rate_hz,
+            position_error: errors.position,
+            attitude_error: errors.attitude,
+            measured: *measured,
+            command: *command,
+            rotors: report,
+        }
+    }
+
+    /// The run's result.
+    #[must_use]
+    pub fn finish(&self, outcome: Outcome) -> RunResult {
+        RunResult {
+            outcome,
+            cycles_run: self.metrics.cycles(),
+            metrics: self.metrics.finish(outcome == Outcome::Completed),
+            rotors: self.rotor_summary,
+        }
+    }
+}
