@@ -1,0 +1,234 @@
+//! The iceoryx2 shared-memory transport.
+//!
+//! Owns the mapping of a run's channels onto iceoryx2 services: each channel
+//! `octohil/<run>/<topic>` is a publish-subscribe service of a wire type plus
+//! an event service of the same name that wakes the receiver, so every wait
+//! blocks in the kernel (no polling) and is bounded by a deadline. The run id
+//! in every name keeps two runs on one host apart. It also owns the clean-up
+//! of resources that dead nodes left behind.
+//!
+//! Nodes are created with iceoryx2's own signal handling disabled: the
+//! executive and the roles handle SIGINT and SIGTERM themselves.
+
+use std::fmt::Debug;
+use std::time::Instant;
+
+use iceoryx2::node::NodeState;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::transport::{ErrorKind, Receiver, Sender, TransportError};
+
+/// An iceoryx2 failure, with its kind and iceoryx2's own description.
+#[derive(Debug, thiserror::Error)]
+#[error("iceoryx2 {what}: {detail}")]
+pub struct IpcError {
+    kind: ErrorKind,
+    what: &'static str,
+    detail: String,
+}
+
+impl IpcError {
+    fn new(kind: ErrorKind, what: &'static str, detail: impl Debug) -> Self {
+        Self {
+            kind,
+            what,
+            detail: format!("{detail:?}"),
+        }
+    }
+}
+
+impl TransportError for IpcError {
+    fn kind(&self) -> ErrorKind {
+        self.kind
+    }
+}
+
+/// How deep each receiver's queue is: a few cycles, so a late reader can
+/// still see what it missed and count it as stale; the oldest is dropped
+/// when full, so a dead reader never blocks a writer.
+const QUEUE_DEPTH: usize = 8;
+
+/// Publishers per service: the live one plus a respawned one while the dead
+/// one's resources are being cleaned.
+const MAX_PUBLISHERS: usize = 4;
+
+/// Subscribers per service (the executive and one role, with room for a
+/// respawned role).
+const MAX_SUBSCRIBERS: usize = 4;
+
+/// One process's iceoryx2 node.
+pub struct IpcNode {
+    node: Node<ipc::Service>,
+    run_id: String,
+}
+
+impl IpcNode {
+    /// A node named `<role>` for the run `run_id` (letters, digits, `-`, `_`).
+    pub fn new(run_id: &str, role: &str) -> Result<Self, IpcError> {
+        let name = NodeName::new(&format!("octohil-{run_id}-{role}"))
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "node name", e))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "node", e))?;
+        Ok(Self {
+            node,
+            run_id: run_id.to_string(),
+        })
+    }
+
+    fn service_name(&self, topic: &str) -> Result<ServiceName, IpcError> {
+        ServiceName::new(&format!("octohil/{}/{topic}", self.run_id))
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "service name", e))
+    }
+
+    fn event(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
+        self.node
+            .service_builder(&self.service_name(topic)?)
+            .event()
+            .max_notifiers(MAX_PUBLISHERS)
+            .max_listeners(MAX_SUBSCRIBERS)
+            .open_or_create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "event service", e))
+    }
+
+    fn pubsub<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
+        IpcError,
+    > {
+        self.node
+            .service_builder(&self.service_name(topic)?)
+            .publish_subscribe::<T>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(QUEUE_DEPTH)
+            .history_size(0)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .open_or_create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "publish-subscribe service", e))
+    }
+
+    /// The sending end of `topic`.
+    pub fn sender<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<IpcSender<T>, IpcError> {
+        let publisher = self
+            .pubsub::<T>(topic)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "publisher", e))?;
+        let notifier = self
+            .event(topic)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "notifier", e))?;
+        Ok(IpcSender {
+            publisher,
+            notifier,
+        })
+    }
+
+    /// The receiving end of `topic`.
+    pub fn receiver<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<IpcReceiver<T>, IpcError> {
+        let subscriber = self
+            .pubsub::<T>(topic)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "subscriber", e))?;
+        let listener = self
+            .event(topic)?
+            .listener_builder()
+            .create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "listener", e))?;
+        Ok(IpcReceiver {
+            subscriber,
+            listener,
+        })
+    }
+}
+
+/// Removes what dead iceoryx2 nodes of this host left behind (shared memory,
+/// service registrations); returns how many dead nodes were cleaned.
+pub fn clean_dead_nodes() -> Result<usize, IpcError> {
+    let mut cleaned = 0;
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state {
+            if view.try_remove_stale_resources().is_ok() {
+                cleaned += 1;
+            }
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| IpcError::new(ErrorKind::Setup, "node list", e))?;
+    Ok(cleaned)
+}
+
+/// Publisher and notifier of one channel.
+pub struct IpcSender<T: Debug + ZeroCopySend + Copy + 'static> {
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> for IpcSender<T> {
+    type Error = IpcError;
+
+    fn send(&mut self, message: &T) -> Result<(), IpcError> {
+        self.publisher
+            .send_copy(*message)
+            .map_err(|e| IpcError::new(ErrorKind::Other, "send", e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| IpcError::new(ErrorKind::Other, "notify", e))?;
+        Ok(())
+    }
+}
+
+/// Subscriber and listener of one channel.
+pub struct IpcReceiver<T: Debug + ZeroCopySend + Copy + 'static> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> for IpcReceiver<T> {
+    type Error = IpcError;
+
+    fn try_receive(&mut self) -> Result<Option<T>, IpcError> {
+        let sample = self
+            .subscriber
+            .receive()
+            .map_err(|e| IpcError::new(ErrorKind::Other, "receive", e))?;
+        Ok(sample.map(|s| *s.payload()))
+    }
+
+    fn receive_until(&mut self, deadline: Instant) -> Result<Option<T>, IpcError> {
+        loop {
+            if let Some(m) = self.try_receive()? {
+                return Ok(Some(m));
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            // Wakes on the sender's notification (or at the deadline); the
+            // activations themselves carry nothing we need.
+            self.listener
+                .timed_wait(|_| {}, deadline - now)
+                .map_err(|e| IpcError::new(ErrorKind::Other, "wait", e))?;
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! The messages of one cycle, as they travel: `#[repr(C)]`, fixed size, no
+//! pointers, so they can live in shared memory (iceoryx2 `ZeroCopySend`) and
+//! be encoded byte for byte on a serial or CAN link.
+//!
+//! Owns the message layouts, their units and frames, and the status word.
+//! It must not hold behaviour beyond trivial accessors: what a message means
+//! is decided by the roles that send and receive it.
+//!
+//! One cycle k carries three messages:
+//!
+//! 1. [`Release`] executive -> plant at the release of cycle k, with the
+//!    wrench applied over `[t_{k-1}, t_k]` (the applied command);
+//! 2. [`StateMessage`] plant -> controller and executive: the measured state at
+//!    `t_k`; and the true state, to the executive only, for the record;
+//! 3. [`WrenchMessage`] controller -> executive: the wrench for `[t_k, t_{k+1}]`.
+
+#[cfg(feature = "ipc")]
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Status bits carried by every message.
+pub mod status {
+    /// Nothing to report.
+    pub const OK: u32 = 0;
+    /// The applied wrench is the executive's fallback, not the controller's.
+    pub const FALLBACK: u32 = 1 << 0;
+    /// The first cycle: the plant has nothing to integrate yet.
+    pub const FIRST: u32 = 1 << 1;
+    /// The sender's last message: the run is over.
+    pub const FINAL: u32 = 1 << 2;
+    /// The state is the true one (not measured).
+    pub const TRUTH: u32 = 1 << 3;
+    /// The controller's wrench was clipped by its saturation.
+    pub const SATURATED: u32 = 1 << 4;
+    /// The sender found its input non-finite and sent what it could.
+    pub const NON_FINITE_INPUT: u32 = 1 << 5;
+}
+
+/// A vehicle state: pose in the inertial frame, velocities in body axes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("octohil::VehicleState"))]
+pub struct VehicleState {
+    /// Position of the body origin, inertial frame [m].
+    pub position_m: [f64; 3],
+    /// Attitude `q_{B/I}` as `[w, x, y, z]`, unit, `w >= 0`.
+    pub attitude_wxyz: [f64; 4],
+    /// Linear velocity `v^B`, the inertial velocity in body axes [m/s].
+    pub velocity_mps: [f64; 3],
+    /// Angular velocity `ω^B`, body axes [rad/s].
+    pub angular_velocity_radps: [f64; 3],
+}
+
+impl VehicleState {
+    /// True when every component is finite.
+    #[must_use]
+    pub fn is_finite(&self) -> bool {
+        self.position_m
+            .iter()
+            .chain(self.attitude_wxyz.iter())
+            .chain(self.velocity_mps.iter())
+            .chain(self.angular_velocity_radps.iter())
+            .all(|x| x.is_finite())
+    }
+}
+
+/// Executive -> plant: release of cycle `cycle`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("octohil::Release"))]
+pub struct Release {
+    /// The cycle released, from 0.
+    pub cycle: u64,
+    /// [`status`] bits (`FIRST`, `FALLBACK` for the applied wrench, `FINAL`).
+    pub status: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// Scheduled release, nanoseconds since the run's t0.
+    pub scheduled_ns: u64,
+    /// When this message was sent, CLOCK_MONOTONIC [ns].
+    pub sent_ns: u64,
+    /// Wrench applied over `[t_{k-1}, t_k]`, body frame: `[f_x, f_y, f_z]` [N]
+    /// then `[τ_x, τ_y, τ_z]` [N·m]. Ignored with `FIRST`.
+    pub applied: [f64; 6],
+}
+
+/// Plant -> controller (measured) and executive (measured and true).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("octohil::StateMessage"))]
+pub struct StateMessage {
+    /// The cycle this state belongs to: the state at `t_k`.
+    pub cycle: u64,
+    /// [`status`] bits (`TRUTH` on the true state).
+    pub status: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// When this message was sent, CLOCK_MONOTONIC [ns].
+    pub sent_ns: u64,
+    /// The state.
+    pub state: VehicleState,
+}
+
+/// Controller -> executive: the wrench for `[t_k, t_{k+1}]`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("octohil::WrenchMessage"))]
+pub struct WrenchMessage {
+    /// The cycle of the state this wrench answers.
+    pub cycle: u64,
+    /// [`status`] bits (`SATURATED`, `NON_FINITE_INPUT`).
+    pub status: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// When the state arrived, CLOCK_MONOTONIC [ns].
+    pub state_received_ns: u64,
+    /// When this message was sent, CLOCK_MONOTONIC [ns].
+    pub sent_ns: u64,
+    /// The wrench to apply, saturated, body frame `[f [N], τ [N·m]]`.
+    pub wrench: [f64; 6],
+    /// The law's wrench before saturation `[f [N], τ [N·m]]`.
+    pub unsaturated: [f64; 6],
+    /// The sliding variable s `[real (rad/s), dual (m/s)]`.
+    pub surface: [f64; 6],
+}
+
+/// A message that belongs to one cycle.
+pub trait CycleMessage: Copy {
+    /// The cycle number.
+    fn cycle(&self) -> u64;
+}
+
+impl CycleMessage for Release {
+    fn cycle(&self) -> u64 {
+        self.cycle
+    }
+}
+
+impl CycleMessage for StateMessage {
+    fn cycle(&self) -> u64 {
+        self.cycle
+    }
+}
+
+impl CycleMessage for WrenchMessage {
+    fn cycle(&self) -> u64 {
+        self.cycle
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_are_fixed_and_padding_free() {
+        // 8-byte fields only, so the sizes are the sums: no hidden padding
+        // that a link would have to carry.
+        assert_eq!(core::mem::size_of::<VehicleState>(), 13 * 8);
+        assert_eq!(core::mem::size_of::<Release>(), 8 + 4 + 4 + 8 + 8 + 48);
+        assert_eq!(core::mem::size_of::<StateMessage>(), 8 + 8 + 8 + 104);
+        assert_eq!(
+            core::mem::size_of::<WrenchMessage>(),
+            8 + 8 + 8 + 8 + 3 * 48
+        );
+    }
+
+    #[test]
+    fn finiteness_sees_every_field() {
+        let mut s = VehicleState::default();
+        assert!(s.is_finite());
+        s.angular_velocity_radps[2] = f64::NAN;
+        assert!(!s.is_finite());
+    }
+}
