@@ -366,6 +366,81 @@ pub struct RotorsSection {
     pub max_speed_radps: f64,
 }
 
+/// What the executive does when the controller's wrench for a cycle is
+/// late, missing, non-finite or out of limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Policy {
+    /// Apply the last good wrench (the safe one before any).
+    Hold,
+    /// Apply the safe wrench: gravity compensation from the last measured
+    /// attitude, or `executive.safe_wrench`.
+    Safe,
+    /// Wait for the wrench (strict lockstep; simulated time slips) up to the
+    /// supervision timeout, then hold.
+    Wait,
+}
+
+impl Policy {
+    /// The name used in the CLI and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Hold => "hold",
+            Self::Safe => "safe",
+            Self::Wait => "wait",
+        }
+    }
+}
+
+/// `[executive]`: the real-time loop of `octohil run`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExecutiveSection {
+    /// Fallback policy.
+    pub policy: Policy,
+    /// Stop after this many consecutive misses; 0 never stops.
+    pub stop_after: u64,
+    /// Restart a controller process that exits.
+    pub respawn: bool,
+    /// The controller's deadline, as a fraction of the period, from the
+    /// actual release.
+    pub deadline_fraction: f64,
+    /// Longest wait for any role before it is declared hung [s].
+    pub supervision_timeout_s: f64,
+    /// Longest a role may take to start [s].
+    pub startup_timeout_s: f64,
+    /// SCHED_FIFO priority of the cycle threads (1-99); 0 keeps the normal
+    /// scheduler.
+    pub priority: u8,
+    /// CPU for the cycle threads; unset: the last CPU.
+    pub cpu: Option<usize>,
+    /// Lock memory (mlockall) in every process.
+    pub lock_memory: bool,
+    /// Hold /dev/cpu_dma_latency at 0 while running.
+    pub dma_latency: bool,
+    /// The safe wrench `[f [N], τ [N·m]]`; unset: gravity compensation.
+    pub safe_wrench: Option<[f64; 6]>,
+}
+
+impl Default for ExecutiveSection {
+    fn default() -> Self {
+        Self {
+            policy: Policy::Hold,
+            stop_after: 0,
+            respawn: false,
+            deadline_fraction: 0.8,
+            supervision_timeout_s: 1.0,
+            startup_timeout_s: 10.0,
+            priority: 80,
+            cpu: None,
+            lock_memory: true,
+            dma_latency: true,
+            safe_wrench: None,
+        }
+    }
+}
+
 /// The whole configuration file.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -386,6 +461,8 @@ pub struct Config {
     pub controller: ControllerSection,
     /// Rotor model.
     pub rotors: RotorsSection,
+    /// The real-time executive.
+    pub executive: ExecutiveSection,
 }
 
 impl Default for ScenarioSection {
@@ -832,6 +909,26 @@ impl Config {
         let rotors = RotorModel::try_new(rotor_params)
             .ok_or_else(|| c.fail("rotors", "the allocation matrix is singular".into()))?;
 
+        let e = &self.executive;
+        let fraction = c.positive("executive.deadline_fraction", e.deadline_fraction)?;
+        if fraction > 1.0 {
+            return Err(c.fail(
+                "executive.deadline_fraction",
+                format!("must be in (0, 1], got {fraction}"),
+            ));
+        }
+        c.positive("executive.supervision_timeout_s", e.supervision_timeout_s)?;
+        c.positive("executive.startup_timeout_s", e.startup_timeout_s)?;
+        if e.priority > 99 {
+            return Err(c.fail(
+                "executive.priority",
+                format!("must be 0 to 99, got {}", e.priority),
+            ));
+        }
+        if let Some(w) = &e.safe_wrench {
+            c.all_finite("executive.safe_wrench", w)?;
+        }
+
         Ok(Scenario {
             rate_hz,
             cycles: cycles_f as u64,
@@ -1105,6 +1202,41 @@ pub fn default_toml() -> String {
         fmt_f64(r.moment_coefficient_m)
     ));
     line(&format!("max_speed_radps = {}", fmt_f64(r.max_speed_radps)));
+    line("");
+    let e = &d.executive;
+    line("[executive]");
+    line("# The real-time loop of `octohil run` (plant and controller as separate processes).");
+    line("# A late, missing, non-finite or out-of-limit wrench triggers the policy:");
+    line("# \"hold\" (last good wrench), \"safe\" (gravity compensation, or safe_wrench),");
+    line("# \"wait\" (strict lockstep up to supervision_timeout_s, then hold).");
+    line(&format!("policy = \"{}\"", e.policy.as_str()));
+    line("# Stop after this many consecutive misses; 0 never stops.");
+    line(&format!("stop_after = {}", e.stop_after));
+    line("# Restart a controller process that exits, and resume control.");
+    line(&format!("respawn = {}", e.respawn));
+    line("# The controller's deadline, a fraction of the period after the actual release.");
+    line(&format!(
+        "deadline_fraction = {}",
+        fmt_f64(e.deadline_fraction)
+    ));
+    line("# Longest wait for a role before it counts as hung, and for a role to start.");
+    line(&format!(
+        "supervision_timeout_s = {}",
+        fmt_f64(e.supervision_timeout_s)
+    ));
+    line(&format!(
+        "startup_timeout_s = {}",
+        fmt_f64(e.startup_timeout_s)
+    ));
+    line("# SCHED_FIFO priority of every cycle thread (0: normal scheduling).");
+    line(&format!("priority = {}", e.priority));
+    line("# CPU for the cycle threads; unset means the last CPU.");
+    line("# cpu = 1");
+    line(&format!("lock_memory = {}", e.lock_memory));
+    line("# Hold /dev/cpu_dma_latency at 0 while running (needs root).");
+    line(&format!("dma_latency = {}", e.dma_latency));
+    line("# The safe wrench [fx, fy, fz, tx, ty, tz]; unset means gravity compensation.");
+    line("# safe_wrench = [0.0, 0.0, 12.57642, 0.0, 0.0, 0.0]");
     o
 }
 

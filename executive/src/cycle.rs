@@ -192,6 +192,12 @@ impl Recorder {
         }
     }
 
+    /// Cycles recorded so far.
+    #[must_use]
+    pub fn cycles(&self) -> u64 {
+        self.metrics.cycles()
+    }
+
     /// The run's result.
     #[must_use]
     pub fn finish(&self, outcome: Outcome) -> RunResult {

@@ -9,12 +9,15 @@
 //! - [`batch`]: `sweep` and `compare`, many runs spread over the cores;
 //! - [`paper`]: the paper's tables, embedded, for side-by-side reports.
 //!
-//! The real-time executive (separate processes over iceoryx2) comes with the
-//! executive issue and builds on these.
+//! - [`rt`]: clock, absolute sleeps, real-time thread set-up;
+//! - [`run`]: the real-time executive, with plant and controller as separate
+//!   processes over iceoryx2.
 
 pub mod batch;
 pub mod config;
 pub mod cycle;
 pub mod paper;
 pub mod report;
+pub mod rt;
+pub mod run;
 pub mod sim;

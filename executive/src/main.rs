@@ -1,8 +1,10 @@
 //! `octohil`: the command-line tool of the octorotor HIL bridge.
 //!
 //! Thin: it parses arguments, loads the configuration, calls the library and
-//! prints. Exit codes: 0 a completed run, 1 a diverged run, 2 a usage or
-//! configuration error (and any other failure, such as an unwritable trace).
+//! prints. Exit codes: 0 a completed run; 1 a diverged run, or a `run`
+//! stopped by its policy, a dead role or divergence; 2 a usage or
+//! configuration error (and any other failure, such as an unwritable trace);
+//! 130 and 143 a `run` stopped by SIGINT and SIGTERM.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -12,9 +14,10 @@ use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
 
 use executive::batch;
-use executive::config::{default_toml, Config, LawName, NoisePreset, Scenario};
+use executive::config::{default_toml, Config, LawName, NoisePreset, Policy, Scenario};
 use executive::paper::PaperTables;
 use executive::report::{SimReport, TraceWriter};
+use executive::run::{self, roles::Fault};
 use executive::sim::{self, Outcome};
 
 /// Open hardware-in-the-loop bridge for a coaxial octorotor: the paper's
@@ -31,6 +34,15 @@ enum Command {
     /// Run the paper's scenario in one process, as fast as possible, and
     /// print its tracking metrics (Tables 4-6).
     Sim(SimArgs),
+    /// The main job: the scenario in real time, with the plant and the
+    /// controller as separate processes over iceoryx2 shared memory.
+    Run(RunArgs),
+    /// (Started by `run`.) The plant process.
+    #[command(hide = true)]
+    Plant(RoleArgs),
+    /// (Started by `run`.) The controller process.
+    #[command(hide = true)]
+    Controller(RoleArgs),
     /// Table 4: FDSM with one parameter changed at a time, and extra rows,
     /// next to the paper's figures.
     Sweep(BatchArgs),
@@ -39,6 +51,69 @@ enum Command {
     Compare(BatchArgs),
     /// Work with configuration files.
     Config(ConfigArgs),
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    #[command(flatten)]
+    run: RunOptions,
+    /// As fast as possible: no sleeping, no real-time priority, strict
+    /// lockstep (results equal `sim`'s bit for bit).
+    #[arg(long)]
+    afap: bool,
+    /// RK4 steps of the plant per cycle [default: 1].
+    #[arg(long, value_name = "N")]
+    plant_substeps: Option<u32>,
+    /// What a late, missing, non-finite or out-of-limit wrench gets [default: hold].
+    #[arg(long, value_enum)]
+    policy: Option<Policy>,
+    /// Stop after N consecutive misses [default: never].
+    #[arg(long, value_name = "N")]
+    stop_after: Option<u64>,
+    /// Restart a controller process that exits, and resume control.
+    #[arg(long)]
+    respawn: bool,
+    /// SCHED_FIFO priority of the cycle threads, 0 for none [default: 80].
+    #[arg(long)]
+    priority: Option<u8>,
+    /// CPU for the cycle threads [default: the last one].
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Print exactly one JSON object on stdout, whatever the outcome.
+    #[arg(long)]
+    json: bool,
+    /// Write the per-cycle CSV trace (the format of `sim --trace`).
+    #[arg(long, value_name = "FILE.csv")]
+    trace: Option<PathBuf>,
+    /// Testing: make the first controller process misbehave at one cycle:
+    /// nan@K, out-of-limit@K, sleep:MS@K, exit@K or kill@K.
+    #[arg(long, value_name = "KIND@CYCLE")]
+    fault: Option<Fault>,
+}
+
+#[derive(Args, Debug)]
+struct RoleArgs {
+    /// The run's id (its iceoryx2 namespace).
+    #[arg(long)]
+    run_id: String,
+    /// The executive's pid.
+    #[arg(long)]
+    parent_pid: u32,
+    /// SCHED_FIFO priority of the role's cycle thread.
+    #[arg(long)]
+    priority: Option<u8>,
+    /// CPU for the role's cycle thread.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Lock memory.
+    #[arg(long)]
+    lock_memory: bool,
+    /// A fault to inject (controller).
+    #[arg(long)]
+    fault: Option<Fault>,
+    /// Wait by yielding the CPU (the executive's --afap mode).
+    #[arg(long)]
+    yield_wait: bool,
 }
 
 #[derive(Args, Debug)]
@@ -217,6 +292,197 @@ fn batch_command(args: &BatchArgs, sweep: bool) -> Result<ExitCode, UsageError> 
     Ok(ExitCode::SUCCESS)
 }
 
+/// The `run --json` object: the `sim` keys and the executive's.
+#[derive(serde::Serialize)]
+struct RunReport {
+    #[serde(flatten)]
+    sim: SimReport,
+    #[serde(flatten)]
+    extras: run::RunExtras,
+}
+
+fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
+    let (mut config, source) = args.run.config().map_err(UsageError)?;
+    if let Some(n) = args.plant_substeps {
+        config.scenario.plant_substeps = n;
+    }
+    let e = &mut config.executive;
+    if let Some(p) = args.policy {
+        e.policy = p;
+    }
+    if let Some(n) = args.stop_after {
+        e.stop_after = n;
+    }
+    e.respawn |= args.respawn;
+    if let Some(p) = args.priority {
+        e.priority = p;
+    }
+    if args.cpu.is_some() {
+        e.cpu = args.cpu;
+    }
+    let scenario = config
+        .scenario(&format!("{source} (with command-line flags)"))
+        .map_err(|e| UsageError(e.into()))?;
+    let mut trace = match &args.trace {
+        Some(path) => Some(
+            TraceWriter::create(path)
+                .with_context(|| format!("cannot create trace file {}", path.display()))
+                .map_err(UsageError)?,
+        ),
+        None => None,
+    };
+    let mode = run::RunMode {
+        afap: args.afap,
+        fault: args.fault,
+    };
+    // Trace rows leave the cycle thread through a preallocated queue; a
+    // writer thread does the I/O. In real time a full queue drops the row
+    // (counted); with --afap the loop waits for room, so nothing is lost.
+    let queue = crossbeam::queue::ArrayQueue::new(16_384);
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let output = std::thread::scope(|scope| {
+        let writer = trace.as_mut().map(|t| {
+            let (queue, done) = (&queue, &done);
+            scope.spawn(move || loop {
+                match queue.pop() {
+                    Some(r) => t.write(&r),
+                    None if done.load(std::sync::atomic::Ordering::Acquire) && queue.is_empty() => {
+                        break
+                    }
+                    None => std::thread::sleep(std::time::Duration::from_millis(1)),
+                }
+            })
+        });
+        let tracing = writer.is_some();
+        let afap = args.afap;
+        let result = run::run(&config, &scenario, &mode, |record| {
+            if !tracing {
+                return true;
+            }
+            let mut r = *record;
+            loop {
+                match queue.push(r) {
+                    Ok(()) => return true,
+                    Err(back) if afap => {
+                        r = back;
+                        std::thread::yield_now();
+                    }
+                    Err(_) => return false,
+                }
+            }
+        });
+        done.store(true, std::sync::atomic::Ordering::Release);
+        if let Some(w) = writer {
+            let _ = w.join();
+        }
+        result
+    });
+    let output = output.map_err(UsageError)?;
+    if let (Some(t), Some(path)) = (trace, &args.trace) {
+        t.finish()
+            .with_context(|| format!("cannot write trace file {}", path.display()))
+            .map_err(UsageError)?;
+    }
+    let sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
+    let report = RunReport {
+        sim,
+        extras: output.extras,
+    };
+    if args.json {
+        let json = serde_json::to_string(&report)
+            .context("cannot encode the report")
+            .map_err(UsageError)?;
+        println!("{json}");
+    } else {
+        print!("{}", report.sim.to_table());
+        print!("{}", run_table(&report.extras));
+    }
+    Ok(match output.stop {
+        Some(s) => {
+            eprintln!("octohil: the run stopped: {}", s.as_str());
+            ExitCode::from(s.exit_code())
+        }
+        None => ExitCode::SUCCESS,
+    })
+}
+
+fn run_table(x: &run::RunExtras) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "mode {} | policy {} | {} {:?} on CPU {:?} | mlockall {} | dma latency held {}",
+        x.mode,
+        x.policy,
+        x.realtime.sched_policy,
+        x.realtime.priority,
+        x.realtime.affinity,
+        x.realtime.mlockall,
+        x.realtime.dma_latency_held
+    );
+    let _ = writeln!(
+        o,
+        "{:<22}{:>10}{:>10}{:>10}{:>10}{:>10}{:>9}",
+        "timing [us]", "p50", "p90", "p99", "p99.9", "max", "count"
+    );
+    let t = &x.timing;
+    for (name, s) in [
+        ("wakeup", &t.wakeup),
+        ("state_to_controller", &t.state_to_controller),
+        ("controller_compute", &t.controller_compute),
+        ("wrench_to_apply", &t.wrench_to_apply),
+        ("cycle", &t.cycle),
+    ] {
+        let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
+        let _ = writeln!(
+            o,
+            "{name:<22}{:>10}{:>10}{:>10}{:>10}{:>10}{:>9}",
+            f(s.p50_us),
+            f(s.p90_us),
+            f(s.p99_us),
+            f(s.p999_us),
+            f(s.max_us),
+            s.count
+        );
+    }
+    let m = &x.misses;
+    let _ = writeln!(o, "misses: host_late {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
+        m.host_late, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
+    for e in &x.events {
+        let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
+    }
+    o
+}
+
+fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageError> {
+    let options = run::roles::RoleOptions {
+        run_id: args.run_id.clone(),
+        parent_pid: args.parent_pid,
+        realtime: executive::rt::RealtimeRequest {
+            priority: args.priority,
+            cpu: args.cpu,
+            lock_memory: args.lock_memory,
+        },
+        fault: args.fault,
+        yield_wait: args.yield_wait,
+    };
+    let result = if controller {
+        run::roles::controller_main(&options)
+    } else {
+        run::roles::plant_main(&options)
+    };
+    match result {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) => {
+            eprintln!(
+                "octohil {}: {e:#}",
+                if controller { "controller" } else { "plant" }
+            );
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
 fn config_command(args: &ConfigArgs) -> Result<ExitCode, UsageError> {
     if let Some(path) = &args.check {
         Config::load(path).map_err(|e| UsageError(e.into()))?;
@@ -236,6 +502,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Sim(a) => sim_command(a),
+        Command::Run(a) => run_command(a),
+        Command::Plant(a) => role_command(a, false),
+        Command::Controller(a) => role_command(a, true),
         Command::Sweep(a) => batch_command(a, true),
         Command::Compare(a) => batch_command(a, false),
         Command::Config(a) => config_command(a),

@@ -44,7 +44,7 @@ pub struct SimReport {
     pub rate_hz: f64,
     /// Planned duration [s].
     pub duration_s: f64,
-    /// `completed` or `diverged`.
+    /// `completed`, `diverged` or (`run` only) `stopped`.
     pub outcome: &'static str,
     /// The first cycle that could not run, when diverged.
     pub diverged_at_cycle: Option<u64>,
@@ -68,6 +68,7 @@ impl SimReport {
         let (outcome, cycle, reason) = match result.outcome {
             Outcome::Completed => ("completed", None, None),
             Outcome::Diverged { cycle, why } => ("diverged", Some(cycle), Some(why.reason())),
+            Outcome::Stopped { .. } => ("stopped", None, None),
         };
         let simulated = result.cycles_run as f64 / scenario.rate_hz;
         Self {

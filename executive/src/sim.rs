@@ -74,6 +74,12 @@ pub enum Outcome {
         /// Why.
         why: Divergence,
     },
+    /// Stopped on request or by supervision before the last cycle (the
+    /// multi-process run only); cycles before `cycle` were recorded.
+    Stopped {
+        /// The first cycle that did not run.
+        cycle: u64,
+    },
 }
 
 /// Rotor figures over a run.

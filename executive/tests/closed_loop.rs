@@ -45,7 +45,11 @@ fn noise_free_fdsm_matches_math_md_d8() {
     assert!((st - 0.83).abs() < 0.01, "settling time {st}");
     assert!((afv - 184.2).abs() < 0.5, "force variance sum {afv}");
     // Table 4: no overshoot (ours crosses by well under a micrometre).
-    assert!(r.metrics.position.overshoot_m < 1e-5, "{}", r.metrics.position.overshoot_m);
+    assert!(
+        r.metrics.position.overshoot_m < 1e-5,
+        "{}",
+        r.metrics.position.overshoot_m
+    );
 }
 
 #[test]
@@ -107,7 +111,7 @@ fn literal_cosh_with_k2_not_above_k3_diverges_and_says_so() {
             assert_eq!(r.cycles_run, cycle);
             assert_eq!(r.metrics.position.settling_time_s, None);
         }
-        Outcome::Completed => panic!("k2 = k3 with the literal cosh term must diverge"),
+        other => panic!("k2 = k3 with the literal cosh term must diverge, got {other:?}"),
     }
 }
 

@@ -14,7 +14,7 @@ use std::fmt::Debug;
 use std::time::Instant;
 
 use iceoryx2::node::NodeState;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -69,6 +69,7 @@ pub struct IpcNode {
 impl IpcNode {
     /// A node named `<role>` for the run `run_id` (letters, digits, `-`, `_`).
     pub fn new(run_id: &str, role: &str) -> Result<Self, IpcError> {
+        quiet();
         let name = NodeName::new(&format!("octohil-{run_id}-{role}"))
             .map_err(|e| IpcError::new(ErrorKind::Setup, "node name", e))?;
         let node = NodeBuilder::new()
@@ -137,6 +138,7 @@ impl IpcNode {
         Ok(IpcSender {
             publisher,
             notifier,
+            notify: true,
         })
     }
 
@@ -158,13 +160,22 @@ impl IpcNode {
         Ok(IpcReceiver {
             subscriber,
             listener,
+            yield_wait: false,
         })
     }
+}
+
+/// iceoryx2 warns on every start that it found no config file and uses its
+/// defaults, which is what this project wants; keep its log to errors unless
+/// `IOX2_LOG_LEVEL` says otherwise.
+fn quiet() {
+    set_log_level_from_env_or(LogLevel::Error);
 }
 
 /// Removes what dead iceoryx2 nodes of this host left behind (shared memory,
 /// service registrations); returns how many dead nodes were cleaned.
 pub fn clean_dead_nodes() -> Result<usize, IpcError> {
+    quiet();
     let mut cleaned = 0;
     Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::Dead(view) = state {
@@ -182,6 +193,16 @@ pub fn clean_dead_nodes() -> Result<usize, IpcError> {
 pub struct IpcSender<T: Debug + ZeroCopySend + Copy + 'static> {
     publisher: Publisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
+    notify: bool,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> IpcSender<T> {
+    /// Skips the wake-up notification after each send: for receivers that
+    /// yield-wait (see [`IpcReceiver::set_yield_wait`]) it is a system call
+    /// that nobody listens to.
+    pub fn set_notify(&mut self, on: bool) {
+        self.notify = on;
+    }
 }
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> for IpcSender<T> {
@@ -191,9 +212,11 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> for IpcSender<T> {
         self.publisher
             .send_copy(*message)
             .map_err(|e| IpcError::new(ErrorKind::Other, "send", e))?;
-        self.notifier
-            .notify()
-            .map_err(|e| IpcError::new(ErrorKind::Other, "notify", e))?;
+        if self.notify {
+            self.notifier
+                .notify()
+                .map_err(|e| IpcError::new(ErrorKind::Other, "notify", e))?;
+        }
         Ok(())
     }
 }
@@ -202,6 +225,19 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> for IpcSender<T> {
 pub struct IpcReceiver<T: Debug + ZeroCopySend + Copy + 'static> {
     subscriber: Subscriber<ipc::Service, T, ()>,
     listener: Listener<ipc::Service>,
+    yield_wait: bool,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> IpcReceiver<T> {
+    /// Waits by yielding the CPU in a loop instead of sleeping in the
+    /// kernel. Only for processes at normal priority that share one CPU (the
+    /// executive's `--afap` mode): a hand-over is then a context switch, with
+    /// no wake-up and no idle state in between. Still bounded by each
+    /// deadline. Never at real-time priority: a yielding SCHED_FIFO task
+    /// would starve everything of lower priority.
+    pub fn set_yield_wait(&mut self, on: bool) {
+        self.yield_wait = on;
+    }
 }
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> for IpcReceiver<T> {
@@ -224,11 +260,18 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> for IpcReceiver<T> {
             if now >= deadline {
                 return Ok(None);
             }
+            if self.yield_wait {
+                std::thread::yield_now();
+                continue;
+            }
             // Wakes on the sender's notification (or at the deadline); the
-            // activations themselves carry nothing we need.
-            self.listener
-                .timed_wait(|_| {}, deadline - now)
-                .map_err(|e| IpcError::new(ErrorKind::Other, "wait", e))?;
+            // activations themselves carry nothing we need. A signal ends
+            // the wait early: the caller, who handles signals, decides.
+            match self.listener.timed_wait(|_| {}, deadline - now) {
+                Ok(_) => {}
+                Err(ListenerWaitError::InterruptSignal) => return self.try_receive(),
+                Err(e) => return Err(IpcError::new(ErrorKind::Other, "wait", e)),
+            }
         }
     }
 }

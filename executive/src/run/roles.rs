@@ -1,0 +1,288 @@
+//! The plant and controller processes: thin adapters that put a pure core
+//! behind the transport.
+//!
+//! Each role reads the resolved configuration (JSON) from stdin, arranges to
+//! die with the executive, opens its ports, prints `ready` on stdout, and
+//! then answers messages until told to stop: the plant answers a release
+//! with its true and measured state, the controller answers a state with a
+//! wrench. Every wait is bounded (100 ms), so a role notices SIGTERM, the
+//! executive's `FINAL` release, or an orphaned state promptly. Neither role
+//! allocates per message.
+
+use std::io::{Read as _, Write as _};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context as _};
+use io::ipc::{IpcNode, IpcReceiver, IpcSender};
+use io::transport::{Receiver as _, Sender as _};
+use io::wire::{status, Release, StateMessage, WrenchMessage};
+
+use super::convert::{from_wire, to_wire};
+use super::topics;
+use crate::config::Config;
+use crate::cycle::{ControllerCore, PlantCore};
+use crate::rt::{monotonic_ns, setup_current_thread, RealtimeRequest};
+
+/// How long a role waits for a message before it checks whether to stop.
+const POLL: Duration = Duration::from_millis(100);
+
+/// A fault the controller injects on purpose, for the supervision tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FaultKind {
+    /// Send a NaN force.
+    Nan,
+    /// Send a force far outside the limits.
+    OutOfLimit,
+    /// Sleep this long before answering [ms].
+    Sleep(u64),
+    /// Exit with status 3 without answering.
+    Exit,
+    /// Kill itself with SIGKILL without answering.
+    Kill,
+}
+
+/// A fault at one cycle: `KIND@CYCLE`, KIND one of `nan`, `out-of-limit`,
+/// `sleep:MS`, `exit`, `kill`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    /// What.
+    pub kind: FaultKind,
+    /// When.
+    pub cycle: u64,
+}
+
+impl std::str::FromStr for Fault {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (kind, cycle) = s
+            .split_once('@')
+            .ok_or_else(|| format!("`{s}`: expected KIND@CYCLE"))?;
+        let cycle = cycle
+            .parse()
+            .map_err(|_| format!("`{cycle}`: the cycle must be a non-negative integer"))?;
+        let kind = match kind {
+            "nan" => FaultKind::Nan,
+            "out-of-limit" => FaultKind::OutOfLimit,
+            "exit" => FaultKind::Exit,
+            "kill" => FaultKind::Kill,
+            other => match other.strip_prefix("sleep:").map(str::parse) {
+                Some(Ok(ms)) => FaultKind::Sleep(ms),
+                _ => {
+                    return Err(format!(
+                        "`{other}`: expected nan, out-of-limit, sleep:MS, exit or kill"
+                    ))
+                }
+            },
+        };
+        Ok(Self { kind, cycle })
+    }
+}
+
+impl std::fmt::Display for Fault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.kind {
+            FaultKind::Nan => write!(f, "nan@{}", self.cycle),
+            FaultKind::OutOfLimit => write!(f, "out-of-limit@{}", self.cycle),
+            FaultKind::Sleep(ms) => write!(f, "sleep:{ms}@{}", self.cycle),
+            FaultKind::Exit => write!(f, "exit@{}", self.cycle),
+            FaultKind::Kill => write!(f, "kill@{}", self.cycle),
+        }
+    }
+}
+
+/// What every role is told on its command line.
+#[derive(Clone, Debug)]
+pub struct RoleOptions {
+    /// The run's id: the iceoryx2 namespace.
+    pub run_id: String,
+    /// The executive's pid: the role exits when it is no longer the parent.
+    pub parent_pid: u32,
+    /// Real-time settings of the role's cycle thread.
+    pub realtime: RealtimeRequest,
+    /// A fault to inject (controller only).
+    pub fault: Option<Fault>,
+    /// Wait by yielding (the executive's `--afap` mode).
+    pub yield_wait: bool,
+}
+
+/// Reads the configuration the executive wrote to stdin.
+fn read_config() -> anyhow::Result<Config> {
+    let mut text = String::new();
+    std::io::stdin()
+        .read_to_string(&mut text)
+        .context("reading the configuration from stdin")?;
+    serde_json::from_str(&text).context("parsing the configuration from stdin")
+}
+
+/// Dies with the executive: SIGKILL when the spawning thread exits, and a
+/// check that the parent did not already die before the request was made.
+fn die_with_parent(parent_pid: u32) -> anyhow::Result<()> {
+    nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGKILL)
+        .context("PR_SET_PDEATHSIG")?;
+    let parent = nix::unistd::getppid().as_raw();
+    if u32::try_from(parent).ok() != Some(parent_pid) {
+        bail!("the executive (pid {parent_pid}) is gone; parent is now {parent}");
+    }
+    Ok(())
+}
+
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
+    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
+    Ok(stop)
+}
+
+fn announce(role: &str, options: &RoleOptions) -> anyhow::Result<()> {
+    let report = setup_current_thread(&options.realtime);
+    for r in &report.refused {
+        eprintln!("octohil {role}: real-time request refused: {r}");
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "ready").context("announcing readiness")?;
+    out.flush().context("announcing readiness")?;
+    Ok(())
+}
+
+/// `octohil plant`: the simulated vehicle.
+pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
+    die_with_parent(options.parent_pid)?;
+    let stop = stop_flag()?;
+    let config = read_config()?;
+    let scenario = config.scenario("<from the executive>")?;
+    let mut core = PlantCore::new(&scenario);
+
+    let node = IpcNode::new(&options.run_id, "plant")?;
+    let mut releases: IpcReceiver<Release> = node.receiver(topics::RELEASE)?;
+    releases.set_yield_wait(options.yield_wait);
+    let mut truth_out: IpcSender<StateMessage> = node.sender(topics::TRUTH)?;
+    let mut state_out: IpcSender<StateMessage> = node.sender(topics::STATE)?;
+    truth_out.set_notify(!options.yield_wait);
+    state_out.set_notify(!options.yield_wait);
+    announce("plant", options)?;
+
+    let mut next_cycle = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let Some(release) = releases.receive_until(Instant::now() + POLL)? else {
+            continue;
+        };
+        if release.status & status::FINAL != 0 {
+            break;
+        }
+        if release.cycle != next_cycle {
+            bail!(
+                "release of cycle {} where cycle {next_cycle} was due: a release was lost",
+                release.cycle
+            );
+        }
+        if release.status & status::FIRST == 0 {
+            let applied = plant::DualVector::from_array(release.applied);
+            core.advance(release.cycle - 1, &applied);
+        }
+        let truth = core.truth();
+        let measured = core.measure(&truth);
+        truth_out.send(&StateMessage {
+            cycle: release.cycle,
+            status: status::TRUTH,
+            reserved: 0,
+            sent_ns: monotonic_ns(),
+            state: to_wire(&truth),
+        })?;
+        state_out.send(&StateMessage {
+            cycle: release.cycle,
+            status: status::OK,
+            reserved: 0,
+            sent_ns: monotonic_ns(),
+            state: to_wire(&measured),
+        })?;
+        next_cycle = release.cycle + 1;
+    }
+    Ok(())
+}
+
+/// `octohil controller`: the control law behind the transport.
+pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
+    die_with_parent(options.parent_pid)?;
+    let stop = stop_flag()?;
+    let config = read_config()?;
+    let scenario = config.scenario("<from the executive>")?;
+    let mut core = ControllerCore::new(&scenario);
+
+    let node = IpcNode::new(
+        &options.run_id,
+        &format!("controller-{}", std::process::id()),
+    )?;
+    let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
+    states.set_yield_wait(options.yield_wait);
+    let mut wrench_out: IpcSender<WrenchMessage> = node.sender(topics::WRENCH)?;
+    wrench_out.set_notify(!options.yield_wait);
+    announce("controller", options)?;
+
+    while !stop.load(Ordering::Relaxed) {
+        let Some(mut state) = states.receive_until(Instant::now() + POLL)? else {
+            continue;
+        };
+        // After a stall, answer only the newest state: the older ones are
+        // past their deadlines already.
+        while let Some(newer) = states.try_receive()? {
+            state = newer;
+        }
+        let received_ns = monotonic_ns();
+        let measured = from_wire(&state.state);
+        let command = core.update(state.cycle, &measured);
+        let mut message = WrenchMessage {
+            cycle: state.cycle,
+            status: status::OK,
+            reserved: 0,
+            state_received_ns: received_ns,
+            sent_ns: 0,
+            wrench: command.wrench.to_array(),
+            unsaturated: command.unsaturated.to_array(),
+            surface: command.surface.to_array(),
+        };
+        if message.wrench != message.unsaturated {
+            message.status |= status::SATURATED;
+        }
+        if !state.state.is_finite() {
+            message.status |= status::NON_FINITE_INPUT;
+        }
+        if let Some(f) = options.fault.filter(|f| f.cycle == state.cycle) {
+            match f.kind {
+                FaultKind::Nan => message.wrench[0] = f64::NAN,
+                FaultKind::OutOfLimit => message.wrench[0] = 1e9,
+                FaultKind::Sleep(ms) => std::thread::sleep(Duration::from_millis(ms)),
+                FaultKind::Exit => std::process::exit(3),
+                FaultKind::Kill => {
+                    nix::sys::signal::raise(nix::sys::signal::Signal::SIGKILL)?;
+                }
+            }
+        }
+        message.sent_ns = monotonic_ns();
+        wrench_out.send(&message)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faults_parse_and_print_back() {
+        for s in [
+            "nan@5",
+            "out-of-limit@0",
+            "sleep:20@100",
+            "exit@7",
+            "kill@9",
+        ] {
+            let f: Fault = s.parse().expect("valid fault");
+            assert_eq!(f.to_string(), s);
+        }
+        assert!("nan".parse::<Fault>().is_err());
+        assert!("boom@3".parse::<Fault>().is_err());
+        assert!("sleep:x@3".parse::<Fault>().is_err());
+    }
+}

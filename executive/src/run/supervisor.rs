@@ -1,0 +1,217 @@
+//! Starting, watching and (on request) restarting a role's process.
+//!
+//! Owns one thread per role that spawns the child and then blocks in
+//! `wait()` on it for the whole run. The thread that forks a child must live
+//! as long as the child may: PR_SET_PDEATHSIG, which the child requests,
+//! fires when that thread exits. What the thread learns (ready, exited,
+//! respawned, the pid) it publishes through atomics that the cycle thread
+//! reads without locking or blocking.
+
+use std::io::{BufRead as _, BufReader, Write as _};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context as _};
+
+/// What the cycle thread may know of a role, lock-free.
+#[derive(Debug, Default)]
+pub struct RoleStatus {
+    /// The current process is up and has said it is ready.
+    pub alive: AtomicBool,
+    /// Incremented each time a process becomes ready (1 for the first).
+    pub generation: AtomicU32,
+    /// How many processes of this role have exited.
+    pub exits: AtomicU32,
+    /// The current (or last) pid.
+    pub pid: AtomicU32,
+    /// Every pid this role has had, in order.
+    pub pids: Mutex<Vec<u32>>,
+    /// The reason the supervisor gave up, if it did.
+    pub failure: Mutex<Option<String>>,
+}
+
+/// How to start a role.
+#[derive(Clone, Debug)]
+pub struct SpawnSpec {
+    /// `plant` or `controller`: the subcommand and the name in `ps`.
+    pub role: &'static str,
+    /// Arguments after the subcommand.
+    pub args: Vec<String>,
+    /// Extra arguments for the first process only (an injected fault).
+    pub first_only_args: Vec<String>,
+    /// The resolved configuration, written to the child's stdin.
+    pub config_json: String,
+    /// Start a new process when one exits.
+    pub respawn: bool,
+    /// How long a process may take to say it is ready.
+    pub startup_timeout: Duration,
+}
+
+/// A role's supervising thread.
+pub struct Supervisor {
+    /// What the cycle thread reads.
+    pub status: Arc<RoleStatus>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+fn spawn_ready(spec: &SpawnSpec, first: bool) -> anyhow::Result<Child> {
+    let exe = std::env::current_exe().context("locating the octohil binary")?;
+    let mut command = Command::new(exe);
+    command.arg(spec.role).args(&spec.args);
+    if first {
+        command.args(&spec.first_only_args);
+    }
+    // Its own process group: a Ctrl-C at the terminal reaches the executive
+    // only, which then stops the roles in order.
+    use std::os::unix::process::CommandExt as _;
+    command
+        .process_group(0)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit());
+    let mut child = command
+        .spawn()
+        .with_context(|| format!("starting the {} process", spec.role))?;
+    if let Some(mut stdin) = child.stdin.take() {
+        stdin
+            .write_all(spec.config_json.as_bytes())
+            .with_context(|| format!("sending the configuration to the {}", spec.role))?;
+    }
+    let stdout = child
+        .stdout
+        .take()
+        .ok_or_else(|| anyhow!("no stdout from the {}", spec.role))?;
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let ok = BufReader::new(stdout).read_line(&mut line).is_ok() && line.trim() == "ready";
+        let _ = tx.send(ok);
+    });
+    match rx.recv_timeout(spec.startup_timeout) {
+        Ok(true) => Ok(child),
+        Ok(false) => {
+            let status = child.wait().ok();
+            bail!(
+                "the {} process exited before it was ready ({status:?})",
+                spec.role
+            )
+        }
+        Err(_) => {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!(
+                "the {} process was not ready within {:?}",
+                spec.role,
+                spec.startup_timeout
+            )
+        }
+    }
+}
+
+impl Supervisor {
+    /// Starts the role's thread and waits until its first process is ready.
+    pub fn start(spec: SpawnSpec) -> anyhow::Result<Self> {
+        let status = Arc::new(RoleStatus::default());
+        let stop = Arc::new(AtomicBool::new(false));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), String>>();
+        let thread = {
+            let status = Arc::clone(&status);
+            let stop = Arc::clone(&stop);
+            std::thread::Builder::new()
+                .name(format!("supervise-{}", spec.role))
+                .spawn(move || supervise(&spec, &status, &stop, &ready_tx))
+                .context("starting a supervisor thread")?
+        };
+        match ready_rx.recv() {
+            Ok(Ok(())) => Ok(Self {
+                status,
+                stop,
+                thread: Some(thread),
+            }),
+            Ok(Err(e)) => {
+                let _ = thread.join();
+                Err(anyhow!(e))
+            }
+            Err(_) => Err(anyhow!(
+                "the supervisor thread ended before its process was ready"
+            )),
+        }
+    }
+
+    /// Stops the role: no more respawns, SIGTERM, SIGKILL after `grace`.
+    pub fn shutdown(mut self, grace: Duration) {
+        self.stop.store(true, Ordering::SeqCst);
+        let pid = self.status.pid.load(Ordering::SeqCst);
+        let signal = |sig| {
+            if let Ok(p) = i32::try_from(pid) {
+                let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(p), sig);
+            }
+        };
+        if self.status.alive.load(Ordering::SeqCst) {
+            signal(nix::sys::signal::Signal::SIGTERM);
+            let deadline = Instant::now() + grace;
+            while self.status.alive.load(Ordering::SeqCst) && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            if self.status.alive.load(Ordering::SeqCst) {
+                signal(nix::sys::signal::Signal::SIGKILL);
+            }
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn supervise(
+    spec: &SpawnSpec,
+    status: &RoleStatus,
+    stop: &AtomicBool,
+    ready: &std::sync::mpsc::Sender<Result<(), String>>,
+) {
+    let mut first = true;
+    loop {
+        let mut child = match spawn_ready(spec, first) {
+            Ok(c) => c,
+            Err(e) => {
+                let message = format!("{e:#}");
+                if first {
+                    let _ = ready.send(Err(message));
+                } else if let Ok(mut f) = status.failure.lock() {
+                    *f = Some(message);
+                }
+                return;
+            }
+        };
+        status.pid.store(child.id(), Ordering::SeqCst);
+        if let Ok(mut pids) = status.pids.lock() {
+            pids.push(child.id());
+        }
+        status.alive.store(true, Ordering::SeqCst);
+        status.generation.fetch_add(1, Ordering::SeqCst);
+        if first {
+            let _ = ready.send(Ok(()));
+            first = false;
+        }
+        let exit = child.wait();
+        status.alive.store(false, Ordering::SeqCst);
+        status.exits.fetch_add(1, Ordering::SeqCst);
+        if stop.load(Ordering::SeqCst) || !spec.respawn {
+            return;
+        }
+        eprintln!(
+            "octohil: the {} process (pid {}) ended ({exit:?}); starting a new one",
+            spec.role,
+            child.id()
+        );
+        // The dead process's publisher and subscriber are still registered
+        // with the services; remove them before its successor opens its own.
+        if let Err(e) = io::ipc::clean_dead_nodes() {
+            eprintln!("octohil: cleaning the dead {}'s resources: {e}", spec.role);
+        }
+    }
+}
