@@ -1,6 +1,7 @@
 //! The `octohil` runtime: configuration, the scenario runner and the
 //! command-line tool's pieces.
 //!
+//! - [`alloc_count`]: the allocation counter of the cycle threads;
 //! - [`config`]: the TOML schema, its defaults and validation;
 //! - [`cycle`]: the plant, controller and record parts of one cycle, shared
 //!   by every way of running them;
@@ -13,6 +14,7 @@
 //! - [`run`]: the real-time executive, with plant and controller as separate
 //!   processes over iceoryx2.
 
+pub mod alloc_count;
 pub mod batch;
 pub mod config;
 pub mod cycle;

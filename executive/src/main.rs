@@ -20,6 +20,11 @@ use executive::report::{SimReport, TraceWriter};
 use executive::run::{self, roles::Fault};
 use executive::sim::{self, Outcome};
 
+/// Counts the cycle threads' allocations (see `alloc_count`).
+#[global_allocator]
+static ALLOCATOR: executive::alloc_count::CountingAllocator =
+    executive::alloc_count::CountingAllocator;
+
 /// Open hardware-in-the-loop bridge for a coaxial octorotor: the paper's
 /// twistor model and its FDSM, LSM, FSM and PD controllers.
 #[derive(Parser, Debug)]
@@ -428,6 +433,7 @@ fn run_table(x: &run::RunExtras) -> String {
     let t = &x.timing;
     for (name, s) in [
         ("wakeup", &t.wakeup),
+        ("release_lag", &t.release_lag),
         ("state_to_controller", &t.state_to_controller),
         ("controller_compute", &t.controller_compute),
         ("wrench_to_apply", &t.wrench_to_apply),
@@ -446,8 +452,13 @@ fn run_table(x: &run::RunExtras) -> String {
         );
     }
     let m = &x.misses;
-    let _ = writeln!(o, "misses: host_late {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
-        m.host_late, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
+    let _ = writeln!(
+        o,
+        "allocations after warm-up: executive {} plant {} controller {}",
+        x.allocations.executive, x.allocations.plant, x.allocations.controller
+    );
+    let _ = writeln!(o, "misses: host_late {} catch_up {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
+        m.host_late, m.catch_up, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
     for e in &x.events {
         let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
     }

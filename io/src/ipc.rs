@@ -14,7 +14,7 @@ use std::fmt::Debug;
 use std::time::Instant;
 
 use iceoryx2::node::NodeState;
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -264,14 +264,39 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> for IpcReceiver<T> {
                 std::thread::yield_now();
                 continue;
             }
-            // Wakes on the sender's notification (or at the deadline); the
-            // activations themselves carry nothing we need. A signal ends
-            // the wait early: the caller, who handles signals, decides.
-            match self.listener.timed_wait(|_| {}, deadline - now) {
-                Ok(_) => {}
-                Err(ListenerWaitError::InterruptSignal) => return self.try_receive(),
-                Err(e) => return Err(IpcError::new(ErrorKind::Other, "wait", e)),
+            // Wakes on the sender's notification or at the deadline. Not
+            // with `Listener::timed_wait`: it sleeps on a socket receive
+            // timeout, which the kernel rounds up to whole jiffies (4 ms at
+            // HZ=250), so a sub-millisecond deadline would be overslept by
+            // several cycles. ppoll on the listener's descriptor sleeps on a
+            // high-resolution timer instead.
+            if !wait_readable(&self.listener, deadline - now) {
+                // Interrupted by a signal: the caller, who handles signals,
+                // decides what to do.
+                return self.try_receive();
             }
+            // Consume the notifications; they carry nothing we need.
+            self.listener
+                .try_wait(|_| {})
+                .map_err(|e| IpcError::new(ErrorKind::Other, "wait", e))?;
         }
     }
+}
+
+/// Sleeps until the listener's descriptor is readable or `timeout` passes;
+/// false when a signal interrupted the sleep.
+fn wait_readable(listener: &Listener<ipc::Service>, timeout: std::time::Duration) -> bool {
+    use nix::poll::{ppoll, PollFd, PollFlags};
+    use nix::sys::time::TimeSpec;
+    // SAFETY: the descriptor belongs to `listener`, which outlives this
+    // borrow; it is only polled, never closed or read here.
+    #[allow(unsafe_code)]
+    let fd =
+        unsafe { std::os::fd::BorrowedFd::borrow_raw(listener.file_descriptor().native_handle()) };
+    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+    let timeout = TimeSpec::from_duration(timeout);
+    !matches!(
+        ppoll(&mut fds, Some(timeout), None),
+        Err(nix::errno::Errno::EINTR)
+    )
 }

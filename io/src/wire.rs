@@ -95,8 +95,9 @@ pub struct StateMessage {
     pub cycle: u64,
     /// [`status`] bits (`TRUTH` on the true state).
     pub status: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Heap allocations the sender's cycle thread made after its warm-up
+    /// (saturating); a real-time sender keeps this at zero.
+    pub allocations: u32,
     /// When this message was sent, CLOCK_MONOTONIC [ns].
     pub sent_ns: u64,
     /// The state.
@@ -113,8 +114,9 @@ pub struct WrenchMessage {
     pub cycle: u64,
     /// [`status`] bits (`SATURATED`, `NON_FINITE_INPUT`).
     pub status: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Heap allocations the sender's cycle thread made after its warm-up
+    /// (saturating).
+    pub allocations: u32,
     /// When the state arrived, CLOCK_MONOTONIC [ns].
     pub state_received_ns: u64,
     /// When this message was sent, CLOCK_MONOTONIC [ns].

@@ -49,6 +49,7 @@ use self::convert::{command, from_wire};
 use self::roles::Fault;
 use self::supervisor::{SpawnSpec, Supervisor};
 use self::timing::{EventJson, EventKind, Events, Misses, TimingSummary, Timings};
+use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::config::{Config, Policy, Scenario};
 use crate::rt::{
     instant_at, monotonic_ns, setup_current_thread, sleep_until, DmaLatencyGuard, RealtimeReport,
@@ -168,6 +169,20 @@ pub struct RunExtras {
     pub processes: Vec<ProcessJson>,
     /// Trace rows dropped because the writer fell behind (real time only).
     pub trace_dropped: u64,
+    /// Heap allocations of each process's cycle thread after warm-up.
+    pub allocations: AllocationsJson,
+}
+
+/// Heap allocations on the cycle path after warm-up, per process (the
+/// largest a role reported during the run).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct AllocationsJson {
+    /// The executive's cycle thread.
+    pub executive: u64,
+    /// The plant's.
+    pub plant: u64,
+    /// The controller's (over every controller process of the run).
+    pub controller: u64,
 }
 
 /// The result of `octohil run`.
@@ -367,6 +382,9 @@ pub fn run(
     let mut outcome = Outcome::Completed;
     let mut stop: Option<StopReason> = None;
 
+    let mut allocations = SinceWarmup::default();
+    let mut role_allocations = AllocationsJson::default();
+    track_this_thread();
     let start_wall = Instant::now();
     let t0 = monotonic_ns() + 2 * period_ns;
     events.push(
@@ -413,19 +431,30 @@ pub fn run(
             );
         }
 
-        // 1. Release.
+        // 1. Release. A cycle whose time has already come (the host was
+        // late before) runs at once: that is how the absolute schedule
+        // catches up. Its lateness goes into `release_lag`, not into
+        // `wakeup`, which holds real sleeps only, as cyclictest's does.
         let scheduled = t0 + k * period_ns;
+        allocations.at_cycle(k);
         if !mode.afap {
-            sleep_until(scheduled);
-        }
-        let released = monotonic_ns();
-        if !mode.afap {
-            let late = released.saturating_sub(scheduled);
-            timings.wakeup.record(late);
-            if late > period_ns / 2 {
+            let slept = monotonic_ns() < scheduled;
+            if slept {
+                sleep_until(scheduled);
+            } else {
+                misses.catch_up += 1;
+            }
+            let released = monotonic_ns();
+            let lag = released.saturating_sub(scheduled);
+            if slept {
+                timings.wakeup.record(lag);
+            }
+            timings.release_lag.record(lag);
+            if lag > period_ns / 2 {
                 misses.host_late += 1;
             }
         }
+        let released = monotonic_ns();
         let mut release_status = if k == 0 { status::FIRST } else { status::OK };
         if applied_prev_fallback {
             release_status |= status::FALLBACK;
@@ -476,11 +505,14 @@ pub fn run(
             break;
         };
         let decided = monotonic_ns();
+        role_allocations.plant = role_allocations.plant.max(u64::from(truth.allocations));
 
         // 4. Decide.
         let measured = from_wire(&measured.state);
         let (cmd, fallback) = match wrench {
             Some(w) => {
+                role_allocations.controller =
+                    role_allocations.controller.max(u64::from(w.allocations));
                 timings
                     .state_to_controller
                     .record(w.state_received_ns.saturating_sub(truth.sent_ns));
@@ -571,6 +603,7 @@ pub fn run(
         }
     }
     let wall_time_s = start_wall.elapsed().as_secs_f64();
+    role_allocations.executive = allocations.allocations();
     let last_cycle = recorder.cycles();
     if let Some(s) = stop {
         events.push(last_cycle, EventKind::Stopped, s.as_str());
@@ -631,6 +664,7 @@ pub fn run(
             },
             processes,
             trace_dropped,
+            allocations: role_allocations,
         },
     })
 }

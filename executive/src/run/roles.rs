@@ -21,6 +21,7 @@ use io::wire::{status, Release, StateMessage, WrenchMessage};
 
 use super::convert::{from_wire, to_wire};
 use super::topics;
+use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::config::Config;
 use crate::cycle::{ControllerCore, PlantCore};
 use crate::rt::{monotonic_ns, setup_current_thread, RealtimeRequest};
@@ -164,6 +165,8 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
     announce("plant", options)?;
 
     let mut next_cycle = 0u64;
+    let mut allocations = SinceWarmup::default();
+    track_this_thread();
     while !stop.load(Ordering::Relaxed) {
         let Some(release) = releases.receive_until(Instant::now() + POLL)? else {
             continue;
@@ -181,19 +184,21 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
             let applied = plant::DualVector::from_array(release.applied);
             core.advance(release.cycle - 1, &applied);
         }
+        allocations.at_cycle(release.cycle);
+        let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
         let truth = core.truth();
         let measured = core.measure(&truth);
         truth_out.send(&StateMessage {
             cycle: release.cycle,
             status: status::TRUTH,
-            reserved: 0,
+            allocations: allocated,
             sent_ns: monotonic_ns(),
             state: to_wire(&truth),
         })?;
         state_out.send(&StateMessage {
             cycle: release.cycle,
             status: status::OK,
-            reserved: 0,
+            allocations: allocated,
             sent_ns: monotonic_ns(),
             state: to_wire(&measured),
         })?;
@@ -220,6 +225,8 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     wrench_out.set_notify(!options.yield_wait);
     announce("controller", options)?;
 
+    let mut allocations = SinceWarmup::default();
+    track_this_thread();
     while !stop.load(Ordering::Relaxed) {
         let Some(mut state) = states.receive_until(Instant::now() + POLL)? else {
             continue;
@@ -230,12 +237,13 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
             state = newer;
         }
         let received_ns = monotonic_ns();
+        allocations.at_cycle(state.cycle);
         let measured = from_wire(&state.state);
         let command = core.update(state.cycle, &measured);
         let mut message = WrenchMessage {
             cycle: state.cycle,
             status: status::OK,
-            reserved: 0,
+            allocations: u32::try_from(allocations.allocations()).unwrap_or(u32::MAX),
             state_received_ns: received_ns,
             sent_ns: 0,
             wrench: command.wrench.to_array(),

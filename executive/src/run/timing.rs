@@ -80,8 +80,11 @@ pub struct LatencySummary {
 
 /// The executive's histograms.
 pub struct Timings {
-    /// Actual minus scheduled release.
+    /// Actual minus scheduled release, for cycles that slept (comparable
+    /// with cyclictest).
     pub wakeup: Latency,
+    /// Actual minus scheduled release, every cycle (catch-up cycles too).
+    pub release_lag: Latency,
     /// Plant's send of the state to the controller's receipt.
     pub state_to_controller: Latency,
     /// Controller's receipt of the state to its send of the wrench.
@@ -98,6 +101,7 @@ impl Timings {
     pub fn new() -> Self {
         Self {
             wakeup: Latency::new(),
+            release_lag: Latency::new(),
             state_to_controller: Latency::new(),
             controller_compute: Latency::new(),
             wrench_to_apply: Latency::new(),
@@ -110,6 +114,7 @@ impl Timings {
     pub fn summary(&self) -> TimingSummary {
         TimingSummary {
             wakeup: self.wakeup.summary(),
+            release_lag: self.release_lag.summary(),
             state_to_controller: self.state_to_controller.summary(),
             controller_compute: self.controller_compute.summary(),
             wrench_to_apply: self.wrench_to_apply.summary(),
@@ -127,8 +132,10 @@ impl Default for Timings {
 /// The `timing` object of `run --json`.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct TimingSummary {
-    /// Wake-up latency.
+    /// Wake-up latency of the cycles that slept.
     pub wakeup: LatencySummary,
+    /// Release lag of every cycle.
+    pub release_lag: LatencySummary,
     /// State transport to the controller.
     pub state_to_controller: LatencySummary,
     /// Controller computation.
@@ -142,8 +149,11 @@ pub struct TimingSummary {
 /// Miss counts by cause (the `misses` object).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Misses {
-    /// The host woke the executive later than T/2 after the scheduled release.
+    /// Cycles released later than T/2 after their scheduled time.
     pub host_late: u64,
+    /// Cycles whose release time had passed before the executive could
+    /// sleep: run at once to catch up with the schedule.
+    pub catch_up: u64,
     /// No wrench for the cycle by the deadline.
     pub controller_late: u64,
     /// A wrench with a NaN or an infinity.

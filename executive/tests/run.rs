@@ -1,0 +1,426 @@
+//! `octohil run` with its real processes and real iceoryx2: determinism
+//! against `sim`, process hygiene, isolation of concurrent runs, and the
+//! supervision of faults (a killed, late or lying controller; SIGTERM and
+//! SIGKILL of the executive).
+//!
+//! Every test takes one lock, so real-time runs never overlap on the 2 vCPUs
+//! of the CI machine. No test asserts timing figures: the host's jitter is
+//! measured by the benchmark, against cyclictest, not here.
+
+use std::io::{BufRead as _, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn octohil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_octohil"))
+        .args(args)
+        .output()
+        .expect("octohil starts")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octohil-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+fn json(out: &Output) -> Value {
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        text.trim_end().lines().count(),
+        1,
+        "one JSON line: {text}\nstderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&text).expect("stdout is one JSON object")
+}
+
+fn events(v: &Value, kind: &str) -> Vec<u64> {
+    v["events"]
+        .as_array()
+        .expect("events")
+        .iter()
+        .filter(|e| e["kind"] == kind)
+        .filter_map(|e| e["cycle"].as_u64())
+        .collect()
+}
+
+fn alive(pid: u64) -> bool {
+    // A zombie is dead for our purpose: its parent has not reaped it yet.
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => stat.split_whitespace().nth(2).is_none_or(|s| s != "Z"),
+        Err(_) => false,
+    }
+}
+
+fn role_pids(v: &Value, role: &str) -> Vec<u64> {
+    v["processes"]
+        .as_array()
+        .expect("processes")
+        .iter()
+        .filter(|p| p["role"] == role)
+        .filter_map(|p| p["pid"].as_u64())
+        .collect()
+}
+
+#[test]
+fn afap_trace_equals_sim_trace_for_every_controller_with_and_without_noise() {
+    let _one = serial();
+    for controller in ["fdsm", "lsm", "fsm", "pd"] {
+        for noise in ["off", "default"] {
+            let (run_csv, sim_csv) = (
+                temp(&format!("run-{controller}-{noise}.csv")),
+                temp(&format!("sim-{controller}-{noise}.csv")),
+            );
+            let common = [
+                "--duration",
+                "3",
+                "--controller",
+                controller,
+                "--noise",
+                noise,
+            ];
+            let run = octohil(
+                &[
+                    &["run", "--afap", "--trace", run_csv.to_str().expect("utf-8")][..],
+                    &common,
+                ]
+                .concat(),
+            );
+            assert!(
+                run.status.success(),
+                "{}",
+                String::from_utf8_lossy(&run.stderr)
+            );
+            let sim = octohil(
+                &[
+                    &["sim", "--trace", sim_csv.to_str().expect("utf-8")][..],
+                    &common,
+                ]
+                .concat(),
+            );
+            assert!(sim.status.success());
+            let (a, b) = (
+                std::fs::read(&run_csv).expect("run trace"),
+                std::fs::read(&sim_csv).expect("sim trace"),
+            );
+            assert_eq!(a.len(), b.len(), "{controller} {noise}: trace lengths");
+            assert!(
+                a == b,
+                "{controller} with noise {noise}: run --afap and sim traces differ"
+            );
+        }
+    }
+}
+
+#[test]
+fn roles_are_separate_processes_and_none_is_left_after_the_run() {
+    let _one = serial();
+    let out = octohil(&["run", "--afap", "--duration", "1", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    assert_eq!(v["outcome"], "completed");
+    assert_eq!(v["mode"], "afap");
+    let exec = role_pids(&v, "executive");
+    let (plant, controller) = (role_pids(&v, "plant"), role_pids(&v, "controller"));
+    assert_eq!((exec.len(), plant.len(), controller.len()), (1, 1, 1));
+    assert!(exec[0] != plant[0] && plant[0] != controller[0] && exec[0] != controller[0]);
+    for pid in plant.iter().chain(&controller) {
+        assert!(!alive(*pid), "pid {pid} outlived the run");
+    }
+}
+
+#[test]
+fn two_runs_at_once_do_not_cross_talk() {
+    let _one = serial();
+    let paths: Vec<PathBuf> = (0..2)
+        .map(|i| temp(&format!("concurrent-{i}.csv")))
+        .collect();
+    let children: Vec<Child> = paths
+        .iter()
+        .zip(["11", "12"])
+        .map(|(p, seed)| {
+            Command::new(env!("CARGO_BIN_EXE_octohil"))
+                .args([
+                    "run",
+                    "--afap",
+                    "--duration",
+                    "3",
+                    "--seed",
+                    seed,
+                    "--trace",
+                    p.to_str().expect("utf-8"),
+                ])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("octohil starts")
+        })
+        .collect();
+    for mut c in children {
+        assert!(c.wait().expect("run ends").success());
+    }
+    for (p, seed) in paths.iter().zip(["11", "12"]) {
+        let sim_csv = temp(&format!("concurrent-sim-{seed}.csv"));
+        let sim = octohil(&[
+            "sim",
+            "--duration",
+            "3",
+            "--seed",
+            seed,
+            "--trace",
+            sim_csv.to_str().expect("utf-8"),
+        ]);
+        assert!(sim.status.success());
+        assert!(
+            std::fs::read(p).expect("run trace") == std::fs::read(&sim_csv).expect("sim trace"),
+            "seed {seed}: a concurrent run saw the other's messages"
+        );
+    }
+}
+
+#[test]
+fn each_cycle_path_allocates_only_inside_iceoryx2_sends() {
+    let _one = serial();
+    let out = octohil(&["run", "--afap", "--duration", "1", "--json"]);
+    assert!(out.status.success());
+    let v = json(&out);
+    let a = &v["allocations"];
+    // After the 10 warm-up cycles, iceoryx2 0.10 allocates once per loaned
+    // sample and our code never: the executive sends 1 message a cycle
+    // (990 after warm-up), the plant 2 and the controller 1 (both counted up
+    // to their last report, cycle 999). Anything else that allocates breaks
+    // these equalities.
+    assert_eq!(a["executive"], 990, "{a}");
+    assert_eq!(a["plant"], 2 * 989, "{a}");
+    assert_eq!(a["controller"], 989, "{a}");
+}
+
+#[test]
+fn a_killed_controller_is_detected_within_two_cycles_and_respawned_control_resumes() {
+    let _one = serial();
+    let out = octohil(&[
+        "run",
+        "--duration",
+        "4",
+        "--fault",
+        "kill@1000",
+        "--respawn",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    assert_eq!(v["outcome"], "completed");
+    let exited = events(&v, "controller_exited");
+    assert_eq!(exited.len(), 1, "{}", v["events"]);
+    assert!(
+        exited[0] >= 1000 && exited[0] <= 1002,
+        "detected at cycle {}",
+        exited[0]
+    );
+    let respawned = events(&v, "controller_respawned");
+    assert_eq!(respawned.len(), 1, "{}", v["events"]);
+    assert!(!events(&v, "fallback_applied").is_empty());
+    assert!(v["misses"]["fallback_applied"]
+        .as_u64()
+        .is_some_and(|n| n >= 1));
+    assert_eq!(role_pids(&v, "controller").len(), 2);
+    // Control resumed and the vehicle is back on the target.
+    let sse = v["position"]["steady_state_error_m"]
+        .as_f64()
+        .expect("completed run has an SSE");
+    assert!(sse < 1e-3, "steady-state error {sse} m after the respawn");
+    for pid in role_pids(&v, "controller")
+        .iter()
+        .chain(&role_pids(&v, "plant"))
+    {
+        assert!(!alive(*pid), "pid {pid} outlived the run");
+    }
+}
+
+#[test]
+fn without_respawn_a_dead_controller_stops_the_run_cleanly() {
+    let _one = serial();
+    let out = octohil(&["run", "--duration", "3", "--fault", "exit@500", "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    assert_eq!(v["outcome"], "stopped");
+    assert_eq!(v["stop_reason"], "controller_exited");
+    let exited = events(&v, "controller_exited");
+    assert!(
+        exited.first().is_some_and(|&k| (500..=502).contains(&k)),
+        "{}",
+        v["events"]
+    );
+    let cycles = v["cycles"].as_u64().expect("cycles");
+    assert!((500..=502).contains(&cycles), "{cycles} cycles recorded");
+}
+
+#[test]
+fn a_late_controller_gives_counted_misses_and_the_hold_policy() {
+    let _one = serial();
+    let out = octohil(&[
+        "run",
+        "--duration",
+        "2",
+        "--fault",
+        "sleep:30@500",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    let late = v["misses"]["controller_late"].as_u64().expect("misses");
+    // 30 ms asleep at 1 kHz: about 30 cycles without an answer.
+    assert!(late >= 20, "{late} late cycles");
+    assert!(v["misses"]["fallback_applied"].as_u64().expect("misses") >= late);
+    assert!(
+        events(&v, "fallback_applied").contains(&500),
+        "{}",
+        v["events"]
+    );
+    assert!(!events(&v, "control_resumed").is_empty());
+    assert_eq!(v["policy"], "hold");
+}
+
+#[test]
+fn a_nan_wrench_is_rejected_and_never_applied() {
+    let _one = serial();
+    let (run_csv, sim_csv) = (temp("nan-run.csv"), temp("nan-sim.csv"));
+    let out = octohil(&[
+        "run",
+        "--afap",
+        "--duration",
+        "1",
+        "--fault",
+        "nan@300",
+        "--json",
+        "--trace",
+        run_csv.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success());
+    let v = json(&out);
+    assert_eq!(v["misses"]["non_finite"], 1);
+    assert_eq!(events(&v, "wrench_rejected"), vec![300]);
+    let trace = std::fs::read_to_string(&run_csv).expect("trace");
+    assert!(
+        !trace.contains("NaN") && !trace.contains("nan"),
+        "a NaN reached the plant"
+    );
+    // Cycle 300 applied the held wrench of cycle 299.
+    let rows: Vec<&str> = trace.lines().skip(1).collect();
+    let wrench = |row: &str| row.split(',').skip(7).collect::<Vec<_>>().join(",");
+    assert_eq!(wrench(rows[300]), wrench(rows[299]));
+    let sim = octohil(&[
+        "sim",
+        "--duration",
+        "1",
+        "--trace",
+        sim_csv.to_str().expect("utf-8"),
+    ]);
+    assert!(sim.status.success());
+    let sim_trace = std::fs::read_to_string(&sim_csv).expect("sim trace");
+    let sim_rows: Vec<&str> = sim_trace.lines().skip(1).collect();
+    assert_eq!(rows[..300], sim_rows[..300], "identical up to the fault");
+}
+
+fn spawn_run(args: &[&str]) -> (Child, Vec<u64>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_octohil"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("octohil starts");
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = BufReader::new(stderr).lines();
+    // "octohil: run ID: plant pid N, controller pid M"
+    let pids = loop {
+        let line = lines
+            .next()
+            .expect("the run announces its processes")
+            .expect("utf-8");
+        if line.contains("plant pid") {
+            break line
+                .split(|c: char| !c.is_ascii_digit())
+                .filter(|s| !s.is_empty())
+                .filter_map(|s| s.parse::<u64>().ok())
+                .collect::<Vec<_>>();
+        }
+    };
+    // Keep draining stderr so the run never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    let n = pids.len();
+    (child, pids[n - 2..].to_vec())
+}
+
+#[test]
+fn sigterm_of_the_executive_ends_with_a_summary_and_no_children() {
+    let _one = serial();
+    let (child, pids) = spawn_run(&["run", "--duration", "30", "--json"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = nix::unistd::Pid::from_raw(i32::try_from(child.id()).expect("pid"));
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).expect("signal");
+    let out = child.wait_with_output().expect("run ends");
+    assert_eq!(out.status.code(), Some(143));
+    let v = json(&out);
+    assert_eq!(v["stop_reason"], "sigterm");
+    assert_eq!(v["outcome"], "stopped");
+    assert!(v["cycles"].as_u64().is_some_and(|c| c > 500 && c < 30_000));
+    for p in pids {
+        assert!(!alive(p), "pid {p} outlived the executive");
+    }
+}
+
+#[test]
+fn after_sigkill_of_the_executive_its_children_exit_within_a_second_and_a_new_run_starts() {
+    let _one = serial();
+    let (mut child, pids) = spawn_run(&["run", "--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    child.kill().expect("SIGKILL");
+    let _ = child.wait();
+    let deadline = Instant::now() + Duration::from_secs(1);
+    while pids.iter().any(|&p| alive(p)) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    for p in &pids {
+        assert!(
+            !alive(*p),
+            "pid {p} still alive 1 s after the executive was killed"
+        );
+    }
+    let out = octohil(&["run", "--afap", "--duration", "0.5", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(json(&out)["outcome"], "completed");
+}
