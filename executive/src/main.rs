@@ -438,6 +438,7 @@ fn run_table(x: &run::RunExtras) -> String {
         ("controller_compute", &t.controller_compute),
         ("wrench_to_apply", &t.wrench_to_apply),
         ("cycle", &t.cycle),
+        ("round_trip", &t.round_trip),
     ] {
         let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
         let _ = writeln!(
@@ -457,8 +458,8 @@ fn run_table(x: &run::RunExtras) -> String {
         "allocations after warm-up: executive {} plant {} controller {}",
         x.allocations.executive, x.allocations.plant, x.allocations.controller
     );
-    let _ = writeln!(o, "misses: host_late {} catch_up {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
-        m.host_late, m.catch_up, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
+    let _ = writeln!(o, "misses: host_late {} late_wakeups {} catch_up {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
+        m.host_late, m.late_wakeups, m.catch_up, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
     for e in &x.events {
         let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
     }

@@ -293,9 +293,6 @@ pub fn run(
         "--parent-pid".to_string(),
         std::process::id().to_string(),
     ];
-    if let Some(p) = realtime.priority {
-        role_args.extend(["--priority".to_string(), p.to_string()]);
-    }
     if let Some(c) = realtime.cpu {
         role_args.extend(["--cpu".to_string(), c.to_string()]);
     }
@@ -308,6 +305,14 @@ pub fn run(
         ports.release.set_notify(false);
     }
     let startup = Duration::from_secs_f64(exec.startup_timeout_s);
+    // Every cycle thread at the same priority on the same CPU: a
+    // notification then runs its receiver as soon as the sender blocks.
+    // Staggered priorities (each receiver above its sender) were tried and
+    // measured worse: the receiver preempted its sender inside the notifying
+    // system call, and the wrench hop went from ~6 us to ~15 us.
+    if let Some(p) = realtime.priority {
+        role_args.extend(["--priority".to_string(), p.to_string()]);
+    }
     let plant = Supervisor::start(SpawnSpec {
         role: "plant",
         args: role_args.clone(),
@@ -448,6 +453,9 @@ pub fn run(
             let lag = released.saturating_sub(scheduled);
             if slept {
                 timings.wakeup.record(lag);
+                if lag > period_ns / 2 {
+                    misses.late_wakeups += 1;
+                }
             }
             timings.release_lag.record(lag);
             if lag > period_ns / 2 {
@@ -477,6 +485,7 @@ pub fn run(
             &mut misses.stale,
             &mut misses.out_of_order,
         )?;
+        let wrench_received = monotonic_ns();
         // The plant sent its states before the controller could answer, so
         // they are here unless the plant is in trouble.
         let plant_deadline = instant_at(released) + supervision;
@@ -508,6 +517,11 @@ pub fn run(
         role_allocations.plant = role_allocations.plant.max(u64::from(truth.allocations));
 
         // 4. Decide.
+        if wrench.is_some() {
+            timings
+                .round_trip
+                .record(wrench_received.saturating_sub(measured.sent_ns));
+        }
         let measured = from_wire(&measured.state);
         let (cmd, fallback) = match wrench {
             Some(w) => {

@@ -93,6 +93,9 @@ pub struct Timings {
     pub wrench_to_apply: Latency,
     /// Actual release to the decision on the applied wrench.
     pub cycle: Latency,
+    /// Plant's send of the measured state to the executive's receipt of the
+    /// controller's answer: the round trip through the controller.
+    pub round_trip: Latency,
 }
 
 impl Timings {
@@ -106,6 +109,7 @@ impl Timings {
             controller_compute: Latency::new(),
             wrench_to_apply: Latency::new(),
             cycle: Latency::new(),
+            round_trip: Latency::new(),
         }
     }
 
@@ -119,6 +123,7 @@ impl Timings {
             controller_compute: self.controller_compute.summary(),
             wrench_to_apply: self.wrench_to_apply.summary(),
             cycle: self.cycle.summary(),
+            round_trip: self.round_trip.summary(),
         }
     }
 }
@@ -144,6 +149,8 @@ pub struct TimingSummary {
     pub wrench_to_apply: LatencySummary,
     /// Release to decision.
     pub cycle: LatencySummary,
+    /// State send to wrench receipt, through the controller.
+    pub round_trip: LatencySummary,
 }
 
 /// Miss counts by cause (the `misses` object).
@@ -151,6 +158,9 @@ pub struct TimingSummary {
 pub struct Misses {
     /// Cycles released later than T/2 after their scheduled time.
     pub host_late: u64,
+    /// Wake-ups from a sleep later than T/2 (the figure that compares with
+    /// cyclictest's late share; `host_late` also counts catch-up cycles).
+    pub late_wakeups: u64,
     /// Cycles whose release time had passed before the executive could
     /// sleep: run at once to catch up with the schedule.
     pub catch_up: u64,
