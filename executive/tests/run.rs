@@ -424,3 +424,36 @@ fn after_sigkill_of_the_executive_its_children_exit_within_a_second_and_a_new_ru
     );
     assert_eq!(json(&out)["outcome"], "completed");
 }
+
+#[test]
+fn an_out_of_limit_wrench_is_rejected() {
+    let _one = serial();
+    let out = octohil(&[
+        "run",
+        "--afap",
+        "--duration",
+        "1",
+        "--fault",
+        "out-of-limit@200",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let v = json(&out);
+    assert_eq!(v["misses"]["out_of_limit"], 1);
+    assert_eq!(events(&v, "wrench_rejected"), vec![200]);
+}
+
+#[test]
+fn a_dead_plant_stops_the_run_cleanly() {
+    let _one = serial();
+    let (child, pids) = spawn_run(&["run", "--duration", "30", "--json"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    let plant = nix::unistd::Pid::from_raw(i32::try_from(pids[0]).expect("pid"));
+    nix::sys::signal::kill(plant, nix::sys::signal::Signal::SIGKILL).expect("signal");
+    let out = child.wait_with_output().expect("run ends");
+    assert_eq!(out.status.code(), Some(1));
+    let v = json(&out);
+    assert_eq!(v["stop_reason"], "plant_lost");
+    assert_eq!(v["outcome"], "stopped");
+    assert!(!alive(pids[1]), "the controller outlived the run");
+}
