@@ -218,16 +218,32 @@ impl RunOptions {
     }
 }
 
+/// Creates the `--trace` file, if one was asked for.
+fn open_trace(path: Option<&std::path::Path>) -> Result<Option<TraceWriter>, UsageError> {
+    path.map(|p| {
+        TraceWriter::create(p)
+            .with_context(|| format!("cannot create trace file {}", p.display()))
+            .map_err(UsageError)
+    })
+    .transpose()
+}
+
+/// Flushes the trace and reports the first write error, if any.
+fn finish_trace(
+    trace: Option<TraceWriter>,
+    path: Option<&std::path::Path>,
+) -> Result<(), UsageError> {
+    if let (Some(t), Some(p)) = (trace, path) {
+        t.finish()
+            .with_context(|| format!("cannot write trace file {}", p.display()))
+            .map_err(UsageError)?;
+    }
+    Ok(())
+}
+
 fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let scenario = args.run.scenario().map_err(UsageError)?;
-    let mut trace = match &args.trace {
-        Some(path) => Some(
-            TraceWriter::create(path)
-                .with_context(|| format!("cannot create trace file {}", path.display()))
-                .map_err(UsageError)?,
-        ),
-        None => None,
-    };
+    let mut trace = open_trace(args.trace.as_deref())?;
     let start = Instant::now();
     let result = sim::run(&scenario, |c| {
         if let Some(t) = trace.as_mut() {
@@ -235,11 +251,7 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
         }
     });
     let wall = start.elapsed().as_secs_f64();
-    if let (Some(t), Some(path)) = (trace, &args.trace) {
-        t.finish()
-            .with_context(|| format!("cannot write trace file {}", path.display()))
-            .map_err(UsageError)?;
-    }
+    finish_trace(trace, args.trace.as_deref())?;
     let report = SimReport::new(&scenario, &result, wall);
     if args.json {
         let json = report
@@ -328,14 +340,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     let scenario = config
         .scenario(&format!("{source} (with command-line flags)"))
         .map_err(|e| UsageError(e.into()))?;
-    let mut trace = match &args.trace {
-        Some(path) => Some(
-            TraceWriter::create(path)
-                .with_context(|| format!("cannot create trace file {}", path.display()))
-                .map_err(UsageError)?,
-        ),
-        None => None,
-    };
+    let mut trace = open_trace(args.trace.as_deref())?;
     let mode = run::RunMode {
         afap: args.afap,
         fault: args.fault,
@@ -383,11 +388,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         result
     });
     let output = output.map_err(UsageError)?;
-    if let (Some(t), Some(path)) = (trace, &args.trace) {
-        t.finish()
-            .with_context(|| format!("cannot write trace file {}", path.display()))
-            .map_err(UsageError)?;
-    }
+    finish_trace(trace, args.trace.as_deref())?;
     let sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
     let report = RunReport {
         sim,

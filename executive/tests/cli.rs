@@ -1,31 +1,9 @@
 //! The `octohil` command line, run as a user runs it: JSON shape, exit codes,
 //! byte-identical traces, errors that name the file and the key.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn octohil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octohil"))
-        .args(args)
-        .output()
-        .expect("octohil starts")
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octohil-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    let text = String::from_utf8(out.stdout.clone()).expect("utf-8 stdout");
-    assert_eq!(
-        text.trim_end().lines().count(),
-        1,
-        "exactly one line: {text}"
-    );
-    serde_json::from_str(&text).expect("stdout is one JSON object")
-}
+use common::{json, octohil, temp};
 
 #[test]
 fn sim_json_has_the_documented_keys() {

@@ -7,12 +7,15 @@
 //! of the CI machine. No test asserts timing figures: the host's jitter is
 //! measured by the benchmark, against cyclictest, not here.
 
+mod common;
+
 use std::io::{BufRead as _, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use common::{json, octohil, temp};
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -21,30 +24,6 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-fn octohil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octohil"))
-        .args(args)
-        .output()
-        .expect("octohil starts")
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octohil-run-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
-
-fn json(out: &Output) -> Value {
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        text.trim_end().lines().count(),
-        1,
-        "one JSON line: {text}\nstderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(&text).expect("stdout is one JSON object")
 }
 
 fn events(v: &Value, kind: &str) -> Vec<u64> {

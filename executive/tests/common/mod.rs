@@ -1,0 +1,33 @@
+//! Helpers shared by the command-line tests: run the real `octohil`, make
+//! temporary files, parse the one JSON object a command prints.
+#![allow(dead_code)] // each test binary uses its own subset
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Runs `octohil` with `args` and waits for it.
+pub fn octohil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_octohil"))
+        .args(args)
+        .output()
+        .expect("octohil starts")
+}
+
+/// A path in this test process's own temporary folder.
+pub fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octohil-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+/// The single JSON object on stdout.
+pub fn json(out: &Output) -> serde_json::Value {
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        text.trim_end().lines().count(),
+        1,
+        "one JSON line: {text}\nstderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&text).expect("stdout is one JSON object")
+}
