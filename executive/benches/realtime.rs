@@ -197,6 +197,10 @@ fn echo(run_id: &str) {
 fn raw_round_trip(period_ns: u64, samples: u64, deadline_wait: bool) -> Option<Figures> {
     let run_id = format!("bench-{}", std::process::id());
     let node = IpcNode::new(&run_id, "ping").ok()?;
+    let _channels = [
+        node.create_channel::<StateMessage>("ping").ok()?,
+        node.create_channel::<StateMessage>("pong").ok()?,
+    ];
     let mut tx = node.sender::<StateMessage>("ping").ok()?;
     let mut rx = node.receiver::<StateMessage>("pong").ok()?;
     let mut child = Command::new(std::env::current_exe().ok()?)

@@ -6,11 +6,10 @@
 //! writer) allocate freely and are not counted. The `octohil` binary installs
 //! it; each process reports what its cycle thread allocated after warm-up.
 //!
-//! The project's own cycle code allocates nothing. iceoryx2 0.10 does, once
-//! per send: `Publisher::loan_uninit` boxes a small shared state for each
-//! sample (`ChunkMutSharedState::new`). So each process reports exactly one
-//! allocation per message it sent after warm-up, and a test holds that
-//! count, so any other allocation on a cycle path shows.
+//! Every cycle path allocates nothing after warm-up, and a test holds that.
+//! (This counter is how it was found that iceoryx2 0.10's publish-subscribe
+//! allocates once per loaned sample, which is why the transport uses
+//! blackboards; see `io::ipc`.)
 #![allow(unsafe_code)] // GlobalAlloc is an unsafe trait; this only forwards to System.
 
 use std::alloc::{GlobalAlloc, Layout, System};

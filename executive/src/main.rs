@@ -119,6 +119,9 @@ struct RoleArgs {
     /// Wait by yielding the CPU (the executive's --afap mode).
     #[arg(long)]
     yield_wait: bool,
+    /// Which process of its role this is, from 1.
+    #[arg(long, default_value_t = 1)]
+    generation: u32,
 }
 
 #[derive(Args, Debug)]
@@ -478,6 +481,7 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
         },
         fault: args.fault,
         yield_wait: args.yield_wait,
+        generation: args.generation,
     };
     let result = if controller {
         run::roles::controller_main(&options)

@@ -175,20 +175,21 @@ fn two_runs_at_once_do_not_cross_talk() {
 }
 
 #[test]
-fn each_cycle_path_allocates_only_inside_iceoryx2_sends() {
+fn no_cycle_path_allocates_after_warm_up() {
     let _one = serial();
-    let out = octohil(&["run", "--afap", "--duration", "1", "--json"]);
-    assert!(out.status.success());
-    let v = json(&out);
-    let a = &v["allocations"];
-    // After the 10 warm-up cycles, iceoryx2 0.10 allocates once per loaned
-    // sample and our code never: the executive sends 1 message a cycle
-    // (990 after warm-up), the plant 2 and the controller 1 (both counted up
-    // to their last report, cycle 999). Anything else that allocates breaks
-    // these equalities.
-    assert_eq!(a["executive"], 990, "{a}");
-    assert_eq!(a["plant"], 2 * 989, "{a}");
-    assert_eq!(a["controller"], 989, "{a}");
+    for mode in [&["--afap"][..], &[][..]] {
+        let out = octohil(&[&["run", "--duration", "1", "--json"][..], mode].concat());
+        assert!(out.status.success());
+        let v = json(&out);
+        let a = &v["allocations"];
+        // Each process counts its own cycle thread after 10 warm-up cycles.
+        for role in ["executive", "plant", "controller"] {
+            assert_eq!(
+                a[role], 0,
+                "{role} allocated on its cycle path ({mode:?}): {a}"
+            );
+        }
+    }
 }
 
 #[test]

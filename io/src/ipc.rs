@@ -1,11 +1,23 @@
 //! The iceoryx2 shared-memory transport.
 //!
-//! Owns the mapping of a run's channels onto iceoryx2 services: each channel
-//! `octohil/<run>/<topic>` is a publish-subscribe service of a wire type plus
-//! an event service of the same name that wakes the receiver, so every wait
+//! Owns the mapping of a run's channels onto iceoryx2 services. Each channel
+//! `octohil/<run>/<topic>` is a blackboard holding the newest message, plus an
+//! event service of the same name that wakes the receiver, so every wait
 //! blocks in the kernel (no polling) and is bounded by a deadline. The run id
 //! in every name keeps two runs on one host apart. It also owns the clean-up
 //! of resources that dead nodes left behind.
+//!
+//! **Why a blackboard and not publish-subscribe.** iceoryx2 0.10's publisher
+//! boxes a small shared state for every loaned sample: one heap allocation
+//! per message, on every cycle path. A blackboard entry is updated in place
+//! in shared memory and read by copy: no allocation at all. What it changes:
+//! a channel holds the newest message only, not a queue. That suits a
+//! lockstep cycle: the executive sends a release only after the plant has
+//! answered the previous one, and a receiver wants the newest state or
+//! wrench, never an old one; stale and out-of-order messages are still told
+//! apart by their cycle numbers. A channel must be created (by the
+//! executive, [`IpcNode::create_channel`]) before either end opens it, and
+//! has one writer for its life (a restarted writer gets a new channel).
 //!
 //! Nodes are created with iceoryx2's own signal handling disabled: the
 //! executive and the roles handle SIGINT and SIGTERM themselves.
@@ -16,9 +28,10 @@ use std::time::Instant;
 use iceoryx2::node::NodeState;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::reader::{BlackboardValue, EntryHandle};
+use iceoryx2::port::writer::EntryHandleMut;
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::blackboard::PortFactory as BlackboardFactory;
 
 use crate::transport::{ErrorKind, Receiver, Sender, TransportError};
 
@@ -47,18 +60,24 @@ impl TransportError for IpcError {
     }
 }
 
-/// How deep each receiver's queue is: a few cycles, so a late reader can
-/// still see what it missed and count it as stale; the oldest is dropped
-/// when full, so a dead reader never blocks a writer.
-const QUEUE_DEPTH: usize = 8;
+/// Notifiers per event service (room for restarted senders).
+const MAX_NOTIFIERS: usize = 16;
 
-/// Publishers per service: the live one plus a respawned one while the dead
-/// one's resources are being cleaned.
-const MAX_PUBLISHERS: usize = 4;
+/// Readers and listeners per channel: the executive and one role, with room
+/// for restarted roles, whose dead predecessors' slots may not come back.
+const MAX_READERS: usize = 16;
 
-/// Subscribers per service (the executive and one role, with room for a
-/// respawned role).
-const MAX_SUBSCRIBERS: usize = 4;
+/// The one key of every channel's blackboard.
+const KEY: u64 = 0;
+
+/// A channel's payload: plain old data with a default for the initial value.
+pub trait Payload: Debug + ZeroCopySend + Copy + Default + 'static {}
+impl<T: Debug + ZeroCopySend + Copy + Default + 'static> Payload for T {}
+
+/// Keeps a channel in existence while its creator lives.
+pub struct Channel {
+    _blackboard: BlackboardFactory<ipc::Service, u64>,
+}
 
 /// One process's iceoryx2 node.
 pub struct IpcNode {
@@ -95,70 +114,83 @@ impl IpcNode {
         self.node
             .service_builder(&self.service_name(topic)?)
             .event()
-            .max_notifiers(MAX_PUBLISHERS)
-            .max_listeners(MAX_SUBSCRIBERS)
+            .max_notifiers(MAX_NOTIFIERS)
+            .max_listeners(MAX_READERS)
             .open_or_create()
             .map_err(|e| IpcError::new(ErrorKind::Setup, "event service", e))
     }
 
-    fn pubsub<T: Debug + ZeroCopySend + Copy + 'static>(
-        &self,
-        topic: &str,
-    ) -> Result<
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
-        IpcError,
-    > {
+    fn blackboard(&self, topic: &str) -> Result<BlackboardFactory<ipc::Service, u64>, IpcError> {
         self.node
             .service_builder(&self.service_name(topic)?)
-            .publish_subscribe::<T>()
-            .enable_safe_overflow(true)
-            .subscriber_max_buffer_size(QUEUE_DEPTH)
-            .history_size(0)
-            .max_publishers(MAX_PUBLISHERS)
-            .max_subscribers(MAX_SUBSCRIBERS)
-            .open_or_create()
-            .map_err(|e| IpcError::new(ErrorKind::Setup, "publish-subscribe service", e))
+            .blackboard_opener::<u64>()
+            .max_readers(MAX_READERS)
+            .open()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "opening a channel", e))
     }
 
-    /// The sending end of `topic`.
-    pub fn sender<T: Debug + ZeroCopySend + Copy + 'static>(
-        &self,
-        topic: &str,
-    ) -> Result<IpcSender<T>, IpcError> {
-        let publisher = self
-            .pubsub::<T>(topic)?
-            .publisher_builder()
+    /// Creates the channel `topic` for messages of type `T`, holding
+    /// `T::default()` until the first send. Both ends open it afterwards;
+    /// it lives while the returned [`Channel`] or any end does.
+    pub fn create_channel<T: Payload>(&self, topic: &str) -> Result<Channel, IpcError> {
+        let blackboard = self
+            .node
+            .service_builder(&self.service_name(topic)?)
+            .blackboard_creator::<u64>()
+            .max_readers(MAX_READERS)
+            .add::<T>(KEY, T::default())
             .create()
-            .map_err(|e| IpcError::new(ErrorKind::Setup, "publisher", e))?;
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "creating a channel", e))?;
+        self.event(topic)?;
+        Ok(Channel {
+            _blackboard: blackboard,
+        })
+    }
+
+    /// The sending end of `topic`. A channel has one writer slot for its
+    /// whole life: iceoryx2 0.10 does not give back the slot of a writer
+    /// whose process died, so a restarted sender needs a channel of its own.
+    pub fn sender<T: Payload>(&self, topic: &str) -> Result<IpcSender<T>, IpcError> {
+        let writer = self
+            .blackboard(topic)?
+            .writer_builder()
+            .create()
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "writer", e))?;
+        let entry = writer
+            .entry::<T>(&KEY)
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "writer entry", e))?;
         let notifier = self
             .event(topic)?
             .notifier_builder()
             .create()
             .map_err(|e| IpcError::new(ErrorKind::Setup, "notifier", e))?;
         Ok(IpcSender {
-            publisher,
+            entry,
             notifier,
             notify: true,
         })
     }
 
-    /// The receiving end of `topic`.
-    pub fn receiver<T: Debug + ZeroCopySend + Copy + 'static>(
-        &self,
-        topic: &str,
-    ) -> Result<IpcReceiver<T>, IpcError> {
-        let subscriber = self
-            .pubsub::<T>(topic)?
-            .subscriber_builder()
+    /// The receiving end of `topic`. What the channel holds when it opens is
+    /// taken as already seen: only later sends are received.
+    pub fn receiver<T: Payload>(&self, topic: &str) -> Result<IpcReceiver<T>, IpcError> {
+        let reader = self
+            .blackboard(topic)?
+            .reader_builder()
             .create()
-            .map_err(|e| IpcError::new(ErrorKind::Setup, "subscriber", e))?;
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "reader", e))?;
+        let entry = reader
+            .entry::<T>(&KEY)
+            .map_err(|e| IpcError::new(ErrorKind::Setup, "reader entry", e))?;
         let listener = self
             .event(topic)?
             .listener_builder()
             .create()
             .map_err(|e| IpcError::new(ErrorKind::Setup, "listener", e))?;
+        let last = entry.get();
         Ok(IpcReceiver {
-            subscriber,
+            entry,
+            last,
             listener,
             yield_wait: false,
         })
@@ -189,14 +221,14 @@ pub fn clean_dead_nodes() -> Result<usize, IpcError> {
     Ok(cleaned)
 }
 
-/// Publisher and notifier of one channel.
-pub struct IpcSender<T: Debug + ZeroCopySend + Copy + 'static> {
-    publisher: Publisher<ipc::Service, T, ()>,
+/// Writer and notifier of one channel.
+pub struct IpcSender<T: Payload> {
+    entry: EntryHandleMut<ipc::Service, u64, T>,
     notifier: Notifier<ipc::Service>,
     notify: bool,
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> IpcSender<T> {
+impl<T: Payload> IpcSender<T> {
     /// Skips the wake-up notification after each send: for receivers that
     /// yield-wait (see [`IpcReceiver::set_yield_wait`]) it is a system call
     /// that nobody listens to.
@@ -205,13 +237,11 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> IpcSender<T> {
     }
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> for IpcSender<T> {
+impl<T: Payload> Sender<T> for IpcSender<T> {
     type Error = IpcError;
 
     fn send(&mut self, message: &T) -> Result<(), IpcError> {
-        self.publisher
-            .send_copy(*message)
-            .map_err(|e| IpcError::new(ErrorKind::Other, "send", e))?;
+        self.entry.update_with_copy(*message);
         if self.notify {
             self.notifier
                 .notify()
@@ -221,14 +251,17 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> for IpcSender<T> {
     }
 }
 
-/// Subscriber and listener of one channel.
-pub struct IpcReceiver<T: Debug + ZeroCopySend + Copy + 'static> {
-    subscriber: Subscriber<ipc::Service, T, ()>,
+/// Reader and listener of one channel.
+pub struct IpcReceiver<T: Payload> {
+    entry: EntryHandle<ipc::Service, u64, T>,
+    /// The last value taken; a receive returns a value only when the
+    /// channel's generation has moved on from it.
+    last: BlackboardValue<T>,
     listener: Listener<ipc::Service>,
     yield_wait: bool,
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> IpcReceiver<T> {
+impl<T: Payload> IpcReceiver<T> {
     /// Waits by yielding the CPU in a loop instead of sleeping in the
     /// kernel. Only for processes at normal priority that share one CPU (the
     /// executive's `--afap` mode): a hand-over is then a context switch, with
@@ -240,15 +273,15 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> IpcReceiver<T> {
     }
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> for IpcReceiver<T> {
+impl<T: Payload> Receiver<T> for IpcReceiver<T> {
     type Error = IpcError;
 
     fn try_receive(&mut self) -> Result<Option<T>, IpcError> {
-        let sample = self
-            .subscriber
-            .receive()
-            .map_err(|e| IpcError::new(ErrorKind::Other, "receive", e))?;
-        Ok(sample.map(|s| *s.payload()))
+        if self.entry.is_up_to_date(&self.last) {
+            return Ok(None);
+        }
+        self.last = self.entry.get();
+        Ok(Some(*self.last))
     }
 
     fn receive_until(&mut self, deadline: Instant) -> Result<Option<T>, IpcError> {

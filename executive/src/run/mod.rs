@@ -65,8 +65,15 @@ pub mod topics {
     pub const STATE: &str = "state";
     /// Plant -> executive: true state.
     pub const TRUTH: &str = "truth";
-    /// Controller -> executive.
-    pub const WRENCH: &str = "wrench";
+    /// Controller -> executive: one channel per controller process, since
+    /// a channel keeps its one writer slot for life.
+    #[must_use]
+    pub fn wrench(generation: u32) -> String {
+        format!("wrench-{generation}")
+    }
+
+    /// Controller processes a run can have: the first and its restarts.
+    pub const MAX_CONTROLLER_GENERATIONS: u32 = 8;
 }
 
 /// How `octohil run` was asked to run, beyond the configuration.
@@ -202,7 +209,9 @@ struct Ports {
     release: IpcSender<Release>,
     state: IpcReceiver<StateMessage>,
     truth: IpcReceiver<StateMessage>,
-    wrench: IpcReceiver<WrenchMessage>,
+    /// One per controller generation, index = generation - 1.
+    wrench: Vec<IpcReceiver<WrenchMessage>>,
+    _channels: Vec<io::ipc::Channel>,
     _node: IpcNode,
 }
 
@@ -277,11 +286,24 @@ pub fn run(
     }
     let run_id = format!("{}-{:x}", std::process::id(), monotonic_ns());
     let node = IpcNode::new(&run_id, "executive")?;
+    // The executive creates every channel before any role starts, so the
+    // roles only ever open them.
+    let mut channels = vec![
+        node.create_channel::<Release>(topics::RELEASE)?,
+        node.create_channel::<StateMessage>(topics::STATE)?,
+        node.create_channel::<StateMessage>(topics::TRUTH)?,
+    ];
+    let mut wrench = Vec::new();
+    for g in 1..=topics::MAX_CONTROLLER_GENERATIONS {
+        channels.push(node.create_channel::<WrenchMessage>(&topics::wrench(g))?);
+        wrench.push(node.receiver(&topics::wrench(g))?);
+    }
     let mut ports = Ports {
         release: node.sender(topics::RELEASE)?,
         state: node.receiver(topics::STATE)?,
         truth: node.receiver(topics::TRUTH)?,
-        wrench: node.receiver(topics::WRENCH)?,
+        wrench,
+        _channels: channels,
         _node: node,
     };
 
@@ -301,7 +323,9 @@ pub fn run(
     }
     if mode.afap {
         role_args.push("--yield-wait".to_string());
-        ports.wrench.set_yield_wait(true);
+        for w in &mut ports.wrench {
+            w.set_yield_wait(true);
+        }
         ports.release.set_notify(false);
     }
     let startup = Duration::from_secs_f64(exec.startup_timeout_s);
@@ -319,6 +343,7 @@ pub fn run(
         first_only_args: Vec::new(),
         config_json: config_json.clone(),
         respawn: false,
+        max_generations: 1,
         startup_timeout: startup,
     })?;
     let controller = match Supervisor::start(SpawnSpec {
@@ -330,6 +355,7 @@ pub fn run(
             .unwrap_or_default(),
         config_json,
         respawn: exec.respawn,
+        max_generations: topics::MAX_CONTROLLER_GENERATIONS,
         startup_timeout: startup,
     }) {
         Ok(c) => c,
@@ -478,8 +504,10 @@ pub fn run(
 
         // 2-3. The controller's answer, by the deadline.
         let deadline = instant_at(released + deadline_ns);
+        let generation_index =
+            ((controller_generation.max(1) - 1) as usize).min(ports.wrench.len() - 1);
         let wrench = receive_cycle(
-            &mut ports.wrench,
+            &mut ports.wrench[generation_index],
             k,
             deadline,
             &mut misses.stale,

@@ -106,6 +106,9 @@ pub struct RoleOptions {
     pub fault: Option<Fault>,
     /// Wait by yielding (the executive's `--afap` mode).
     pub yield_wait: bool,
+    /// Which process of its role this is, from 1 (the controller writes the
+    /// wrench channel of its generation).
+    pub generation: u32,
 }
 
 /// Reads the configuration the executive wrote to stdin.
@@ -221,7 +224,8 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     )?;
     let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
     states.set_yield_wait(options.yield_wait);
-    let mut wrench_out: IpcSender<WrenchMessage> = node.sender(topics::WRENCH)?;
+    let mut wrench_out: IpcSender<WrenchMessage> =
+        node.sender(&topics::wrench(options.generation))?;
     wrench_out.set_notify(!options.yield_wait);
     announce("controller", options)?;
 

@@ -46,6 +46,9 @@ pub struct SpawnSpec {
     pub config_json: String,
     /// Start a new process when one exits.
     pub respawn: bool,
+    /// Processes this role may have in all (the first and its restarts);
+    /// each is told its number with `--generation N`, from 1.
+    pub max_generations: u32,
     /// How long a process may take to say it is ready.
     pub startup_timeout: Duration,
 }
@@ -58,10 +61,13 @@ pub struct Supervisor {
     thread: Option<JoinHandle<()>>,
 }
 
-fn spawn_ready(spec: &SpawnSpec, first: bool) -> anyhow::Result<Child> {
+fn spawn_ready(spec: &SpawnSpec, first: bool, generation: u32) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("locating the octohil binary")?;
     let mut command = Command::new(exe);
-    command.arg(spec.role).args(&spec.args);
+    command
+        .arg(spec.role)
+        .args(&spec.args)
+        .args(["--generation", &generation.to_string()]);
     if first {
         command.args(&spec.first_only_args);
     }
@@ -174,8 +180,9 @@ fn supervise(
     ready: &std::sync::mpsc::Sender<Result<(), String>>,
 ) {
     let mut first = true;
+    let mut generation = 1;
     loop {
-        let mut child = match spawn_ready(spec, first) {
+        let mut child = match spawn_ready(spec, first, generation) {
             Ok(c) => c,
             Err(e) => {
                 let message = format!("{e:#}");
@@ -201,6 +208,20 @@ fn supervise(
         status.alive.store(false, Ordering::SeqCst);
         status.exits.fetch_add(1, Ordering::SeqCst);
         if stop.load(Ordering::SeqCst) || !spec.respawn {
+            return;
+        }
+        generation += 1;
+        if generation > spec.max_generations {
+            if let Ok(mut f) = status.failure.lock() {
+                *f = Some(format!(
+                    "the {} ended {} times; no more restarts",
+                    spec.role, spec.max_generations
+                ));
+            }
+            eprintln!(
+                "octohil: the {} ended {} times; no more restarts",
+                spec.role, spec.max_generations
+            );
             return;
         }
         eprintln!(
