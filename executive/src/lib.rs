@@ -6,6 +6,7 @@
 //! - [`cycle`]: the plant, controller and record parts of one cycle, shared
 //!   by every way of running them;
 //! - [`sim`]: the closed loop in one process, as fast as possible;
+//! - [`logging`]: a run's cycles into its MCAP log;
 //! - [`report`]: the JSON object and the table a run prints, and the trace;
 //! - [`batch`]: `sweep` and `compare`, many runs spread over the cores;
 //! - [`paper`]: the paper's tables, embedded, for side-by-side reports.
@@ -18,6 +19,7 @@ pub mod alloc_count;
 pub mod batch;
 pub mod config;
 pub mod cycle;
+pub mod logging;
 pub mod paper;
 pub mod report;
 pub mod rt;

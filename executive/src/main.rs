@@ -15,6 +15,7 @@ use clap::{Args, Parser, Subcommand};
 
 use executive::batch;
 use executive::config::{default_toml, Config, LawName, NoisePreset, Policy, Scenario};
+use executive::logging;
 use executive::paper::PaperTables;
 use executive::report::{SimReport, TraceWriter};
 use executive::run::{self, roles::Fault};
@@ -54,8 +55,20 @@ enum Command {
     /// Tables 5-6: the four controllers, with and without noise, next to the
     /// paper's figures.
     Compare(BatchArgs),
+    /// Read an MCAP log back: the tracking metrics of the run that wrote it.
+    Report(ReportArgs),
     /// Work with configuration files.
     Config(ConfigArgs),
+}
+
+#[derive(Args, Debug)]
+struct ReportArgs {
+    /// The log.
+    #[arg(value_name = "FILE.mcap")]
+    file: PathBuf,
+    /// Print one JSON object: the metrics keys of `sim --json`.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -90,6 +103,9 @@ struct RunArgs {
     /// Write the per-cycle CSV trace (the format of `sim --trace`).
     #[arg(long, value_name = "FILE.csv")]
     trace: Option<PathBuf>,
+    /// The MCAP log [default: runs/run-<time>-<pid>.mcap].
+    #[arg(long, value_name = "FILE.mcap")]
+    log: Option<PathBuf>,
     /// Testing: make the first controller process misbehave at one cycle:
     /// nan@K, out-of-limit@K, sleep:MS@K, exit@K or kill@K.
     #[arg(long, value_name = "KIND@CYCLE")]
@@ -169,6 +185,9 @@ struct SimArgs {
     /// Write one CSV row per cycle: t, r_BD, p_BD (true, body frame), applied f, tau.
     #[arg(long, value_name = "FILE.csv")]
     trace: Option<PathBuf>,
+    /// Write every cycle to an MCAP log (open it in Foxglove, or `octohil report`).
+    #[arg(long, value_name = "FILE.mcap")]
+    log: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -247,15 +266,35 @@ fn finish_trace(
 fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let scenario = args.run.scenario().map_err(UsageError)?;
     let mut trace = open_trace(args.trace.as_deref())?;
+    let (config, _) = args.run.config().map_err(UsageError)?;
+    let log = match &args.log {
+        Some(p) => Some(logging::open(p, &scenario, &config).map_err(|e| UsageError(e.into()))?),
+        None => None,
+    };
+    let (epoch, period) = (
+        logging::unix_now_ns(),
+        (1e9 / scenario.rate_hz).round() as u64,
+    );
     let start = Instant::now();
     let result = sim::run(&scenario, |c| {
         if let Some(t) = trace.as_mut() {
             t.write(c);
         }
+        if let Some(l) = &log {
+            // Nothing runs against a clock here: wait for room, lose nothing.
+            let scheduled = epoch + c.k * period;
+            l.push_waiting(&logging::cycle_log(c, epoch, period, scheduled));
+        }
     });
     let wall = start.elapsed().as_secs_f64();
     finish_trace(trace, args.trace.as_deref())?;
-    let report = SimReport::new(&scenario, &result, wall);
+    let mut report = SimReport::new(&scenario, &result, wall);
+    if let (Some(l), Some(p)) = (log, &args.log) {
+        report.log = Some(p.display().to_string());
+        let summary = report.to_json().ok();
+        l.finish(summary).map_err(|e| UsageError(e.into()))?;
+        eprintln!("octohil: log written to {}", p.display());
+    }
     if args.json {
         let json = report
             .to_json()
@@ -319,6 +358,8 @@ struct RunReport {
     sim: SimReport,
     #[serde(flatten)]
     extras: run::RunExtras,
+    /// Cycle records the logger dropped (real time only; zero is the target).
+    logger_dropped: u64,
 }
 
 fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
@@ -348,6 +389,13 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         afap: args.afap,
         fault: args.fault,
     };
+    let log_path = args.log.clone().unwrap_or_else(logging::default_path);
+    let log = logging::open(&log_path, &scenario, &config).map_err(|e| UsageError(e.into()))?;
+    eprintln!("octohil: logging to {}", log_path.display());
+    let (epoch, period) = (
+        logging::unix_now_ns(),
+        (1e9 / scenario.rate_hz).round() as u64,
+    );
     // Trace rows leave the cycle thread through a preallocated queue; a
     // writer thread does the I/O. In real time a full queue drops the row
     // (counted); with --afap the loop waits for room, so nothing is lost.
@@ -369,6 +417,12 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         let tracing = writer.is_some();
         let afap = args.afap;
         let result = run::run(&config, &scenario, &mode, |record| {
+            let entry = logging::cycle_log(record, epoch, period, logging::unix_now_ns());
+            if afap {
+                log.push_waiting(&entry);
+            } else {
+                log.push(&entry);
+            }
             if !tracing {
                 return true;
             }
@@ -392,10 +446,20 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     });
     let output = output.map_err(UsageError)?;
     finish_trace(trace, args.trace.as_deref())?;
-    let sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
+    let mut sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
+    sim.log = Some(log_path.display().to_string());
+    let summary = serde_json::to_string(&sim).ok();
+    let log_stats = log.finish(summary).map_err(|e| UsageError(e.into()))?;
+    if log_stats.dropped > 0 {
+        eprintln!(
+            "octohil: the logger dropped {} cycle records",
+            log_stats.dropped
+        );
+    }
     let report = RunReport {
         sim,
         extras: output.extras,
+        logger_dropped: log_stats.dropped,
     };
     if args.json {
         let json = serde_json::to_string(&report)
@@ -500,6 +564,83 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
     }
 }
 
+/// The metrics part of a log, in the shape of `sim --json`.
+#[derive(serde::Serialize)]
+struct LogReport {
+    controller: String,
+    noise: String,
+    seed: u64,
+    formulation: String,
+    cycles: u64,
+    planned_cycles: u64,
+    rate_hz: f64,
+    duration_s: f64,
+    /// False when the file ends early (a killed run).
+    complete_file: bool,
+    #[serde(flatten)]
+    metrics: logs::Metrics,
+    log: String,
+}
+
+fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> {
+    let log = logs::RunLog::read(&args.file).map_err(|e| UsageError(e.into()))?;
+    let cycles = log.cycles.len() as u64;
+    let i = &log.info;
+    let completed = log.complete && cycles == i.planned_cycles;
+    let report = LogReport {
+        controller: i.controller.clone(),
+        noise: i.noise.clone(),
+        seed: i.seed,
+        formulation: i.formulation.clone(),
+        cycles,
+        planned_cycles: i.planned_cycles,
+        rate_hz: i.rate_hz,
+        duration_s: i.planned_cycles as f64 / i.rate_hz,
+        complete_file: log.complete,
+        metrics: log.metrics(completed),
+        log: args.file.display().to_string(),
+    };
+    if args.json {
+        let json = serde_json::to_string(&report)
+            .context("cannot encode the report")
+            .map_err(UsageError)?;
+        println!("{json}");
+    } else {
+        let m = &report.metrics;
+        println!(
+            "{}: {} | noise {} (seed {}) | {} of {} cycles at {} Hz{}",
+            report.log,
+            report.controller,
+            report.noise,
+            report.seed,
+            report.cycles,
+            report.planned_cycles,
+            report.rate_hz,
+            if report.complete_file {
+                ""
+            } else {
+                " | file cut short"
+            }
+        );
+        let f = |x: Option<f64>| x.map_or("N/A".to_string(), |v| format!("{v:.4}"));
+        println!(
+            "position: OS {:.4} m, ST {} s, SSE {} m, AFV {:.4} N²",
+            m.position.overshoot_m,
+            f(m.position.settling_time_s),
+            f(m.position.steady_state_error_m),
+            m.position.force_variance_sum
+        );
+        println!(
+            "attitude: OS {:.4}, ST {} s, SSE {}, ATV {:.4e} N²m²",
+            m.attitude.overshoot,
+            f(m.attitude.settling_time_s),
+            f(m.attitude.steady_state_error),
+            m.attitude.torque_variance_sum
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn config_command(args: &ConfigArgs) -> Result<ExitCode, UsageError> {
     if let Some(path) = &args.check {
         Config::load(path).map_err(|e| UsageError(e.into()))?;
@@ -524,6 +665,7 @@ fn main() -> ExitCode {
         Command::Controller(a) => role_command(a, true),
         Command::Sweep(a) => batch_command(a, true),
         Command::Compare(a) => batch_command(a, false),
+        Command::Report(a) => report_command(a),
         Command::Config(a) => config_command(a),
     };
     match result {

@@ -59,6 +59,8 @@ pub struct SimReport {
     pub wall_time_s: f64,
     /// Simulated seconds per wall-clock second.
     pub realtime_factor: f64,
+    /// The MCAP log written, if any.
+    pub log: Option<String>,
 }
 
 impl SimReport {
@@ -94,6 +96,7 @@ impl SimReport {
             } else {
                 0.0
             },
+            log: None,
         }
     }
 

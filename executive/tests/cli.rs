@@ -219,3 +219,51 @@ fn compare_runs_four_controllers_at_two_noise_levels() {
     assert!(pairs.contains(&("pd".into(), "off".into())));
     assert!(pairs.contains(&("fsm".into(), "default".into())));
 }
+
+#[test]
+fn report_of_a_sim_log_equals_the_sim_metrics_to_the_last_bit() {
+    let log = temp("sim.mcap");
+    let sim = octohil(&[
+        "sim",
+        "--json",
+        "--duration",
+        "3",
+        "--log",
+        log.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let report = octohil(&["report", log.to_str().expect("utf-8"), "--json"]);
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    let (a, b) = (json(&sim), json(&report));
+    for key in [
+        "position",
+        "attitude",
+        "force_variance",
+        "torque_variance",
+        "cycles",
+        "controller",
+        "noise",
+        "seed",
+    ] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+    assert_eq!(b["complete_file"], true);
+    assert_eq!(a["log"], log.to_str().expect("utf-8"));
+}
+
+#[test]
+fn report_refuses_a_file_that_is_not_a_log() {
+    let bad = temp("not-a-log.mcap");
+    std::fs::write(&bad, b"hello").expect("write");
+    let out = octohil(&["report", bad.to_str().expect("utf-8"), "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not-a-log.mcap"));
+}

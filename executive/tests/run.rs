@@ -437,3 +437,59 @@ fn a_dead_plant_stops_the_run_cleanly() {
     assert_eq!(v["outcome"], "stopped");
     assert!(!alive(pids[1]), "the controller outlived the run");
 }
+
+#[test]
+fn every_cycle_is_in_the_log_and_report_gives_the_run_metrics() {
+    let _one = serial();
+    let log = temp("afap.mcap");
+    let out = octohil(&[
+        "run",
+        "--afap",
+        "--duration",
+        "2",
+        "--json",
+        "--log",
+        log.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success());
+    let v = json(&out);
+    assert_eq!(v["logger_dropped"], 0);
+    let report = octohil(&["report", log.to_str().expect("utf-8"), "--json"]);
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    let r = json(&report);
+    assert_eq!(r["cycles"], 2000, "one record per cycle");
+    for key in ["position", "attitude", "force_variance", "torque_variance"] {
+        assert_eq!(v[key], r[key], "{key}");
+    }
+}
+
+#[test]
+fn a_log_of_a_killed_run_is_readable_up_to_its_last_complete_chunk() {
+    let _one = serial();
+    let log = temp("killed.mcap");
+    let (mut child, _pids) = spawn_run(&[
+        "run",
+        "--duration",
+        "30",
+        "--log",
+        log.to_str().expect("utf-8"),
+    ]);
+    std::thread::sleep(Duration::from_millis(2500));
+    child.kill().expect("SIGKILL");
+    let _ = child.wait();
+    std::thread::sleep(Duration::from_millis(200));
+    let report = octohil(&["report", log.to_str().expect("utf-8"), "--json"]);
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    let r = json(&report);
+    let cycles = r["cycles"].as_u64().expect("cycles");
+    assert!(cycles > 0 && cycles < 30_000, "{cycles} cycles readable");
+    assert_eq!(r["complete_file"], false);
+}
