@@ -11,7 +11,7 @@ mod common;
 
 use std::io::{BufRead as _, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -135,7 +135,7 @@ fn two_runs_at_once_do_not_cross_talk() {
         .iter()
         .zip(["11", "12"])
         .map(|(p, seed)| {
-            Command::new(env!("CARGO_BIN_EXE_octohil"))
+            common::command()
                 .args([
                     "run",
                     "--afap",
@@ -333,7 +333,7 @@ fn a_nan_wrench_is_rejected_and_never_applied() {
 }
 
 fn spawn_run(args: &[&str]) -> (Child, Vec<u64>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_octohil"))
+    let mut child = common::command()
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -5,12 +5,17 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+/// `octohil`, started in the test's temporary folder, so the logs that
+/// `run` writes by default (under `runs/`) never land in the source tree.
+pub fn command() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_octohil"));
+    c.current_dir(temp(""));
+    c
+}
+
 /// Runs `octohil` with `args` and waits for it.
 pub fn octohil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octohil"))
-        .args(args)
-        .output()
-        .expect("octohil starts")
+    command().args(args).output().expect("octohil starts")
 }
 
 /// A path in this test process's own temporary folder.
