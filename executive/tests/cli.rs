@@ -3,17 +3,11 @@
 
 mod common;
 
-use common::{json, octohil, temp};
+use common::{json, octohil, succeeded, temp};
 
 #[test]
 fn sim_json_has_the_documented_keys() {
-    let out = octohil(&["sim", "--json", "--duration", "2"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = json(&out);
+    let v = succeeded(&["sim", "--json", "--duration", "2"]);
     assert_eq!(v["controller"], "fdsm");
     assert_eq!(v["noise"], "default");
     assert_eq!(v["seed"], 2025);
@@ -166,13 +160,7 @@ fn printed_defaults_are_a_valid_config_that_reproduces_the_default_run() {
 
 #[test]
 fn sweep_json_rows_carry_the_paper_ids() {
-    let out = octohil(&["sweep", "--json", "--duration", "1", "--noise", "off"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = json(&out);
+    let v = succeeded(&["sweep", "--json", "--duration", "1", "--noise", "off"]);
     let rows = v["rows"].as_array().expect("rows");
     let ids: Vec<&str> = rows.iter().filter_map(|r| r["id"].as_str()).collect();
     for id in [

@@ -1,8 +1,8 @@
 //! The closed loop allocates nothing per cycle.
 //!
-//! This test binary installs a counting global allocator (a wrapper around
-//! [`std::alloc::System`] that counts every allocation and reallocation made
-//! by the test's thread) and checks, after setup and a warm-up, that the
+//! This test binary installs the executive's counting global allocator
+//! (`executive::alloc_count`, which counts the allocations and reallocations
+//! of the threads that ask to be counted: here the test's own) and checks, after setup and a warm-up, that the
 //! per-cycle work makes none:
 //! first through `executive::sim::run` on the default scenario (the counter
 //! read by the observer at cycle 10 and at the last cycle), then through a
@@ -10,79 +10,21 @@
 //! `Controller::command`, rotor allocation and the plant's RK4 step for each
 //! of the four laws. It is the only test in its binary so that nothing else
 //! allocates while it counts. Run with `cargo test -p executive --test no_alloc`.
-// Implementing `GlobalAlloc` requires `unsafe` (the trait and its methods are
-// unsafe); this file only forwards to `System`, so the workspace's
-// `unsafe_code = "deny"` is lifted here alone.
-#![allow(unsafe_code)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use controller::{Controller, Fdsm, Fsm, Law, Lsm, Pd, RelativeState};
+use executive::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::config::{Config, Scenario};
 use executive::sim::{self, Outcome};
 use plant::MeasurementNoise;
 
-/// Allocations (including reallocations) made by counting threads.
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    /// Whether this thread's allocations are counted. Only the test's own
-    /// thread is: libtest's main thread allocates for its own bookkeeping
-    /// after spawning the test thread, and on this 2-vCPU machine that lands
-    /// inside the counted window in about one run in three (4 allocations,
-    /// none of them the loop's). A `const` thread-local of a `Copy` type
-    /// needs no allocation and no destructor, so the allocator can read it.
-    static COUNTED: Cell<bool> = const { Cell::new(false) };
-}
-
-/// Counts one allocation if the calling thread is counted.
-fn count() {
-    if COUNTED.try_with(Cell::get).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-/// `System`, counting each allocation of a counted thread in [`ALLOCATIONS`].
-struct CountingAllocator;
-
-// SAFETY: every method forwards to `System` with the caller's arguments
-// unchanged, so `System`'s guarantees carry over; counting has no effect on
-// the memory handed out.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: the caller upholds `GlobalAlloc::alloc_zeroed`'s contract.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: the caller upholds `GlobalAlloc::realloc`'s contract.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: the caller upholds `GlobalAlloc::dealloc`'s contract.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
+// The binary's own allocator, counting only threads that ask: libtest's main
+// thread allocates for its own bookkeeping after spawning the test thread,
+// and on this 2-vCPU machine that landed inside the counted window in about
+// one run in three (4 allocations, none of them the loop's).
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
-
-/// The allocation counter now.
-fn allocations() -> u64 {
-    ALLOCATIONS.load(Ordering::SeqCst)
-}
 
 /// Cycles of the hand-written loop run before counting starts.
 const WARM_UP_CYCLES: u64 = 10;
@@ -115,7 +57,7 @@ fn run_cycles(
 #[test]
 fn the_closed_loop_allocates_nothing_per_cycle() {
     // Count this thread's allocations from here on.
-    COUNTED.set(true);
+    track_this_thread();
 
     // The counter sees allocations at all (the allocator is installed).
     let before = allocations();

@@ -15,7 +15,7 @@ use std::process::{Child, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use common::{json, octohil, temp};
+use common::{json, octohil, succeeded, temp};
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -107,13 +107,7 @@ fn afap_trace_equals_sim_trace_for_every_controller_with_and_without_noise() {
 #[test]
 fn roles_are_separate_processes_and_none_is_left_after_the_run() {
     let _one = serial();
-    let out = octohil(&["run", "--afap", "--duration", "1", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = json(&out);
+    let v = succeeded(&["run", "--afap", "--duration", "1", "--json"]);
     assert_eq!(v["outcome"], "completed");
     assert_eq!(v["mode"], "afap");
     let exec = role_pids(&v, "executive");
@@ -195,7 +189,7 @@ fn no_cycle_path_allocates_after_warm_up() {
 #[test]
 fn a_killed_controller_is_detected_within_two_cycles_and_respawned_control_resumes() {
     let _one = serial();
-    let out = octohil(&[
+    let v = succeeded(&[
         "run",
         "--duration",
         "4",
@@ -204,12 +198,6 @@ fn a_killed_controller_is_detected_within_two_cycles_and_respawned_control_resum
         "--respawn",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = json(&out);
     assert_eq!(v["outcome"], "completed");
     let exited = events(&v, "controller_exited");
     assert_eq!(exited.len(), 1, "{}", v["events"]);
@@ -264,7 +252,7 @@ fn without_respawn_a_dead_controller_stops_the_run_cleanly() {
 #[test]
 fn a_late_controller_gives_counted_misses_and_the_hold_policy() {
     let _one = serial();
-    let out = octohil(&[
+    let v = succeeded(&[
         "run",
         "--duration",
         "2",
@@ -272,12 +260,6 @@ fn a_late_controller_gives_counted_misses_and_the_hold_policy() {
         "sleep:30@500",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v = json(&out);
     let late = v["misses"]["controller_late"].as_u64().expect("misses");
     // 30 ms asleep at 1 kHz: about 30 cycles without an answer.
     assert!(late >= 20, "{late} late cycles");

@@ -36,3 +36,15 @@ pub fn json(out: &Output) -> serde_json::Value {
     );
     serde_json::from_str(&text).expect("stdout is one JSON object")
 }
+
+/// Runs `octohil`, asserts it succeeded (showing its stderr if not) and
+/// returns its JSON object.
+pub fn succeeded(args: &[&str]) -> serde_json::Value {
+    let out = octohil(args);
+    assert!(
+        out.status.success(),
+        "octohil {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    json(&out)
+}
