@@ -13,7 +13,7 @@
 
 use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
 use logs::MetricsAccumulator;
-use plant::nalgebra::Vector3;
+use plant::nalgebra::{Quaternion, Vector3};
 use plant::rotors::RotorModel;
 use plant::twistor::mrp_from_quaternion;
 use plant::{DualVector, Measurement, MeasurementNoise, PlantParams, PlantState};
@@ -120,13 +120,26 @@ pub struct Recorder {
     rotor_summary: RotorSummary,
 }
 
-/// The true tracking errors of one cycle.
+/// The true tracking errors of one cycle, and the two poses they compare.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrueErrors {
     /// r^B_BD [m].
     pub position: Vector3<f64>,
     /// p_BD, |p| <= 1.
     pub attitude: Vector3<f64>,
+    /// The vehicle's true pose.
+    pub vehicle: Pose,
+    /// The desired pose.
+    pub desired: Pose,
+}
+
+/// A pose in the inertial frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Position [m].
+    pub position: Vector3<f64>,
+    /// Attitude `q_{B/I}` (or `q_{D/I}`), unit.
+    pub attitude: Quaternion<f64>,
 }
 
 impl Recorder {
@@ -156,6 +169,14 @@ impl Recorder {
         Ok(TrueErrors {
             position: r_bd,
             attitude: mrp_from_quaternion(&q_bd),
+            vehicle: Pose {
+                position: truth.position,
+                attitude: truth.attitude,
+            },
+            desired: Pose {
+                position: desired.position,
+                attitude: desired.attitude,
+            },
         })
     }
 
@@ -186,6 +207,8 @@ impl Recorder {
             t: k as f64 / self.rate_hz,
             position_error: errors.position,
             attitude_error: errors.attitude,
+            vehicle: errors.vehicle,
+            desired: errors.desired,
             measured: *measured,
             command: *command,
             rotors: report,

@@ -1,21 +1,27 @@
 //! From a run to its MCAP log: the record of each cycle, what the run is,
-//! and where the file goes.
+//! the host's real-time facts, the attachments, and where the file goes.
 //!
-//! Owns the mapping of the executive's types onto `logs`' records and the
-//! default file name; the writing itself is `logs::writer`'s.
+//! Owns the mapping of the executive's types onto `logs`' records, the
+//! metadata and the default file name; the writing itself is
+//! `logs::writer`'s, on its own thread.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use logs::{CycleLog, LogError, LogSink, RunInfo};
+use logs::{
+    CycleLog, CycleStatus, CycleTiming, LogAttachment, LogError, LogOptions, LogSink, Pose,
+    RunInfo, Timings,
+};
 
 use crate::config::{Config, Scenario};
+use crate::run::RealtimeJson;
 use crate::sim::CycleRecord;
 
-/// What the run is, for the log's first message.
+/// What the run is, for the log's first message. `mode` is `sim`,
+/// `realtime` or `afap`.
 #[must_use]
-pub fn run_info(s: &Scenario) -> RunInfo {
+pub fn run_info(s: &Scenario, mode: &str) -> RunInfo {
     RunInfo {
         controller: s.law.as_str().to_string(),
         noise: s.noise_preset.as_str().to_string(),
@@ -23,6 +29,8 @@ pub fn run_info(s: &Scenario) -> RunInfo {
         formulation: "twistor".to_string(),
         rate_hz: s.rate_hz,
         planned_cycles: s.cycles,
+        mode: mode.to_string(),
+        arm_length_m: s.rotors.params().arm_length_m,
     }
 }
 
@@ -34,14 +42,45 @@ pub fn unix_now_ns() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
+fn pose(p: &crate::cycle::Pose) -> Pose {
+    let q = &p.attitude;
+    Pose {
+        position: p.position.into(),
+        attitude: [q.w, q.i, q.j, q.k],
+    }
+}
+
+/// Where a cycle sits on the log's time line.
+#[derive(Clone, Copy, Debug)]
+pub struct TimeBase {
+    /// Cycle 0's scheduled release [ns since the Unix epoch].
+    pub start_unix_ns: u64,
+    /// The period [ns].
+    pub period_ns: u64,
+}
+
+impl TimeBase {
+    /// The scheduled release of cycle `k`.
+    #[must_use]
+    pub fn release(&self, k: u64) -> u64 {
+        self.start_unix_ns + k * self.period_ns
+    }
+}
+
 /// The log record of one cycle: `log_time` is the scheduled release
-/// `epoch + k T`, `publish_time` when it was recorded.
+/// `start + k T`, `publish_time` when it was recorded.
 #[must_use]
-pub fn cycle_log(c: &CycleRecord, epoch_ns: u64, period_ns: u64, publish_ns: u64) -> CycleLog {
+pub fn cycle_log(
+    c: &CycleRecord,
+    time: &TimeBase,
+    publish_ns: u64,
+    timing: &CycleTiming,
+    status: &CycleStatus,
+) -> CycleLog {
     let q = &c.measured.attitude;
     CycleLog {
         cycle: c.k,
-        log_time_ns: epoch_ns + c.k * period_ns,
+        log_time_ns: time.release(c.k),
         publish_time_ns: publish_ns,
         position_error: c.position_error.into(),
         attitude_error: c.attitude_error.into(),
@@ -54,7 +93,11 @@ pub fn cycle_log(c: &CycleRecord, epoch_ns: u64, period_ns: u64, publish_ns: u64
         angular_velocity: c.measured.angular_velocity.into(),
         axis_thrust: c.rotors.axis_thrust,
         rotor_speed: c.rotors.rotor_speed,
-        fallback: false,
+        fallback: status.fallback,
+        vehicle: pose(&c.vehicle),
+        desired: pose(&c.desired),
+        timing: *timing,
+        status: *status,
     }
 }
 
@@ -68,10 +111,103 @@ pub fn default_path() -> PathBuf {
     ))
 }
 
-/// Opens the log of a run of `scenario` under `config`, with the resolved
-/// configuration and the versions as metadata.
-pub fn open(path: &Path, scenario: &Scenario, config: &Config) -> Result<LogSink, LogError> {
-    let mut metadata = BTreeMap::new();
+fn read_trimmed(path: &str) -> Option<String> {
+    std::fs::read_to_string(path)
+        .ok()
+        .map(|s| s.trim().to_string())
+}
+
+/// The kernel's preemption model, as far as the host tells: `PREEMPT_RT`,
+/// the dynamic model in force (`full`, `voluntary`, `none`, `lazy`), or what
+/// the kernel's version string names.
+#[must_use]
+pub fn preemption_model() -> String {
+    if read_trimmed("/sys/kernel/realtime").as_deref() == Some("1") {
+        return "PREEMPT_RT".to_string();
+    }
+    // With PREEMPT_DYNAMIC the model in force is the one in parentheses.
+    for path in [
+        "/sys/kernel/debug/sched/preempt",
+        "/sys/kernel/sched/preempt",
+    ] {
+        if let Some(text) = read_trimmed(path) {
+            if let Some(active) = text
+                .split_whitespace()
+                .find(|w| w.starts_with('(') && w.ends_with(')'))
+            {
+                return active.trim_matches(['(', ')']).to_string();
+            }
+        }
+    }
+    let version = read_trimmed("/proc/sys/kernel/version").unwrap_or_default();
+    for model in ["PREEMPT_RT", "PREEMPT_DYNAMIC", "PREEMPT_LAZY", "PREEMPT"] {
+        if version.contains(model) {
+            return model.to_string();
+        }
+    }
+    "none (voluntary or server)".to_string()
+}
+
+/// The host's facts that bear on timing, for the log's metadata.
+#[must_use]
+pub fn host_metadata() -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    if let Some(k) = read_trimmed("/proc/sys/kernel/osrelease") {
+        m.insert("kernel".to_string(), k);
+    }
+    if let Some(v) = read_trimmed("/proc/sys/kernel/version") {
+        m.insert("kernel_version".to_string(), v);
+    }
+    m.insert("preemption".to_string(), preemption_model());
+    m.insert(
+        "cpus".to_string(),
+        std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .to_string(),
+    );
+    if let Some(cpu) = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|c| {
+        c.lines()
+            .find(|l| l.starts_with("model name"))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    }) {
+        m.insert("cpu_model".to_string(), cpu);
+    }
+    m
+}
+
+/// What the executive's cycle thread got, for the log's metadata.
+#[must_use]
+pub fn realtime_metadata(r: &RealtimeJson) -> BTreeMap<String, String> {
+    let mut m = host_metadata();
+    let show = |v: Option<String>| v.unwrap_or_else(|| "none".to_string());
+    m.insert("sched_policy".to_string(), r.sched_policy.clone());
+    m.insert(
+        "priority".to_string(),
+        show(r.priority.map(|p| p.to_string())),
+    );
+    m.insert(
+        "affinity".to_string(),
+        show(r.affinity.map(|c| c.to_string())),
+    );
+    m.insert("mlockall".to_string(), r.mlockall.to_string());
+    m.insert(
+        "dma_latency_held".to_string(),
+        r.dma_latency_held.to_string(),
+    );
+    m.insert("refused".to_string(), r.refused.join("; "));
+    m
+}
+
+/// Opens the log of a run of `scenario` under `config` in `mode`, with the
+/// resolved configuration, the versions and the host's facts as metadata.
+pub fn open(
+    path: &Path,
+    scenario: &Scenario,
+    config: &Config,
+    mode: &str,
+) -> Result<LogSink, LogError> {
+    let mut metadata = host_metadata();
     metadata.insert(
         "config".to_string(),
         serde_json::to_string(config).unwrap_or_default(),
@@ -80,8 +216,32 @@ pub fn open(path: &Path, scenario: &Scenario, config: &Config) -> Result<LogSink
         "octohil_version".to_string(),
         env!("CARGO_PKG_VERSION").to_string(),
     );
-    if let Ok(kernel) = std::fs::read_to_string("/proc/sys/kernel/osrelease") {
-        metadata.insert("kernel".to_string(), kernel.trim().to_string());
+    metadata.insert("mode".to_string(), mode.to_string());
+    LogSink::create(
+        path,
+        &run_info(scenario, mode),
+        metadata,
+        &LogOptions::default(),
+    )
+}
+
+/// The end-of-run attachments: the summary JSON and, for runs that measured
+/// timing, each histogram as an HdrHistogram interval log.
+#[must_use]
+pub fn attachments(
+    summary_json: Option<String>,
+    timings: Option<(&Timings, &TimeBase, f64)>,
+) -> Vec<LogAttachment> {
+    let mut out = Vec::new();
+    if let Some(json) = summary_json {
+        out.push(LogAttachment {
+            name: "summary.json".to_string(),
+            media_type: "application/json".to_string(),
+            data: json.into_bytes(),
+        });
     }
-    LogSink::create(path, &run_info(scenario), metadata)
+    if let Some((t, time, length_s)) = timings {
+        out.extend(t.attachments(time.start_unix_ns as f64 / 1e9, length_s));
+    }
+    out
 }

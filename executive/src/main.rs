@@ -55,7 +55,8 @@ enum Command {
     /// Tables 5-6: the four controllers, with and without noise, next to the
     /// paper's figures.
     Compare(BatchArgs),
-    /// Read an MCAP log back: the tracking metrics of the run that wrote it.
+    /// Read MCAP logs back: the tracking metrics, timing and misses of the
+    /// runs that wrote them, and the paper's figures as PNGs.
     Report(ReportArgs),
     /// Work with configuration files.
     Config(ConfigArgs),
@@ -63,12 +64,18 @@ enum Command {
 
 #[derive(Args, Debug)]
 struct ReportArgs {
-    /// The log.
-    #[arg(value_name = "FILE.mcap")]
-    file: PathBuf,
-    /// Print one JSON object: the metrics keys of `sim --json`.
+    /// The logs; several are overlaid in the plots, as the paper overlays
+    /// controllers.
+    #[arg(value_name = "FILE.mcap", required = true, num_args = 1..)]
+    files: Vec<PathBuf>,
+    /// Print JSON: the metrics keys of `sim --json`, plus `timing` and
+    /// `misses` as `run --json` prints them; an array for several logs.
     #[arg(long)]
     json: bool,
+    /// Write the paper's Figs. 5-10 and the latency percentile plot as PNGs
+    /// into DIR.
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -268,22 +275,27 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let mut trace = open_trace(args.trace.as_deref())?;
     let (config, _) = args.run.config().map_err(UsageError)?;
     let log = match &args.log {
-        Some(p) => Some(logging::open(p, &scenario, &config).map_err(|e| UsageError(e.into()))?),
+        Some(p) => {
+            Some(logging::open(p, &scenario, &config, "sim").map_err(|e| UsageError(e.into()))?)
+        }
         None => None,
     };
-    let (epoch, period) = (
-        logging::unix_now_ns(),
-        (1e9 / scenario.rate_hz).round() as u64,
-    );
+    let time = logging::TimeBase {
+        start_unix_ns: logging::unix_now_ns(),
+        period_ns: (1e9 / scenario.rate_hz).round() as u64,
+    };
     let start = Instant::now();
+    let (no_timing, no_status) = (logs::CycleTiming::default(), logs::CycleStatus::default());
     let result = sim::run(&scenario, |c| {
         if let Some(t) = trace.as_mut() {
             t.write(c);
         }
         if let Some(l) = &log {
             // Nothing runs against a clock here: wait for room, lose nothing.
-            let scheduled = epoch + c.k * period;
-            l.push_waiting(&logging::cycle_log(c, epoch, period, scheduled));
+            let scheduled = time.release(c.k);
+            l.push_waiting(&logging::cycle_log(
+                c, &time, scheduled, &no_timing, &no_status,
+            ));
         }
     });
     let wall = start.elapsed().as_secs_f64();
@@ -292,7 +304,8 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     if let (Some(l), Some(p)) = (log, &args.log) {
         report.log = Some(p.display().to_string());
         let summary = report.to_json().ok();
-        l.finish(summary).map_err(|e| UsageError(e.into()))?;
+        l.finish(logging::attachments(summary, None))
+            .map_err(|e| UsageError(e.into()))?;
         eprintln!("octohil: log written to {}", p.display());
     }
     if args.json {
@@ -390,18 +403,17 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         fault: args.fault,
     };
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
-    let log = logging::open(&log_path, &scenario, &config).map_err(|e| UsageError(e.into()))?;
+    let mode_name = if args.afap { "afap" } else { "realtime" };
+    let log = logging::open(&log_path, &scenario, &config, mode_name)
+        .map_err(|e| UsageError(e.into()))?;
     eprintln!("octohil: logging to {}", log_path.display());
-    let (epoch, period) = (
-        logging::unix_now_ns(),
-        (1e9 / scenario.rate_hz).round() as u64,
-    );
+    let period_ns = (1e9 / scenario.rate_hz).round() as u64;
     // Trace rows leave the cycle thread through a preallocated queue; a
     // writer thread does the I/O. In real time a full queue drops the row
     // (counted); with --afap the loop waits for room, so nothing is lost.
     let queue = crossbeam::queue::ArrayQueue::new(16_384);
     let done = std::sync::atomic::AtomicBool::new(false);
-    let output = std::thread::scope(|scope| {
+    let (output, time) = std::thread::scope(|scope| {
         let writer = trace.as_mut().map(|t| {
             let (queue, done) = (&queue, &done);
             scope.spawn(move || loop {
@@ -414,42 +426,38 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
                 }
             })
         });
-        let tracing = writer.is_some();
-        let afap = args.afap;
-        let result = run::run(&config, &scenario, &mode, |record| {
-            let entry = logging::cycle_log(record, epoch, period, logging::unix_now_ns());
-            if afap {
-                log.push_waiting(&entry);
-            } else {
-                log.push(&entry);
-            }
-            if !tracing {
-                return true;
-            }
-            let mut r = *record;
-            loop {
-                match queue.push(r) {
-                    Ok(()) => return true,
-                    Err(back) if afap => {
-                        r = back;
-                        std::thread::yield_now();
-                    }
-                    Err(_) => return false,
-                }
-            }
-        });
+        let mut observer = RunObserver {
+            log: &log,
+            trace: writer.is_some().then_some(&queue),
+            afap: args.afap,
+            time: logging::TimeBase {
+                start_unix_ns: 0,
+                period_ns,
+            },
+        };
+        let result = run::run(&config, &scenario, &mode, &mut observer);
         done.store(true, std::sync::atomic::Ordering::Release);
         if let Some(w) = writer {
             let _ = w.join();
         }
-        result
+        (result, observer.time)
     });
     let output = output.map_err(UsageError)?;
     finish_trace(trace, args.trace.as_deref())?;
     let mut sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
     sim.log = Some(log_path.display().to_string());
-    let summary = serde_json::to_string(&sim).ok();
-    let log_stats = log.finish(summary).map_err(|e| UsageError(e.into()))?;
+    let partial = RunReport {
+        sim: sim.clone(),
+        extras: output.extras.clone(),
+        logger_dropped: 0,
+    };
+    let summary = serde_json::to_string(&partial).ok();
+    let log_stats = log
+        .finish(logging::attachments(
+            summary,
+            Some((&output.extras.timings, &time, output.wall_time_s)),
+        ))
+        .map_err(|e| UsageError(e.into()))?;
     if log_stats.dropped > 0 {
         eprintln!(
             "octohil: the logger dropped {} cycle records",
@@ -477,6 +485,60 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         }
         None => ExitCode::SUCCESS,
     })
+}
+
+/// What `octohil run` does with each cycle: the log, and the trace queue.
+struct RunObserver<'a> {
+    log: &'a logs::LogSink,
+    trace: Option<&'a crossbeam::queue::ArrayQueue<sim::CycleRecord>>,
+    afap: bool,
+    time: logging::TimeBase,
+}
+
+impl run::Observer for RunObserver<'_> {
+    fn started(&mut self, start_unix_ns: u64, realtime: &run::RealtimeJson) {
+        self.time.start_unix_ns = start_unix_ns;
+        self.log
+            .add_metadata("realtime", logging::realtime_metadata(realtime));
+    }
+
+    fn cycle(
+        &mut self,
+        record: &sim::CycleRecord,
+        timing: &logs::CycleTiming,
+        status: &logs::CycleStatus,
+    ) -> bool {
+        let entry = logging::cycle_log(record, &self.time, logging::unix_now_ns(), timing, status);
+        if self.afap {
+            self.log.push_waiting(&entry);
+        } else {
+            self.log.push(&entry);
+        }
+        let Some(queue) = self.trace else {
+            return true;
+        };
+        let mut r = *record;
+        loop {
+            match queue.push(r) {
+                Ok(()) => return true,
+                Err(back) if self.afap => {
+                    r = back;
+                    std::thread::yield_now();
+                }
+                Err(_) => return false,
+            }
+        }
+    }
+
+    fn event(&mut self, e: &run::timing::Event, start_unix_ns: u64) {
+        self.log.push_event(&logs::EventLog {
+            cycle: e.cycle,
+            log_time_ns: start_unix_ns + e.cycle * self.time.period_ns,
+            level: e.kind.level(),
+            kind: e.kind.as_str(),
+            detail: e.detail,
+        });
+    }
 }
 
 fn run_table(x: &run::RunExtras) -> String {
@@ -564,13 +626,16 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
     }
 }
 
-/// The metrics part of a log, in the shape of `sim --json`.
+/// What a log says of its run, in the shape of `sim --json` (and, for logs
+/// of `octohil run`, with `run --json`'s `timing` and `misses`).
 #[derive(serde::Serialize)]
 struct LogReport {
     controller: String,
     noise: String,
     seed: u64,
     formulation: String,
+    /// `sim`, `realtime` or `afap`.
+    mode: String,
     cycles: u64,
     planned_cycles: u64,
     rate_hz: f64,
@@ -579,44 +644,52 @@ struct LogReport {
     complete_file: bool,
     #[serde(flatten)]
     metrics: logs::Metrics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    timing: Option<logs::TimingSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    misses: Option<logs::Misses>,
+    events: Vec<logs::EventRecord>,
     log: String,
 }
 
-fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> {
-    let log = logs::RunLog::read(&args.file).map_err(|e| UsageError(e.into()))?;
-    let cycles = log.cycles.len() as u64;
-    let i = &log.info;
-    let completed = log.complete && cycles == i.planned_cycles;
-    let report = LogReport {
-        controller: i.controller.clone(),
-        noise: i.noise.clone(),
-        seed: i.seed,
-        formulation: i.formulation.clone(),
-        cycles,
-        planned_cycles: i.planned_cycles,
-        rate_hz: i.rate_hz,
-        duration_s: i.planned_cycles as f64 / i.rate_hz,
-        complete_file: log.complete,
-        metrics: log.metrics(completed),
-        log: args.file.display().to_string(),
-    };
-    if args.json {
-        let json = serde_json::to_string(&report)
-            .context("cannot encode the report")
-            .map_err(UsageError)?;
-        println!("{json}");
-    } else {
-        let m = &report.metrics;
+impl LogReport {
+    fn new(log: &logs::RunLog, path: &std::path::Path) -> Self {
+        let cycles = log.cycles.len() as u64;
+        let i = &log.info;
+        let completed = log.complete && cycles == i.planned_cycles;
+        let timed = i.has_timing();
+        Self {
+            controller: i.controller.clone(),
+            noise: i.noise.clone(),
+            seed: i.seed,
+            formulation: i.formulation.clone(),
+            mode: i.mode.clone(),
+            cycles,
+            planned_cycles: i.planned_cycles,
+            rate_hz: i.rate_hz,
+            duration_s: i.planned_cycles as f64 / i.rate_hz,
+            complete_file: log.complete,
+            metrics: log.metrics(completed),
+            timing: timed.then(|| log.timings().summary()),
+            misses: timed.then(|| log.misses()),
+            events: log.events.clone(),
+            log: path.display().to_string(),
+        }
+    }
+
+    fn print(&self) {
+        let m = &self.metrics;
         println!(
-            "{}: {} | noise {} (seed {}) | {} of {} cycles at {} Hz{}",
-            report.log,
-            report.controller,
-            report.noise,
-            report.seed,
-            report.cycles,
-            report.planned_cycles,
-            report.rate_hz,
-            if report.complete_file {
+            "{}: {} | {} | noise {} (seed {}) | {} of {} cycles at {} Hz{}",
+            self.log,
+            self.controller,
+            self.mode,
+            self.noise,
+            self.seed,
+            self.cycles,
+            self.planned_cycles,
+            self.rate_hz,
+            if self.complete_file {
                 ""
             } else {
                 " | file cut short"
@@ -637,8 +710,102 @@ fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> {
             f(m.attitude.steady_state_error),
             m.attitude.torque_variance_sum
         );
+        if let (Some(t), Some(x)) = (&self.timing, &self.misses) {
+            let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
+            for (name, l) in [
+                ("wakeup", &t.wakeup),
+                ("round_trip", &t.round_trip),
+                ("cycle", &t.cycle),
+            ] {
+                println!(
+                    "{name} [us]: p50 {} p99 {} max {} ({} values)",
+                    us(l.p50_us),
+                    us(l.p99_us),
+                    us(l.max_us),
+                    l.count
+                );
+            }
+            println!(
+                "misses: host_late {} controller_late {} non_finite {} out_of_limit {} fallback_applied {}",
+                x.host_late, x.controller_late, x.non_finite, x.out_of_limit, x.fallback_applied
+            );
+        }
+        for e in &self.events {
+            println!("event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
+        }
+    }
+}
+
+fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> {
+    let mut logs_read = Vec::new();
+    for path in &args.files {
+        let log = logs::RunLog::read(path).map_err(|e| UsageError(e.into()))?;
+        if !log.complete {
+            eprintln!(
+                "octohil: {} ends early (a run that was killed?): read {} cycles up to its last complete chunk",
+                path.display(),
+                log.cycles.len()
+            );
+        }
+        logs_read.push(log);
+    }
+    let reports: Vec<LogReport> = logs_read
+        .iter()
+        .zip(&args.files)
+        .map(|(log, path)| LogReport::new(log, path))
+        .collect();
+    if args.json {
+        let json = if let [one] = reports.as_slice() {
+            serde_json::to_string(one)
+        } else {
+            serde_json::to_string(&reports)
+        }
+        .context("cannot encode the report")
+        .map_err(UsageError)?;
+        println!("{json}");
+    } else {
+        for r in &reports {
+            r.print();
+        }
+    }
+    if let Some(dir) = &args.plots {
+        let labels = plot_labels(&logs_read, &args.files);
+        let runs: Vec<logs::plots::Labelled<'_>> = logs_read
+            .iter()
+            .zip(&labels)
+            .map(|(log, label)| logs::plots::Labelled { label, log })
+            .collect();
+        let written = logs::plots::write_all(dir, &runs).map_err(|e| UsageError(e.into()))?;
+        for p in written {
+            eprintln!("octohil: wrote {}", p.display());
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Legend names: the controller, and the file's name where two logs share a
+/// controller.
+fn plot_labels(logs_read: &[logs::RunLog], files: &[PathBuf]) -> Vec<String> {
+    logs_read
+        .iter()
+        .zip(files)
+        .map(|(log, path)| {
+            let name = &log.info.controller;
+            let shared = logs_read
+                .iter()
+                .filter(|l| &l.info.controller == name)
+                .count()
+                > 1;
+            if shared {
+                let stem = path
+                    .file_stem()
+                    .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+                format!("{name} ({stem})")
+            } else {
+                name.to_uppercase()
+            }
+        })
+        .collect()
 }
 
 fn config_command(args: &ConfigArgs) -> Result<ExitCode, UsageError> {

@@ -15,7 +15,7 @@ use plant::rotors::RotorReport;
 use plant::Measurement;
 
 use crate::config::Scenario;
-use crate::cycle::{ControllerCore, PlantCore, Recorder};
+use crate::cycle::{ControllerCore, PlantCore, Pose, Recorder};
 
 /// |r_BD| beyond which a run is declared diverged [m].
 pub const DIVERGENCE_DISTANCE_M: f64 = 1000.0;
@@ -31,6 +31,10 @@ pub struct CycleRecord {
     pub position_error: Vector3<f64>,
     /// True relative MRP p_BD at t_k, |p| <= 1.
     pub attitude_error: Vector3<f64>,
+    /// The vehicle's true pose at t_k.
+    pub vehicle: Pose,
+    /// The desired pose at t_k.
+    pub desired: Pose,
     /// What the controller measured.
     pub measured: Measurement,
     /// The controller's output; `command.wrench` is applied over `[t_k, t_k+T]`.

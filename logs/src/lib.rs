@@ -4,18 +4,28 @@
 //!
 //! - [`metrics`]: the tracking metrics, one accumulator for the runs and the
 //!   log reader, so both give the same numbers;
-//! - [`record`]: the fixed-size record of one cycle;
-//! - [`writer`]: the MCAP writer thread and the lock-free queue that feeds it;
-//! - [`reader`]: a log back into records and metrics.
+//! - [`timing`]: per-cycle timings and miss causes, and the histograms and
+//!   counts they add up to (shared with the reader for the same reason);
+//! - [`record`]: the fixed-size records of a cycle and of an event;
+//! - [`foxglove`]: Foxglove's well-known messages and the vehicle drawing;
+//! - [`writer`]: the MCAP writer thread and the lock-free queues that feed it;
+//! - [`reader`]: a log back into records, metrics and timings;
+//! - [`plots`]: the paper's figures and the latency plot from logs.
 //!
-//! Nothing here runs a model or a controller.
+//! Nothing here runs a model or a controller, or reads a clock.
 
+pub mod foxglove;
 pub mod metrics;
+pub mod plots;
 pub mod reader;
 pub mod record;
+pub mod timing;
 pub mod writer;
 
 pub use metrics::{AttitudeMetrics, Metrics, MetricsAccumulator, PositionMetrics};
 pub use reader::RunLog;
-pub use record::{CycleLog, RunInfo};
-pub use writer::{LogError, LogSink, LogStats};
+pub use record::{CycleLog, EventLog, EventRecord, Level, Pose, RunInfo};
+pub use timing::{
+    CycleStatus, CycleTiming, Latency, LatencySummary, Misses, TimingSummary, Timings,
+};
+pub use writer::{Compression, LogAttachment, LogError, LogOptions, LogSink, LogStats};

@@ -1,15 +1,23 @@
-//! Reading a log back: the run's description, its cycle records, and the
-//! tracking metrics recomputed from them with the same accumulator the run
-//! used, so the figures match the run's to the last bit.
+//! Reading a log back: the run's description, its cycle records with their
+//! poses and timings, its events, metadata and attachments, and the figures
+//! recomputed from them with the same accumulators the run used, so they
+//! match the run's to the last bit.
 //!
 //! A file cut short (a killed process) is read up to its last complete
-//! chunk: the reader stops at the first record it cannot parse.
+//! chunk: the reader stops at the first record it cannot parse and says the
+//! file is incomplete. A readable message that does not decode is an error:
+//! that file was not written by this project.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use serde::Deserialize;
+
+use crate::foxglove::{self, FrameTransform};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::record::{CycleLog, RunInfo};
-use crate::writer::topics;
+use crate::record::{CycleLog, EventRecord, Level, RunInfo};
+use crate::timing::{CycleStatus, CycleTiming, Misses, Timings};
+use crate::writer::{topics, LogAttachment};
 
 /// A log that cannot be read.
 #[derive(Debug, thiserror::Error)]
@@ -37,10 +45,25 @@ pub enum ReadError {
 pub struct RunLog {
     /// What the run was.
     pub info: RunInfo,
-    /// Every cycle record, in order.
+    /// Every cycle record, in order, with its poses, timing and status.
     pub cycles: Vec<CycleLog>,
-    /// False when the file ended early (unreadable tail).
+    /// The executive's events, in order.
+    pub events: Vec<EventRecord>,
+    /// Metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Attachments (the summary, the histograms), in file order.
+    pub attachments: Vec<LogAttachment>,
+    /// False when the file ended early (unreadable tail, no summary).
     pub complete: bool,
+}
+
+/// The `/octohil/timing` message as read.
+#[derive(Deserialize)]
+struct TimingRead {
+    cycle: u64,
+    #[serde(flatten)]
+    timing: CycleTiming,
+    status: CycleStatus,
 }
 
 impl RunLog {
@@ -50,39 +73,76 @@ impl RunLog {
             path: path.to_path_buf(),
             source,
         })?;
-        let format = |reason: String| ReadError::Format {
+        Self::from_bytes(&bytes).map_err(|reason| ReadError::Format {
             path: path.to_path_buf(),
             reason,
-        };
-        let stream =
-            mcap::MessageStream::new(&bytes).map_err(|e| format(format!("not MCAP: {e}")))?;
+        })
+    }
+
+    /// Reads a log held in memory; the error says why it is not one.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        let stream = mcap::MessageStream::new(bytes).map_err(|e| format!("not MCAP: {e}"))?;
         let mut info = None;
-        let mut cycles = Vec::new();
+        let mut cycles: Vec<CycleLog> = Vec::new();
+        let mut events = Vec::new();
         let mut complete = true;
         for message in stream {
             let Ok(m) = message else {
                 complete = false;
                 break;
             };
-            match m.channel.topic.as_str() {
-                topics::RUN => {
-                    info = Some(
-                        serde_json::from_slice(&m.data)
-                            .map_err(|e| format(format!("bad run record: {e}")))?,
-                    );
+            let topic = m.channel.topic.as_str();
+            let bad = |e: serde_json::Error| format!("bad {topic} message {}: {e}", m.sequence);
+            match topic {
+                topics::RUN => info = Some(serde_json::from_slice(&m.data).map_err(bad)?),
+                topics::CYCLE => {
+                    let c: CycleLog = serde_json::from_slice(&m.data).map_err(bad)?;
+                    if c.cycle != cycles.len() as u64 {
+                        return Err(format!(
+                            "cycle record {} where {} was expected",
+                            c.cycle,
+                            cycles.len()
+                        ));
+                    }
+                    cycles.push(c);
                 }
-                topics::CYCLE => cycles.push(
-                    serde_json::from_slice(&m.data)
-                        .map_err(|e| format(format!("bad cycle record: {e}")))?,
-                ),
+                topics::TIMING => {
+                    let t: TimingRead = serde_json::from_slice(&m.data).map_err(bad)?;
+                    let c = part_of(&mut cycles, t.cycle, topic)?;
+                    c.timing = t.timing;
+                    c.status = t.status;
+                }
+                topics::TF_BODY | topics::TF_DESIRED => {
+                    let t: FrameTransform = serde_json::from_slice(&m.data).map_err(bad)?;
+                    let c = part_of(&mut cycles, u64::from(m.sequence), topic)?;
+                    if t.child_frame_id == foxglove::BODY {
+                        c.vehicle = t.pose();
+                    } else {
+                        c.desired = t.pose();
+                    }
+                }
+                topics::EVENTS => {
+                    let e: foxglove::Log = serde_json::from_slice(&m.data).map_err(bad)?;
+                    let (kind, detail) = e.message.split_once(": ").unwrap_or((&e.message, ""));
+                    events.push(EventRecord {
+                        cycle: u64::from(m.sequence),
+                        level: Level::from_foxglove(e.level),
+                        kind: kind.to_string(),
+                        detail: detail.to_string(),
+                    });
+                }
                 _ => {}
             }
         }
-        let info = info.ok_or_else(|| format("no run record: not an octohil log".to_string()))?;
+        let info = info.ok_or_else(|| "no run record: not an octohil log".to_string())?;
+        let (metadata, attachments, finished) = top_level_records(bytes);
         Ok(Self {
             info,
             cycles,
-            complete,
+            events,
+            metadata,
+            attachments,
+            complete: complete && finished,
         })
     }
 
@@ -95,4 +155,77 @@ impl RunLog {
         }
         m.finish(completed)
     }
+
+    /// The latency histograms, refilled from the per-cycle timings.
+    #[must_use]
+    pub fn timings(&self) -> Timings {
+        let mut t = Timings::new();
+        for c in &self.cycles {
+            t.record(&c.timing);
+        }
+        t
+    }
+
+    /// Miss counts, added up from the per-cycle status.
+    #[must_use]
+    pub fn misses(&self) -> Misses {
+        let mut m = Misses::default();
+        for c in &self.cycles {
+            m.add(&c.status);
+        }
+        m
+    }
+
+    /// An attachment by name.
+    #[must_use]
+    pub fn attachment(&self, name: &str) -> Option<&LogAttachment> {
+        self.attachments.iter().find(|a| a.name == name)
+    }
+}
+
+/// The record of cycle `k`, which its other parts follow.
+fn part_of<'c>(
+    cycles: &'c mut [CycleLog],
+    k: u64,
+    topic: &str,
+) -> Result<&'c mut CycleLog, String> {
+    usize::try_from(k)
+        .ok()
+        .and_then(|i| cycles.get_mut(i))
+        .ok_or_else(|| format!("{topic} message for cycle {k} before its record"))
+}
+
+/// Metadata and attachments (top-level records, so they are found in a file
+/// cut short too), and whether the file reached its footer.
+fn top_level_records(
+    bytes: &[u8],
+) -> (
+    BTreeMap<String, BTreeMap<String, String>>,
+    Vec<LogAttachment>,
+    bool,
+) {
+    let mut metadata = BTreeMap::new();
+    let mut attachments = Vec::new();
+    let mut footer = false;
+    let Ok(reader) = mcap::read::LinearReader::new(bytes) else {
+        return (metadata, attachments, false);
+    };
+    for record in reader {
+        match record {
+            Ok(mcap::records::Record::Metadata(m)) => {
+                metadata.insert(m.name, m.metadata);
+            }
+            Ok(mcap::records::Record::Attachment { header, data, .. }) => {
+                attachments.push(LogAttachment {
+                    name: header.name,
+                    media_type: header.media_type,
+                    data: data.into_owned(),
+                });
+            }
+            Ok(mcap::records::Record::Footer(_)) => footer = true,
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    (metadata, attachments, footer)
 }

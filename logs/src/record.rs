@@ -1,11 +1,35 @@
-//! What one cycle leaves in the log: a fixed-size, `Copy` record the cycle
-//! thread hands to the logger without allocating.
+//! What a run leaves in the log: fixed-size, `Copy` records the cycle thread
+//! hands to the logger without allocating, and the description of the run.
 
 use serde::{Deserialize, Serialize};
+
+use crate::timing::{CycleStatus, CycleTiming};
+
+/// A pose in the inertial (world) frame, z up.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position [m].
+    pub position: [f64; 3],
+    /// Attitude `q_{B/I}` `[w, x, y, z]`.
+    pub attitude: [f64; 4],
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            attitude: [1.0, 0.0, 0.0, 0.0],
+        }
+    }
+}
 
 /// The record of one cycle. Frames and units as in `octohil sim --trace`:
 /// errors are the true relative pose at `t_k` in the body frame, the wrench
 /// is the one applied over `[t_k, t_k + T]`, body frame.
+///
+/// The serialised form is the `/octohil/cycle` message; the parts marked
+/// "own channel" travel in messages of their own (see `writer`) and the
+/// reader puts them back.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct CycleLog {
     /// Cycle number k.
@@ -38,6 +62,82 @@ pub struct CycleLog {
     pub rotor_speed: [f64; 8],
     /// The applied wrench was the executive's fallback.
     pub fallback: bool,
+    /// The vehicle's true pose at `t_k` (own channel: `/tf/body`).
+    #[serde(skip)]
+    pub vehicle: Pose,
+    /// The desired pose at `t_k` (own channel: `/tf/desired`).
+    #[serde(skip)]
+    pub desired: Pose,
+    /// The executive's measurements (own channel: `/octohil/timing`).
+    #[serde(skip)]
+    pub timing: CycleTiming,
+    /// What went wrong (own channel: `/octohil/timing`).
+    #[serde(skip)]
+    pub status: CycleStatus,
+}
+
+/// How serious an event is (the levels of `foxglove.Log`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Level {
+    /// Normal operation.
+    Info,
+    /// Degraded: a fallback, a refused privilege.
+    Warning,
+    /// A process lost, a run stopped early.
+    Error,
+}
+
+impl Level {
+    /// The `foxglove.Log` level number.
+    #[must_use]
+    pub fn foxglove(self) -> u8 {
+        match self {
+            Self::Info => 2,
+            Self::Warning => 3,
+            Self::Error => 4,
+        }
+    }
+
+    /// The level of a `foxglove.Log` number (unknown numbers read as errors,
+    /// so nothing serious is understated).
+    #[must_use]
+    pub fn from_foxglove(n: u8) -> Self {
+        match n {
+            0..=2 => Self::Info,
+            3 => Self::Warning,
+            _ => Self::Error,
+        }
+    }
+}
+
+/// An event as the cycle thread hands it over: static texts, so it is `Copy`
+/// and costs no allocation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EventLog {
+    /// The cycle it was noticed in.
+    pub cycle: u64,
+    /// When [ns since the Unix epoch]: the cycle's scheduled release.
+    pub log_time_ns: u64,
+    /// How serious.
+    pub level: Level,
+    /// What (`fallback_applied`, `controller_exited`, ...).
+    pub kind: &'static str,
+    /// A short explanation.
+    pub detail: &'static str,
+}
+
+/// An event read back from a log.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EventRecord {
+    /// The cycle.
+    pub cycle: u64,
+    /// How serious.
+    pub level: Level,
+    /// What.
+    pub kind: String,
+    /// The explanation.
+    pub detail: String,
 }
 
 /// What a run is, written once at the start of the log.
@@ -55,4 +155,26 @@ pub struct RunInfo {
     pub rate_hz: f64,
     /// Cycles planned.
     pub planned_cycles: u64,
+    /// `sim`, `realtime` or `afap`: only the last two measure timing.
+    #[serde(default = "RunInfo::default_mode")]
+    pub mode: String,
+    /// Centre to each coaxial pair [m] (MATH.md D21), for the 3D drawing.
+    #[serde(default = "RunInfo::default_arm_length")]
+    pub arm_length_m: f64,
+}
+
+impl RunInfo {
+    fn default_arm_length() -> f64 {
+        0.225
+    }
+
+    fn default_mode() -> String {
+        "sim".to_string()
+    }
+
+    /// True when the run measured per-cycle timing (`octohil run`).
+    #[must_use]
+    pub fn has_timing(&self) -> bool {
+        self.mode != "sim"
+    }
 }

@@ -1,28 +1,53 @@
 //! The MCAP log writer, on a thread of its own.
 //!
-//! Owns the file. The cycle thread hands each cycle's [`CycleLog`] to a
-//! preallocated lock-free queue and never waits on the logger: in real time a
-//! full queue drops the record and counts it ([`LogSink::push`]); where
-//! nothing runs against a clock the caller waits for room instead
-//! ([`LogSink::push_waiting`]), so nothing is lost. The writer thread encodes
-//! (JSON with a JSON Schema, which Foxglove decodes with no set-up and which
-//! round-trips f64 exactly with serde_json's `float_roundtrip`), compresses
-//! (zstd chunks) and writes; the summary and the indexes go at the end, and a
-//! killed process leaves every complete chunk readable.
+//! Owns the file. The cycle thread hands each cycle's [`CycleLog`] (and each
+//! event's [`EventLog`]) to a preallocated lock-free queue and never waits on
+//! the logger: in real time a full queue drops the record and counts it
+//! ([`LogSink::push`]); where nothing runs against a clock the caller waits
+//! for room instead ([`LogSink::push_waiting`]), so nothing is lost. The
+//! writer thread encodes, compresses and writes; it must not be given work
+//! that can block the cycle thread, and the cycle thread must not encode.
+//!
+//! **Encoding: JSON with JSON Schema.** Foxglove decodes it with no set-up
+//! and recognises its well-known schemas by name; serde_json's
+//! `float_roundtrip` writes every f64 so that it reads back to the same bits,
+//! which is what lets `octohil report` reproduce a run's figures exactly. The
+//! price is size and encoding time; `BENCHMARKS.md` measures both against a
+//! binary encoding of the same values (the floor for protobuf) and shows the
+//! writer keeps up at 10 kHz with zero drops.
+//!
+//! **Channels.** Once at the start: `/octohil/run` (what the run is) and
+//! `/octorotor` (`foxglove.SceneUpdate`, the drawing, in the body frame).
+//! Each cycle, one message on each of `/octohil/cycle` (errors, sliding
+//! variable, wrenches, rotors, measured state), `/tf/body` and `/tf/desired`
+//! (`foxglove.FrameTransform` from `world`), `/pose/body` and
+//! `/pose/desired` (`foxglove.PoseInFrame`), and, for runs that measure it,
+//! `/octohil/timing` (latencies and miss causes). Events go to `/events` as
+//! `foxglove.Log`. `log_time` is the scheduled release, `publish_time` when
+//! the cycle was recorded, and the message sequence is the cycle number.
+//!
+//! **Crash safety.** Chunks are closed at least once per second of log time,
+//! so a process killed with SIGKILL loses at most the last second; every
+//! complete chunk stays readable. The summary, the indexes and the
+//! attachments are written by [`LogSink::finish`].
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
+use crossbeam::channel::{Receiver, Sender};
 use crossbeam::queue::ArrayQueue;
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::record::{CycleLog, RunInfo};
+use crate::foxglove::{self, schemas, FoxPose, FrameTransform, PoseInFrame, Time};
+use crate::record::{CycleLog, EventLog, RunInfo};
+use crate::timing::{CycleStatus, CycleTiming};
 
 /// A log that cannot be written.
 #[derive(Debug, thiserror::Error)]
@@ -62,11 +87,91 @@ pub mod topics {
     pub const RUN: &str = "/octohil/run";
     /// The per-cycle record.
     pub const CYCLE: &str = "/octohil/cycle";
+    /// Per-cycle timing and miss causes (`octohil run` only).
+    pub const TIMING: &str = "/octohil/timing";
+    /// `world -> body`, the vehicle's true pose.
+    pub const TF_BODY: &str = "/tf/body";
+    /// `world -> desired`, the target pose.
+    pub const TF_DESIRED: &str = "/tf/desired";
+    /// The vehicle's true pose in `world`.
+    pub const POSE_BODY: &str = "/pose/body";
+    /// The desired pose in `world`.
+    pub const POSE_DESIRED: &str = "/pose/desired";
+    /// The drawing of the vehicle.
+    pub const SCENE: &str = "/octorotor";
+    /// Executive events.
+    pub const EVENTS: &str = "/events";
 }
 
 /// Records in the queue between the cycle thread and the writer: 2 s at
 /// 10 kHz, so a writer stall of that long loses nothing.
 pub const QUEUE_CAPACITY: usize = 20_000;
+/// Events the queue holds before it drops them.
+pub const EVENT_QUEUE_CAPACITY: usize = 4096;
+
+/// How chunks are compressed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compression {
+    /// zstd at its default level: the default (see `BENCHMARKS.md`).
+    Zstd,
+    /// lz4.
+    Lz4,
+    /// None.
+    None,
+}
+
+impl Compression {
+    /// Its name.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Zstd => "zstd",
+            Self::Lz4 => "lz4",
+            Self::None => "none",
+        }
+    }
+
+    fn mcap(self) -> Option<mcap::Compression> {
+        match self {
+            Self::Zstd => Some(mcap::Compression::Zstd),
+            Self::Lz4 => Some(mcap::Compression::Lz4),
+            Self::None => None,
+        }
+    }
+}
+
+/// How the file is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LogOptions {
+    /// Chunk compression.
+    pub compression: Compression,
+    /// Uncompressed bytes a chunk holds before it is closed.
+    pub chunk_size: u64,
+    /// Log time after which a chunk is closed whatever its size [ns]: the
+    /// most a SIGKILL can lose.
+    pub flush_interval_ns: u64,
+}
+
+impl Default for LogOptions {
+    fn default() -> Self {
+        Self {
+            compression: Compression::Zstd,
+            chunk_size: 1 << 20,
+            flush_interval_ns: 1_000_000_000,
+        }
+    }
+}
+
+/// A file attached at the end of the log.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LogAttachment {
+    /// Its name.
+    pub name: String,
+    /// Its media type.
+    pub media_type: String,
+    /// Its content.
+    pub data: Vec<u8>,
+}
 
 /// What the writer reports when it is done.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -75,169 +180,276 @@ pub struct LogStats {
     pub records: u64,
     /// Cycle records dropped because the queue was full (real time only).
     pub dropped: u64,
+    /// Events dropped because their queue was full.
+    pub events_dropped: u64,
     /// Bytes in the file.
     pub bytes: u64,
+}
+
+/// What the writer thread is told besides records.
+enum Control {
+    Metadata(String, BTreeMap<String, String>),
+    Finish(Vec<LogAttachment>),
 }
 
 /// The cycle thread's end of the log.
 pub struct LogSink {
     queue: Arc<ArrayQueue<CycleLog>>,
-    done: Arc<AtomicBool>,
+    events: Arc<ArrayQueue<EventLog>>,
+    control: Sender<Control>,
     dropped: AtomicU64,
+    events_dropped: AtomicU64,
     path: PathBuf,
     thread: Option<JoinHandle<Result<u64, LogError>>>,
-    summary: Arc<std::sync::Mutex<Option<String>>>,
 }
 
-fn schema_of(title: &str) -> Vec<u8> {
-    // A permissive schema: Foxglove needs one to decode JSON channels; the
-    // field list itself is documented on `CycleLog` and `RunInfo`.
-    format!(r#"{{"title":"{title}","type":"object"}}"#).into_bytes()
+/// The channel ids of one file.
+struct Channels {
+    cycle: u16,
+    timing: Option<u16>,
+    tf_body: u16,
+    tf_desired: u16,
+    pose_body: u16,
+    pose_desired: u16,
+    events: u16,
+}
+
+/// The per-cycle `/octohil/timing` message.
+#[derive(Serialize)]
+struct TimingMessage<'a> {
+    cycle: u64,
+    #[serde(flatten)]
+    timing: &'a CycleTiming,
+    status: &'a CycleStatus,
+}
+
+/// The writer thread's state.
+struct FileWriter {
+    mcap: mcap::Writer<BufWriter<File>>,
+    channels: Channels,
+    path: PathBuf,
+    buf: Vec<u8>,
+    flush_interval_ns: u64,
+    last_flush_ns: Option<u64>,
+}
+
+impl FileWriter {
+    fn mcap_error(&self, source: mcap::McapError) -> LogError {
+        LogError::Mcap {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    fn write<T: Serialize>(
+        &mut self,
+        channel_id: u16,
+        sequence: u64,
+        log_time: u64,
+        publish_time: u64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, message).map_err(|source| LogError::Encode {
+            path: self.path.clone(),
+            source,
+        })?;
+        let header = MessageHeader {
+            channel_id,
+            sequence: u32::try_from(sequence).unwrap_or(u32::MAX),
+            log_time,
+            publish_time,
+        };
+        self.mcap
+            .write_to_known_channel(&header, &self.buf)
+            .map_err(|e| LogError::Mcap {
+                path: self.path.clone(),
+                source: e,
+            })
+    }
+
+    fn cycle(&mut self, rec: &CycleLog) -> Result<(), LogError> {
+        let (k, t, p) = (rec.cycle, rec.log_time_ns, rec.publish_time_ns);
+        let c = &self.channels;
+        let (cycle, timing, tf_body, tf_desired, pose_body, pose_desired) = (
+            c.cycle,
+            c.timing,
+            c.tf_body,
+            c.tf_desired,
+            c.pose_body,
+            c.pose_desired,
+        );
+        self.write(cycle, k, t, p, rec)?;
+        if let Some(id) = timing {
+            let m = TimingMessage {
+                cycle: k,
+                timing: &rec.timing,
+                status: &rec.status,
+            };
+            self.write(id, k, t, p, &m)?;
+        }
+        let body = FrameTransform::from_world(foxglove::BODY, t, &rec.vehicle);
+        self.write(tf_body, k, t, p, &body)?;
+        let desired = FrameTransform::from_world(foxglove::DESIRED, t, &rec.desired);
+        self.write(tf_desired, k, t, p, &desired)?;
+        for (id, pose) in [(pose_body, &rec.vehicle), (pose_desired, &rec.desired)] {
+            let m = PoseInFrame {
+                timestamp: Time::from_ns(t),
+                frame_id: foxglove::WORLD,
+                pose: FoxPose::from(pose),
+            };
+            self.write(id, k, t, p, &m)?;
+        }
+        // Close the chunk once a second of log time, so a kill loses little.
+        match self.last_flush_ns {
+            None => self.last_flush_ns = Some(t),
+            Some(last) if t.saturating_sub(last) >= self.flush_interval_ns => {
+                self.mcap.flush().map_err(|e| self.mcap_error(e))?;
+                self.last_flush_ns = Some(t);
+            }
+            Some(_) => {}
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, e: &EventLog) -> Result<(), LogError> {
+        let m = foxglove::Log {
+            timestamp: Time::from_ns(e.log_time_ns),
+            level: e.level.foxglove(),
+            message: Cow::Owned(format!("{}: {}", e.kind, e.detail)),
+            name: "octohil",
+            file: "",
+            line: 0,
+        };
+        let id = self.channels.events;
+        self.write(id, e.cycle, e.log_time_ns, e.log_time_ns, &m)
+    }
+
+    fn finish(mut self, attachments: Vec<LogAttachment>) -> Result<(), LogError> {
+        for a in attachments {
+            self.mcap
+                .attach(&mcap::Attachment {
+                    log_time: 0,
+                    create_time: 0,
+                    name: a.name,
+                    media_type: a.media_type,
+                    data: Cow::Owned(a.data),
+                })
+                .map_err(|e| self.mcap_error(e))?;
+        }
+        self.mcap.finish().map_err(|e| self.mcap_error(e))?;
+        Ok(())
+    }
 }
 
 impl LogSink {
-    /// Creates the file and starts the writer thread. `metadata` goes into an
-    /// MCAP metadata record named `octohil` (the resolved configuration, the
-    /// host's real-time facts, versions).
+    /// Creates the file, writes what the run is and the drawing of the
+    /// vehicle, and starts the writer thread. `metadata` goes into an MCAP
+    /// metadata record named `octohil` (the resolved configuration, versions);
+    /// more can follow with [`LogSink::add_metadata`].
     pub fn create(
         path: &Path,
         info: &RunInfo,
         metadata: BTreeMap<String, String>,
+        options: &LogOptions,
     ) -> Result<Self, LogError> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| LogError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        }
-        let file = File::create(path).map_err(|source| LogError::Io {
+        let io_error = |source| LogError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io_error)?;
+        }
+        let file = File::create(path).map_err(io_error)?;
         let mcap_err = |source| LogError::Mcap {
             path: path.to_path_buf(),
             source,
         };
-        let mut writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(1 << 20))
+        let mut mcap = mcap::WriteOptions::new()
+            .compression(options.compression.mcap())
+            .chunk_size(Some(options.chunk_size))
+            // Compress on the writer thread itself: no pool of threads
+            // competing with the cycle threads for the CPUs.
+            .compression_threads(0)
             .profile("")
+            .library(concat!("octohil-logs ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err)?;
         let no_meta = BTreeMap::new();
-        let run_schema = writer
-            .add_schema(
-                "octohil.RunInfo",
-                "jsonschema",
-                &schema_of("octohil.RunInfo"),
+        let mut channel = |topic: &str, schema_name: &str, schema: &str| {
+            let id = mcap.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
+            mcap.add_channel(id, topic, "json", &no_meta)
+        };
+        let run = channel(topics::RUN, "octohil.RunInfo", schemas::RUN_INFO).map_err(mcap_err)?;
+        let scene = channel(topics::SCENE, "foxglove.SceneUpdate", schemas::SCENE_UPDATE)
+            .map_err(mcap_err)?;
+        let channels = Channels {
+            cycle: channel(topics::CYCLE, "octohil.Cycle", schemas::CYCLE).map_err(mcap_err)?,
+            timing: if info.has_timing() {
+                Some(channel(topics::TIMING, "octohil.Timing", schemas::TIMING).map_err(mcap_err)?)
+            } else {
+                None
+            },
+            tf_body: channel(
+                topics::TF_BODY,
+                "foxglove.FrameTransform",
+                schemas::FRAME_TRANSFORM,
             )
-            .map_err(mcap_err)?;
-        let cycle_schema = writer
-            .add_schema(
-                "octohil.CycleLog",
-                "jsonschema",
-                &schema_of("octohil.CycleLog"),
+            .map_err(mcap_err)?,
+            tf_desired: channel(
+                topics::TF_DESIRED,
+                "foxglove.FrameTransform",
+                schemas::FRAME_TRANSFORM,
             )
-            .map_err(mcap_err)?;
-        let run_channel = writer
-            .add_channel(run_schema, topics::RUN, "json", &no_meta)
-            .map_err(mcap_err)?;
-        let cycle_channel = writer
-            .add_channel(cycle_schema, topics::CYCLE, "json", &no_meta)
-            .map_err(mcap_err)?;
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: "octohil".to_string(),
-                metadata,
-            })
-            .map_err(mcap_err)?;
-        let info_json = serde_json::to_vec(info).map_err(|source| LogError::Encode {
+            .map_err(mcap_err)?,
+            pose_body: channel(
+                topics::POSE_BODY,
+                "foxglove.PoseInFrame",
+                schemas::POSE_IN_FRAME,
+            )
+            .map_err(mcap_err)?,
+            pose_desired: channel(
+                topics::POSE_DESIRED,
+                "foxglove.PoseInFrame",
+                schemas::POSE_IN_FRAME,
+            )
+            .map_err(mcap_err)?,
+            events: channel(topics::EVENTS, "foxglove.Log", schemas::LOG).map_err(mcap_err)?,
+        };
+        mcap.write_metadata(&mcap::records::Metadata {
+            name: "octohil".to_string(),
+            metadata,
+        })
+        .map_err(mcap_err)?;
+        let mut file = FileWriter {
+            mcap,
+            channels,
             path: path.to_path_buf(),
-            source,
-        })?;
-        writer
-            .write_to_known_channel(
-                &MessageHeader {
-                    channel_id: run_channel,
-                    sequence: 0,
-                    log_time: 0,
-                    publish_time: 0,
-                },
-                &info_json,
-            )
-            .map_err(mcap_err)?;
+            buf: Vec::with_capacity(4096),
+            flush_interval_ns: options.flush_interval_ns.max(1),
+            last_flush_ns: None,
+        };
+        file.write(run, 0, 0, 0, info)?;
+        file.write(scene, 0, 0, 0, &foxglove::octorotor(info.arm_length_m, 0))?;
 
         let queue = Arc::new(ArrayQueue::<CycleLog>::new(QUEUE_CAPACITY));
-        let done = Arc::new(AtomicBool::new(false));
-        let summary = Arc::new(std::sync::Mutex::new(None::<String>));
+        let events = Arc::new(ArrayQueue::<EventLog>::new(EVENT_QUEUE_CAPACITY));
+        let (control, control_rx) = crossbeam::channel::unbounded();
         let thread = {
-            let (queue, done, summary) =
-                (Arc::clone(&queue), Arc::clone(&done), Arc::clone(&summary));
-            let file_path = path.to_path_buf();
+            let (queue, events) = (Arc::clone(&queue), Arc::clone(&events));
             std::thread::Builder::new()
                 .name("mcap-writer".to_string())
-                .spawn(move || {
-                    let path = file_path;
-                    let mut buf = Vec::with_capacity(2048);
-                    let mut written = 0u64;
-                    let fail_mcap = |source| LogError::Mcap {
-                        path: path.clone(),
-                        source,
-                    };
-                    loop {
-                        match queue.pop() {
-                            Some(rec) => {
-                                buf.clear();
-                                serde_json::to_writer(&mut buf, &rec).map_err(|source| {
-                                    LogError::Encode {
-                                        path: path.clone(),
-                                        source,
-                                    }
-                                })?;
-                                writer
-                                    .write_to_known_channel(
-                                        &MessageHeader {
-                                            channel_id: cycle_channel,
-                                            sequence: u32::try_from(rec.cycle).unwrap_or(u32::MAX),
-                                            log_time: rec.log_time_ns,
-                                            publish_time: rec.publish_time_ns,
-                                        },
-                                        &buf,
-                                    )
-                                    .map_err(fail_mcap)?;
-                                written += 1;
-                            }
-                            None if done.load(Ordering::Acquire) && queue.is_empty() => break,
-                            None => std::thread::sleep(std::time::Duration::from_micros(500)),
-                        }
-                    }
-                    let summary = summary.lock().ok().and_then(|mut s| s.take());
-                    if let Some(json) = summary {
-                        writer
-                            .attach(&mcap::Attachment {
-                                log_time: 0,
-                                create_time: 0,
-                                name: "summary.json".to_string(),
-                                media_type: "application/json".to_string(),
-                                data: std::borrow::Cow::Owned(json.into_bytes()),
-                            })
-                            .map_err(fail_mcap)?;
-                    }
-                    writer.finish().map_err(fail_mcap)?;
-                    Ok(written)
-                })
-                .map_err(|source| LogError::Io {
-                    path: path.to_path_buf(),
-                    source,
-                })?
+                .spawn(move || writer_loop(file, &queue, &events, &control_rx))
+                .map_err(io_error)?
         };
         Ok(Self {
             queue,
-            done,
+            events,
+            control,
             dropped: AtomicU64::new(0),
+            events_dropped: AtomicU64::new(0),
             path: path.to_path_buf(),
             thread: Some(thread),
-            summary,
         })
     }
 
@@ -263,38 +475,98 @@ impl LogSink {
         }
     }
 
+    /// Hands an event to the logger without waiting; false (and counted)
+    /// when its queue is full.
+    #[inline]
+    pub fn push_event(&self, event: &EventLog) -> bool {
+        if self.events.push(*event).is_ok() {
+            true
+        } else {
+            self.events_dropped.fetch_add(1, Ordering::Relaxed);
+            false
+        }
+    }
+
+    /// Adds a metadata record (it allocates: not for the cycle loop).
+    pub fn add_metadata(&self, name: &str, metadata: BTreeMap<String, String>) {
+        // The writer thread ends only after `finish`, so the send succeeds.
+        let _ = self
+            .control
+            .send(Control::Metadata(name.to_string(), metadata));
+    }
+
     /// The file.
     #[must_use]
     pub fn path(&self) -> &Path {
         &self.path
     }
 
-    /// Writes the remaining records, the summary JSON (as an attachment), the
+    /// Writes the remaining records, the attachments, the summary and the
     /// indexes, and closes the file.
-    pub fn finish(mut self, summary_json: Option<String>) -> Result<LogStats, LogError> {
-        if let Ok(mut s) = self.summary.lock() {
-            *s = summary_json;
-        }
-        self.done.store(true, Ordering::Release);
+    pub fn finish(mut self, attachments: Vec<LogAttachment>) -> Result<LogStats, LogError> {
+        let _ = self.control.send(Control::Finish(attachments));
         let written = match self.thread.take().map(JoinHandle::join) {
             Some(Ok(result)) => result?,
             _ => return Err(LogError::Thread(self.path.clone())),
         };
-        let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        let bytes = std::fs::metadata(&self.path).map_or(0, |m| m.len());
         Ok(LogStats {
             records: written,
             dropped: self.dropped.load(Ordering::Relaxed),
+            events_dropped: self.events_dropped.load(Ordering::Relaxed),
             bytes,
         })
     }
 }
 
+/// The writer thread: records until told to finish, then the rest.
+fn writer_loop(
+    mut file: FileWriter,
+    queue: &ArrayQueue<CycleLog>,
+    events: &ArrayQueue<EventLog>,
+    control: &Receiver<Control>,
+) -> Result<u64, LogError> {
+    let mut written = 0u64;
+    let mut finish: Option<Vec<LogAttachment>> = None;
+    loop {
+        let mut idle = true;
+        while let Ok(c) = control.try_recv() {
+            match c {
+                Control::Metadata(name, metadata) => file
+                    .mcap
+                    .write_metadata(&mcap::records::Metadata { name, metadata })
+                    .map_err(|e| file.mcap_error(e))?,
+                Control::Finish(a) => finish = Some(a),
+            }
+        }
+        while let Some(e) = events.pop() {
+            file.event(&e)?;
+            idle = false;
+        }
+        // A bounded batch, so events and control are not starved.
+        for _ in 0..1024 {
+            let Some(rec) = queue.pop() else { break };
+            file.cycle(&rec)?;
+            written += 1;
+            idle = false;
+        }
+        if idle {
+            if finish.is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(500));
+        }
+    }
+    file.finish(finish.unwrap_or_default())?;
+    Ok(written)
+}
+
 impl Drop for LogSink {
     fn drop(&mut self) {
-        // A sink dropped without finish (an error path): still close the
-        // file properly.
-        self.done.store(true, Ordering::Release);
+        // A sink dropped without `finish` (an error path): still close the
+        // file properly, with what was queued.
         if let Some(t) = self.thread.take() {
+            let _ = self.control.send(Control::Finish(Vec::new()));
             let _ = t.join();
         }
     }

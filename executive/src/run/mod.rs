@@ -48,7 +48,9 @@ use serde::Serialize;
 use self::convert::{command, from_wire};
 use self::roles::Fault;
 use self::supervisor::{SpawnSpec, Supervisor};
-use self::timing::{EventJson, EventKind, Events, Misses, TimingSummary, Timings};
+use self::timing::{
+    CycleStatus, CycleTiming, Event, EventJson, EventKind, Events, Misses, TimingSummary, Timings,
+};
 use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::config::{Config, Policy, Scenario};
 use crate::rt::{
@@ -164,6 +166,9 @@ pub struct RunExtras {
     pub policy: &'static str,
     /// Latency percentiles.
     pub timing: TimingSummary,
+    /// The histograms themselves (attached to the log).
+    #[serde(skip)]
+    pub timings: Timings,
     /// Miss counts by cause.
     pub misses: Misses,
     /// What happened, in order.
@@ -202,6 +207,20 @@ pub struct RunOutput {
     pub extras: RunExtras,
     /// Wall time of the loop [s].
     pub wall_time_s: f64,
+}
+
+/// What the loop tells whoever records the run (the log, the trace). Called
+/// on the cycle thread: nothing here may block or, after `started`, allocate.
+pub trait Observer {
+    /// Every role is ready and the release clock starts: cycle k is released
+    /// at `start_unix_ns + k T` (the log's time base). `realtime` is what the
+    /// cycle thread got. Called once, before the first cycle.
+    fn started(&mut self, start_unix_ns: u64, realtime: &RealtimeJson);
+    /// A recorded cycle with what the executive measured of it; false when
+    /// the observer had to drop something (counted as `trace_dropped`).
+    fn cycle(&mut self, record: &CycleRecord, timing: &CycleTiming, status: &CycleStatus) -> bool;
+    /// An event, in order.
+    fn event(&mut self, event: &Event, start_unix_ns: u64);
 }
 
 /// The executive's ports.
@@ -244,14 +263,13 @@ fn gravity_compensation(
     DualVector::new(f, Vector3::zeros())
 }
 
-/// Runs the scenario as three processes. `observe` sees each recorded cycle
-/// on the cycle thread and must not block (push to a queue).
+/// Runs the scenario as three processes, telling `observer` what happens.
 #[allow(clippy::too_many_lines)]
 pub fn run(
     config: &Config,
     scenario: &Scenario,
     mode: &RunMode,
-    mut observe: impl FnMut(&CycleRecord) -> bool,
+    observer: &mut impl Observer,
 ) -> anyhow::Result<RunOutput> {
     let exec = &config.executive;
     let policy = if mode.afap { Policy::Wait } else { exec.policy };
@@ -413,16 +431,35 @@ pub fn run(
     let mut outcome = Outcome::Completed;
     let mut stop: Option<StopReason> = None;
 
-    let mut allocations = SinceWarmup::default();
-    let mut role_allocations = AllocationsJson::default();
-    track_this_thread();
-    let start_wall = Instant::now();
+    let dma_latency_held = dma.is_some();
+    let realtime_json = RealtimeJson {
+        sched_policy: rt_report.sched_policy.clone(),
+        priority: rt_report.priority,
+        affinity: rt_report.affinity,
+        mlockall: rt_report.mlockall,
+        dma_latency_held,
+        refused: rt_report.refused.clone(),
+    };
     let t0 = monotonic_ns() + 2 * period_ns;
+    let start_unix_ns = crate::logging::unix_now_ns() + (t0 - monotonic_ns());
+    observer.started(start_unix_ns, &realtime_json);
     events.push(
         0,
         EventKind::Started,
         "every role is ready; the release clock starts",
     );
+    let mut events_told = 0usize;
+    let mut tell_events = |events: &Events, observer: &mut dyn FnMut(&Event)| {
+        for e in &events.list()[events_told..] {
+            observer(e);
+        }
+        events_told = events.list().len();
+    };
+
+    let mut allocations = SinceWarmup::default();
+    let mut role_allocations = AllocationsJson::default();
+    track_this_thread();
+    let start_wall = Instant::now();
 
     for k in 0..scenario.cycles {
         if stop_int.load(Ordering::Relaxed) {
@@ -468,25 +505,23 @@ pub fn run(
         // `wakeup`, which holds real sleeps only, as cyclictest's does.
         let scheduled = t0 + k * period_ns;
         allocations.at_cycle(k);
+        let mut timing = CycleTiming::default();
+        let mut status = CycleStatus::default();
         if !mode.afap {
             let slept = monotonic_ns() < scheduled;
             if slept {
                 sleep_until(scheduled);
             } else {
-                misses.catch_up += 1;
+                status.catch_up = true;
             }
             let released = monotonic_ns();
             let lag = released.saturating_sub(scheduled);
             if slept {
-                timings.wakeup.record(lag);
-                if lag > period_ns / 2 {
-                    misses.late_wakeups += 1;
-                }
+                timing.wakeup_ns = Some(lag);
+                status.late_wakeup = lag > period_ns / 2;
             }
-            timings.release_lag.record(lag);
-            if lag > period_ns / 2 {
-                misses.host_late += 1;
-            }
+            timing.release_lag_ns = Some(lag);
+            status.host_late = lag > period_ns / 2;
         }
         let released = monotonic_ns();
         let mut release_status = if k == 0 { status::FIRST } else { status::OK };
@@ -506,13 +541,16 @@ pub fn run(
         let deadline = instant_at(released + deadline_ns);
         let generation_index =
             ((controller_generation.max(1) - 1) as usize).min(ports.wrench.len() - 1);
+        let (mut stale, mut out_of_order) = (0u64, 0u64);
         let wrench = receive_cycle(
             &mut ports.wrench[generation_index],
             k,
             deadline,
-            &mut misses.stale,
-            &mut misses.out_of_order,
+            &mut stale,
+            &mut out_of_order,
         )?;
+        status.stale = u32::try_from(stale).unwrap_or(u32::MAX);
+        status.out_of_order = u32::try_from(out_of_order).unwrap_or(u32::MAX);
         let wrench_received = monotonic_ns();
         // The plant sent its states before the controller could answer, so
         // they are here unless the plant is in trouble.
@@ -546,31 +584,24 @@ pub fn run(
 
         // 4. Decide.
         if wrench.is_some() {
-            timings
-                .round_trip
-                .record(wrench_received.saturating_sub(measured.sent_ns));
+            timing.round_trip_ns = Some(wrench_received.saturating_sub(measured.sent_ns));
         }
         let measured = from_wire(&measured.state);
         let (cmd, fallback) = match wrench {
             Some(w) => {
                 role_allocations.controller =
                     role_allocations.controller.max(u64::from(w.allocations));
-                timings
-                    .state_to_controller
-                    .record(w.state_received_ns.saturating_sub(truth.sent_ns));
-                timings
-                    .controller_compute
-                    .record(w.sent_ns.saturating_sub(w.state_received_ns));
-                timings
-                    .wrench_to_apply
-                    .record(decided.saturating_sub(w.sent_ns));
+                timing.state_to_controller_ns =
+                    Some(w.state_received_ns.saturating_sub(truth.sent_ns));
+                timing.controller_compute_ns = Some(w.sent_ns.saturating_sub(w.state_received_ns));
+                timing.wrench_to_apply_ns = Some(decided.saturating_sub(w.sent_ns));
                 let proposed = DualVector::from_array(w.wrench);
                 if !proposed.is_finite() {
-                    misses.non_finite += 1;
+                    status.non_finite = true;
                     events.push(k, EventKind::WrenchRejected, "non-finite wrench");
                     (None, true)
                 } else if !limits.admits(&proposed) {
-                    misses.out_of_limit += 1;
+                    status.out_of_limit = true;
                     events.push(k, EventKind::WrenchRejected, "wrench outside the limits");
                     (None, true)
                 } else {
@@ -578,7 +609,7 @@ pub fn run(
                 }
             }
             None => {
-                misses.controller_late += 1;
+                status.controller_late = true;
                 (None, true)
             }
         };
@@ -607,7 +638,7 @@ pub fn run(
                     );
                 }
                 consecutive_misses += 1;
-                misses.fallback_applied += 1;
+                status.fallback = true;
                 let safe = safe_fixed
                     .unwrap_or_else(|| gravity_compensation(scenario, &measured.attitude));
                 let w = match policy {
@@ -622,7 +653,7 @@ pub fn run(
                 }
             }
         };
-        timings.cycle.record(decided.saturating_sub(released));
+        timing.cycle_ns = Some(decided.saturating_sub(released));
 
         let truth_m = from_wire(&truth.state);
         let errors = match recorder.check(k, &truth_m) {
@@ -633,10 +664,15 @@ pub fn run(
                 break;
             }
         };
+        // The histograms and counts are filled from exactly what the log
+        // gets, so `octohil report` reproduces them.
+        timings.record(&timing);
+        misses.add(&status);
         let record = recorder.record(k, &errors, &measured, &cmd);
-        if !observe(&record) {
+        if !observer.cycle(&record, &timing, &status) {
             trace_dropped += 1;
         }
+        tell_events(&events, &mut |e| observer.event(e, start_unix_ns));
         applied_prev = cmd.wrench;
         applied_prev_fallback = fallback;
         if exec.stop_after > 0 && consecutive_misses >= exec.stop_after {
@@ -653,7 +689,7 @@ pub fn run(
             outcome = Outcome::Stopped { cycle: last_cycle };
         }
     }
-    let dma_latency_held = dma.is_some();
+    tell_events(&events, &mut |e| observer.event(e, start_unix_ns));
     drop(dma);
 
     // Stop the roles: the plant by its last release, both by SIGTERM.
@@ -675,7 +711,6 @@ pub fn run(
     controller.shutdown(Duration::from_secs(1));
 
     let result = recorder.finish(outcome);
-    let refused = rt_report.refused.clone();
     Ok(RunOutput {
         result,
         stop,
@@ -685,6 +720,7 @@ pub fn run(
             mode: if mode.afap { "afap" } else { "realtime" },
             policy: policy.as_str(),
             timing: timings.summary(),
+            timings,
             misses,
             events: events
                 .list()
@@ -696,14 +732,7 @@ pub fn run(
                 })
                 .collect(),
             events_dropped: events.dropped(),
-            realtime: RealtimeJson {
-                sched_policy: rt_report.sched_policy,
-                priority: rt_report.priority,
-                affinity: rt_report.affinity,
-                mlockall: rt_report.mlockall,
-                dma_latency_held,
-                refused,
-            },
+            realtime: realtime_json,
             processes,
             trace_dropped,
             allocations: role_allocations,
