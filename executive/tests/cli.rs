@@ -255,3 +255,57 @@ fn report_refuses_a_file_that_is_not_a_log() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not-a-log.mcap"));
 }
+
+#[test]
+fn report_overlays_several_logs_and_writes_the_seven_plots() {
+    let (a, b) = (temp("fdsm.mcap"), temp("pd.mcap"));
+    let (a_arg, b_arg) = (a.to_str().expect("utf-8"), b.to_str().expect("utf-8"));
+    let fdsm = succeeded(&["sim", "--duration", "1", "--json", "--log", a_arg]);
+    let pd = succeeded(&[
+        "sim",
+        "--duration",
+        "1",
+        "--controller",
+        "pd",
+        "--json",
+        "--log",
+        b_arg,
+    ]);
+    let plots = temp("plots");
+    let out = octohil(&[
+        "report",
+        a_arg,
+        b_arg,
+        "--json",
+        "--plots",
+        plots.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let both: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("one JSON array of reports");
+    let both = both.as_array().expect("an array for several logs");
+    assert_eq!(both.len(), 2);
+    for (run, report) in [(&fdsm, &both[0]), (&pd, &both[1])] {
+        assert_eq!(run["controller"], report["controller"]);
+        for key in ["position", "attitude", "force_variance", "torque_variance"] {
+            assert_eq!(run[key], report[key], "{key}");
+        }
+        assert!(report.get("timing").is_none(), "sim logs measure no timing");
+    }
+    for name in [
+        "fig5_trajectory.png",
+        "fig6_relative_position.png",
+        "fig7_relative_mrp.png",
+        "fig8_control_force.png",
+        "fig9_control_torque.png",
+        "fig10_axis_thrust.png",
+        "latency_percentiles.png",
+    ] {
+        let bytes = std::fs::read(plots.join(name)).expect(name);
+        assert!(bytes.starts_with(b"\x89PNG"), "{name} is a PNG");
+    }
+}

@@ -444,9 +444,88 @@ fn every_cycle_is_in_the_log_and_report_gives_the_run_metrics() {
     );
     let r = json(&report);
     assert_eq!(r["cycles"], 2000, "one record per cycle");
-    for key in ["position", "attitude", "force_variance", "torque_variance"] {
+    assert_eq!(r["mode"], "afap");
+    for key in [
+        "position",
+        "attitude",
+        "force_variance",
+        "torque_variance",
+        "timing",
+        "misses",
+    ] {
         assert_eq!(v[key], r[key], "{key}");
     }
+}
+
+#[test]
+fn report_reproduces_a_real_time_runs_timing_misses_and_events() {
+    let _one = serial();
+    let log = temp("realtime.mcap");
+    let log_arg = log.to_str().expect("utf-8");
+    // A late controller, so there are misses and events to reproduce.
+    let v = succeeded(&[
+        "run",
+        "--duration",
+        "1",
+        "--json",
+        "--log",
+        log_arg,
+        "--fault",
+        "sleep:5@300",
+    ]);
+    assert_eq!(v["log"], log_arg);
+    let r = succeeded(&["report", log_arg, "--json"]);
+    assert_eq!(r["mode"], "realtime");
+    assert_eq!(r["complete_file"], true);
+    for key in [
+        "position",
+        "attitude",
+        "force_variance",
+        "torque_variance",
+        "timing",
+        "misses",
+    ] {
+        assert_eq!(v[key], r[key], "{key}");
+    }
+    assert!(v["timing"]["wakeup"]["count"]
+        .as_u64()
+        .is_some_and(|n| n > 0));
+    assert!(v["misses"]["controller_late"]
+        .as_u64()
+        .is_some_and(|n| n > 0));
+    let kinds = |x: &Value| -> Vec<String> {
+        x["events"]
+            .as_array()
+            .expect("events")
+            .iter()
+            .map(|e| format!("{}@{}", e["kind"], e["cycle"]))
+            .collect()
+    };
+    assert_eq!(kinds(&v), kinds(&r), "the log has the run's events");
+}
+
+#[test]
+fn sigint_finishes_the_log_properly() {
+    let _one = serial();
+    let log = temp("sigint.mcap");
+    let log_arg = log.to_str().expect("utf-8");
+    let (child, _pids) = spawn_run(&["run", "--duration", "30", "--json", "--log", log_arg]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = nix::unistd::Pid::from_raw(i32::try_from(child.id()).expect("pid"));
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).expect("signal");
+    let out = child.wait_with_output().expect("run ends");
+    assert_eq!(out.status.code(), Some(130));
+    let v = json(&out);
+    let r = succeeded(&["report", log_arg, "--json"]);
+    assert_eq!(r["complete_file"], true, "summary and indexes written");
+    assert_eq!(r["cycles"], v["cycles"]);
+    assert_eq!(r["timing"], v["timing"]);
+    let last = r["events"]
+        .as_array()
+        .and_then(|e| e.last())
+        .expect("events");
+    assert_eq!(last["kind"], "stopped");
+    assert_eq!(last["detail"], "sigint");
 }
 
 #[test]
@@ -460,7 +539,7 @@ fn a_log_of_a_killed_run_is_readable_up_to_its_last_complete_chunk() {
         "--log",
         log.to_str().expect("utf-8"),
     ]);
-    std::thread::sleep(Duration::from_millis(2500));
+    std::thread::sleep(Duration::from_millis(3500));
     child.kill().expect("SIGKILL");
     let _ = child.wait();
     std::thread::sleep(Duration::from_millis(200));
@@ -472,6 +551,8 @@ fn a_log_of_a_killed_run_is_readable_up_to_its_last_complete_chunk() {
     );
     let r = json(&report);
     let cycles = r["cycles"].as_u64().expect("cycles");
-    assert!(cycles > 0 && cycles < 30_000, "{cycles} cycles readable");
+    // Chunks close every second of log time: after three seconds of running
+    // at least the first second is on disk.
+    assert!((1000..30_000).contains(&cycles), "{cycles} cycles readable");
     assert_eq!(r["complete_file"], false);
 }

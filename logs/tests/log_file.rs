@@ -1,0 +1,480 @@
+//! The log file itself: what goes in comes back bit for bit, every
+//! per-cycle channel has one message per cycle, every message matches its
+//! channel's schema, and a file cut short is readable up to its last
+//! complete chunk.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+
+use logs::writer::topics;
+use logs::{
+    CycleLog, CycleStatus, CycleTiming, EventLog, Level, LogAttachment, LogOptions, LogSink, Pose,
+    RunInfo, RunLog,
+};
+use serde_json::Value;
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octohil-logs-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+fn info(mode: &str, cycles: u64) -> RunInfo {
+    RunInfo {
+        controller: "fdsm".to_string(),
+        noise: "default".to_string(),
+        seed: 7,
+        formulation: "twistor".to_string(),
+        rate_hz: 1000.0,
+        planned_cycles: cycles,
+        mode: mode.to_string(),
+        arm_length_m: 0.225,
+    }
+}
+
+/// A deterministic stream of awkward f64s: tiny, huge, negative, subnormal.
+struct Values(u64);
+
+impl Values {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let bits = self.0 >> 11;
+        let x = bits as f64 / (1u64 << 53) as f64 - 0.5;
+        match self.0 % 7 {
+            0 => x * 1e-300,
+            1 => x * 1e12,
+            2 => f64::MIN_POSITIVE / 3.0,
+            _ => x,
+        }
+    }
+    fn array<const N: usize>(&mut self) -> [f64; N] {
+        std::array::from_fn(|_| self.next())
+    }
+}
+
+fn record(k: u64, v: &mut Values) -> CycleLog {
+    CycleLog {
+        cycle: k,
+        log_time_ns: 1_700_000_000_000_000_000 + k * 1_000_000,
+        publish_time_ns: 1_700_000_000_000_000_000 + k * 1_000_000 + 12_345,
+        position_error: v.array(),
+        attitude_error: v.array(),
+        surface: v.array(),
+        wrench: v.array(),
+        unsaturated: v.array(),
+        position: v.array(),
+        attitude: v.array(),
+        velocity: v.array(),
+        angular_velocity: v.array(),
+        axis_thrust: v.array(),
+        rotor_speed: v.array(),
+        fallback: k % 5 == 0,
+        vehicle: Pose {
+            position: v.array(),
+            attitude: v.array(),
+        },
+        desired: Pose {
+            position: v.array(),
+            attitude: v.array(),
+        },
+        timing: CycleTiming {
+            wakeup_ns: (k % 3 != 0).then_some(k * 17),
+            release_lag_ns: Some(k * 19),
+            state_to_controller_ns: Some(4_000 + k),
+            controller_compute_ns: (k % 4 != 0).then_some(1_000),
+            wrench_to_apply_ns: Some(3),
+            cycle_ns: Some(50_000 + k),
+            round_trip_ns: (k % 4 != 0).then_some(9_000 + k),
+        },
+        status: CycleStatus {
+            host_late: k % 11 == 0,
+            late_wakeup: k % 13 == 0,
+            catch_up: k % 17 == 0,
+            controller_late: k % 4 == 0,
+            non_finite: false,
+            out_of_limit: k % 23 == 0,
+            stale: (k % 7) as u32,
+            out_of_order: u32::from(k % 29 == 0),
+            fallback: k % 5 == 0,
+        },
+    }
+}
+
+fn write_log(name: &str, n: u64, options: &LogOptions) -> (PathBuf, Vec<CycleLog>) {
+    let path = temp(name);
+    let mut meta = BTreeMap::new();
+    meta.insert("config".to_string(), "{}".to_string());
+    let sink = LogSink::create(&path, &info("realtime", n), meta, options).expect("create");
+    let mut v = Values(42);
+    let records: Vec<CycleLog> = (0..n).map(|k| record(k, &mut v)).collect();
+    for r in &records {
+        sink.push_waiting(r);
+        if r.cycle % 100 == 0 {
+            assert!(sink.push_event(&EventLog {
+                cycle: r.cycle,
+                log_time_ns: r.log_time_ns,
+                level: Level::Warning,
+                kind: "fallback_applied",
+                detail: "last good wrench held",
+            }));
+        }
+    }
+    let mut rt = BTreeMap::new();
+    rt.insert("sched_policy".to_string(), "SCHED_FIFO".to_string());
+    sink.add_metadata("realtime", rt);
+    let stats = sink
+        .finish(vec![LogAttachment {
+            name: "summary.json".to_string(),
+            media_type: "application/json".to_string(),
+            data: b"{\"ok\":true}".to_vec(),
+        }])
+        .expect("finish");
+    assert_eq!(stats.records, n);
+    assert_eq!(stats.dropped, 0);
+    assert!(stats.bytes > 0);
+    (path, records)
+}
+
+#[test]
+fn what_is_written_reads_back_bit_for_bit() {
+    let (path, records) = write_log("roundtrip.mcap", 1500, &LogOptions::default());
+    let log = RunLog::read(&path).expect("read");
+    assert!(log.complete);
+    assert_eq!(log.info, info("realtime", 1500));
+    assert_eq!(log.cycles.len(), records.len());
+    for (a, b) in records.iter().zip(&log.cycles) {
+        // Bit-exact: compare the f64s through their bits, so -0.0 and
+        // subnormals count.
+        let bits = |c: &CycleLog| -> Vec<u64> {
+            c.position_error
+                .iter()
+                .chain(&c.attitude_error)
+                .chain(&c.surface)
+                .chain(&c.wrench)
+                .chain(&c.unsaturated)
+                .chain(&c.position)
+                .chain(&c.attitude)
+                .chain(&c.velocity)
+                .chain(&c.angular_velocity)
+                .chain(&c.axis_thrust)
+                .chain(&c.rotor_speed)
+                .chain(&c.vehicle.position)
+                .chain(&c.vehicle.attitude)
+                .chain(&c.desired.position)
+                .chain(&c.desired.attitude)
+                .map(|x| x.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(a), bits(b), "cycle {}", a.cycle);
+        assert_eq!(a.timing, b.timing, "cycle {}", a.cycle);
+        assert_eq!(a.status, b.status, "cycle {}", a.cycle);
+        assert_eq!(
+            (a.cycle, a.log_time_ns, a.publish_time_ns, a.fallback),
+            (b.cycle, b.log_time_ns, b.publish_time_ns, b.fallback)
+        );
+    }
+    assert_eq!(log.events.len(), 15);
+    assert_eq!(log.events[3].cycle, 300);
+    assert_eq!(log.events[3].kind, "fallback_applied");
+    assert_eq!(log.events[3].detail, "last good wrench held");
+    assert_eq!(log.events[3].level, Level::Warning);
+    assert_eq!(log.metadata["octohil"]["config"], "{}");
+    assert_eq!(log.metadata["realtime"]["sched_policy"], "SCHED_FIFO");
+    let summary = log.attachment("summary.json").expect("summary attached");
+    assert_eq!(summary.data, b"{\"ok\":true}");
+
+    // The timing and misses recomputed from the log are those of the records.
+    let mut t = logs::Timings::new();
+    let mut m = logs::Misses::default();
+    for r in &records {
+        t.record(&r.timing);
+        m.add(&r.status);
+    }
+    assert_eq!(log.timings().summary(), t.summary());
+    assert_eq!(log.misses(), m);
+}
+
+/// Every message of the file, as (topic, schema name, schema, sequence,
+/// log time, JSON).
+fn messages(path: &PathBuf) -> Vec<(String, String, Value, u32, u64, Value)> {
+    let bytes = std::fs::read(path).expect("read");
+    mcap::MessageStream::new(&bytes)
+        .expect("mcap")
+        .map(|m| {
+            let m = m.expect("message");
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
+            assert_eq!(schema.encoding, "jsonschema");
+            assert_eq!(m.channel.message_encoding, "json");
+            (
+                m.channel.topic.clone(),
+                schema.name.clone(),
+                serde_json::from_slice(&schema.data).expect("schema is JSON"),
+                m.sequence,
+                m.log_time,
+                serde_json::from_slice(&m.data).expect("message is JSON"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
+    let n = 800;
+    let (path, records) = write_log("channels.mcap", n, &LogOptions::default());
+    let all = messages(&path);
+    for topic in [
+        topics::CYCLE,
+        topics::TIMING,
+        topics::TF_BODY,
+        topics::TF_DESIRED,
+        topics::POSE_BODY,
+        topics::POSE_DESIRED,
+    ] {
+        let on: Vec<_> = all.iter().filter(|m| m.0 == topic).collect();
+        let sequences: BTreeSet<u32> = on.iter().map(|m| m.3).collect();
+        assert_eq!(on.len() as u64, n, "{topic}");
+        assert_eq!(sequences, (0..n as u32).collect(), "{topic}: one per cycle");
+        for m in &on {
+            // log_time is the scheduled release of that cycle.
+            assert_eq!(m.4, records[m.3 as usize].log_time_ns, "{topic}");
+        }
+    }
+    for (topic, count) in [(topics::RUN, 1), (topics::SCENE, 1), (topics::EVENTS, 8)] {
+        assert_eq!(
+            all.iter().filter(|m| m.0 == topic).count(),
+            count,
+            "{topic}"
+        );
+    }
+    let names: BTreeMap<&str, &str> = all.iter().map(|m| (m.0.as_str(), m.1.as_str())).collect();
+    assert_eq!(names[topics::TF_BODY], "foxglove.FrameTransform");
+    assert_eq!(names[topics::POSE_DESIRED], "foxglove.PoseInFrame");
+    assert_eq!(names[topics::SCENE], "foxglove.SceneUpdate");
+    assert_eq!(names[topics::EVENTS], "foxglove.Log");
+}
+
+/// Why `value` does not match `schema` (the subset of JSON Schema the
+/// project's schemas use), or `None`.
+fn mismatch(schema: &Value, value: &Value, at: &str) -> Option<String> {
+    if let Some(t) = schema.get("type").and_then(Value::as_str) {
+        let ok = match t {
+            "object" => value.is_object(),
+            "array" => value.is_array(),
+            "string" => value.is_string(),
+            "boolean" => value.is_boolean(),
+            "integer" => value.is_u64() || value.is_i64(),
+            "number" => value.is_number(),
+            other => return Some(format!("{at}: schema type {other} unknown")),
+        };
+        if !ok {
+            return Some(format!("{at}: {value} is not {t}"));
+        }
+    }
+    if let (Some(min), Some(x)) = (
+        schema.get("minimum").and_then(Value::as_f64),
+        value.as_f64(),
+    ) {
+        if x < min {
+            return Some(format!("{at}: {x} < {min}"));
+        }
+    }
+    if let (Some(max), Some(x)) = (
+        schema.get("maximum").and_then(Value::as_f64),
+        value.as_f64(),
+    ) {
+        if x > max {
+            return Some(format!("{at}: {x} > {max}"));
+        }
+    }
+    if let Some(allowed) = schema.get("enum").and_then(Value::as_array) {
+        if !allowed.contains(value) {
+            return Some(format!("{at}: {value} not in {allowed:?}"));
+        }
+    }
+    if let Some(items) = value.as_array() {
+        let len = items.len() as u64;
+        if schema
+            .get("minItems")
+            .and_then(Value::as_u64)
+            .is_some_and(|n| len < n)
+            || schema
+                .get("maxItems")
+                .and_then(Value::as_u64)
+                .is_some_and(|n| len > n)
+        {
+            return Some(format!("{at}: {len} items"));
+        }
+        if let Some(item) = schema.get("items") {
+            for (i, v) in items.iter().enumerate() {
+                if let Some(e) = mismatch(item, v, &format!("{at}[{i}]")) {
+                    return Some(e);
+                }
+            }
+        }
+    }
+    if let Some(object) = value.as_object() {
+        for key in schema
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .filter_map(Value::as_str)
+        {
+            if !object.contains_key(key) {
+                return Some(format!("{at}: {key} missing"));
+            }
+        }
+        let properties = schema.get("properties").and_then(Value::as_object);
+        for (key, v) in object {
+            match properties.and_then(|p| p.get(key)) {
+                Some(s) => {
+                    if let Some(e) = mismatch(s, v, &format!("{at}.{key}")) {
+                        return Some(e);
+                    }
+                }
+                None => return Some(format!("{at}: {key} is not in the schema")),
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn every_message_matches_its_channels_schema() {
+    let (path, _) = write_log("schemas.mcap", 300, &LogOptions::default());
+    let all = messages(&path);
+    let mut seen = BTreeSet::new();
+    for (topic, name, schema, sequence, _, value) in &all {
+        assert_eq!(
+            schema["title"],
+            name.as_str(),
+            "{topic}: schema title is its name"
+        );
+        if let Some(e) = mismatch(schema, value, topic) {
+            panic!("{topic} message {sequence} does not match {name}: {e}");
+        }
+        seen.insert(name.clone());
+    }
+    assert_eq!(seen.len(), 7, "every schema was checked: {seen:?}");
+}
+
+#[test]
+fn the_checker_catches_a_message_that_breaks_its_schema() {
+    let schema: Value =
+        serde_json::from_str(logs::foxglove::schemas::FRAME_TRANSFORM).expect("schema");
+    let mut good = serde_json::to_value(logs::foxglove::FrameTransform::from_world(
+        "body",
+        5,
+        &Pose::default(),
+    ))
+    .expect("json");
+    assert_eq!(mismatch(&schema, &good, "tf"), None);
+    good["rotation"]["w"] = Value::String("one".to_string());
+    assert!(mismatch(&schema, &good, "tf").is_some());
+}
+
+#[test]
+fn a_file_cut_short_reads_up_to_its_last_complete_chunk() {
+    // Small chunks, so the file has many.
+    let options = LogOptions {
+        chunk_size: 64 * 1024,
+        ..LogOptions::default()
+    };
+    let (path, records) = write_log("cut.mcap", 3000, &options);
+    let bytes = std::fs::read(&path).expect("read");
+    let mut best = 0;
+    for fraction in [0.3, 0.55, 0.8, 0.97] {
+        let cut = (bytes.len() as f64 * fraction) as usize;
+        let log = RunLog::from_bytes(&bytes[..cut]).expect("a cut file is still a log");
+        assert!(!log.complete, "cut at {fraction}");
+        assert!(
+            !log.cycles.is_empty() && log.cycles.len() < records.len(),
+            "cut at {fraction}: {} cycles",
+            log.cycles.len()
+        );
+        assert!(
+            log.cycles.len() >= best,
+            "a longer file holds no fewer cycles"
+        );
+        best = log.cycles.len();
+        // What is read is exactly the beginning of what was written.
+        for (a, b) in records.iter().zip(&log.cycles) {
+            assert_eq!(a.wrench.map(f64::to_bits), b.wrench.map(f64::to_bits));
+        }
+        assert!(
+            log.attachment("summary.json").is_none(),
+            "the summary is only at the end"
+        );
+    }
+    assert!(
+        best > 2000,
+        "most of the file survives a cut at 97 %: {best}"
+    );
+}
+
+#[test]
+fn a_sim_log_has_no_timing_channel_and_a_file_that_is_not_a_log_is_an_error() {
+    let path = temp("sim.mcap");
+    let sink = LogSink::create(
+        &path,
+        &info("sim", 3),
+        BTreeMap::new(),
+        &LogOptions::default(),
+    )
+    .expect("create");
+    let mut v = Values(1);
+    for k in 0..3 {
+        sink.push_waiting(&record(k, &mut v));
+    }
+    sink.finish(Vec::new()).expect("finish");
+    assert!(messages(&path).iter().all(|m| m.0 != topics::TIMING));
+    let log = RunLog::read(&path).expect("read");
+    assert_eq!(log.cycles.len(), 3);
+    assert_eq!(log.cycles[1].timing, CycleTiming::default());
+
+    let junk = temp("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file at all").expect("write");
+    let e = RunLog::read(&junk).expect_err("junk is not a log");
+    assert!(e.to_string().contains("junk.mcap"), "{e}");
+}
+
+#[test]
+fn a_full_queue_counts_what_it_drops_and_loses_nothing_else() {
+    let n = 60_000u64;
+    let path = temp("drops.mcap");
+    let sink = LogSink::create(
+        &path,
+        &info("realtime", n),
+        BTreeMap::new(),
+        &LogOptions::default(),
+    )
+    .expect("create");
+    let mut v = Values(3);
+    let r = record(0, &mut v);
+    let mut accepted = 0u64;
+    for k in 0..n {
+        // Pushed far faster than the writer encodes: the queue fills.
+        if sink.push(&CycleLog {
+            cycle: accepted,
+            ..r
+        }) {
+            accepted += 1;
+        }
+        let _ = k;
+    }
+    let stats = sink.finish(Vec::new()).expect("finish");
+    assert_eq!(stats.records + stats.dropped, n, "{stats:?}");
+    assert_eq!(stats.records, accepted);
+    assert!(stats.dropped > 0, "the queue never filled: {stats:?}");
+    assert_eq!(
+        RunLog::read(&path).expect("read").cycles.len() as u64,
+        accepted
+    );
+}
