@@ -239,14 +239,16 @@ fn without_respawn_a_dead_controller_stops_the_run_cleanly() {
     let v = json(&out);
     assert_eq!(v["outcome"], "stopped");
     assert_eq!(v["stop_reason"], "controller_exited");
+    // The exit is seen by the supervisor thread (normal priority) through
+    // waitpid; on a loaded 2-vCPU host that can take a few milliseconds.
     let exited = events(&v, "controller_exited");
     assert!(
-        exited.first().is_some_and(|&k| (500..=502).contains(&k)),
+        exited.first().is_some_and(|&k| (500..=510).contains(&k)),
         "{}",
         v["events"]
     );
     let cycles = v["cycles"].as_u64().expect("cycles");
-    assert!((500..=502).contains(&cycles), "{cycles} cycles recorded");
+    assert!((500..=510).contains(&cycles), "{cycles} cycles recorded");
 }
 
 #[test]

@@ -80,69 +80,82 @@ impl RunLog {
     }
 
     /// Reads a log held in memory; the error says why it is not one.
+    ///
+    /// One pass over the file's records with mcap's sans-io reader, every
+    /// record length bounded by [`MAX_RECORD_BYTES`]: the mcap crate's
+    /// `MessageStream` trusts the lengths inside a chunk and allocates what
+    /// they say, so one damaged byte could abort the process.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        let stream = mcap::MessageStream::new(bytes).map_err(|e| format!("not MCAP: {e}"))?;
-        let mut info = None;
-        let mut cycles: Vec<CycleLog> = Vec::new();
-        let mut events = Vec::new();
-        let mut complete = true;
-        for message in stream {
-            let Ok(m) = message else {
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return Err("not MCAP: no MCAP magic at the start".to_string());
+        }
+        let limit = usize::try_from(MAX_RECORD_BYTES)
+            .unwrap_or(usize::MAX)
+            .min(bytes.len().saturating_mul(256).max(1 << 20));
+        let mut reader = mcap::sans_io::LinearReader::new_with_options(
+            mcap::sans_io::LinearReaderOptions::default()
+                .with_record_length_limit(limit)
+                .with_validate_chunk_crcs(true),
+        );
+        let mut topics_by_id: BTreeMap<u16, String> = BTreeMap::new();
+        let mut parts = Parts::default();
+        let mut metadata = BTreeMap::new();
+        let mut attachments = Vec::new();
+        let (mut at, mut footer, mut complete) = (0usize, false, true);
+        while let Some(event) = reader.next_event() {
+            let record = match event {
+                Ok(mcap::sans_io::LinearReadEvent::ReadRequest(n)) => {
+                    let n = n.min(bytes.len() - at);
+                    reader.insert(n).copy_from_slice(&bytes[at..at + n]);
+                    reader.notify_read(n);
+                    at += n;
+                    continue;
+                }
+                Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
+                    mcap::parse_record(opcode, data)
+                }
+                Err(e) => Err(e),
+            };
+            // A record that does not parse ends the readable part: a file
+            // cut short, or damaged from here on.
+            let Ok(record) = record else {
                 complete = false;
                 break;
             };
-            let topic = m.channel.topic.as_str();
-            let bad = |e: serde_json::Error| format!("bad {topic} message {}: {e}", m.sequence);
-            match topic {
-                topics::RUN => info = Some(serde_json::from_slice(&m.data).map_err(bad)?),
-                topics::CYCLE => {
-                    let c: CycleLog = serde_json::from_slice(&m.data).map_err(bad)?;
-                    if c.cycle != cycles.len() as u64 {
-                        return Err(format!(
-                            "cycle record {} where {} was expected",
-                            c.cycle,
-                            cycles.len()
-                        ));
-                    }
-                    cycles.push(c);
+            match record {
+                mcap::records::Record::Channel(c) => {
+                    topics_by_id.insert(c.id, c.topic);
                 }
-                topics::TIMING => {
-                    let t: TimingRead = serde_json::from_slice(&m.data).map_err(bad)?;
-                    let c = part_of(&mut cycles, t.cycle, topic)?;
-                    c.timing = t.timing;
-                    c.status = t.status;
+                mcap::records::Record::Message { header, data } => {
+                    let topic = topics_by_id.get(&header.channel_id).ok_or_else(|| {
+                        format!("message on unknown channel {}", header.channel_id)
+                    })?;
+                    parts.message(topic, header.sequence, &data)?;
                 }
-                topics::TF_BODY | topics::TF_DESIRED => {
-                    let t: FrameTransform = serde_json::from_slice(&m.data).map_err(bad)?;
-                    let c = part_of(&mut cycles, u64::from(m.sequence), topic)?;
-                    if t.child_frame_id == foxglove::BODY {
-                        c.vehicle = t.pose();
-                    } else {
-                        c.desired = t.pose();
-                    }
+                mcap::records::Record::Metadata(m) => {
+                    metadata.insert(m.name, m.metadata);
                 }
-                topics::EVENTS => {
-                    let e: foxglove::Log = serde_json::from_slice(&m.data).map_err(bad)?;
-                    let (kind, detail) = e.message.split_once(": ").unwrap_or((&e.message, ""));
-                    events.push(EventRecord {
-                        cycle: u64::from(m.sequence),
-                        level: Level::from_foxglove(e.level),
-                        kind: kind.to_string(),
-                        detail: detail.to_string(),
+                mcap::records::Record::Attachment { header, data, .. } => {
+                    attachments.push(LogAttachment {
+                        name: header.name,
+                        media_type: header.media_type,
+                        data: data.into_owned(),
                     });
                 }
+                mcap::records::Record::Footer(_) => footer = true,
                 _ => {}
             }
         }
-        let info = info.ok_or_else(|| "no run record: not an octohil log".to_string())?;
-        let (metadata, attachments, finished) = top_level_records(bytes);
+        let info = parts
+            .info
+            .ok_or_else(|| "no run record: not an octohil log".to_string())?;
         Ok(Self {
             info,
-            cycles,
-            events,
+            cycles: parts.cycles,
+            events: parts.events,
             metadata,
             attachments,
-            complete: complete && finished,
+            complete: complete && footer,
         })
     }
 
@@ -183,6 +196,68 @@ impl RunLog {
     }
 }
 
+/// The MCAP magic, at both ends of a file.
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+/// The longest record the reader accepts [bytes]: far above anything this
+/// project writes (chunks of 1 MiB, messages of a few kB), far below what
+/// would exhaust memory.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+/// The messages of a log, gathered by topic.
+#[derive(Default)]
+struct Parts {
+    info: Option<RunInfo>,
+    cycles: Vec<CycleLog>,
+    events: Vec<EventRecord>,
+}
+
+impl Parts {
+    fn message(&mut self, topic: &str, sequence: u32, data: &[u8]) -> Result<(), String> {
+        let bad = |e: serde_json::Error| format!("bad {topic} message {sequence}: {e}");
+        match topic {
+            topics::RUN => self.info = Some(serde_json::from_slice(data).map_err(bad)?),
+            topics::CYCLE => {
+                let c: CycleLog = serde_json::from_slice(data).map_err(bad)?;
+                if c.cycle != self.cycles.len() as u64 {
+                    return Err(format!(
+                        "cycle record {} where {} was expected",
+                        c.cycle,
+                        self.cycles.len()
+                    ));
+                }
+                self.cycles.push(c);
+            }
+            topics::TIMING => {
+                let t: TimingRead = serde_json::from_slice(data).map_err(bad)?;
+                let c = part_of(&mut self.cycles, t.cycle, topic)?;
+                c.timing = t.timing;
+                c.status = t.status;
+            }
+            topics::TF_BODY | topics::TF_DESIRED => {
+                let t: FrameTransform = serde_json::from_slice(data).map_err(bad)?;
+                let c = part_of(&mut self.cycles, u64::from(sequence), topic)?;
+                if t.child_frame_id == foxglove::BODY {
+                    c.vehicle = t.pose();
+                } else {
+                    c.desired = t.pose();
+                }
+            }
+            topics::EVENTS => {
+                let e: foxglove::Log = serde_json::from_slice(data).map_err(bad)?;
+                let (kind, detail) = e.message.split_once(": ").unwrap_or((&e.message, ""));
+                self.events.push(EventRecord {
+                    cycle: u64::from(sequence),
+                    level: Level::from_foxglove(e.level),
+                    kind: kind.to_string(),
+                    detail: detail.to_string(),
+                });
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
 /// The record of cycle `k`, which its other parts follow.
 fn part_of<'c>(
     cycles: &'c mut [CycleLog],
@@ -193,39 +268,4 @@ fn part_of<'c>(
         .ok()
         .and_then(|i| cycles.get_mut(i))
         .ok_or_else(|| format!("{topic} message for cycle {k} before its record"))
-}
-
-/// Metadata and attachments (top-level records, so they are found in a file
-/// cut short too), and whether the file reached its footer.
-fn top_level_records(
-    bytes: &[u8],
-) -> (
-    BTreeMap<String, BTreeMap<String, String>>,
-    Vec<LogAttachment>,
-    bool,
-) {
-    let mut metadata = BTreeMap::new();
-    let mut attachments = Vec::new();
-    let mut footer = false;
-    let Ok(reader) = mcap::read::LinearReader::new(bytes) else {
-        return (metadata, attachments, false);
-    };
-    for record in reader {
-        match record {
-            Ok(mcap::records::Record::Metadata(m)) => {
-                metadata.insert(m.name, m.metadata);
-            }
-            Ok(mcap::records::Record::Attachment { header, data, .. }) => {
-                attachments.push(LogAttachment {
-                    name: header.name,
-                    media_type: header.media_type,
-                    data: data.into_owned(),
-                });
-            }
-            Ok(mcap::records::Record::Footer(_)) => footer = true,
-            Ok(_) => {}
-            Err(_) => break,
-        }
-    }
-    (metadata, attachments, footer)
 }

@@ -150,6 +150,8 @@ pub struct LogOptions {
     /// Log time after which a chunk is closed whatever its size [ns]: the
     /// most a SIGKILL can lose.
     pub flush_interval_ns: u64,
+    /// Cycle records the queue holds (see [`QUEUE_CAPACITY`]).
+    pub queue_capacity: usize,
 }
 
 impl Default for LogOptions {
@@ -158,6 +160,7 @@ impl Default for LogOptions {
             compression: Compression::Zstd,
             chunk_size: 1 << 20,
             flush_interval_ns: 1_000_000_000,
+            queue_capacity: QUEUE_CAPACITY,
         }
     }
 }
@@ -432,7 +435,7 @@ impl LogSink {
         file.write(run, 0, 0, 0, info)?;
         file.write(scene, 0, 0, 0, &foxglove::octorotor(info.arm_length_m, 0))?;
 
-        let queue = Arc::new(ArrayQueue::<CycleLog>::new(QUEUE_CAPACITY));
+        let queue = Arc::new(ArrayQueue::<CycleLog>::new(options.queue_capacity.max(1)));
         let events = Arc::new(ArrayQueue::<EventLog>::new(EVENT_QUEUE_CAPACITY));
         let (control, control_rx) = crossbeam::channel::unbounded();
         let thread = {

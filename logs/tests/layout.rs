@@ -89,10 +89,17 @@ fn every_path_and_topic_of_the_layout_is_in_a_run_log() {
                 .unwrap_or_else(|| panic!("{id}: no topic {topic} in a run log"));
             let v = field(message, &rest[1..])
                 .unwrap_or_else(|| panic!("{id}: {topic} has no field {}", &rest[1..]));
-            assert!(v.is_number() || v.is_boolean(), "{id}: {value} is not plottable");
+            assert!(
+                v.is_number() || v.is_boolean(),
+                "{id}: {value} is not plottable"
+            );
             checked += 1;
         }
-        for topic in config["topics"].as_object().into_iter().flat_map(|t| t.keys()) {
+        for topic in config["topics"]
+            .as_object()
+            .into_iter()
+            .flat_map(|t| t.keys())
+        {
             assert!(messages.contains_key(topic), "{id}: no topic {topic}");
             checked += 1;
         }
@@ -120,6 +127,9 @@ fn every_path_and_topic_of_the_layout_is_in_a_run_log() {
     leaves(&layout["layout"], &mut ids);
     assert_eq!(ids.len(), panels.len(), "every panel is placed once");
     for id in ids {
-        assert!(panels.contains_key(&id), "{id} is placed but not configured");
+        assert!(
+            panels.contains_key(&id),
+            "{id} is placed but not configured"
+        );
     }
 }
