@@ -159,12 +159,12 @@ pub fn host_metadata() -> BTreeMap<String, String> {
         m.insert("kernel_version".to_string(), v);
     }
     m.insert("preemption".to_string(), preemption_model());
-    m.insert(
-        "cpus".to_string(),
-        std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .to_string(),
-    );
+    // Counted from /proc/cpuinfo: the calling thread may be pinned already,
+    // and `available_parallelism` counts its affinity mask.
+    if let Ok(info) = std::fs::read_to_string("/proc/cpuinfo") {
+        let cpus = info.lines().filter(|l| l.starts_with("processor")).count();
+        m.insert("cpus_online".to_string(), cpus.to_string());
+    }
     if let Some(cpu) = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|c| {
         c.lines()
             .find(|l| l.starts_with("model name"))
