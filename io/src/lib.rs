@@ -2,17 +2,19 @@
 //! between the executive and the two sides of the loop.
 //!
 //! - [`wire`] (`no_std`): the `#[repr(C)]` message layouts and status bits;
+//! - [`link`] (`no_std`, no allocation): octolink, the framed protocol to
+//!   flight boards over serial and CAN (`io/PROTOCOL.md`);
 //! - [`transport`] (`std`): the send / receive-with-deadline contract every
 //!   backend keeps;
 //! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory.
 //!
-//! Serial, SLCAN and SocketCAN backends and the framed wire protocol come
-//! with the flight-board issue. This crate knows nothing of the model or the
-//! control laws.
+//! Serial, SLCAN and SocketCAN transports over [`link`] come next. This crate
+//! knows nothing of the model or the control laws.
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "ipc")]
 pub mod ipc;
+pub mod link;
 #[cfg(feature = "std")]
 pub mod transport;
 pub mod wire;

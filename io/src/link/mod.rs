@@ -1,0 +1,25 @@
+//! octolink, the wire protocol to a flight board (`io/PROTOCOL.md`), as a
+//! `no_std`, allocation-free codec: the same code runs in the executive, in
+//! the board emulator and in board firmware.
+//!
+//! - [`message`]: the messages and their byte layout;
+//! - [`crc`]: CRC-32C (serial frames) and CRC-16/CCITT-FALSE (CAN transfers);
+//! - [`cobs`]: byte stuffing for serial frames;
+//! - [`serial`]: serial frames and the resyncing stream decoder;
+//! - [`can`]: the 29-bit CAN identifier, transfers over classic and FD
+//!   frames, and their reassembly;
+//! - [`slcan`]: CAN frames as Lawicel ASCII lines over a serial port.
+//!
+//! It owns bytes only: no clock, no port, no policy. Deciding what a late,
+//! stale or missing message means is the session's and the executive's.
+
+pub mod can;
+pub mod cobs;
+pub mod crc;
+pub mod message;
+pub mod serial;
+pub mod slcan;
+
+pub use message::{
+    Body, CodecError, Kind, Message, Precision, Role, StateBody, TimeBlock, WrenchBody,
+};
