@@ -6,7 +6,9 @@
 //!   flight boards over serial and CAN (`io/PROTOCOL.md`);
 //! - [`transport`] (`std`): the send / receive-with-deadline contract every
 //!   backend keeps;
-//! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory.
+//! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory;
+//! - [`serial`] (feature `serial`, default): octolink over serial ports and
+//!   pseudo-terminals.
 //!
 //! Serial, SLCAN and SocketCAN transports over [`link`] come next. This crate
 //! knows nothing of the model or the control laws.
@@ -15,6 +17,8 @@
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod link;
+#[cfg(feature = "serial")]
+pub mod serial;
 #[cfg(feature = "std")]
 pub mod transport;
 pub mod wire;

@@ -8,16 +8,19 @@
 //! - [`serial`]: serial frames and the resyncing stream decoder;
 //! - [`can`]: the 29-bit CAN identifier, transfers over classic and FD
 //!   frames, and their reassembly;
-//! - [`slcan`]: CAN frames as Lawicel ASCII lines over a serial port.
+//! - [`slcan`]: CAN frames as Lawicel ASCII lines over a serial port;
+//! - [`session`]: the lockstep's arithmetic: current, lost, duplicated,
+//!   stale and early answers, and each exchange's round trip and offset.
 //!
 //! It owns bytes only: no clock, no port, no policy. Deciding what a late,
-//! stale or missing message means is the session's and the executive's.
+//! stale or missing message means is the executive's.
 
 pub mod can;
 pub mod cobs;
 pub mod crc;
 pub mod message;
 pub mod serial;
+pub mod session;
 pub mod slcan;
 
 pub use message::{

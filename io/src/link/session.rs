@@ -1,0 +1,162 @@
+//! What the lockstep makes of the cycle numbers and the time blocks it
+//! receives: which answers are current, and which are stale, duplicated,
+//! ahead or missing; and the round trip and clock offset of every exchange.
+//! Pure arithmetic, no clock and no I/O: both ends of a link use it.
+
+/// How a received message's cycle relates to the one awaited.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arrival {
+    /// The awaited cycle.
+    Current,
+    /// The cycle already answered: a repeat.
+    Duplicate,
+    /// An older cycle, never answered in time.
+    Stale,
+    /// A later cycle than awaited: cannot be right.
+    Ahead,
+}
+
+/// Counts by cause, over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LockstepCounts {
+    /// Awaited answers that came.
+    pub current: u64,
+    /// Cycles whose answer never came (counted when a later one does).
+    pub lost: u64,
+    /// Repeats of an answered cycle.
+    pub duplicated: u64,
+    /// Answers for older cycles.
+    pub stale: u64,
+    /// Answers for later cycles.
+    pub ahead: u64,
+}
+
+/// The receiving side of a lockstep: the last cycle answered, and counts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Lockstep {
+    last_answered: Option<u32>,
+    counts: LockstepCounts,
+}
+
+impl Lockstep {
+    /// Nothing answered yet.
+    #[must_use]
+    pub const fn new() -> Self {
+        Self {
+            last_answered: None,
+            counts: LockstepCounts {
+                current: 0,
+                lost: 0,
+                duplicated: 0,
+                stale: 0,
+                ahead: 0,
+            },
+        }
+    }
+
+    /// Classifies an answer for `got` while cycle `awaited` is awaited, and
+    /// counts it. An awaited answer also counts the cycles since the last
+    /// answered one as lost.
+    pub fn classify(&mut self, awaited: u32, got: u32) -> Arrival {
+        let arrival = if got == awaited {
+            Arrival::Current
+        } else if got > awaited {
+            Arrival::Ahead
+        } else if Some(got) == self.last_answered {
+            Arrival::Duplicate
+        } else {
+            Arrival::Stale
+        };
+        match arrival {
+            Arrival::Current => {
+                let since = self.last_answered.map_or(u64::from(awaited), |l| {
+                    u64::from(awaited.saturating_sub(l).saturating_sub(1))
+                });
+                self.counts.lost += since;
+                self.counts.current += 1;
+                self.last_answered = Some(awaited);
+            }
+            Arrival::Duplicate => self.counts.duplicated += 1,
+            Arrival::Stale => self.counts.stale += 1,
+            Arrival::Ahead => self.counts.ahead += 1,
+        }
+        arrival
+    }
+
+    /// The counts so far.
+    #[must_use]
+    pub fn counts(&self) -> LockstepCounts {
+        self.counts
+    }
+}
+
+/// Round trip and clock offset of one exchange, NTP-style: the host sent at
+/// `t1` and received the answer at `t4` (host clock); the board received at
+/// `t2` and answered at `t3` (board clock).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Exchange {
+    /// `(t4 - t1) - (t3 - t2)`: the time on the link, both ways [ns].
+    pub round_trip_ns: u64,
+    /// `((t2 - t1) + (t3 - t4)) / 2`: board clock minus host clock [ns].
+    pub offset_ns: i64,
+}
+
+impl Exchange {
+    /// The exchange's figures; `None` when the times cannot be one exchange
+    /// (the answer before the request, or the board's times reversed).
+    #[must_use]
+    pub fn measure(t1: u64, t2: u64, t3: u64, t4: u64) -> Option<Self> {
+        if t4 < t1 || t3 < t2 {
+            return None;
+        }
+        let host = t4 - t1;
+        let board = t3 - t2;
+        let round_trip_ns = host.checked_sub(board)?;
+        let a = i128::from(t2) - i128::from(t1);
+        let b = i128::from(t3) - i128::from(t4);
+        let offset_ns = i64::try_from((a + b) / 2).ok()?;
+        Some(Self {
+            round_trip_ns,
+            offset_ns,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrivals_are_classified_and_gaps_count_as_lost() {
+        let mut l = Lockstep::new();
+        assert_eq!(l.classify(0, 0), Arrival::Current);
+        assert_eq!(l.classify(1, 0), Arrival::Duplicate);
+        assert_eq!(l.classify(1, 1), Arrival::Current);
+        // Cycles 2 and 3 never answered; 4 is.
+        assert_eq!(l.classify(4, 2), Arrival::Stale);
+        assert_eq!(l.classify(4, 5), Arrival::Ahead);
+        assert_eq!(l.classify(4, 4), Arrival::Current);
+        let c = l.counts();
+        assert_eq!(
+            (c.current, c.lost, c.duplicated, c.stale, c.ahead),
+            (3, 2, 1, 1, 1)
+        );
+    }
+
+    #[test]
+    fn a_symmetric_link_gives_the_true_offset() {
+        // Board clock 1000 ns ahead; 300 ns each way; 50 ns at the board.
+        let (t1, offset, one_way, at_board) = (10_000u64, 1_000i64, 300u64, 50u64);
+        let t2 = (t1 + one_way) as i64 + offset;
+        let t3 = t2 + at_board as i64;
+        let t4 = t1 + 2 * one_way + at_board;
+        let e = Exchange::measure(t1, t2 as u64, t3 as u64, t4).expect("valid");
+        assert_eq!(e.round_trip_ns, 600);
+        assert_eq!(e.offset_ns, 1_000);
+        assert_eq!(
+            Exchange::measure(10, 0, 0, 5),
+            None,
+            "answer before request"
+        );
+    }
+}

@@ -1,0 +1,107 @@
+//! octolink over a real pseudo-terminal: messages both ways, bounded waits
+//! on a silent peer, garbage counted and skipped, a vanished peer reported.
+
+use std::io::Write as _;
+use std::time::{Duration, Instant};
+
+use io::link::{Body, Message, Precision, TimeBlock, WrenchBody};
+use io::serial::{SerialError, SerialLink};
+
+fn wrench(cycle: u32) -> Message {
+    Message {
+        cycle,
+        precision: Precision::F64,
+        fallback: false,
+        body: Body::Wrench(WrenchBody {
+            time: TimeBlock { rx_ns: 1, tx_ns: 2 },
+            wrench: [0.5, -0.25, 12.5, 0.0, 0.001, -0.002],
+            extended: None,
+        }),
+    }
+}
+
+fn soon(ms: u64) -> Instant {
+    Instant::now() + Duration::from_millis(ms)
+}
+
+#[test]
+fn messages_cross_a_pty_both_ways_in_order() {
+    let mut board = SerialLink::open_pty().expect("pty");
+    let mut host = SerialLink::open(board.path(), 921_600).expect("open the pty's path");
+    for k in 0..50 {
+        host.send(&wrench(k), soon(100)).expect("send");
+    }
+    for k in 0..50 {
+        let m = board
+            .receive_until(soon(500))
+            .expect("receive")
+            .expect("a message");
+        assert_eq!(m, wrench(k));
+        board.send(&wrench(1000 + k), soon(100)).expect("answer");
+    }
+    for k in 0..50 {
+        let m = host
+            .receive_until(soon(500))
+            .expect("receive")
+            .expect("an answer");
+        assert_eq!(m.cycle, 1000 + k);
+    }
+    assert_eq!(host.counts().rejected(), 0);
+}
+
+#[test]
+fn a_silent_peer_costs_exactly_the_deadline() {
+    let board = SerialLink::open_pty().expect("pty");
+    let mut host = SerialLink::open(board.path(), 921_600).expect("open");
+    let start = Instant::now();
+    let got = host
+        .receive_until(start + Duration::from_millis(30))
+        .expect("no error");
+    let waited = start.elapsed();
+    assert!(got.is_none());
+    assert!(waited >= Duration::from_millis(30), "{waited:?}");
+    assert!(
+        waited < Duration::from_millis(500),
+        "{waited:?}: the wait is bounded"
+    );
+}
+
+#[test]
+fn garbage_on_the_line_is_counted_and_the_next_frame_reads() {
+    let mut board = SerialLink::open_pty().expect("pty");
+    let path = board.path().to_string();
+    let mut host = SerialLink::open(&path, 921_600).expect("open");
+    // Raw garbage written straight to the device, then a good frame.
+    let mut raw = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&path)
+        .expect("raw");
+    raw.write_all(&[0x42, 0x13, 0x00, 0xFF, 0xFE, 0x00])
+        .expect("garbage");
+    host.send(&wrench(7), soon(100)).expect("send");
+    let m = board
+        .receive_until(soon(500))
+        .expect("receive")
+        .expect("the good frame");
+    assert_eq!(m.cycle, 7);
+    assert_eq!(board.counts().rejected(), 2, "{:?}", board.counts());
+}
+
+#[test]
+fn a_vanished_board_is_reported_not_waited_for() {
+    let board = SerialLink::open_pty().expect("pty");
+    let mut host = SerialLink::open(board.path(), 921_600).expect("open");
+    drop(board);
+    let start = Instant::now();
+    let r = host.receive_until(start + Duration::from_millis(200));
+    assert!(
+        matches!(r, Err(SerialError::Disconnected { .. }) | Ok(None)),
+        "{r:?}"
+    );
+    assert!(start.elapsed() < Duration::from_secs(1));
+    let w = host.send(&wrench(1), soon(50));
+    assert!(
+        w.is_err() || matches!(r, Err(_)),
+        "the loss shows up on one side: {w:?} / {r:?}"
+    );
+}
