@@ -101,7 +101,7 @@ fn a_vanished_board_is_reported_not_waited_for() {
     assert!(start.elapsed() < Duration::from_secs(1));
     let w = host.send(&wrench(1), soon(50));
     assert!(
-        w.is_err() || matches!(r, Err(_)),
+        w.is_err() || r.is_err(),
         "the loss shows up on one side: {w:?} / {r:?}"
     );
 }
