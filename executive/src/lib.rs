@@ -17,6 +17,7 @@
 
 pub mod alloc_count;
 pub mod batch;
+pub mod board;
 pub mod config;
 pub mod cycle;
 pub mod logging;

@@ -49,6 +49,10 @@ enum Command {
     /// (Started by `run`.) The controller process.
     #[command(hide = true)]
     Controller(RoleArgs),
+    /// A flight board, emulated: one side of the loop behind the octolink
+    /// protocol on a serial link or a new pseudo-terminal (`--link pty`,
+    /// whose path is the first line on stdout). Serves runs until stopped.
+    Board(BoardArgs),
     /// Table 4: FDSM with one parameter changed at a time, and extra rows,
     /// next to the paper's figures.
     Sweep(BatchArgs),
@@ -117,6 +121,55 @@ struct RunArgs {
     /// nan@K, out-of-limit@K, sleep:MS@K, exit@K or kill@K.
     #[arg(long, value_name = "KIND@CYCLE")]
     fault: Option<Fault>,
+    /// The controller is a flight board on this link: serial:PATH[@BAUD]
+    /// (for `octohil board --link pty`, the path it printed).
+    #[arg(long, value_name = "LINK")]
+    controller_link: Option<io::spec::LinkSpec>,
+    /// Number width on the board link [default: f64].
+    #[arg(long, value_enum, default_value = "f64")]
+    link_precision: LinkPrecision,
+}
+
+/// Number width on a flight-board link.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum LinkPrecision {
+    /// IEEE 754 binary64: bit-exact.
+    F64,
+    /// IEEE 754 binary32: half the bytes (tolerance in io/PROTOCOL.md).
+    F32,
+}
+
+impl LinkPrecision {
+    fn link(self) -> io::link::Precision {
+        match self {
+            Self::F64 => io::link::Precision::F64,
+            Self::F32 => io::link::Precision::F32,
+        }
+    }
+}
+
+/// The board's role.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BoardRole {
+    /// The board runs the control law.
+    Controller,
+    /// The board stands for the vehicle.
+    Plant,
+}
+
+#[derive(Args, Debug)]
+struct BoardArgs {
+    #[command(flatten)]
+    run: RunOptions,
+    /// The side of the loop the board plays.
+    #[arg(long, value_enum)]
+    role: BoardRole,
+    /// serial:PATH[@BAUD] or pty (a new pseudo-terminal).
+    #[arg(long, value_name = "LINK")]
+    link: io::spec::LinkSpec,
+    /// Also send the unsaturated wrench and the sliding variable (more bytes).
+    #[arg(long)]
+    extended: bool,
 }
 
 #[derive(Args, Debug)]
@@ -145,6 +198,12 @@ struct RoleArgs {
     /// Which process of its role this is, from 1.
     #[arg(long, default_value_t = 1)]
     generation: u32,
+    /// The controller is a flight board on this link (bridge mode).
+    #[arg(long)]
+    link: Option<io::spec::LinkSpec>,
+    /// Number width on the link.
+    #[arg(long, value_enum, default_value = "f64")]
+    link_precision: LinkPrecision,
 }
 
 #[derive(Args, Debug)]
@@ -401,6 +460,8 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     let mode = run::RunMode {
         afap: args.afap,
         fault: args.fault,
+        controller_link: args.controller_link.clone(),
+        link_precision: args.link_precision.link(),
     };
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
     let mode_name = if args.afap { "afap" } else { "realtime" };
@@ -596,6 +657,25 @@ fn run_table(x: &run::RunExtras) -> String {
     o
 }
 
+fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
+    let scenario = args.run.scenario().map_err(UsageError)?;
+    let options = executive::board::BoardOptions {
+        role: match args.role {
+            BoardRole::Controller => io::link::Role::Controller,
+            BoardRole::Plant => io::link::Role::Plant,
+        },
+        link: args.link.clone(),
+        extended: args.extended,
+    };
+    match executive::board::board_main(&options, &scenario) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) => {
+            eprintln!("octohil board: {e:#}");
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
 fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageError> {
     let options = run::roles::RoleOptions {
         run_id: args.run_id.clone(),
@@ -608,6 +688,8 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
         fault: args.fault,
         yield_wait: args.yield_wait,
         generation: args.generation,
+        link: args.link.clone(),
+        link_precision: args.link_precision.link(),
     };
     let result = if controller {
         run::roles::controller_main(&options)
@@ -830,6 +912,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run_command(a),
         Command::Plant(a) => role_command(a, false),
         Command::Controller(a) => role_command(a, true),
+        Command::Board(a) => board_command(a),
         Command::Sweep(a) => batch_command(a, true),
         Command::Compare(a) => batch_command(a, false),
         Command::Report(a) => report_command(a),

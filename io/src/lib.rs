@@ -8,7 +8,8 @@
 //!   backend keeps;
 //! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory;
 //! - [`serial`] (feature `serial`, default): octolink over serial ports and
-//!   pseudo-terminals.
+//!   pseudo-terminals;
+//! - [`spec`]: the grammar that names a link (`serial:PATH[@BAUD]`, ...).
 //!
 //! Serial, SLCAN and SocketCAN transports over [`link`] come next. This crate
 //! knows nothing of the model or the control laws.
@@ -19,6 +20,8 @@ pub mod ipc;
 pub mod link;
 #[cfg(feature = "serial")]
 pub mod serial;
+#[cfg(feature = "serial")]
+pub mod spec;
 #[cfg(feature = "std")]
 pub mod transport;
 pub mod wire;

@@ -127,6 +127,14 @@ pub struct WrenchMessage {
     pub unsaturated: [f64; 6],
     /// The sliding variable s `[real (rad/s), dual (m/s)]`.
     pub surface: [f64; 6],
+    /// Over a flight-board link: the exchange's round trip without the
+    /// board's own time [ns]; 0 when the controller is not behind a link.
+    pub link_round_trip_ns: u64,
+    /// Over a flight-board link: board clock minus host clock [ns].
+    pub link_offset_ns: i64,
+    /// Over a flight-board link: frames the bridge threw away so far
+    /// (damaged, or answers for the wrong cycle), saturating.
+    pub link_rejected: u64,
 }
 
 /// A message that belongs to one cycle.
@@ -166,7 +174,7 @@ mod tests {
         assert_eq!(core::mem::size_of::<StateMessage>(), 8 + 8 + 8 + 104);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
-            8 + 8 + 8 + 8 + 3 * 48
+            8 + 8 + 8 + 8 + 3 * 48 + 3 * 8
         );
     }
 

@@ -26,6 +26,7 @@
 //! supervision timeout, so the results never depend on the host's timing and
 //! equal `octohil sim` bit for bit.
 
+pub mod bridge;
 pub mod convert;
 pub mod roles;
 pub mod supervisor;
@@ -85,6 +86,10 @@ pub struct RunMode {
     pub afap: bool,
     /// A fault for the first controller process to inject (testing).
     pub fault: Option<Fault>,
+    /// The controller is a flight board behind this link.
+    pub controller_link: Option<io::spec::LinkSpec>,
+    /// Number width on the link.
+    pub link_precision: io::link::Precision,
 }
 
 /// Why the loop stopped before its last cycle.
@@ -364,9 +369,22 @@ pub fn run(
         max_generations: 1,
         startup_timeout: startup,
     })?;
+    let mut controller_args = role_args;
+    if let Some(link) = &mode.controller_link {
+        controller_args.extend([
+            "--link".to_string(),
+            link.to_string(),
+            "--link-precision".to_string(),
+            match mode.link_precision {
+                io::link::Precision::F64 => "f64",
+                io::link::Precision::F32 => "f32",
+            }
+            .to_string(),
+        ]);
+    }
     let controller = match Supervisor::start(SpawnSpec {
         role: "controller",
-        args: role_args,
+        args: controller_args,
         first_only_args: mode
             .fault
             .map(|f| vec!["--fault".to_string(), f.to_string()])

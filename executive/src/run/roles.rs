@@ -109,6 +109,11 @@ pub struct RoleOptions {
     /// Which process of its role this is, from 1 (the controller writes the
     /// wrench channel of its generation).
     pub generation: u32,
+    /// The controller is a flight board behind this link: this process
+    /// bridges shared memory and the link instead of running the law.
+    pub link: Option<io::spec::LinkSpec>,
+    /// Number width on the link.
+    pub link_precision: io::link::Precision,
 }
 
 /// Reads the configuration the executive wrote to stdin.
@@ -139,7 +144,7 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(stop)
 }
 
-fn announce(role: &str, options: &RoleOptions) -> anyhow::Result<()> {
+pub(super) fn announce(role: &str, options: &RoleOptions) -> anyhow::Result<()> {
     let report = setup_current_thread(&options.realtime);
     for r in &report.refused {
         eprintln!("octohil {role}: real-time request refused: {r}");
@@ -216,6 +221,9 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     let stop = stop_flag()?;
     let config = read_config()?;
     let scenario = config.scenario("<from the executive>")?;
+    if let Some(spec) = &options.link {
+        return super::bridge::bridge_main(options, spec, &config, &scenario, &stop);
+    }
     let mut core = ControllerCore::new(&scenario);
 
     let node = IpcNode::new(
@@ -253,6 +261,7 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
             wrench: command.wrench.to_array(),
             unsaturated: command.unsaturated.to_array(),
             surface: command.surface.to_array(),
+            ..WrenchMessage::default()
         };
         if message.wrench != message.unsaturated {
             message.status |= status::SATURATED;

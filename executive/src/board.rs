@@ -1,0 +1,227 @@
+//! `octohil board`: a flight board, emulated. It runs one side of the loop
+//! behind octolink exactly as firmware would, with the `no_std` codec
+//! (`io::link`), and serves runs one after another until it is stopped.
+//!
+//! Owns the board's side of the protocol: the handshake, answering each
+//! cycle's message, time-sync replies, the end of a session. The host side
+//! (the link bridge in the controller process) is `run::roles`'.
+//!
+//! Only the controller role exists so far; the plant role is refused with a
+//! clear message.
+
+use std::io::Write as _;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context as _};
+use io::link::message::{HelloAck, ACK_OK, VERSION};
+use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
+use io::serial::{SerialError, SerialLink};
+use io::spec::LinkSpec;
+
+use crate::config::Scenario;
+use crate::cycle::ControllerCore;
+use crate::rt::monotonic_ns;
+use crate::run::convert::from_wire;
+
+/// How long a board in a run waits for the next message before it gives
+/// the session up and waits for a new `HELLO`.
+pub const SESSION_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// The wire state of a link state message.
+#[must_use]
+pub fn vehicle_state(s: &StateBody) -> io::wire::VehicleState {
+    io::wire::VehicleState {
+        position_m: s.position,
+        attitude_wxyz: s.attitude,
+        velocity_mps: s.velocity,
+        angular_velocity_radps: s.angular_velocity,
+    }
+}
+
+/// A link state message of a wire state.
+#[must_use]
+pub fn state_body(v: &io::wire::VehicleState, time: TimeBlock, true_state: bool) -> StateBody {
+    StateBody {
+        time,
+        position: v.position_m,
+        attitude: v.attitude_wxyz,
+        velocity: v.velocity_mps,
+        angular_velocity: v.angular_velocity_radps,
+        true_state,
+    }
+}
+
+/// Options of `octohil board`.
+#[derive(Clone, Debug)]
+pub struct BoardOptions {
+    /// The role the board plays.
+    pub role: Role,
+    /// The link.
+    pub link: LinkSpec,
+    /// Also send the unsaturated wrench and the sliding variable.
+    pub extended: bool,
+}
+
+/// Opens the board's end of `spec`; a `pty` path makes a new
+/// pseudo-terminal.
+pub fn open_link(spec: &LinkSpec) -> anyhow::Result<SerialLink> {
+    match spec {
+        LinkSpec::Serial { path, .. } if path == "pty" => Ok(SerialLink::open_pty()?),
+        LinkSpec::Serial { path, baud } => Ok(SerialLink::open(path, *baud)?),
+        LinkSpec::Slcan { .. } => {
+            bail!("link {spec}: SLCAN is not built yet; use serial:PATH or pty")
+        }
+        LinkSpec::Can { .. } => {
+            bail!("link {spec}: SocketCAN is not built yet; use serial:PATH or pty")
+        }
+    }
+}
+
+/// Serves runs until SIGINT or SIGTERM. Prints the link's path as the first
+/// line of stdout.
+pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result<()> {
+    if options.role == Role::Plant {
+        bail!("the plant role of the board emulator is not built yet; use --role controller");
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
+    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
+    let mut link = open_link(&options.link)?;
+    {
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "{}", link.path()).context("printing the link's path")?;
+        out.flush().context("printing the link's path")?;
+    }
+    eprintln!(
+        "octohil board: {} on {}, waiting for a run",
+        match options.role {
+            Role::Controller => "controller",
+            Role::Plant => "plant",
+        },
+        link.path()
+    );
+    let rate_mhz = (scenario.rate_hz * 1000.0).round() as u32;
+    let mut session: Option<(ControllerCore, Precision, Instant)> = None;
+    let mut runs = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let message = match link.receive_until(Instant::now() + Duration::from_millis(100)) {
+            Ok(m) => m,
+            // The host closed its end between runs: wait for the next one.
+            Err(SerialError::Disconnected { .. }) if options.link.is_pty() => {
+                std::thread::sleep(Duration::from_millis(50));
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let now = Instant::now();
+        if let Some((_, _, last)) = &session {
+            if now.duration_since(*last) > SESSION_TIMEOUT {
+                eprintln!("octohil board: the host went silent; the session is over");
+                session = None;
+            }
+        }
+        let Some(m) = message else { continue };
+        let rx_ns = monotonic_ns();
+        match m.body {
+            Body::Hello(h) => {
+                let status = if h.version != VERSION {
+                    1
+                } else if h.role != options.role {
+                    2
+                } else if h.rate_mhz != rate_mhz {
+                    4
+                } else {
+                    ACK_OK
+                };
+                let ack = Message {
+                    cycle: 0,
+                    precision: Precision::F64,
+                    fallback: false,
+                    body: Body::HelloAck(HelloAck {
+                        version: VERSION,
+                        role: options.role,
+                        precision: h.precision,
+                        session: h.session,
+                        status,
+                    }),
+                };
+                link.send(&ack, now + Duration::from_millis(100))?;
+                if status == ACK_OK {
+                    runs += 1;
+                    eprintln!(
+                        "octohil board: run {runs}: {} cycles at {} Hz, {:?} numbers",
+                        h.planned_cycles,
+                        f64::from(h.rate_mhz) / 1000.0,
+                        h.precision
+                    );
+                    session = Some((ControllerCore::new(scenario), h.precision, now));
+                } else {
+                    eprintln!("octohil board: refused a run (status {status}): {h:?}");
+                }
+            }
+            Body::TimeSync { t1 } => {
+                let reply = Message {
+                    cycle: m.cycle,
+                    precision: Precision::F64,
+                    fallback: false,
+                    body: Body::TimeSyncReply {
+                        t1,
+                        t2: rx_ns,
+                        t3: monotonic_ns(),
+                    },
+                };
+                link.send(&reply, now + Duration::from_millis(100))?;
+            }
+            Body::State(s) => {
+                let Some((core, precision, last)) = session.as_mut() else {
+                    continue;
+                };
+                *last = now;
+                if m.precision != *precision {
+                    eprintln!("octohil board: a state in the wrong precision, ignored");
+                    continue;
+                }
+                let measured = from_wire(&vehicle_state(&s));
+                let command = core.update(u64::from(m.cycle), &measured);
+                let answer = Message {
+                    cycle: m.cycle,
+                    precision: *precision,
+                    fallback: false,
+                    body: Body::Wrench(WrenchBody {
+                        time: TimeBlock {
+                            rx_ns,
+                            tx_ns: monotonic_ns(),
+                        },
+                        wrench: command.wrench.to_array(),
+                        extended: options
+                            .extended
+                            .then(|| (command.unsaturated.to_array(), command.surface.to_array())),
+                    }),
+                };
+                link.send(&answer, now + Duration::from_millis(100))?;
+            }
+            Body::Bye { .. } => {
+                if session.take().is_some() {
+                    eprintln!("octohil board: run {runs} over");
+                }
+            }
+            Body::Heartbeat { .. }
+            | Body::HelloAck(_)
+            | Body::Wrench(_)
+            | Body::TimeSyncReply { .. } => {}
+        }
+    }
+    let c = link.counts();
+    eprintln!(
+        "octohil board: stopped after {runs} runs; frames ok {}, rejected {} (crc {}, framing {}, oversize {}, malformed {})",
+        c.ok,
+        c.rejected(),
+        c.crc,
+        c.framing,
+        c.oversize,
+        c.malformed
+    );
+    Ok(())
+}

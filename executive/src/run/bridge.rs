@@ -1,0 +1,294 @@
+//! The controller process when the controller is a flight board: a bridge
+//! between the executive's shared memory and an octolink serial link.
+//!
+//! Owns the host's side of the protocol: the handshake (`HELLO`, retried
+//! until the board answers or the start-up timeout), the first clock
+//! offset (`TIME_SYNC`), and per cycle: the measured state out as `STATE`,
+//! the board's `WRENCH` for that same cycle back, by a deadline. Answers
+//! for other cycles are counted (lost, duplicated, stale, ahead) and never
+//! applied. A cycle without an answer by the deadline publishes nothing:
+//! the executive sees a late controller and applies its fallback policy, as
+//! with any controller. The executive and its supervision are unchanged.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context as _};
+use io::ipc::{IpcNode, IpcReceiver, IpcSender};
+use io::link::message::{Hello, ACK_OK, VERSION};
+use io::link::session::{Arrival, Exchange, Lockstep};
+use io::link::{Body, Message, Precision, Role, TimeBlock};
+use io::serial::SerialLink;
+use io::spec::LinkSpec;
+use io::transport::{Receiver as _, Sender as _};
+use io::wire::{status, StateMessage, WrenchMessage};
+
+use super::roles::{announce, RoleOptions};
+use super::topics;
+use crate::alloc_count::{track_this_thread, SinceWarmup};
+use crate::board::state_body;
+use crate::config::{Config, Scenario};
+use crate::rt::monotonic_ns;
+
+const POLL: Duration = Duration::from_millis(100);
+
+fn open(spec: &LinkSpec) -> anyhow::Result<SerialLink> {
+    match spec {
+        LinkSpec::Serial { path, .. } if path == "pty" => {
+            bail!("link {spec}: `pty` is for the board emulator; give the run the path it printed")
+        }
+        LinkSpec::Serial { path, baud } => Ok(SerialLink::open(path, *baud)?),
+        LinkSpec::Slcan { .. } | LinkSpec::Can { .. } => {
+            bail!("link {spec}: only serial links are built so far")
+        }
+    }
+}
+
+/// Says HELLO until the board accepts, refuses, or `timeout` passes.
+fn handshake(
+    link: &mut SerialLink,
+    scenario: &Scenario,
+    precision: Precision,
+    timeout: Duration,
+) -> anyhow::Result<()> {
+    let session = std::process::id() ^ (monotonic_ns() as u32);
+    let hello = Message {
+        cycle: 0,
+        precision: Precision::F64,
+        fallback: false,
+        body: Body::Hello(Hello {
+            version: VERSION,
+            role: Role::Controller,
+            precision,
+            rate_mhz: (scenario.rate_hz * 1000.0).round() as u32,
+            planned_cycles: u32::try_from(scenario.cycles)
+                .context("a link run has at most 2^32 cycles")?,
+            session,
+        }),
+    };
+    let give_up = Instant::now() + timeout;
+    while Instant::now() < give_up {
+        link.send(&hello, Instant::now() + POLL)?;
+        let retry = (Instant::now() + Duration::from_millis(200)).min(give_up);
+        while let Some(m) = link.receive_until(retry)? {
+            let Body::HelloAck(ack) = m.body else {
+                continue;
+            };
+            if ack.session != session {
+                continue;
+            }
+            match ack.status {
+                ACK_OK => return Ok(()),
+                1 => bail!(
+                    "the board on {} speaks protocol version {}, not {VERSION}",
+                    link.path(),
+                    ack.version
+                ),
+                2 => bail!("the board on {} refuses the controller role", link.path()),
+                3 => bail!("the board on {} refuses {precision:?} numbers", link.path()),
+                4 => bail!(
+                    "the board on {} refuses the rate {} Hz (its configuration has another)",
+                    link.path(),
+                    scenario.rate_hz
+                ),
+                s => bail!("the board on {} refused the run (status {s})", link.path()),
+            }
+        }
+    }
+    bail!(
+        "no board answered on {} within {:.1} s (is `octohil board` running on the other end?)",
+        link.path(),
+        timeout.as_secs_f64()
+    )
+}
+
+/// Three clock probes; the one with the shortest round trip gives the
+/// offset (the least queueing, so the most symmetric).
+fn first_offset(link: &mut SerialLink) -> anyhow::Result<Option<Exchange>> {
+    let mut best: Option<Exchange> = None;
+    for i in 0..3 {
+        let t1 = monotonic_ns();
+        link.send(
+            &Message {
+                cycle: i,
+                precision: Precision::F64,
+                fallback: false,
+                body: Body::TimeSync { t1 },
+            },
+            Instant::now() + POLL,
+        )?;
+        let deadline = Instant::now() + POLL;
+        while let Some(m) = link.receive_until(deadline)? {
+            if let Body::TimeSyncReply { t1: echo, t2, t3 } = m.body {
+                if echo == t1 {
+                    let e = Exchange::measure(t1, t2, t3, monotonic_ns());
+                    if let Some(e) = e {
+                        if best.is_none_or(|b| e.round_trip_ns < b.round_trip_ns) {
+                            best = Some(e);
+                        }
+                    }
+                    break;
+                }
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// Runs the bridge until the executive stops it.
+pub fn bridge_main(
+    options: &RoleOptions,
+    spec: &LinkSpec,
+    config: &Config,
+    scenario: &Scenario,
+    stop: &AtomicBool,
+) -> anyhow::Result<()> {
+    let exec = &config.executive;
+    let mut link = open(spec)?;
+    // Give up a little before the executive's start-up timeout, so the
+    // reason printed is this one, not a bare "not ready".
+    handshake(
+        &mut link,
+        scenario,
+        options.link_precision,
+        Duration::from_secs_f64(0.8 * exec.startup_timeout_s),
+    )?;
+    match first_offset(&mut link)? {
+        Some(e) => eprintln!(
+            "octohil controller: board on {} ready: round trip {:.1} us, clock offset {} ns",
+            link.path(),
+            e.round_trip_ns as f64 / 1e3,
+            e.offset_ns
+        ),
+        None => eprintln!(
+            "octohil controller: board on {} ready (no time-sync reply)",
+            link.path()
+        ),
+    }
+
+    let node = IpcNode::new(
+        &options.run_id,
+        &format!("controller-{}", std::process::id()),
+    )?;
+    let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
+    states.set_yield_wait(options.yield_wait);
+    let mut wrench_out: IpcSender<WrenchMessage> =
+        node.sender(&topics::wrench(options.generation))?;
+    wrench_out.set_notify(!options.yield_wait);
+    announce("controller", options)?;
+
+    // How long the board has to answer: the executive's own deadline in
+    // real time, the supervision timeout with --afap (no deadlines).
+    let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
+    let answer_within = if options.yield_wait {
+        Duration::from_secs_f64(exec.supervision_timeout_s)
+    } else {
+        period.mul_f64(exec.deadline_fraction)
+    };
+    let mut lockstep = Lockstep::new();
+    let mut late_sends = 0u64;
+    let mut allocations = SinceWarmup::default();
+    track_this_thread();
+    let result = (|| -> anyhow::Result<()> {
+        while !stop.load(Ordering::Relaxed) {
+            let Some(mut state) = states.receive_until(Instant::now() + POLL)? else {
+                continue;
+            };
+            while let Some(newer) = states.try_receive()? {
+                state = newer;
+            }
+            let received_ns = monotonic_ns();
+            let deadline = Instant::now() + answer_within;
+            allocations.at_cycle(state.cycle);
+            let cycle = u32::try_from(state.cycle).context("cycle beyond 2^32")?;
+            let t1 = monotonic_ns();
+            let out = Message {
+                cycle,
+                precision: options.link_precision,
+                fallback: false,
+                body: Body::State(state_body(
+                    &state.state,
+                    TimeBlock {
+                        rx_ns: 0,
+                        tx_ns: t1,
+                    },
+                    false,
+                )),
+            };
+            match link.send(&out, deadline) {
+                Ok(_) => {}
+                // Too late to send this cycle's state (the bridge woke late,
+                // or the line is full): this cycle goes unanswered, and the
+                // executive applies its fallback. The next cycle tries again.
+                Err(io::serial::SerialError::WriteTimeout { .. }) => {
+                    late_sends += 1;
+                    continue;
+                }
+                Err(e) => return Err(e.into()),
+            }
+            let answer = loop {
+                let Some(m) = link.receive_until(deadline)? else {
+                    break None;
+                };
+                let Body::Wrench(w) = m.body else { continue };
+                if lockstep.classify(cycle, m.cycle) == Arrival::Current {
+                    break Some((w, monotonic_ns()));
+                }
+            };
+            // No answer by the deadline: publish nothing; the executive
+            // counts a late controller and applies its fallback.
+            let Some((w, t4)) = answer else { continue };
+            let exchange = Exchange::measure(t1, w.time.rx_ns, w.time.tx_ns, t4);
+            let (unsaturated, surface) = w.extended.unwrap_or((w.wrench, [0.0; 6]));
+            let c = lockstep.counts();
+            let rejected = link.counts().rejected() + c.duplicated + c.stale + c.ahead;
+            let mut message = WrenchMessage {
+                cycle: state.cycle,
+                status: status::OK,
+                allocations: u32::try_from(allocations.allocations()).unwrap_or(u32::MAX),
+                state_received_ns: received_ns,
+                sent_ns: 0,
+                wrench: w.wrench,
+                unsaturated,
+                surface,
+                link_round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
+                link_offset_ns: exchange.map_or(0, |e| e.offset_ns),
+                link_rejected: rejected,
+            };
+            if message.wrench != message.unsaturated {
+                message.status |= status::SATURATED;
+            }
+            message.sent_ns = monotonic_ns();
+            wrench_out.send(&message)?;
+        }
+        Ok(())
+    })();
+    let _ = link.send(
+        &Message {
+            cycle: 0,
+            precision: Precision::F64,
+            fallback: false,
+            body: Body::Bye {
+                reason: u8::from(result.is_err()) * 2,
+            },
+        },
+        Instant::now() + POLL,
+    );
+    let c = lockstep.counts();
+    let f = link.counts();
+    eprintln!(
+        "octohil controller: link {}: states too late to send {late_sends}; answers {} lost {} duplicated {} stale {} ahead {}; frames rejected {} (crc {}, framing {}, oversize {}, malformed {})",
+        link.path(),
+        c.current,
+        c.lost,
+        c.duplicated,
+        c.stale,
+        c.ahead,
+        f.rejected(),
+        f.crc,
+        f.framing,
+        f.oversize,
+        f.malformed
+    );
+    result
+}

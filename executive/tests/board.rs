@@ -1,0 +1,271 @@
+//! A flight board in the loop, for real: `octohil board` on a new
+//! pseudo-terminal, `octohil run --controller-link serial:<its path>`, and
+//! everything between them (the bridge process, octolink frames, the pty).
+
+mod common;
+
+use std::io::{BufRead as _, BufReader};
+use std::process::{Child, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use common::{json, octohil, succeeded, temp};
+
+/// Real-time runs share two CPUs: one at a time.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A board emulator on a new pty, and the path it printed first.
+struct Board {
+    child: Child,
+    path: String,
+}
+
+impl Board {
+    fn start(extra: &[&str]) -> Self {
+        let mut child = common::command()
+            .args(["board", "--role", "controller", "--link", "pty"])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("octohil board starts");
+        let stdout = child.stdout.take().expect("stdout");
+        let mut first = String::new();
+        BufReader::new(stdout)
+            .read_line(&mut first)
+            .expect("the board prints its path");
+        let path = first.trim().to_string();
+        assert!(path.starts_with("/dev/pts/"), "first line: {path:?}");
+        Self { child, path }
+    }
+
+    fn link(&self) -> String {
+        format!("serial:{}", self.path)
+    }
+}
+
+impl Drop for Board {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+#[test]
+fn over_a_pty_with_f64_the_trace_equals_sim_byte_for_byte() {
+    let _one = serial();
+    let board = Board::start(&[]);
+    let (link_csv, sim_csv) = (temp("board-f64.csv"), temp("board-sim.csv"));
+    let v = succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "2",
+        "--json",
+        "--controller-link",
+        &board.link(),
+        "--trace",
+        link_csv.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(v["outcome"], "completed");
+    assert_eq!(v["misses"]["fallback_applied"], 0);
+    let sim = octohil(&[
+        "sim",
+        "--duration",
+        "2",
+        "--trace",
+        sim_csv.to_str().expect("utf-8"),
+    ]);
+    assert!(sim.status.success());
+    let a = std::fs::read(&link_csv).expect("run trace");
+    let b = std::fs::read(&sim_csv).expect("sim trace");
+    assert!(a.len() > 100_000, "a trace of 2000 rows");
+    assert!(a == b, "the trace over the board differs from sim's");
+    // The board serves the next run too.
+    let again = succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "0.2",
+        "--json",
+        "--controller-link",
+        &board.link(),
+    ]);
+    assert_eq!(again["outcome"], "completed");
+}
+
+/// `t,rx,ry,rz,px,py,pz,...` rows as numbers.
+fn rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .expect("trace")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+        .collect()
+}
+
+#[test]
+fn over_a_pty_with_f32_the_run_stays_within_the_documented_tolerance() {
+    let _one = serial();
+    let board = Board::start(&[]);
+    let (link_csv, sim_csv) = (temp("board-f32.csv"), temp("board-f32-sim.csv"));
+    let v = succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "5",
+        "--json",
+        "--controller-link",
+        &board.link(),
+        "--link-precision",
+        "f32",
+        "--trace",
+        link_csv.to_str().expect("utf-8"),
+    ]);
+    let s = succeeded(&[
+        "sim",
+        "--duration",
+        "5",
+        "--json",
+        "--trace",
+        sim_csv.to_str().expect("utf-8"),
+    ]);
+    // io/PROTOCOL.md: metrics within 1 %, trajectory within 1 mm and 1e-3.
+    for (group, key) in [
+        ("position", "steady_state_error_m"),
+        ("position", "force_variance_sum"),
+        ("attitude", "torque_variance_sum"),
+        ("position", "settling_time_s"),
+    ] {
+        let (a, b) = (
+            v[group][key].as_f64().expect(key),
+            s[group][key].as_f64().expect(key),
+        );
+        assert!((a - b).abs() <= 0.01 * b.abs(), "{group}.{key}: {a} vs {b}");
+    }
+    let (a, b) = (rows(&link_csv), rows(&sim_csv));
+    assert_eq!(a.len(), b.len());
+    let mut differs = false;
+    for (x, y) in a.iter().zip(&b) {
+        for i in 1..=3 {
+            assert!(
+                (x[i] - y[i]).abs() <= 1e-3,
+                "position error at t = {}",
+                x[0]
+            );
+            assert!(
+                (x[i + 3] - y[i + 3]).abs() <= 1e-3,
+                "MRP error at t = {}",
+                x[0]
+            );
+        }
+        differs |= x != y;
+    }
+    assert!(
+        differs,
+        "f32 numbers were not rounded: the link did not carry them"
+    );
+}
+
+#[test]
+fn in_real_time_over_an_unpaced_pty_the_scenario_flies_at_1_khz() {
+    let _one = serial();
+    let board = Board::start(&[]);
+    let out = octohil(&[
+        "run",
+        "--duration",
+        "3",
+        "--json",
+        "--controller-link",
+        &board.link(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    assert_eq!(v["outcome"], "completed");
+    assert_eq!(v["cycles"], 3000);
+    let answered = v["timing"]["round_trip"]["count"].as_u64().expect("count");
+    let fallbacks = v["misses"]["fallback_applied"].as_u64().expect("count");
+    assert_eq!(
+        answered + fallbacks,
+        3000,
+        "every cycle is answered or counted"
+    );
+    assert!(
+        answered > 2000,
+        "only {answered} of 3000 cycles answered in time"
+    );
+}
+
+#[test]
+fn a_board_that_dies_mid_run_is_detected_and_the_run_stops_cleanly() {
+    let _one = serial();
+    let mut board = Board::start(&[]);
+    let mut run = common::command()
+        .args([
+            "run",
+            "--duration",
+            "30",
+            "--json",
+            "--controller-link",
+            &board.link(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run starts");
+    std::thread::sleep(Duration::from_millis(1500));
+    board.child.kill().expect("kill the board");
+    let _ = board.child.wait();
+    let killed = Instant::now();
+    let out = loop {
+        if run.try_wait().expect("wait").is_some() {
+            break run.wait_with_output().expect("output");
+        }
+        assert!(
+            killed.elapsed() < Duration::from_secs(10),
+            "the run hangs on a dead board"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(out.status.code(), Some(1));
+    let v = json(&out);
+    assert_eq!(v["stop_reason"], "controller_exited");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("other end is gone") || stderr.contains("could not be written"),
+        "the reason is said: {stderr}"
+    );
+}
+
+#[test]
+fn no_board_on_the_path_is_a_clear_error_not_a_hang() {
+    let _one = serial();
+    // A pty with nobody answering on the other side.
+    let silent = io::serial::SerialLink::open_pty().expect("pty");
+    let config = temp("short-startup.toml");
+    std::fs::write(&config, "[executive]\nstartup_timeout_s = 1.0\n").expect("config");
+    let start = Instant::now();
+    let out = octohil(&[
+        "run",
+        "--duration",
+        "1",
+        "--config",
+        config.to_str().expect("utf-8"),
+        "--controller-link",
+        &format!("serial:{}", silent.path()),
+    ]);
+    assert!(!out.status.success());
+    assert!(start.elapsed() < Duration::from_secs(15));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no board answered"), "{stderr}");
+}
