@@ -630,7 +630,11 @@ fn run_table(x: &run::RunExtras) -> String {
         ("wrench_to_apply", &t.wrench_to_apply),
         ("cycle", &t.cycle),
         ("round_trip", &t.round_trip),
+        ("link_round_trip", &t.link_round_trip),
     ] {
+        if name == "link_round_trip" && x.link.is_none() {
+            continue;
+        }
         let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
         let _ = writeln!(
             o,
@@ -651,6 +655,10 @@ fn run_table(x: &run::RunExtras) -> String {
     );
     let _ = writeln!(o, "misses: host_late {} late_wakeups {} catch_up {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
         m.host_late, m.late_wakeups, m.catch_up, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
+    if let Some(l) = &x.link {
+        let counts: Vec<String> = l.counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        let _ = writeln!(o, "link {} ({}): {}", l.spec, l.precision, counts.join(" "));
+    }
     for e in &x.events {
         let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
     }

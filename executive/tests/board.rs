@@ -177,11 +177,15 @@ fn over_a_pty_with_f32_the_run_stays_within_the_documented_tolerance() {
 fn in_real_time_over_an_unpaced_pty_the_scenario_flies_at_1_khz() {
     let _one = serial();
     let board = Board::start(&[]);
+    let log = temp("board-rt.mcap");
+    let log_arg = log.to_str().expect("utf-8");
     let out = octohil(&[
         "run",
         "--duration",
         "3",
         "--json",
+        "--log",
+        log_arg,
         "--controller-link",
         &board.link(),
     ]);

@@ -132,10 +132,24 @@ pub struct WrenchMessage {
     pub link_round_trip_ns: u64,
     /// Over a flight-board link: board clock minus host clock [ns].
     pub link_offset_ns: i64,
-    /// Over a flight-board link: frames the bridge threw away so far
-    /// (damaged, or answers for the wrong cycle), saturating.
-    pub link_rejected: u64,
+    /// Over a flight-board link, counts so far by cause (saturating), in
+    /// the order of [`LINK_COUNT_NAMES`].
+    pub link_counts: [u32; 8],
 }
+
+/// The causes of [`WrenchMessage::link_counts`]: cycles never answered,
+/// repeated answers, answers for older and for later cycles, and frames
+/// thrown away for a CRC mismatch, bad framing, oversize and a bad message.
+pub const LINK_COUNT_NAMES: [&str; 8] = [
+    "lost",
+    "duplicated",
+    "stale",
+    "ahead",
+    "crc",
+    "framing",
+    "oversize",
+    "malformed",
+];
 
 /// A message that belongs to one cycle.
 pub trait CycleMessage: Copy {
@@ -174,7 +188,7 @@ mod tests {
         assert_eq!(core::mem::size_of::<StateMessage>(), 8 + 8 + 8 + 104);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
-            8 + 8 + 8 + 8 + 3 * 48 + 3 * 8
+            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4
         );
     }
 

@@ -42,6 +42,13 @@ pub struct CycleTiming {
     /// Plant's send of the measured state to the wrench's receipt.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub round_trip_ns: Option<u64>,
+    /// Over a flight-board link: the link's round trip without the board's
+    /// own time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_round_trip_ns: Option<u64>,
+    /// Over a flight-board link: board clock minus host clock.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_offset_ns: Option<i64>,
 }
 
 /// What went wrong in one cycle, by cause.
@@ -65,6 +72,9 @@ pub struct CycleStatus {
     pub out_of_order: u32,
     /// The applied wrench is the executive's fallback.
     pub fallback: bool,
+    /// Frames or answers the flight-board link threw away this cycle.
+    #[serde(default)]
+    pub link_rejected: u32,
 }
 
 /// One latency histogram.
@@ -194,6 +204,8 @@ pub struct Timings {
     pub cycle: Latency,
     /// State send to wrench receipt, through the controller.
     pub round_trip: Latency,
+    /// Over a flight-board link: the link's own round trip.
+    pub link_round_trip: Latency,
 }
 
 impl Timings {
@@ -214,11 +226,12 @@ impl Timings {
         self.wrench_to_apply.record_some(t.wrench_to_apply_ns);
         self.cycle.record_some(t.cycle_ns);
         self.round_trip.record_some(t.round_trip_ns);
+        self.link_round_trip.record_some(t.link_round_trip_ns);
     }
 
     /// Each histogram with its name (the keys of the `timing` object).
     #[must_use]
-    pub fn named(&self) -> [(&'static str, &Latency); 7] {
+    pub fn named(&self) -> [(&'static str, &Latency); 8] {
         [
             ("wakeup", &self.wakeup),
             ("release_lag", &self.release_lag),
@@ -227,6 +240,7 @@ impl Timings {
             ("wrench_to_apply", &self.wrench_to_apply),
             ("cycle", &self.cycle),
             ("round_trip", &self.round_trip),
+            ("link_round_trip", &self.link_round_trip),
         ]
     }
 
@@ -259,6 +273,7 @@ impl Timings {
             wrench_to_apply: self.wrench_to_apply.summary(),
             cycle: self.cycle.summary(),
             round_trip: self.round_trip.summary(),
+            link_round_trip: self.link_round_trip.summary(),
         }
     }
 }
@@ -280,6 +295,18 @@ pub struct TimingSummary {
     pub cycle: LatencySummary,
     /// State send to wrench receipt, through the controller.
     pub round_trip: LatencySummary,
+    /// Over a flight-board link: the link's own round trip (count 0
+    /// without a link).
+    #[serde(default = "LatencySummary::empty")]
+    pub link_round_trip: LatencySummary,
+}
+
+impl LatencySummary {
+    /// Nothing recorded.
+    #[must_use]
+    pub fn empty() -> Self {
+        Latency::new().summary()
+    }
 }
 
 /// Miss counts by cause (the `misses` object).
@@ -305,6 +332,10 @@ pub struct Misses {
     pub out_of_order: u64,
     /// Cycles whose applied wrench was the fallback.
     pub fallback_applied: u64,
+    /// Frames or answers a flight-board link threw away (by cause in the
+    /// run's `link` object).
+    #[serde(default)]
+    pub link_rejected: u64,
 }
 
 impl Misses {
@@ -320,6 +351,7 @@ impl Misses {
         self.stale += u64::from(s.stale);
         self.out_of_order += u64::from(s.out_of_order);
         self.fallback_applied += u64::from(s.fallback);
+        self.link_rejected += u64::from(s.link_rejected);
     }
 }
 

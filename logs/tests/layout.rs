@@ -36,6 +36,8 @@ fn sample_messages() -> BTreeMap<String, Value> {
                 wrench_to_apply_ns: Some(1),
                 cycle_ns: Some(1),
                 round_trip_ns: Some(1),
+                link_round_trip_ns: Some(1),
+                link_offset_ns: Some(-1),
             },
             ..CycleLog::default()
         });

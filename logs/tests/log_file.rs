@@ -88,6 +88,8 @@ fn record(k: u64, v: &mut Values) -> CycleLog {
             wrench_to_apply_ns: Some(3),
             cycle_ns: Some(50_000 + k),
             round_trip_ns: (k % 4 != 0).then_some(9_000 + k),
+            link_round_trip_ns: (k % 2 == 0).then_some(30_000 + k),
+            link_offset_ns: (k % 2 == 0).then_some(-(k as i64)),
         },
         status: CycleStatus {
             host_late: k % 11 == 0,
@@ -99,6 +101,7 @@ fn record(k: u64, v: &mut Values) -> CycleLog {
             stale: (k % 7) as u32,
             out_of_order: u32::from(k % 29 == 0),
             fallback: k % 5 == 0,
+            link_rejected: (k % 31 == 0).into(),
         },
     }
 }

@@ -241,7 +241,18 @@ pub fn bridge_main(
             let exchange = Exchange::measure(t1, w.time.rx_ns, w.time.tx_ns, t4);
             let (unsaturated, surface) = w.extended.unwrap_or((w.wrench, [0.0; 6]));
             let c = lockstep.counts();
-            let rejected = link.counts().rejected() + c.duplicated + c.stale + c.ahead;
+            let f = link.counts();
+            let n = |x: u64| u32::try_from(x).unwrap_or(u32::MAX);
+            let link_counts = [
+                n(c.lost),
+                n(c.duplicated),
+                n(c.stale),
+                n(c.ahead),
+                n(f.crc),
+                n(f.framing),
+                n(f.oversize),
+                n(f.malformed),
+            ];
             let mut message = WrenchMessage {
                 cycle: state.cycle,
                 status: status::OK,
@@ -253,7 +264,7 @@ pub fn bridge_main(
                 surface,
                 link_round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
                 link_offset_ns: exchange.map_or(0, |e| e.offset_ns),
-                link_rejected: rejected,
+                link_counts,
             };
             if message.wrench != message.unsaturated {
                 message.status |= status::SATURATED;

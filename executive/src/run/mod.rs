@@ -188,6 +188,22 @@ pub struct RunExtras {
     pub trace_dropped: u64,
     /// Heap allocations of each process's cycle thread after warm-up.
     pub allocations: AllocationsJson,
+    /// The flight-board link, when the controller is behind one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkJson>,
+}
+
+/// The `link` object of `run --json`: the link and what it threw away, by
+/// cause, as the bridge last reported.
+#[derive(Clone, Debug, Serialize)]
+pub struct LinkJson {
+    /// The link, as given.
+    pub spec: String,
+    /// `f64` or `f32`.
+    pub precision: &'static str,
+    /// Counts by cause: `lost`, `duplicated`, `stale`, `ahead`, `crc`,
+    /// `framing`, `oversize`, `malformed`.
+    pub counts: std::collections::BTreeMap<&'static str, u32>,
 }
 
 /// Heap allocations on the cycle path after warm-up, per process (the
@@ -446,6 +462,7 @@ pub fn run(
     let mut controller_generation = controller.status.generation.load(Ordering::SeqCst);
     let mut controller_down = false;
     let mut trace_dropped = 0u64;
+    let mut link_counts = [0u32; 8];
     let mut outcome = Outcome::Completed;
     let mut stop: Option<StopReason> = None;
 
@@ -613,6 +630,16 @@ pub fn run(
                     Some(w.state_received_ns.saturating_sub(truth.sent_ns));
                 timing.controller_compute_ns = Some(w.sent_ns.saturating_sub(w.state_received_ns));
                 timing.wrench_to_apply_ns = Some(decided.saturating_sub(w.sent_ns));
+                if mode.controller_link.is_some() {
+                    timing.link_round_trip_ns = Some(w.link_round_trip_ns);
+                    timing.link_offset_ns = Some(w.link_offset_ns);
+                    // Lost answers are this cycle's `controller_late`;
+                    // the rest are frames and answers thrown away.
+                    let thrown = |c: &[u32; 8]| c[1..].iter().map(|&x| u64::from(x)).sum::<u64>();
+                    let new = thrown(&w.link_counts).saturating_sub(thrown(&link_counts));
+                    status.link_rejected = u32::try_from(new).unwrap_or(u32::MAX);
+                    link_counts = w.link_counts;
+                }
                 let proposed = DualVector::from_array(w.wrench);
                 if !proposed.is_finite() {
                     status.non_finite = true;
@@ -754,6 +781,18 @@ pub fn run(
             processes,
             trace_dropped,
             allocations: role_allocations,
+            link: mode.controller_link.as_ref().map(|spec| LinkJson {
+                spec: spec.to_string(),
+                precision: match mode.link_precision {
+                    io::link::Precision::F64 => "f64",
+                    io::link::Precision::F32 => "f32",
+                },
+                counts: io::wire::LINK_COUNT_NAMES
+                    .iter()
+                    .copied()
+                    .zip(link_counts)
+                    .collect(),
+            }),
         },
     })
 }
