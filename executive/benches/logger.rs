@@ -51,6 +51,8 @@ fn scenario_records() -> Vec<CycleLog> {
             wrench_to_apply_ns: Some(5_000 + (k * 1_299_709) % 2_000),
             cycle_ns: Some(60_000 + (k * 15_485_863) % 20_000),
             round_trip_ns: Some(25_000 + (k * 32_452_843) % 9_000),
+            link_round_trip_ns: None,
+            link_offset_ns: None,
         };
         let publish = time.release(k) + 70_000;
         out.push(cycle_log(
