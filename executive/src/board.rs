@@ -62,6 +62,8 @@ pub struct BoardOptions {
     pub link: LinkSpec,
     /// Also send the unsaturated wrench and the sliding variable.
     pub extended: bool,
+    /// Hold writes to the link's nominal baud.
+    pub pace: bool,
 }
 
 /// Opens the board's end of `spec`; a `pty` path makes a new
@@ -89,6 +91,11 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
     let mut link = open_link(&options.link)?;
+    if options.pace {
+        if let LinkSpec::Serial { baud, .. } = &options.link {
+            link.set_pace(Some(*baud));
+        }
+    }
     {
         let mut out = std::io::stdout().lock();
         writeln!(out, "{}", link.path()).context("printing the link's path")?;

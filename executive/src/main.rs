@@ -128,6 +128,11 @@ struct RunArgs {
     /// Number width on the board link [default: f64].
     #[arg(long, value_enum, default_value = "f64")]
     link_precision: LinkPrecision,
+    /// Hold the board link to the byte rate of its nominal baud (for a
+    /// pseudo-terminal, which is otherwise far faster than the line it
+    /// stands for).
+    #[arg(long)]
+    link_pace: bool,
 }
 
 /// Number width on a flight-board link.
@@ -170,6 +175,9 @@ struct BoardArgs {
     /// Also send the unsaturated wrench and the sliding variable (more bytes).
     #[arg(long)]
     extended: bool,
+    /// Hold writes to the byte rate of the link's nominal baud.
+    #[arg(long)]
+    link_pace: bool,
 }
 
 #[derive(Args, Debug)]
@@ -204,6 +212,9 @@ struct RoleArgs {
     /// Number width on the link.
     #[arg(long, value_enum, default_value = "f64")]
     link_precision: LinkPrecision,
+    /// Hold the link to its nominal baud.
+    #[arg(long)]
+    link_pace: bool,
 }
 
 #[derive(Args, Debug)]
@@ -462,7 +473,18 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         fault: args.fault,
         controller_link: args.controller_link.clone(),
         link_precision: args.link_precision.link(),
+        link_pace: args.link_pace,
     };
+    if let Some(link) = &args.controller_link {
+        check_link_budget(
+            link,
+            args.link_precision,
+            args.link_pace,
+            &scenario,
+            config.executive.deadline_fraction,
+            args.afap,
+        )?;
+    }
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
     let mode_name = if args.afap { "afap" } else { "realtime" };
     let log = logging::open(&log_path, &scenario, &config, mode_name)
@@ -665,6 +687,84 @@ fn run_table(x: &run::RunExtras) -> String {
     o
 }
 
+/// Prints what the link must carry and refuses a rate it cannot, naming
+/// what would fit. An unpaced pseudo-terminal is far faster than its
+/// nominal baud, so there the budget is printed, not enforced.
+fn check_link_budget(
+    link: &io::spec::LinkSpec,
+    precision: LinkPrecision,
+    pace: bool,
+    scenario: &executive::config::Scenario,
+    executive_deadline_fraction: f64,
+    afap: bool,
+) -> Result<(), UsageError> {
+    let Some(b) = link.budget(precision.link()) else {
+        eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
+        return Ok(());
+    };
+    let width = match precision {
+        LinkPrecision::F64 => "f64",
+        LinkPrecision::F32 => "f32",
+    };
+    // In lockstep the state goes out and the wrench comes back within the
+    // cycle's deadline, so the line's time for both bounds the rate too. A
+    // quarter of the deadline is left for the rest of the path (the hops
+    // through shared memory, the wake-ups, the board's computation):
+    // measured on a paced pty, the round trip is the line's time plus
+    // 0.1-0.3 ms.
+    let deadline_fraction = 0.75 * executive_deadline_fraction;
+    let lockstep_max_hz = deadline_fraction / b.exchange_s;
+    let max_hz = b.max_rate_hz.min(lockstep_max_hz);
+    eprintln!(
+        "octohil: link {link} ({width}): {} bytes/cycle to the board, {} back; the line carries {:.0} bytes/s each way (up to {:.0} Hz), and one exchange takes it {:.2} ms (lockstep, the line's share {:.0} % of the period: up to {:.0} Hz)",
+        b.to_board,
+        b.from_board,
+        b.line_bytes_per_s,
+        b.max_rate_hz,
+        b.exchange_s * 1e3,
+        deadline_fraction * 100.0,
+        lockstep_max_hz
+    );
+    // --afap runs against no clock: the budget is information only.
+    if afap || scenario.rate_hz <= max_hz {
+        return Ok(());
+    }
+    let pty = matches!(link, io::spec::LinkSpec::Serial { path, .. } | io::spec::LinkSpec::Slcan { path, .. } if path.starts_with("/dev/pts/"));
+    if pty && !pace {
+        eprintln!(
+            "octohil: {} Hz is more than that line would carry, but {link} is a pseudo-terminal, not held to its baud (--link-pace holds it)",
+            scenario.rate_hz
+        );
+        return Ok(());
+    }
+    let fits = [
+        1000.0, 800.0, 500.0, 400.0, 250.0, 200.0, 100.0, 50.0, 20.0, 10.0,
+    ]
+    .into_iter()
+    .find(|&r| r <= max_hz)
+    .unwrap_or(1.0);
+    let substeps =
+        (scenario.rate_hz / fits).ceil().max(1.0) * f64::from(scenario.plant_substeps.max(1));
+    let mut hint = format!(
+        "--rate {fits} --plant-substeps {substeps} (the plant keeps its step of {:.3} ms)",
+        1e3 / scenario.rate_hz / f64::from(scenario.plant_substeps.max(1))
+    );
+    if precision == LinkPrecision::F64 {
+        if let Some(f32_budget) = link.budget(io::link::Precision::F32) {
+            let f32_max = f32_budget
+                .max_rate_hz
+                .min(deadline_fraction / f32_budget.exchange_s);
+            if f32_max > max_hz {
+                hint = format!("--link-precision f32 (up to {f32_max:.0} Hz), or {hint}");
+            }
+        }
+    }
+    Err(UsageError(anyhow::anyhow!(
+        "link {link} cannot carry {} Hz with {width} numbers in lockstep: at most {max_hz:.0} Hz. Try {hint}",
+        scenario.rate_hz
+    )))
+}
+
 fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
     let scenario = args.run.scenario().map_err(UsageError)?;
     let options = executive::board::BoardOptions {
@@ -674,6 +774,7 @@ fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
         },
         link: args.link.clone(),
         extended: args.extended,
+        pace: args.link_pace,
     };
     match executive::board::board_main(&options, &scenario) {
         Ok(()) => Ok(ExitCode::SUCCESS),
@@ -698,6 +799,7 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
         generation: args.generation,
         link: args.link.clone(),
         link_precision: args.link_precision.link(),
+        link_pace: args.link_pace,
     };
     let result = if controller {
         run::roles::controller_main(&options)

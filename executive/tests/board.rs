@@ -273,3 +273,47 @@ fn no_board_on_the_path_is_a_clear_error_not_a_hang() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("no board answered"), "{stderr}");
 }
+
+#[test]
+fn a_paced_link_refuses_a_rate_it_cannot_carry_and_flies_the_rate_it_names() {
+    let _one = serial();
+    let board = Board::start(&["--link-pace", "--rate", "400"]);
+    // f64 at 1 kHz on a line held to 921600 baud: refused before starting.
+    let out = octohil(&[
+        "run",
+        "--duration",
+        "1",
+        "--controller-link",
+        &board.link(),
+        "--link-pace",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("132 bytes/cycle to the board, 76 back"), "{stderr}");
+    assert!(stderr.contains("cannot carry 1000 Hz"), "{stderr}");
+    assert!(stderr.contains("--link-precision f32"), "{stderr}");
+    assert!(stderr.contains("--plant-substeps"), "{stderr}");
+    // f32 at 400 Hz with two plant steps per cycle fits, and flies.
+    let v = succeeded(&[
+        "run",
+        "--duration",
+        "2",
+        "--rate",
+        "400",
+        "--plant-substeps",
+        "2",
+        "--json",
+        "--controller-link",
+        &board.link(),
+        "--link-pace",
+        "--link-precision",
+        "f32",
+    ]);
+    assert_eq!(v["outcome"], "completed");
+    let answered = v["timing"]["link_round_trip"]["count"].as_u64().expect("count");
+    assert!(answered > 600, "only {answered} of 800 cycles answered in time");
+    // The paced line's time shows in the link's round trip: 132 bytes at
+    // 92160 bytes/s is 1.43 ms.
+    let p50 = v["timing"]["link_round_trip"]["p50_us"].as_f64().expect("p50");
+    assert!(p50 > 1400.0, "a paced exchange took only {p50} us");
+}

@@ -163,13 +163,15 @@ impl SerialLink {
             path: self.path.clone(),
             source: std::io::Error::other(format!("encoding: {e:?}")),
         })?;
+        // Paced: the frame takes the line for n bytes at the byte rate, as
+        // a real UART's would, and reaches the peer when its last byte does:
+        // so the write waits out the frame's time on the line first.
         if let Some(rate) = self.pace_bytes_per_s {
             let now = Instant::now();
             let start = self.paced_until.map_or(now, |t| t.max(now));
-            if start > now {
-                std::thread::sleep(start - now);
-            }
-            self.paced_until = Some(start + Duration::from_secs_f64(n as f64 / rate));
+            let end = start + Duration::from_secs_f64(n as f64 / rate);
+            self.paced_until = Some(end);
+            std::thread::sleep(end - now);
         }
         let mut at = 0;
         while at < n {

@@ -209,3 +209,119 @@ mod tests {
         }
     }
 }
+
+/// What a link must carry per cycle, and what it can.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Bytes on the line per cycle, host to board (the `STATE`).
+    pub to_board: usize,
+    /// Bytes on the line per cycle, board to host (the `WRENCH`).
+    pub from_board: usize,
+    /// Bytes per second the line carries each way (8N1: 10 bits a byte).
+    pub line_bytes_per_s: f64,
+    /// The highest loop rate the line carries each way [Hz] (bandwidth).
+    pub max_rate_hz: f64,
+    /// Time on the line for one lockstep exchange: the state out, then the
+    /// wrench back [s]. A lockstep cycle needs this within its deadline.
+    pub exchange_s: f64,
+}
+
+/// Bits on a classic CAN bus for one extended data frame of `n` bytes, with
+/// worst-case bit stuffing (a frame is 67 + 8n bits before stuffing, of
+/// which 54 + 8n can be stuffed, one bit in four at worst).
+fn can_frame_bits(n: usize) -> f64 {
+    let stuffable = 54.0 + 8.0 * n as f64;
+    67.0 + 8.0 * n as f64 + (stuffable / 4.0).floor()
+}
+
+impl LinkSpec {
+    /// The budget of one lockstep exchange (a `STATE` one way, a `WRENCH`
+    /// the other) with `precision` numbers; `None` for SocketCAN, whose bit
+    /// rate the interface sets, not the link's name.
+    #[must_use]
+    pub fn budget(&self, precision: crate::link::Precision) -> Option<Budget> {
+        use crate::link::message::{flags, message_len, Kind};
+        let f = if precision == crate::link::Precision::F32 {
+            flags::F32
+        } else {
+            0
+        };
+        let state = message_len(Kind::State, f);
+        let wrench = message_len(Kind::Wrench, f);
+        match self {
+            Self::Serial { baud, .. } => {
+                let line = f64::from(*baud) / 10.0;
+                let (to, from) = (state + 6, wrench + 6);
+                Some(Budget {
+                    to_board: to,
+                    from_board: from,
+                    line_bytes_per_s: line,
+                    max_rate_hz: line / to.max(from) as f64,
+                    exchange_s: (to + from) as f64 / line,
+                })
+            }
+            Self::Slcan { baud, bitrate, .. } => {
+                // Frames of 7 transfer bytes and a tail byte; a multi-frame
+                // transfer adds its 2-byte CRC.
+                let frames = |n: usize| -> (usize, usize) {
+                    let payload = if n <= 7 { n } else { n + 2 };
+                    let count = payload.div_ceil(7);
+                    let last = payload - (count - 1) * 7;
+                    let text = (count - 1) * 27 + 11 + 2 * (last + 1);
+                    (count, text)
+                };
+                let ((fs, ts), (fw, tw)) = (frames(state), frames(wrench));
+                let line = f64::from(*baud) / 10.0;
+                // Both directions share the one CAN bus.
+                let bus_s = (fs as f64 * can_frame_bits(8) + fw as f64 * can_frame_bits(8))
+                    / f64::from(*bitrate);
+                let line_rate = line / ts.max(tw) as f64;
+                Some(Budget {
+                    to_board: ts,
+                    from_board: tw,
+                    line_bytes_per_s: line,
+                    max_rate_hz: line_rate.min(1.0 / bus_s),
+                    exchange_s: ((ts + tw) as f64 / line).max(bus_s),
+                })
+            }
+            Self::Can { .. } => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod budget_tests {
+    use super::*;
+    use crate::link::Precision;
+
+    #[test]
+    fn a_921600_baud_uart_does_not_carry_f64_at_1_khz_but_f32() {
+        let s: LinkSpec = "serial:/dev/ttyACM0@921600".parse().expect("spec");
+        let f64_budget = s.budget(Precision::F64).expect("serial has a budget");
+        assert_eq!((f64_budget.to_board, f64_budget.from_board), (132, 76));
+        assert!(
+            (f64_budget.max_rate_hz - 698.18).abs() < 0.1,
+            "{f64_budget:?}"
+        );
+        let f32_budget = s.budget(Precision::F32).expect("serial has a budget");
+        assert_eq!((f32_budget.to_board, f32_budget.from_board), (80, 52));
+        assert!(f32_budget.max_rate_hz > 1000.0);
+        // But one lockstep exchange, state out then wrench back, takes the
+        // line 1.43 ms with f32: more than a 1 kHz cycle.
+        assert!((f32_budget.exchange_s - 132.0 / 92_160.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slcan_carries_3_4_times_the_bytes_and_shares_one_bus() {
+        let s: LinkSpec = "slcan:/dev/ttyACM0@921600:1000000".parse().expect("spec");
+        let b = s.budget(Precision::F64).expect("slcan has a budget");
+        assert_eq!((b.to_board, b.from_board), (503, 287));
+        // 19 + 11 frames of up to 160 bits at 1 Mbit/s: about 200 Hz.
+        assert!(b.max_rate_hz < 220.0 && b.max_rate_hz > 150.0, "{b:?}");
+        assert!("can:vcan0"
+            .parse::<LinkSpec>()
+            .expect("spec")
+            .budget(Precision::F64)
+            .is_none());
+    }
+}

@@ -145,6 +145,11 @@ pub fn bridge_main(
 ) -> anyhow::Result<()> {
     let exec = &config.executive;
     let mut link = open(spec)?;
+    if options.link_pace {
+        if let LinkSpec::Serial { baud, .. } = spec {
+            link.set_pace(Some(*baud));
+        }
+    }
     // Give up a little before the executive's start-up timeout, so the
     // reason printed is this one, not a bare "not ready".
     handshake(

@@ -90,6 +90,8 @@ pub struct RunMode {
     pub controller_link: Option<io::spec::LinkSpec>,
     /// Number width on the link.
     pub link_precision: io::link::Precision,
+    /// Hold the link to its nominal baud.
+    pub link_pace: bool,
 }
 
 /// Why the loop stopped before its last cycle.
@@ -397,6 +399,9 @@ pub fn run(
             }
             .to_string(),
         ]);
+        if mode.link_pace {
+            controller_args.push("--link-pace".to_string());
+        }
     }
     let controller = match Supervisor::start(SpawnSpec {
         role: "controller",

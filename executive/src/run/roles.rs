@@ -114,6 +114,8 @@ pub struct RoleOptions {
     pub link: Option<io::spec::LinkSpec>,
     /// Number width on the link.
     pub link_precision: io::link::Precision,
+    /// Hold the link to its nominal baud.
+    pub link_pace: bool,
 }
 
 /// Reads the configuration the executive wrote to stdin.
