@@ -421,6 +421,13 @@ pub struct ExecutiveSection {
     pub dma_latency: bool,
     /// The safe wrench `[f [N], τ [N·m]]`; unset: gravity compensation.
     pub safe_wrench: Option<[f64; 6]>,
+    /// The controller is a flight board on this link (`serial:PATH[@BAUD]`,
+    /// the grammar of `--controller-link`); unset: the controller process.
+    pub controller_link: Option<String>,
+    /// Numbers on the board link: `f64` or `f32`.
+    pub link_precision: String,
+    /// Hold the board link to its nominal baud.
+    pub link_pace: bool,
 }
 
 impl Default for ExecutiveSection {
@@ -437,6 +444,9 @@ impl Default for ExecutiveSection {
             lock_memory: true,
             dma_latency: true,
             safe_wrench: None,
+            controller_link: None,
+            link_precision: "f64".to_string(),
+            link_pace: false,
         }
     }
 }
@@ -928,6 +938,16 @@ impl Config {
         if let Some(w) = &e.safe_wrench {
             c.all_finite("executive.safe_wrench", w)?;
         }
+        if let Some(link) = &e.controller_link {
+            link.parse::<io::spec::LinkSpec>()
+                .map_err(|why| c.fail("executive.controller_link", why))?;
+        }
+        if !matches!(e.link_precision.as_str(), "f64" | "f32") {
+            return Err(c.fail(
+                "executive.link_precision",
+                format!("must be \"f64\" or \"f32\", got {:?}", e.link_precision),
+            ));
+        }
 
         Ok(Scenario {
             rate_hz,
@@ -1237,6 +1257,12 @@ pub fn default_toml() -> String {
     line(&format!("dma_latency = {}", e.dma_latency));
     line("# The safe wrench [fx, fy, fz, tx, ty, tz]; unset means gravity compensation.");
     line("# safe_wrench = [0.0, 0.0, 12.57642, 0.0, 0.0, 0.0]");
+    line("# The controller is a flight board on this link (as --controller-link):");
+    line("# controller_link = \"serial:/dev/ttyACM0@921600\"");
+    line("# Numbers on the board link: \"f64\" (bit-exact) or \"f32\" (half the bytes).");
+    line(&format!("link_precision = \"{}\"", e.link_precision));
+    line("# Hold the board link to its nominal baud (for a pseudo-terminal).");
+    line(&format!("link_pace = {}", e.link_pace));
     o
 }
 

@@ -125,9 +125,9 @@ struct RunArgs {
     /// (for `octohil board --link pty`, the path it printed).
     #[arg(long, value_name = "LINK")]
     controller_link: Option<io::spec::LinkSpec>,
-    /// Number width on the board link [default: f64].
-    #[arg(long, value_enum, default_value = "f64")]
-    link_precision: LinkPrecision,
+    /// Number width on the board link [default: f64, or the configuration's].
+    #[arg(long, value_enum)]
+    link_precision: Option<LinkPrecision>,
     /// Hold the board link to the byte rate of its nominal baud (for a
     /// pseudo-terminal, which is otherwise far faster than the line it
     /// stands for).
@@ -451,6 +451,17 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         config.scenario.plant_substeps = n;
     }
     let e = &mut config.executive;
+    if let Some(link) = &args.controller_link {
+        e.controller_link = Some(link.to_string());
+    }
+    if let Some(p) = args.link_precision {
+        e.link_precision = match p {
+            LinkPrecision::F64 => "f64",
+            LinkPrecision::F32 => "f32",
+        }
+        .to_string();
+    }
+    e.link_pace |= args.link_pace;
     if let Some(p) = args.policy {
         e.policy = p;
     }
@@ -468,18 +479,31 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         .scenario(&format!("{source} (with command-line flags)"))
         .map_err(|e| UsageError(e.into()))?;
     let mut trace = open_trace(args.trace.as_deref())?;
+    let link_precision = if config.executive.link_precision == "f32" {
+        LinkPrecision::F32
+    } else {
+        LinkPrecision::F64
+    };
+    // Checked with the rest of the configuration above.
+    let controller_link = config
+        .executive
+        .controller_link
+        .as_deref()
+        .map(str::parse::<io::spec::LinkSpec>)
+        .transpose()
+        .map_err(|e| UsageError(anyhow::anyhow!(e)))?;
     let mode = run::RunMode {
         afap: args.afap,
         fault: args.fault,
-        controller_link: args.controller_link.clone(),
-        link_precision: args.link_precision.link(),
-        link_pace: args.link_pace,
+        controller_link: controller_link.clone(),
+        link_precision: link_precision.link(),
+        link_pace: config.executive.link_pace,
     };
-    if let Some(link) = &args.controller_link {
+    if let Some(link) = &controller_link {
         check_link_budget(
             link,
-            args.link_precision,
-            args.link_pace,
+            link_precision,
+            config.executive.link_pace,
             &scenario,
             config.executive.deadline_fraction,
             args.afap,

@@ -289,7 +289,10 @@ fn a_paced_link_refuses_a_rate_it_cannot_carry_and_flies_the_rate_it_names() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("132 bytes/cycle to the board, 76 back"), "{stderr}");
+    assert!(
+        stderr.contains("132 bytes/cycle to the board, 76 back"),
+        "{stderr}"
+    );
     assert!(stderr.contains("cannot carry 1000 Hz"), "{stderr}");
     assert!(stderr.contains("--link-precision f32"), "{stderr}");
     assert!(stderr.contains("--plant-substeps"), "{stderr}");
@@ -310,10 +313,52 @@ fn a_paced_link_refuses_a_rate_it_cannot_carry_and_flies_the_rate_it_names() {
         "f32",
     ]);
     assert_eq!(v["outcome"], "completed");
-    let answered = v["timing"]["link_round_trip"]["count"].as_u64().expect("count");
-    assert!(answered > 600, "only {answered} of 800 cycles answered in time");
+    let answered = v["timing"]["link_round_trip"]["count"]
+        .as_u64()
+        .expect("count");
+    assert!(
+        answered > 600,
+        "only {answered} of 800 cycles answered in time"
+    );
     // The paced line's time shows in the link's round trip: 132 bytes at
     // 92160 bytes/s is 1.43 ms.
-    let p50 = v["timing"]["link_round_trip"]["p50_us"].as_f64().expect("p50");
+    let p50 = v["timing"]["link_round_trip"]["p50_us"]
+        .as_f64()
+        .expect("p50");
     assert!(p50 > 1400.0, "a paced exchange took only {p50} us");
+}
+
+#[test]
+fn the_toml_names_the_link_with_the_same_grammar() {
+    let _one = serial();
+    let board = Board::start(&[]);
+    let config = temp("link.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[executive]\ncontroller_link = \"{}\"\nlink_precision = \"f32\"\n",
+            board.link()
+        ),
+    )
+    .expect("config");
+    let v = succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "0.5",
+        "--json",
+        "--config",
+        config.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(v["link"]["precision"], "f32");
+    assert_eq!(v["link"]["spec"], board.link() + "@921600");
+    let bad = temp("bad-link.toml");
+    std::fs::write(&bad, "[executive]\ncontroller_link = \"usb:/dev/x\"\n").expect("config");
+    let out = octohil(&["run", "--config", bad.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("executive.controller_link") && stderr.contains("unknown kind"),
+        "{stderr}"
+    );
 }
