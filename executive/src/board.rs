@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context as _};
 use io::link::message::{HelloAck, ACK_OK, VERSION};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
-use io::serial::{SerialError, SerialLink};
+use io::serial::{MessageLink, Port, SerialError, SerialLink, SlcanEnd, SlcanLink};
 use io::spec::LinkSpec;
 
 use crate::config::Scenario;
@@ -68,17 +68,29 @@ pub struct BoardOptions {
 
 /// Opens the board's end of `spec`; a `pty` path makes a new
 /// pseudo-terminal.
-pub fn open_link(spec: &LinkSpec) -> anyhow::Result<SerialLink> {
-    match spec {
-        LinkSpec::Serial { path, .. } if path == "pty" => Ok(SerialLink::open_pty()?),
-        LinkSpec::Serial { path, baud } => Ok(SerialLink::open(path, *baud)?),
-        LinkSpec::Slcan { .. } => {
-            bail!("link {spec}: SLCAN is not built yet; use serial:PATH or pty")
+pub fn open_link(spec: &LinkSpec) -> anyhow::Result<Box<dyn MessageLink>> {
+    let port = |path: &str, baud: u32| {
+        if path == "pty" {
+            Port::open_pty()
+        } else {
+            Port::open(path, baud)
         }
+    };
+    Ok(match spec {
+        LinkSpec::Serial { path, baud } => Box::new(SerialLink::on(port(path, *baud)?)),
+        LinkSpec::Slcan {
+            path,
+            baud,
+            bitrate,
+        } => Box::new(SlcanLink::on(
+            port(path, *baud)?,
+            SlcanEnd::Board,
+            *bitrate,
+        )?),
         LinkSpec::Can { .. } => {
-            bail!("link {spec}: SocketCAN is not built yet; use serial:PATH or pty")
+            bail!("link {spec}: SocketCAN is not built yet; use serial:PATH, slcan:PATH or pty")
         }
-    }
+    })
 }
 
 /// Serves runs until SIGINT or SIGTERM. Prints the link's path as the first
@@ -92,7 +104,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
     let mut link = open_link(&options.link)?;
     if options.pace {
-        if let LinkSpec::Serial { baud, .. } = &options.link {
+        if let LinkSpec::Serial { baud, .. } | LinkSpec::Slcan { baud, .. } = &options.link {
             link.set_pace(Some(*baud));
         }
     }

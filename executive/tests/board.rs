@@ -24,12 +24,24 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 struct Board {
     child: Child,
     path: String,
+    scheme: &'static str,
 }
 
 impl Board {
     fn start(extra: &[&str]) -> Self {
+        Self::start_on("serial", extra)
+    }
+
+    /// `scheme` is `serial` or `slcan`.
+    fn start_on(scheme: &'static str, extra: &[&str]) -> Self {
         let mut child = common::command()
-            .args(["board", "--role", "controller", "--link", "pty"])
+            .args([
+                "board",
+                "--role",
+                "controller",
+                "--link",
+                &format!("{scheme}:pty"),
+            ])
             .args(extra)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
@@ -42,11 +54,15 @@ impl Board {
             .expect("the board prints its path");
         let path = first.trim().to_string();
         assert!(path.starts_with("/dev/pts/"), "first line: {path:?}");
-        Self { child, path }
+        Self {
+            child,
+            path,
+            scheme,
+        }
     }
 
     fn link(&self) -> String {
-        format!("serial:{}", self.path)
+        format!("{}:{}", self.scheme, self.path)
     }
 }
 
@@ -60,8 +76,21 @@ impl Drop for Board {
 #[test]
 fn over_a_pty_with_f64_the_trace_equals_sim_byte_for_byte() {
     let _one = serial();
-    let board = Board::start(&[]);
-    let (link_csv, sim_csv) = (temp("board-f64.csv"), temp("board-sim.csv"));
+    trace_equals_sim(&Board::start(&[]));
+}
+
+#[test]
+fn over_slcan_on_a_pty_with_f64_the_trace_equals_sim_byte_for_byte() {
+    let _one = serial();
+    trace_equals_sim(&Board::start_on("slcan", &[]));
+}
+
+fn trace_equals_sim(board: &Board) {
+    let name = board.scheme;
+    let (link_csv, sim_csv) = (
+        temp(&format!("board-{name}-f64.csv")),
+        temp(&format!("board-{name}-sim.csv")),
+    );
     let v = succeeded(&[
         "run",
         "--afap",
@@ -176,8 +205,17 @@ fn over_a_pty_with_f32_the_run_stays_within_the_documented_tolerance() {
 #[test]
 fn in_real_time_over_an_unpaced_pty_the_scenario_flies_at_1_khz() {
     let _one = serial();
-    let board = Board::start(&[]);
-    let log = temp("board-rt.mcap");
+    flies_in_real_time(&Board::start(&[]));
+}
+
+#[test]
+fn in_real_time_over_slcan_on_an_unpaced_pty_the_scenario_flies_at_1_khz() {
+    let _one = serial();
+    flies_in_real_time(&Board::start_on("slcan", &[]));
+}
+
+fn flies_in_real_time(board: &Board) {
+    let log = temp(&format!("board-rt-{}.mcap", board.scheme));
     let log_arg = log.to_str().expect("utf-8");
     let out = octohil(&[
         "run",
@@ -255,7 +293,7 @@ fn a_board_that_dies_mid_run_is_detected_and_the_run_stops_cleanly() {
 fn no_board_on_the_path_is_a_clear_error_not_a_hang() {
     let _one = serial();
     // A pty with nobody answering on the other side.
-    let silent = io::serial::SerialLink::open_pty().expect("pty");
+    let silent = io::serial::Port::open_pty().expect("pty");
     let config = temp("short-startup.toml");
     std::fs::write(&config, "[executive]\nstartup_timeout_s = 1.0\n").expect("config");
     let start = Instant::now();

@@ -1,16 +1,23 @@
 //! octolink over a serial port or a pseudo-terminal (`serialport` crate,
 //! without its libudev default): frames out, frames in, every wait bounded.
 //!
-//! Owns the port and the frame decoder of one link end. It sends and
-//! receives [`Message`]s; what they mean (whose state, which cycle, what to
-//! do when one is missing) is the caller's.
+//! - [`Port`]: the bytes of one port end, with deadlines on every read and
+//!   write, and optional pacing to the line's nominal byte rate;
+//! - [`SerialLink`]: octolink's serial framing over a port;
+//! - [`SlcanLink`]: octolink's CAN mapping as SLCAN lines over a port;
+//! - [`MessageLink`]: what both offer the executive and the board emulator.
+//!
+//! It sends and receives [`Message`]s; what they mean (whose state, which
+//! cycle, what to do when one is missing) is the caller's.
 
 use std::io::{Read as _, Write as _};
 use std::time::{Duration, Instant};
 
 use serialport::{SerialPort as _, TTYPort};
 
+use crate::link::can::{split_message, CanId, CanKind, Reassembler, TransferError};
 use crate::link::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
+use crate::link::slcan::{self, Line, LineDecoder, LineError};
 use crate::link::Message;
 use crate::transport::{ErrorKind, TransportError};
 
@@ -63,15 +70,14 @@ impl TransportError for SerialError {
     }
 }
 
-/// One end of a serial link.
-pub struct SerialLink {
+/// The bytes of one end of a serial line.
+pub struct Port {
     port: TTYPort,
-    /// The other end of a pseudo-terminal this link created, kept open so
-    /// the link stays up while no peer has the path open.
+    /// The other end of a pseudo-terminal this port created, kept open so
+    /// the line stays up while no peer has the path open.
     _pty_peer: Option<TTYPort>,
     path: String,
-    decoder: FrameDecoder,
-    /// Bytes read but not yet decoded (what followed the last frame).
+    /// Bytes read but not yet taken.
     rx: [u8; 256],
     rx_at: usize,
     rx_len: usize,
@@ -81,14 +87,14 @@ pub struct SerialLink {
 }
 
 fn is_hangup(e: &std::io::Error) -> bool {
-    // EIO: a pseudo-terminal whose other end closed; EBADF / ENXIO: a device
-    // that went away.
+    // EIO: a pseudo-terminal whose other end closed; EBADF / ENXIO /
+    // ENODEV: a device that went away.
     matches!(e.raw_os_error(), Some(5 | 6 | 9 | 19))
         || e.kind() == std::io::ErrorKind::BrokenPipe
         || e.kind() == std::io::ErrorKind::UnexpectedEof
 }
 
-impl SerialLink {
+impl Port {
     /// Opens a serial device (or the path of a pseudo-terminal) at `baud`.
     pub fn open(path: &str, baud: u32) -> Result<Self, SerialError> {
         let port = serialport::new(path, baud)
@@ -102,7 +108,7 @@ impl SerialLink {
     }
 
     /// Creates a new pseudo-terminal and takes its controlling end; a peer
-    /// opens [`SerialLink::path`] as if it were a serial device.
+    /// opens [`Port::path`] as if it were a serial device.
     pub fn open_pty() -> Result<Self, SerialError> {
         let fail = |e: serialport::Error| SerialError::Open {
             path: "a new pseudo-terminal".to_string(),
@@ -121,7 +127,6 @@ impl SerialLink {
             port,
             _pty_peer: peer,
             path,
-            decoder: FrameDecoder::new(),
             rx: [0; 256],
             rx_at: 0,
             rx_len: 0,
@@ -156,25 +161,20 @@ impl SerialLink {
         }
     }
 
-    /// Sends one message as a frame, giving up at `deadline`.
-    pub fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
-        let mut frame = [0u8; MAX_ENCODED_FRAME];
-        let n = encode_frame(message, &mut frame).map_err(|e| SerialError::Io {
-            path: self.path.clone(),
-            source: std::io::Error::other(format!("encoding: {e:?}")),
-        })?;
-        // Paced: the frame takes the line for n bytes at the byte rate, as
-        // a real UART's would, and reaches the peer when its last byte does:
-        // so the write waits out the frame's time on the line first.
+    /// Writes all of `bytes`, giving up at `deadline`.
+    pub fn write_all(&mut self, bytes: &[u8], deadline: Instant) -> Result<(), SerialError> {
+        // Paced: the bytes take the line for their length at the byte rate,
+        // as a real UART's would, and reach the peer when the last one
+        // does: so the write waits out their time on the line first.
         if let Some(rate) = self.pace_bytes_per_s {
             let now = Instant::now();
             let start = self.paced_until.map_or(now, |t| t.max(now));
-            let end = start + Duration::from_secs_f64(n as f64 / rate);
+            let end = start + Duration::from_secs_f64(bytes.len() as f64 / rate);
             self.paced_until = Some(end);
             std::thread::sleep(end - now);
         }
         let mut at = 0;
-        while at < n {
+        while at < bytes.len() {
             let left = deadline.saturating_duration_since(Instant::now());
             if left.is_zero() {
                 return Err(SerialError::WriteTimeout {
@@ -184,7 +184,7 @@ impl SerialLink {
             self.port
                 .set_timeout(left)
                 .map_err(|e| self.io_error(e.into()))?;
-            match self.port.write(&frame[at..n]) {
+            match self.port.write(&bytes[at..]) {
                 Ok(0) => {
                     return Err(SerialError::Disconnected {
                         path: self.path.clone(),
@@ -192,25 +192,23 @@ impl SerialLink {
                     })
                 }
                 Ok(k) => at += k,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::TimedOut | std::io::ErrorKind::Interrupted
+                    ) => {}
                 Err(e) => return Err(self.io_error(e)),
             }
         }
-        Ok(n)
+        Ok(())
     }
 
-    /// The next message, waiting no later than `deadline`; garbage and
-    /// damaged frames are counted ([`SerialLink::counts`]) and skipped.
-    pub fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
+    /// The next byte, waiting no later than `deadline`.
+    pub fn next_byte(&mut self, deadline: Instant) -> Result<Option<u8>, SerialError> {
         loop {
-            // Bytes already read first: a frame may be waiting in them.
-            while self.rx_at < self.rx_len {
-                let b = self.rx[self.rx_at];
+            if self.rx_at < self.rx_len {
                 self.rx_at += 1;
-                if let Some(Ok(m)) = self.decoder.push(b) {
-                    return Ok(Some(m));
-                }
+                return Ok(Some(self.rx[self.rx_at - 1]));
             }
             let left = deadline.saturating_duration_since(Instant::now());
             // One read even at the deadline, so bytes already here are seen.
@@ -244,10 +242,243 @@ impl SerialLink {
             }
         }
     }
+}
 
-    /// Frames decoded and thrown away, by cause.
+/// What a link end offers: messages out and in, every wait bounded.
+pub trait MessageLink: Send {
+    /// Sends one message, giving up at `deadline`; returns the bytes it put
+    /// on the line.
+    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError>;
+    /// The next message, waiting no later than `deadline`; what is damaged
+    /// or out of order is counted and skipped.
+    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError>;
+    /// The path a peer opens.
+    fn path(&self) -> &str;
+    /// What was received and thrown away, by cause.
+    fn counts(&self) -> FrameCounts;
+    /// Holds writes to the nominal byte rate of `baud`.
+    fn set_pace(&mut self, baud: Option<u32>);
+}
+
+/// octolink's serial framing over a port.
+pub struct SerialLink {
+    port: Port,
+    decoder: FrameDecoder,
+}
+
+impl SerialLink {
+    /// Opens a serial device (or a pseudo-terminal's path) at `baud`.
+    pub fn open(path: &str, baud: u32) -> Result<Self, SerialError> {
+        Ok(Self::on(Port::open(path, baud)?))
+    }
+
+    /// Creates a new pseudo-terminal; a peer opens [`MessageLink::path`].
+    pub fn open_pty() -> Result<Self, SerialError> {
+        Ok(Self::on(Port::open_pty()?))
+    }
+
+    /// The framing over `port`.
     #[must_use]
-    pub fn counts(&self) -> FrameCounts {
+    pub fn on(port: Port) -> Self {
+        Self {
+            port,
+            decoder: FrameDecoder::new(),
+        }
+    }
+}
+
+impl MessageLink for SerialLink {
+    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
+        let mut frame = [0u8; MAX_ENCODED_FRAME];
+        let n = encode_frame(message, &mut frame).map_err(|e| SerialError::Io {
+            path: self.port.path.clone(),
+            source: std::io::Error::other(format!("encoding: {e:?}")),
+        })?;
+        self.port.write_all(&frame[..n], deadline)?;
+        Ok(n)
+    }
+
+    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
+        while let Some(b) = self.port.next_byte(deadline)? {
+            if let Some(Ok(m)) = self.decoder.push(b) {
+                return Ok(Some(m));
+            }
+        }
+        Ok(None)
+    }
+
+    fn path(&self) -> &str {
+        self.port.path()
+    }
+
+    fn counts(&self) -> FrameCounts {
         self.decoder.counts()
+    }
+
+    fn set_pace(&mut self, baud: Option<u32>) {
+        self.port.set_pace(baud);
+    }
+}
+
+/// Which end of an SLCAN link this is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlcanEnd {
+    /// The host, talking to an SLCAN adapter: it opens the CAN channel.
+    Host,
+    /// A board (or its emulator) standing behind an adapter: it answers
+    /// the adapter's commands as the adapter would.
+    Board,
+}
+
+/// octolink's CAN mapping (classic frames) as SLCAN lines over a port.
+pub struct SlcanLink {
+    port: Port,
+    end: SlcanEnd,
+    lines: LineDecoder,
+    /// One reassembler per message kind (kinds 1-8), as transfers of
+    /// different kinds may interleave on a bus.
+    transfers: [Reassembler; 9],
+    counts: FrameCounts,
+}
+
+impl SlcanLink {
+    fn nodes(&self) -> (u8, u8) {
+        match self.end {
+            SlcanEnd::Host => (crate::link::can::HOST_NODE, crate::link::can::BOARD_NODE),
+            SlcanEnd::Board => (crate::link::can::BOARD_NODE, crate::link::can::HOST_NODE),
+        }
+    }
+
+    /// An SLCAN link over `port`. The host end sets the adapter's CAN bit
+    /// rate and opens its channel (`C`, `S<n>`, `O`), and fails with a
+    /// clear error if the adapter refuses.
+    pub fn on(port: Port, end: SlcanEnd, bitrate: u32) -> Result<Self, SerialError> {
+        let mut link = Self {
+            port,
+            end,
+            lines: LineDecoder::new(),
+            transfers: core::array::from_fn(|_| Reassembler::new()),
+            counts: FrameCounts::default(),
+        };
+        if end == SlcanEnd::Host {
+            let speed = slcan::bitrate_command(bitrate).ok_or_else(|| SerialError::Open {
+                path: link.port.path.clone(),
+                reason: format!("SLCAN has no CAN bit rate {bitrate}"),
+            })?;
+            let deadline = Instant::now() + Duration::from_millis(500);
+            for command in [slcan::CLOSE, &speed[..], slcan::OPEN] {
+                link.port.write_all(command, deadline)?;
+            }
+            // An adapter answers each command with \r, or BEL to refuse.
+            let settle = Instant::now() + Duration::from_millis(100);
+            while let Some(b) = link.port.next_byte(settle)? {
+                if let Some(Ok(Line::Nack)) = link.lines.push(b) {
+                    return Err(SerialError::Open {
+                        path: link.port.path.clone(),
+                        reason: "the SLCAN adapter refused a command (C, S, O)".to_string(),
+                    });
+                }
+            }
+        }
+        Ok(link)
+    }
+
+    fn count_transfer(&mut self, e: TransferError) {
+        match e {
+            TransferError::Crc => self.counts.crc += 1,
+            TransferError::TooLong => self.counts.oversize += 1,
+            TransferError::Malformed(_) => self.counts.malformed += 1,
+            TransferError::Empty
+            | TransferError::OutOfOrder
+            | TransferError::Toggle
+            | TransferError::TransferId => self.counts.framing += 1,
+        }
+    }
+}
+
+impl MessageLink for SlcanLink {
+    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
+        // Every frame's line, written in one go.
+        let mut text = [0u8; 32 * slcan::MAX_LINE];
+        let mut len = 0;
+        let (source, destination) = self.nodes();
+        let mut overflow = false;
+        split_message(
+            message,
+            CanKind::Classic,
+            source,
+            destination,
+            |id, data| match slcan::encode_frame(id, data, &mut text[len..]) {
+                Some(n) => len += n,
+                None => overflow = true,
+            },
+        )
+        .map_err(|e| SerialError::Io {
+            path: self.port.path.clone(),
+            source: std::io::Error::other(format!("encoding: {e:?}")),
+        })?;
+        if overflow {
+            return Err(SerialError::Io {
+                path: self.port.path.clone(),
+                source: std::io::Error::other("a message longer than 32 CAN frames"),
+            });
+        }
+        self.port.write_all(&text[..len], deadline)?;
+        Ok(len)
+    }
+
+    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
+        let (me, _) = self.nodes();
+        while let Some(b) = self.port.next_byte(deadline)? {
+            let Some(line) = self.lines.push(b) else {
+                continue;
+            };
+            match line {
+                Ok(Line::Frame {
+                    id,
+                    extended: true,
+                    len,
+                    data,
+                }) => {
+                    let cid = CanId::unpack(id);
+                    if cid.destination != me {
+                        continue;
+                    }
+                    let Some(r) = self.transfers.get_mut(usize::from(cid.kind)) else {
+                        self.counts.malformed += 1;
+                        continue;
+                    };
+                    match r.push(&data[..usize::from(len)]) {
+                        None => {}
+                        Some(Ok(m)) => {
+                            self.counts.ok += 1;
+                            return Ok(Some(m));
+                        }
+                        Some(Err(e)) => self.count_transfer(e),
+                    }
+                }
+                Ok(Line::Other) if self.end == SlcanEnd::Board => {
+                    // The host's adapter commands (S, O, C, ...): answer as
+                    // an adapter would.
+                    self.port.write_all(b"\r", deadline)?;
+                }
+                Ok(_) => {}
+                Err(LineError::TooLong) => self.counts.oversize += 1,
+                Err(LineError::Malformed) => self.counts.framing += 1,
+            }
+        }
+        Ok(None)
+    }
+
+    fn path(&self) -> &str {
+        self.port.path()
+    }
+
+    fn counts(&self) -> FrameCounts {
+        self.counts
+    }
+
+    fn set_pace(&mut self, baud: Option<u32>) {
+        self.port.set_pace(baud);
     }
 }

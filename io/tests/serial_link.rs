@@ -5,7 +5,7 @@ use std::io::Write as _;
 use std::time::{Duration, Instant};
 
 use io::link::{Body, Message, Precision, TimeBlock, WrenchBody};
-use io::serial::{SerialError, SerialLink};
+use io::serial::{MessageLink as _, SerialError, SerialLink};
 
 fn wrench(cycle: u32) -> Message {
     Message {
@@ -103,5 +103,47 @@ fn a_vanished_board_is_reported_not_waited_for() {
     assert!(
         w.is_err() || r.is_err(),
         "the loss shows up on one side: {w:?} / {r:?}"
+    );
+}
+
+#[test]
+fn slcan_lines_carry_messages_and_garbage_lines_are_counted() {
+    use io::serial::{Port, SlcanEnd, SlcanLink};
+    let mut board =
+        SlcanLink::on(Port::open_pty().expect("pty"), SlcanEnd::Board, 1_000_000).expect("board");
+    let path = board.path().to_string();
+    let mut host = SlcanLink::on(
+        Port::open(&path, 921_600).expect("open"),
+        SlcanEnd::Host,
+        1_000_000,
+    )
+    .expect("host");
+    // The host opened the adapter's channel: C, S8, O (answered by nobody
+    // here, which an adapter would do; no refusal, so no error).
+    let mut raw = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&path)
+        .expect("raw");
+    raw.write_all(b"T1234\rT0000000ZZ\rhello\r")
+        .expect("garbage lines");
+    let m = wrench(12);
+    let bytes = host.send(&m, soon(100)).expect("send");
+    assert_eq!(
+        bytes, 287,
+        "an f64 WRENCH is 11 CAN frames, 287 bytes of SLCAN text"
+    );
+    let got = board
+        .receive_until(soon(500))
+        .expect("receive")
+        .expect("a message");
+    assert_eq!(got, m);
+    assert_eq!(board.counts().framing, 2, "{:?}", board.counts());
+    // And back the other way.
+    board.send(&wrench(13), soon(100)).expect("answer");
+    assert_eq!(
+        host.receive_until(soon(500))
+            .expect("receive")
+            .map(|m| m.cycle),
+        Some(13)
     );
 }

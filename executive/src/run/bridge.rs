@@ -18,7 +18,7 @@ use io::ipc::{IpcNode, IpcReceiver, IpcSender};
 use io::link::message::{Hello, ACK_OK, VERSION};
 use io::link::session::{Arrival, Exchange, Lockstep};
 use io::link::{Body, Message, Precision, Role, TimeBlock};
-use io::serial::SerialLink;
+use io::serial::{MessageLink, Port, SerialLink, SlcanEnd, SlcanLink};
 use io::spec::LinkSpec;
 use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, StateMessage, WrenchMessage};
@@ -32,21 +32,26 @@ use crate::rt::monotonic_ns;
 
 const POLL: Duration = Duration::from_millis(100);
 
-fn open(spec: &LinkSpec) -> anyhow::Result<SerialLink> {
-    match spec {
-        LinkSpec::Serial { path, .. } if path == "pty" => {
-            bail!("link {spec}: `pty` is for the board emulator; give the run the path it printed")
-        }
-        LinkSpec::Serial { path, baud } => Ok(SerialLink::open(path, *baud)?),
-        LinkSpec::Slcan { .. } | LinkSpec::Can { .. } => {
-            bail!("link {spec}: only serial links are built so far")
-        }
+fn open(spec: &LinkSpec) -> anyhow::Result<Box<dyn MessageLink>> {
+    if spec.is_pty() {
+        bail!("link {spec}: `pty` is for the board emulator; give the run the path it printed");
     }
+    Ok(match spec {
+        LinkSpec::Serial { path, baud } => Box::new(SerialLink::open(path, *baud)?),
+        LinkSpec::Slcan {
+            path,
+            baud,
+            bitrate,
+        } => Box::new(SlcanLink::on(Port::open(path, *baud)?, SlcanEnd::Host, *bitrate)?),
+        LinkSpec::Can { .. } => bail!(
+            "link {spec}: SocketCAN is not built yet (and this kernel has no CAN); use serial or slcan"
+        ),
+    })
 }
 
 /// Says HELLO until the board accepts, refuses, or `timeout` passes.
 fn handshake(
-    link: &mut SerialLink,
+    link: &mut dyn MessageLink,
     scenario: &Scenario,
     precision: Precision,
     timeout: Duration,
@@ -104,7 +109,7 @@ fn handshake(
 
 /// Three clock probes; the one with the shortest round trip gives the
 /// offset (the least queueing, so the most symmetric).
-fn first_offset(link: &mut SerialLink) -> anyhow::Result<Option<Exchange>> {
+fn first_offset(link: &mut dyn MessageLink) -> anyhow::Result<Option<Exchange>> {
     let mut best: Option<Exchange> = None;
     for i in 0..3 {
         let t1 = monotonic_ns();
@@ -146,19 +151,19 @@ pub fn bridge_main(
     let exec = &config.executive;
     let mut link = open(spec)?;
     if options.link_pace {
-        if let LinkSpec::Serial { baud, .. } = spec {
+        if let LinkSpec::Serial { baud, .. } | LinkSpec::Slcan { baud, .. } = spec {
             link.set_pace(Some(*baud));
         }
     }
     // Give up a little before the executive's start-up timeout, so the
     // reason printed is this one, not a bare "not ready".
     handshake(
-        &mut link,
+        link.as_mut(),
         scenario,
         options.link_precision,
         Duration::from_secs_f64(0.8 * exec.startup_timeout_s),
     )?;
-    match first_offset(&mut link)? {
+    match first_offset(link.as_mut())? {
         Some(e) => eprintln!(
             "octohil controller: board on {} ready: round trip {:.1} us, clock offset {} ns",
             link.path(),
