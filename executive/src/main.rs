@@ -133,6 +133,16 @@ struct RunArgs {
     /// stands for).
     #[arg(long)]
     link_pace: bool,
+    /// Emulate a link on the shared-memory path: the wrench applied at each
+    /// cycle is the one computed MS milliseconds earlier.
+    #[arg(long, value_name = "MS")]
+    link_delay: Option<f64>,
+    /// Emulated link: up to MS more delay, drawn per cycle (seeded).
+    #[arg(long, value_name = "MS")]
+    link_jitter: Option<f64>,
+    /// Emulated link: lose each answer with probability P (seeded).
+    #[arg(long, value_name = "P")]
+    link_loss: Option<f64>,
 }
 
 /// Number width on a flight-board link.
@@ -215,6 +225,18 @@ struct RoleArgs {
     /// Hold the link to its nominal baud.
     #[arg(long)]
     link_pace: bool,
+    /// Emulated link: delay [cycles].
+    #[arg(long)]
+    emulate_delay: Option<u64>,
+    /// Emulated link: largest jitter [cycles].
+    #[arg(long, default_value_t = 0)]
+    emulate_jitter: u64,
+    /// Emulated link: loss probability.
+    #[arg(long, default_value_t = 0.0)]
+    emulate_loss: f64,
+    /// Emulated link: seed.
+    #[arg(long, default_value_t = 0)]
+    emulate_seed: u64,
 }
 
 #[derive(Args, Debug)]
@@ -492,12 +514,19 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         .map(str::parse::<io::spec::LinkSpec>)
         .transpose()
         .map_err(|e| UsageError(anyhow::anyhow!(e)))?;
+    let emulation = link_emulation(args, &scenario)?;
+    if emulation.is_some() && controller_link.is_some() {
+        return Err(UsageError(anyhow::anyhow!(
+            "--link-delay, --link-jitter and --link-loss emulate a link on the shared-memory path; they do not go with --controller-link"
+        )));
+    }
     let mode = run::RunMode {
         afap: args.afap,
         fault: args.fault,
         controller_link: controller_link.clone(),
         link_precision: link_precision.link(),
         link_pace: config.executive.link_pace,
+        emulation,
     };
     if let Some(link) = &controller_link {
         check_link_budget(
@@ -711,6 +740,38 @@ fn run_table(x: &run::RunExtras) -> String {
     o
 }
 
+/// The emulated link of `--link-delay/--link-jitter/--link-loss`, in
+/// cycles of the scenario's rate.
+fn link_emulation(
+    args: &RunArgs,
+    scenario: &executive::config::Scenario,
+) -> Result<Option<run::roles::LinkEmulation>, UsageError> {
+    if args.link_delay.is_none() && args.link_jitter.is_none() && args.link_loss.is_none() {
+        return Ok(None);
+    }
+    let cycles = |name: &str, ms: Option<f64>| -> Result<u64, UsageError> {
+        let ms = ms.unwrap_or(0.0);
+        if !(ms.is_finite() && ms >= 0.0 && ms <= 60_000.0) {
+            return Err(UsageError(anyhow::anyhow!(
+                "--{name} must be 0 to 60000 ms, got {ms}"
+            )));
+        }
+        Ok((ms * scenario.rate_hz / 1000.0).round() as u64)
+    };
+    let loss = args.link_loss.unwrap_or(0.0);
+    if !(0.0..=1.0).contains(&loss) {
+        return Err(UsageError(anyhow::anyhow!(
+            "--link-loss must be a probability from 0 to 1, got {loss}"
+        )));
+    }
+    Ok(Some(run::roles::LinkEmulation {
+        delay: cycles("link-delay", args.link_delay)?,
+        jitter: cycles("link-jitter", args.link_jitter)?,
+        loss,
+        seed: scenario.seed ^ 0x6c69_6e6b,
+    }))
+}
+
 /// Prints what the link must carry and refuses a rate it cannot, naming
 /// what would fit. An unpaced pseudo-terminal is far faster than its
 /// nominal baud, so there the budget is printed, not enforced.
@@ -824,6 +885,12 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
         link: args.link.clone(),
         link_precision: args.link_precision.link(),
         link_pace: args.link_pace,
+        emulation: args.emulate_delay.map(|delay| run::roles::LinkEmulation {
+            delay,
+            jitter: args.emulate_jitter,
+            loss: args.emulate_loss,
+            seed: args.emulate_seed,
+        }),
     };
     let result = if controller {
         run::roles::controller_main(&options)

@@ -558,3 +558,33 @@ fn a_log_of_a_killed_run_is_readable_up_to_its_last_complete_chunk() {
     assert!((1000..30_000).contains(&cycles), "{cycles} cycles readable");
     assert_eq!(r["complete_file"], false);
 }
+
+#[test]
+fn an_emulated_link_delays_and_loses_answers_repeatably() {
+    let _one = serial();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "--afap", "--duration", "1", "--json"];
+        args.extend_from_slice(extra);
+        succeeded(&args)
+    };
+    // 10 ms at 1 kHz: the first 10 cycles have no command old enough.
+    let delayed = run(&["--link-delay", "10"]);
+    assert_eq!(delayed["misses"]["controller_late"], 10);
+    assert_eq!(delayed["misses"]["fallback_applied"], 10);
+    let plain = run(&[]);
+    assert_ne!(
+        delayed["position"], plain["position"],
+        "a delayed loop flies differently"
+    );
+    // Loss: about the asked share, and the same draws every time.
+    let lossy = run(&["--link-loss", "0.1", "--link-jitter", "3"]);
+    let lost = lossy["misses"]["controller_late"].as_u64().expect("count");
+    assert!((50..=150).contains(&lost), "{lost} of 1000 lost at p = 0.1");
+    let again = run(&["--link-loss", "0.1", "--link-jitter", "3"]);
+    assert_eq!(lossy["position"], again["position"]);
+    assert_eq!(lossy["misses"], again["misses"]);
+    // Bad values are refused before anything starts.
+    let out = octohil(&["run", "--link-loss", "1.5"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--link-loss"));
+}

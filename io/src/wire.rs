@@ -33,6 +33,10 @@ pub mod status {
     pub const SATURATED: u32 = 1 << 4;
     /// The sender found its input non-finite and sent what it could.
     pub const NON_FINITE_INPUT: u32 = 1 << 5;
+    /// No wrench for this cycle: an emulated link lost it (or has nothing
+    /// to deliver yet). The executive counts a late controller at once
+    /// instead of waiting for one.
+    pub const NO_WRENCH: u32 = 1 << 6;
 }
 
 /// A vehicle state: pose in the inertial frame, velocities in body axes.

@@ -92,6 +92,8 @@ pub struct RunMode {
     pub link_precision: io::link::Precision,
     /// Hold the link to its nominal baud.
     pub link_pace: bool,
+    /// A link emulated on the shared-memory path.
+    pub emulation: Option<roles::LinkEmulation>,
 }
 
 /// Why the loop stopped before its last cycle.
@@ -403,6 +405,18 @@ pub fn run(
             controller_args.push("--link-pace".to_string());
         }
     }
+    if let Some(e) = mode.emulation {
+        controller_args.extend([
+            "--emulate-delay".to_string(),
+            e.delay.to_string(),
+            "--emulate-jitter".to_string(),
+            e.jitter.to_string(),
+            "--emulate-loss".to_string(),
+            e.loss.to_string(),
+            "--emulate-seed".to_string(),
+            e.seed.to_string(),
+        ]);
+    }
     let controller = match Supervisor::start(SpawnSpec {
         role: "controller",
         args: controller_args,
@@ -591,6 +605,8 @@ pub fn run(
         )?;
         status.stale = u32::try_from(stale).unwrap_or(u32::MAX);
         status.out_of_order = u32::try_from(out_of_order).unwrap_or(u32::MAX);
+        // An emulated link's lost answer: a late controller, at once.
+        let wrench = wrench.filter(|w| w.status & status::NO_WRENCH == 0);
         let wrench_received = monotonic_ns();
         // The plant sent its states before the controller could answer, so
         // they are here unless the plant is in trouble.

@@ -116,6 +116,27 @@ pub struct RoleOptions {
     pub link_precision: io::link::Precision,
     /// Hold the link to its nominal baud.
     pub link_pace: bool,
+    /// An emulated link on the shared-memory path (controller only).
+    pub emulation: Option<LinkEmulation>,
+}
+
+/// A link emulated on the shared-memory path: the wrench applied at cycle k
+/// is the one the controller computed for cycle `k - d - j`, where `d` is
+/// the delay and `j` a jitter drawn uniformly from `0..=jitter` each cycle
+/// (both in cycles), and each answer is lost with probability `loss`. A
+/// lost answer, or one with no command old enough yet, is sent as
+/// `NO_WRENCH`: the executive applies its fallback at once. Seeded, so an
+/// `--afap` run with emulation is as repeatable as one without.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkEmulation {
+    /// Delay [cycles].
+    pub delay: u64,
+    /// Largest extra delay [cycles].
+    pub jitter: u64,
+    /// Probability of losing an answer.
+    pub loss: f64,
+    /// Seed of the jitter and loss draws.
+    pub seed: u64,
 }
 
 /// Reads the configuration the executive wrote to stdin.
@@ -239,6 +260,14 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     wrench_out.set_notify(!options.yield_wait);
     announce("controller", options)?;
 
+    // The emulated link's past commands, newest last; room for the longest
+    // delay made now, so the loop never allocates.
+    let history_len = options.emulation.map_or(1, |e| {
+        usize::try_from(e.delay + e.jitter + 1).unwrap_or(usize::MAX)
+    });
+    let mut history: std::collections::VecDeque<(u64, controller::Command)> =
+        std::collections::VecDeque::with_capacity(history_len);
+    let mut draws = plant::measurement::Rng::seeded(options.emulation.map_or(0, |e| e.seed));
     let mut allocations = SinceWarmup::default();
     track_this_thread();
     while !stop.load(Ordering::Relaxed) {
@@ -253,10 +282,28 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
         let received_ns = monotonic_ns();
         allocations.at_cycle(state.cycle);
         let measured = from_wire(&state.state);
-        let command = core.update(state.cycle, &measured);
+        let mut command = core.update(state.cycle, &measured);
+        let mut status_bits = status::OK;
+        if let Some(e) = options.emulation {
+            if history.len() == history_len {
+                history.pop_front();
+            }
+            history.push_back((state.cycle, command));
+            let jitter = if e.jitter > 0 {
+                draws.next_u64() % (e.jitter + 1)
+            } else {
+                0
+            };
+            let lost = e.loss > 0.0 && draws.uniform_open0() < e.loss;
+            let wanted = state.cycle.checked_sub(e.delay + jitter);
+            match wanted.and_then(|w| history.iter().find(|(k, _)| *k == w)) {
+                Some((_, old)) if !lost => command = *old,
+                _ => status_bits |= status::NO_WRENCH,
+            }
+        }
         let mut message = WrenchMessage {
             cycle: state.cycle,
-            status: status::OK,
+            status: status_bits,
             allocations: u32::try_from(allocations.allocations()).unwrap_or(u32::MAX),
             state_received_ns: received_ns,
             sent_ns: 0,
