@@ -751,7 +751,7 @@ fn link_emulation(
     }
     let cycles = |name: &str, ms: Option<f64>| -> Result<u64, UsageError> {
         let ms = ms.unwrap_or(0.0);
-        if !(ms.is_finite() && ms >= 0.0 && ms <= 60_000.0) {
+        if !(0.0..=60_000.0).contains(&ms) {
             return Err(UsageError(anyhow::anyhow!(
                 "--{name} must be 0 to 60000 ms, got {ms}"
             )));
