@@ -203,6 +203,23 @@ impl Port {
         Ok(())
     }
 
+    /// True when the port has bytes to read (or a hang-up to report) within
+    /// `timeout`.
+    fn readable_within(&self, timeout: Duration) -> bool {
+        use nix::poll::{ppoll, PollFd, PollFlags};
+        use nix::sys::time::TimeSpec;
+        use std::os::fd::AsRawFd as _;
+        // SAFETY: the descriptor belongs to `self.port`, which outlives this
+        // borrow; it is only polled here, never closed.
+        #[allow(unsafe_code)]
+        let fd = unsafe { std::os::fd::BorrowedFd::borrow_raw(self.port.as_raw_fd()) };
+        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+        match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
+            Ok(n) => n > 0,
+            Err(_) => false,
+        }
+    }
+
     /// The next byte, waiting no later than `deadline`.
     pub fn next_byte(&mut self, deadline: Instant) -> Result<Option<u8>, SerialError> {
         loop {
@@ -211,9 +228,17 @@ impl Port {
                 return Ok(Some(self.rx[self.rx_at - 1]));
             }
             let left = deadline.saturating_duration_since(Instant::now());
-            // One read even at the deadline, so bytes already here are seen.
+            // Wait here, not in the port's read: its timeout is an error
+            // that allocates, and this runs every cycle on a cycle thread.
+            // One poll even at the deadline, so bytes already here are seen.
+            if !self.readable_within(left) {
+                if Instant::now() >= deadline {
+                    return Ok(None);
+                }
+                continue;
+            }
             self.port
-                .set_timeout(left)
+                .set_timeout(Duration::ZERO)
                 .map_err(|e| self.io_error(e.into()))?;
             let n = match self.port.read(&mut self.rx) {
                 Ok(0) => {
