@@ -87,9 +87,11 @@ pub fn open_link(spec: &LinkSpec) -> anyhow::Result<Box<dyn MessageLink>> {
             SlcanEnd::Board,
             *bitrate,
         )?),
-        LinkSpec::Can { .. } => {
-            bail!("link {spec}: SocketCAN is not built yet; use serial:PATH, slcan:PATH or pty")
-        }
+        LinkSpec::Can { iface, fd } => Box::new(io::can_link::CanLink::open(
+            iface,
+            *fd,
+            io::can_link::CanEnd::Board,
+        )?),
     })
 }
 

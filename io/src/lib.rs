@@ -9,12 +9,15 @@
 //! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory;
 //! - [`serial`] (feature `serial`, default): octolink over serial ports and
 //!   pseudo-terminals;
-//! - [`spec`]: the grammar that names a link (`serial:PATH[@BAUD]`, ...).
+//! - [`spec`]: the grammar that names a link (`serial:PATH[@BAUD]`, ...);
+//! - [`can_link`] (feature `socketcan`, default): octolink over SocketCAN.
 //!
 //! Serial, SLCAN and SocketCAN transports over [`link`] come next. This crate
 //! knows nothing of the model or the control laws.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+#[cfg(feature = "socketcan")]
+pub mod can_link;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod link;

@@ -24,11 +24,11 @@ use crate::transport::{ErrorKind, TransportError};
 /// The default baud rate of a serial link.
 pub const DEFAULT_BAUD: u32 = 921_600;
 
-/// A serial link that failed.
+/// A serial, SLCAN or CAN link that failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SerialError {
     /// The port could not be opened or set up.
-    #[error("serial port {path}: {reason}")]
+    #[error("link {path}: {reason}")]
     Open {
         /// The port.
         path: String,
@@ -36,7 +36,7 @@ pub enum SerialError {
         reason: String,
     },
     /// The peer hung up (a pseudo-terminal closed, a USB device unplugged).
-    #[error("serial port {path}: the other end is gone ({reason})")]
+    #[error("link {path}: the other end is gone ({reason})")]
     Disconnected {
         /// The port.
         path: String,
@@ -44,13 +44,13 @@ pub enum SerialError {
         reason: String,
     },
     /// A write did not finish by its deadline (the peer stopped reading).
-    #[error("serial port {path}: a frame could not be written by its deadline")]
+    #[error("link {path}: a frame could not be written by its deadline")]
     WriteTimeout {
         /// The port.
         path: String,
     },
     /// Any other I/O error.
-    #[error("serial port {path}: {source}")]
+    #[error("link {path}: {source}")]
     Io {
         /// The port.
         path: String,

@@ -42,10 +42,16 @@ fn open(spec: &LinkSpec) -> anyhow::Result<Box<dyn MessageLink>> {
             path,
             baud,
             bitrate,
-        } => Box::new(SlcanLink::on(Port::open(path, *baud)?, SlcanEnd::Host, *bitrate)?),
-        LinkSpec::Can { .. } => bail!(
-            "link {spec}: SocketCAN is not built yet (and this kernel has no CAN); use serial or slcan"
-        ),
+        } => Box::new(SlcanLink::on(
+            Port::open(path, *baud)?,
+            SlcanEnd::Host,
+            *bitrate,
+        )?),
+        LinkSpec::Can { iface, fd } => Box::new(io::can_link::CanLink::open(
+            iface,
+            *fd,
+            io::can_link::CanEnd::Host,
+        )?),
     })
 }
 
