@@ -133,6 +133,10 @@ struct RunArgs {
     /// stands for).
     #[arg(long)]
     link_pace: bool,
+    /// Run even where the link budget says the rate does not fit (the
+    /// misses will tell).
+    #[arg(long)]
+    ignore_link_budget: bool,
     /// Emulate a link on the shared-memory path: the wrench applied at each
     /// cycle is the one computed MS milliseconds earlier.
     #[arg(long, value_name = "MS")]
@@ -535,7 +539,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
             config.executive.link_pace,
             &scenario,
             config.executive.deadline_fraction,
-            args.afap,
+            args.afap || args.ignore_link_budget,
         )?;
     }
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
@@ -783,6 +787,7 @@ fn check_link_budget(
     executive_deadline_fraction: f64,
     afap: bool,
 ) -> Result<(), UsageError> {
+    // (`afap` also stands for --ignore-link-budget here: print, never refuse.)
     let Some(b) = link.budget(precision.link()) else {
         eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
         return Ok(());
@@ -810,7 +815,8 @@ fn check_link_budget(
         deadline_fraction * 100.0,
         lockstep_max_hz
     );
-    // --afap runs against no clock: the budget is information only.
+    // --afap runs against no clock, and --ignore-link-budget asked: the
+    // budget is information only.
     if afap || scenario.rate_hz <= max_hz {
         return Ok(());
     }
