@@ -89,7 +89,10 @@ fn run(board: &Board, rate: u32, precision: &str, pace: bool, seconds: f64) -> O
     let v = serde_json::from_slice(&out.stdout).ok();
     if v.is_none() {
         let err = String::from_utf8_lossy(&out.stderr);
-        eprintln!("link bench: run at {rate} Hz gave no report: {}", err.trim_end());
+        eprintln!(
+            "link bench: run at {rate} Hz gave no report: {}",
+            err.trim_end()
+        );
     }
     v
 }
@@ -111,7 +114,9 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(5.0);
     println!("## Board link over a pseudo-terminal ({seconds} s per run)\n");
-    println!("| link | numbers | rate [Hz] | cycles missed | link round trip p50 [us] | p99 [us] |");
+    println!(
+        "| link | numbers | rate [Hz] | cycles missed | link round trip p50 [us] | p99 [us] |"
+    );
     println!("|---|---|---|---|---|---|");
     let mut summary = Vec::new();
     for precision in ["f64", "f32"] {

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context as _};
 use io::link::message::{HelloAck, ACK_OK, VERSION};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
-use io::serial::{MessageLink, Port, SerialError, SerialLink, SlcanEnd, SlcanLink};
+use io::serial::{End, SerialError};
 use io::spec::LinkSpec;
 
 use crate::config::Scenario;
@@ -66,35 +66,6 @@ pub struct BoardOptions {
     pub pace: bool,
 }
 
-/// Opens the board's end of `spec`; a `pty` path makes a new
-/// pseudo-terminal.
-pub fn open_link(spec: &LinkSpec) -> anyhow::Result<Box<dyn MessageLink>> {
-    let port = |path: &str, baud: u32| {
-        if path == "pty" {
-            Port::open_pty()
-        } else {
-            Port::open(path, baud)
-        }
-    };
-    Ok(match spec {
-        LinkSpec::Serial { path, baud } => Box::new(SerialLink::on(port(path, *baud)?)),
-        LinkSpec::Slcan {
-            path,
-            baud,
-            bitrate,
-        } => Box::new(SlcanLink::on(
-            port(path, *baud)?,
-            SlcanEnd::Board,
-            *bitrate,
-        )?),
-        LinkSpec::Can { iface, fd } => Box::new(io::can_link::CanLink::open(
-            iface,
-            *fd,
-            io::can_link::CanEnd::Board,
-        )?),
-    })
-}
-
 /// Serves runs until SIGINT or SIGTERM. Prints the link's path as the first
 /// line of stdout.
 pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result<()> {
@@ -104,11 +75,9 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     let stop = Arc::new(AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
-    let mut link = open_link(&options.link)?;
+    let mut link = options.link.open(End::Board)?;
     if options.pace {
-        if let LinkSpec::Serial { baud, .. } | LinkSpec::Slcan { baud, .. } = &options.link {
-            link.set_pace(Some(*baud));
-        }
+        link.set_pace(options.link.baud());
     }
     {
         let mut out = std::io::stdout().lock();

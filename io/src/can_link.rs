@@ -12,35 +12,24 @@ use socketcan::{
     Socket as _,
 };
 
-use crate::link::can::{
-    split_message, CanId, CanKind, Reassembler, TransferError, BOARD_NODE, HOST_NODE,
-};
+use crate::link::can::{split_message, CanId, CanKind, Reassembler};
 use crate::link::serial::FrameCounts;
 use crate::link::Message;
-use crate::serial::{MessageLink, SerialError};
-
-/// Which end of the bus this socket speaks for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CanEnd {
-    /// The host (node 1).
-    Host,
-    /// The board (node 16).
-    Board,
-}
+use crate::serial::{nodes, wait_fd, End, MessageLink, SerialError};
 
 /// octolink on a SocketCAN interface.
 pub struct CanLink {
     socket: CanFdSocket,
     iface: String,
     kind: CanKind,
-    end: CanEnd,
+    end: End,
     transfers: [Reassembler; 9],
     counts: FrameCounts,
 }
 
 impl CanLink {
     /// Opens `iface` (classic frames, or FD frames with `fd`).
-    pub fn open(iface: &str, fd: bool, end: CanEnd) -> Result<Self, SerialError> {
+    pub fn open(iface: &str, fd: bool, end: End) -> Result<Self, SerialError> {
         let fail = |e: std::io::Error| SerialError::Open {
             path: format!("CAN interface {iface}"),
             reason: e.to_string(),
@@ -57,13 +46,6 @@ impl CanLink {
         })
     }
 
-    fn nodes(&self) -> (u8, u8) {
-        match self.end {
-            CanEnd::Host => (HOST_NODE, BOARD_NODE),
-            CanEnd::Board => (BOARD_NODE, HOST_NODE),
-        }
-    }
-
     fn io_error(&self, e: std::io::Error) -> SerialError {
         SerialError::Io {
             path: format!("CAN interface {}", self.iface),
@@ -73,27 +55,8 @@ impl CanLink {
 
     /// Waits until the socket is ready for `events` or `timeout` passes.
     fn ready(&self, events: nix::poll::PollFlags, timeout: Duration) -> bool {
-        use nix::poll::{ppoll, PollFd};
-        use nix::sys::time::TimeSpec;
         use std::os::fd::AsRawFd as _;
-        // SAFETY: the descriptor belongs to `self.socket`, which outlives
-        // this borrow; it is only polled here, never closed.
-        #[allow(unsafe_code)]
-        let fd = unsafe { std::os::fd::BorrowedFd::borrow_raw(self.socket.as_raw_fd()) };
-        let mut fds = [PollFd::new(fd, events)];
-        matches!(ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None), Ok(n) if n > 0)
-    }
-
-    fn count(&mut self, e: TransferError) {
-        match e {
-            TransferError::Crc => self.counts.crc += 1,
-            TransferError::TooLong => self.counts.oversize += 1,
-            TransferError::Malformed(_) => self.counts.malformed += 1,
-            TransferError::Empty
-            | TransferError::OutOfOrder
-            | TransferError::Toggle
-            | TransferError::TransferId => self.counts.framing += 1,
-        }
+        wait_fd(self.socket.as_raw_fd(), events, timeout)
     }
 }
 
@@ -101,7 +64,7 @@ impl MessageLink for CanLink {
     fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
         let mut frames = [(0u32, [0u8; 64], 0usize); 32];
         let mut n = 0;
-        let (source, destination) = self.nodes();
+        let (source, destination) = nodes(self.end);
         split_message(message, self.kind, source, destination, |id, data| {
             if n < frames.len() {
                 frames[n].0 = id;
@@ -144,7 +107,7 @@ impl MessageLink for CanLink {
     }
 
     fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
-        let (me, _) = self.nodes();
+        let (me, _) = nodes(self.end);
         loop {
             let frame = match self.socket.read_frame() {
                 Ok(f) => f,
@@ -181,7 +144,7 @@ impl MessageLink for CanLink {
                     self.counts.ok += 1;
                     return Ok(Some(m));
                 }
-                Some(Err(e)) => self.count(e),
+                Some(Err(e)) => self.counts.reject_transfer(e),
             }
         }
     }

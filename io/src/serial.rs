@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use serialport::{SerialPort as _, TTYPort};
 
-use crate::link::can::{split_message, CanId, CanKind, Reassembler, TransferError};
+use crate::link::can::{split_message, CanId, CanKind, Reassembler};
 use crate::link::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
 use crate::link::slcan::{self, Line, LineDecoder, LineError};
 use crate::link::Message;
@@ -206,18 +206,8 @@ impl Port {
     /// True when the port has bytes to read (or a hang-up to report) within
     /// `timeout`.
     fn readable_within(&self, timeout: Duration) -> bool {
-        use nix::poll::{ppoll, PollFd, PollFlags};
-        use nix::sys::time::TimeSpec;
         use std::os::fd::AsRawFd as _;
-        // SAFETY: the descriptor belongs to `self.port`, which outlives this
-        // borrow; it is only polled here, never closed.
-        #[allow(unsafe_code)]
-        let fd = unsafe { std::os::fd::BorrowedFd::borrow_raw(self.port.as_raw_fd()) };
-        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
-        match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
-            Ok(n) => n > 0,
-            Err(_) => false,
-        }
+        wait_fd(self.port.as_raw_fd(), nix::poll::PollFlags::POLLIN, timeout)
     }
 
     /// The next byte, waiting no later than `deadline`.
@@ -267,6 +257,23 @@ impl Port {
             }
         }
     }
+}
+
+/// True when descriptor `fd` is ready for `events` (or has a hang-up to
+/// report) within `timeout`. The caller keeps `fd` open for the call.
+pub(crate) fn wait_fd(
+    fd: std::os::fd::RawFd,
+    events: nix::poll::PollFlags,
+    timeout: Duration,
+) -> bool {
+    use nix::poll::{ppoll, PollFd};
+    use nix::sys::time::TimeSpec;
+    // SAFETY: the caller owns `fd` and keeps it open for this call; it is
+    // only polled here, never closed.
+    #[allow(unsafe_code)]
+    let fd = unsafe { std::os::fd::BorrowedFd::borrow_raw(fd) };
+    let mut fds = [PollFd::new(fd, events)];
+    matches!(ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None), Ok(n) if n > 0)
 }
 
 /// What a link end offers: messages out and in, every wait bounded.
@@ -345,20 +352,29 @@ impl MessageLink for SerialLink {
     }
 }
 
-/// Which end of an SLCAN link this is.
+/// Which end of a link this is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SlcanEnd {
-    /// The host, talking to an SLCAN adapter: it opens the CAN channel.
+pub enum End {
+    /// The host (`octohil run`, CAN node 1). On SLCAN it talks to an
+    /// adapter, and opens the CAN channel.
     Host,
-    /// A board (or its emulator) standing behind an adapter: it answers
-    /// the adapter's commands as the adapter would.
+    /// A board or its emulator (CAN node 16). On SLCAN it stands behind an
+    /// adapter, and answers the adapter's commands as the adapter would.
     Board,
+}
+
+/// The (own, peer) CAN node ids of an end.
+pub(crate) fn nodes(end: End) -> (u8, u8) {
+    match end {
+        End::Host => (crate::link::can::HOST_NODE, crate::link::can::BOARD_NODE),
+        End::Board => (crate::link::can::BOARD_NODE, crate::link::can::HOST_NODE),
+    }
 }
 
 /// octolink's CAN mapping (classic frames) as SLCAN lines over a port.
 pub struct SlcanLink {
     port: Port,
-    end: SlcanEnd,
+    end: End,
     lines: LineDecoder,
     /// One reassembler per message kind (kinds 1-8), as transfers of
     /// different kinds may interleave on a bus.
@@ -367,17 +383,10 @@ pub struct SlcanLink {
 }
 
 impl SlcanLink {
-    fn nodes(&self) -> (u8, u8) {
-        match self.end {
-            SlcanEnd::Host => (crate::link::can::HOST_NODE, crate::link::can::BOARD_NODE),
-            SlcanEnd::Board => (crate::link::can::BOARD_NODE, crate::link::can::HOST_NODE),
-        }
-    }
-
     /// An SLCAN link over `port`. The host end sets the adapter's CAN bit
     /// rate and opens its channel (`C`, `S<n>`, `O`), and fails with a
     /// clear error if the adapter refuses.
-    pub fn on(port: Port, end: SlcanEnd, bitrate: u32) -> Result<Self, SerialError> {
+    pub fn on(port: Port, end: End, bitrate: u32) -> Result<Self, SerialError> {
         let mut link = Self {
             port,
             end,
@@ -385,7 +394,7 @@ impl SlcanLink {
             transfers: core::array::from_fn(|_| Reassembler::new()),
             counts: FrameCounts::default(),
         };
-        if end == SlcanEnd::Host {
+        if end == End::Host {
             let speed = slcan::bitrate_command(bitrate).ok_or_else(|| SerialError::Open {
                 path: link.port.path.clone(),
                 reason: format!("SLCAN has no CAN bit rate {bitrate}"),
@@ -407,18 +416,6 @@ impl SlcanLink {
         }
         Ok(link)
     }
-
-    fn count_transfer(&mut self, e: TransferError) {
-        match e {
-            TransferError::Crc => self.counts.crc += 1,
-            TransferError::TooLong => self.counts.oversize += 1,
-            TransferError::Malformed(_) => self.counts.malformed += 1,
-            TransferError::Empty
-            | TransferError::OutOfOrder
-            | TransferError::Toggle
-            | TransferError::TransferId => self.counts.framing += 1,
-        }
-    }
 }
 
 impl MessageLink for SlcanLink {
@@ -426,7 +423,7 @@ impl MessageLink for SlcanLink {
         // Every frame's line, written in one go.
         let mut text = [0u8; 32 * slcan::MAX_LINE];
         let mut len = 0;
-        let (source, destination) = self.nodes();
+        let (source, destination) = nodes(self.end);
         let mut overflow = false;
         split_message(
             message,
@@ -453,7 +450,7 @@ impl MessageLink for SlcanLink {
     }
 
     fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
-        let (me, _) = self.nodes();
+        let (me, _) = nodes(self.end);
         while let Some(b) = self.port.next_byte(deadline)? {
             let Some(line) = self.lines.push(b) else {
                 continue;
@@ -479,10 +476,10 @@ impl MessageLink for SlcanLink {
                             self.counts.ok += 1;
                             return Ok(Some(m));
                         }
-                        Some(Err(e)) => self.count_transfer(e),
+                        Some(Err(e)) => self.counts.reject_transfer(e),
                     }
                 }
-                Ok(Line::Other) if self.end == SlcanEnd::Board => {
+                Ok(Line::Other) if self.end == End::Board => {
                     // The host's adapter commands (S, O, C, ...): answer as
                     // an adapter would.
                     self.port.write_all(b"\r", deadline)?;

@@ -9,7 +9,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::serial::DEFAULT_BAUD;
+use crate::serial::{MessageLink, SerialError, DEFAULT_BAUD};
 
 /// The default CAN bit rate of an SLCAN adapter.
 pub const DEFAULT_CAN_BITRATE: u32 = 1_000_000;
@@ -43,6 +43,53 @@ pub enum LinkSpec {
 }
 
 impl LinkSpec {
+    /// Opens this link as `end`. A path of `pty` (the board's end only)
+    /// makes a new pseudo-terminal, whose path the link then reports.
+    pub fn open(&self, end: crate::serial::End) -> Result<Box<dyn MessageLink>, SerialError> {
+        use crate::serial::{End, Port, SerialLink, SlcanLink};
+        if self.is_pty() && end == End::Host {
+            return Err(SerialError::Open {
+                path: "pty".to_string(),
+                reason: format!(
+                    "link {self}: `pty` is for the board emulator; give the run the path it printed"
+                ),
+            });
+        }
+        let port = |path: &str, baud: u32| {
+            if path == "pty" {
+                Port::open_pty()
+            } else {
+                Port::open(path, baud)
+            }
+        };
+        Ok(match self {
+            Self::Serial { path, baud } => Box::new(SerialLink::on(port(path, *baud)?)),
+            Self::Slcan {
+                path,
+                baud,
+                bitrate,
+            } => Box::new(SlcanLink::on(port(path, *baud)?, end, *bitrate)?),
+            #[cfg(feature = "socketcan")]
+            Self::Can { iface, fd } => Box::new(crate::can_link::CanLink::open(iface, *fd, end)?),
+            #[cfg(not(feature = "socketcan"))]
+            Self::Can { .. } => {
+                return Err(SerialError::Open {
+                    path: self.to_string(),
+                    reason: "built without the socketcan feature".to_string(),
+                })
+            }
+        })
+    }
+
+    /// The nominal baud of a serial line, for pacing (none for SocketCAN).
+    #[must_use]
+    pub fn baud(&self) -> Option<u32> {
+        match self {
+            Self::Serial { baud, .. } | Self::Slcan { baud, .. } => Some(*baud),
+            Self::Can { .. } => None,
+        }
+    }
+
     /// True when the path asks for a new pseudo-terminal.
     #[must_use]
     pub fn is_pty(&self) -> bool {

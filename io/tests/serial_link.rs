@@ -108,13 +108,13 @@ fn a_vanished_board_is_reported_not_waited_for() {
 
 #[test]
 fn slcan_lines_carry_messages_and_garbage_lines_are_counted() {
-    use io::serial::{Port, SlcanEnd, SlcanLink};
+    use io::serial::{End, Port, SlcanLink};
     let mut board =
-        SlcanLink::on(Port::open_pty().expect("pty"), SlcanEnd::Board, 1_000_000).expect("board");
+        SlcanLink::on(Port::open_pty().expect("pty"), End::Board, 1_000_000).expect("board");
     let path = board.path().to_string();
     let mut host = SlcanLink::on(
         Port::open(&path, 921_600).expect("open"),
-        SlcanEnd::Host,
+        End::Host,
         1_000_000,
     )
     .expect("host");

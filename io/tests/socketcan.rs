@@ -4,8 +4,9 @@
 
 use std::time::{Duration, Instant};
 
-use io::can_link::{CanEnd, CanLink};
+use io::can_link::CanLink;
 use io::link::{Body, Message, Precision, StateBody, TimeBlock};
+use io::serial::End;
 use io::serial::MessageLink as _;
 
 fn state(cycle: u32, precision: Precision) -> Message {
@@ -29,7 +30,7 @@ fn state(cycle: u32, precision: Precision) -> Message {
 
 /// Both ends on vcan0, or why not.
 fn pair(fd: bool) -> Option<(CanLink, CanLink)> {
-    let host = match CanLink::open("vcan0", fd, CanEnd::Host) {
+    let host = match CanLink::open("vcan0", fd, End::Host) {
         Ok(l) => l,
         Err(e) => {
             eprintln!(
@@ -38,7 +39,7 @@ fn pair(fd: bool) -> Option<(CanLink, CanLink)> {
             return None;
         }
     };
-    let board = CanLink::open("vcan0", fd, CanEnd::Board).expect("a second socket on vcan0");
+    let board = CanLink::open("vcan0", fd, End::Board).expect("a second socket on vcan0");
     Some((host, board))
 }
 

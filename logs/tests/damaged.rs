@@ -6,7 +6,9 @@
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
-use logs::{CycleLog, LogOptions, LogSink, RunInfo, RunLog};
+mod common;
+
+use logs::{CycleLog, LogOptions, LogSink, RunLog};
 use proptest::prelude::*;
 
 const CYCLES: u64 = 400;
@@ -15,19 +17,8 @@ const CYCLES: u64 = 400;
 fn valid() -> &'static [u8] {
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
     BYTES.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("octohil-damaged-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        let path = dir.join("valid.mcap");
-        let info = RunInfo {
-            controller: "pd".to_string(),
-            noise: "off".to_string(),
-            seed: 0,
-            formulation: "twistor".to_string(),
-            rate_hz: 1000.0,
-            planned_cycles: CYCLES,
-            mode: "realtime".to_string(),
-            arm_length_m: 0.225,
-        };
+        let path = common::temp("valid.mcap");
+        let info = common::run_info("pd", "off", "realtime", CYCLES);
         let options = LogOptions {
             chunk_size: 16 * 1024,
             ..LogOptions::default()

@@ -3,26 +3,17 @@
 
 use std::collections::BTreeMap;
 
-use logs::{CycleLog, CycleTiming, LogOptions, LogSink, RunInfo};
+mod common;
+
+use logs::{CycleLog, CycleTiming, LogOptions, LogSink};
 use serde_json::Value;
 
 const LAYOUT: &str = include_str!("../foxglove/octohil.layout.json");
 
 /// One message of each topic of a short real-time-mode log.
 fn sample_messages() -> BTreeMap<String, Value> {
-    let dir = std::env::temp_dir().join(format!("octohil-layout-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let path = dir.join("layout.mcap");
-    let info = RunInfo {
-        controller: "fdsm".to_string(),
-        noise: "off".to_string(),
-        seed: 1,
-        formulation: "twistor".to_string(),
-        rate_hz: 1000.0,
-        planned_cycles: 2,
-        mode: "realtime".to_string(),
-        arm_length_m: 0.225,
-    };
+    let path = common::temp("layout.mcap");
+    let info = common::run_info("fdsm", "off", "realtime", 2);
     let sink =
         LogSink::create(&path, &info, BTreeMap::new(), &LogOptions::default()).expect("create");
     for k in 0..2 {

@@ -6,6 +6,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
+mod common;
+
+use common::temp;
 use logs::writer::topics;
 use logs::{
     CycleLog, CycleStatus, CycleTiming, EventLog, Level, LogAttachment, LogOptions, LogSink, Pose,
@@ -13,23 +16,8 @@ use logs::{
 };
 use serde_json::Value;
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octohil-logs-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
-
 fn info(mode: &str, cycles: u64) -> RunInfo {
-    RunInfo {
-        controller: "fdsm".to_string(),
-        noise: "default".to_string(),
-        seed: 7,
-        formulation: "twistor".to_string(),
-        rate_hz: 1000.0,
-        planned_cycles: cycles,
-        mode: mode.to_string(),
-        arm_length_m: 0.225,
-    }
+    common::run_info("fdsm", "default", mode, cycles)
 }
 
 /// A deterministic stream of awkward f64s: tiny, huge, negative, subnormal.

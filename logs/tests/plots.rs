@@ -4,28 +4,16 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-use logs::plots::{write_all, Labelled, FILES};
-use logs::{CycleLog, CycleTiming, LogOptions, LogSink, Pose, RunInfo, RunLog};
+mod common;
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octohil-plots-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
+use common::temp;
+use logs::plots::{write_all, Labelled, FILES};
+use logs::{CycleLog, CycleTiming, LogOptions, LogSink, Pose, RunLog};
 
 /// A log of a decaying, spiralling run of `n` cycles.
 fn log(name: &str, mode: &str, n: u64, gain: f64) -> RunLog {
     let path = temp(name);
-    let info = RunInfo {
-        controller: "fdsm".to_string(),
-        noise: "off".to_string(),
-        seed: 1,
-        formulation: "twistor".to_string(),
-        rate_hz: 1000.0,
-        planned_cycles: n,
-        mode: mode.to_string(),
-        arm_length_m: 0.225,
-    };
+    let info = common::run_info("fdsm", "off", mode, n);
     let sink =
         LogSink::create(&path, &info, BTreeMap::new(), &LogOptions::default()).expect("create");
     for k in 0..n {

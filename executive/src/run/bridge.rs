@@ -18,7 +18,7 @@ use io::ipc::{IpcNode, IpcReceiver, IpcSender};
 use io::link::message::{Hello, ACK_OK, VERSION};
 use io::link::session::{Arrival, Exchange, Lockstep};
 use io::link::{Body, Message, Precision, Role, TimeBlock};
-use io::serial::{MessageLink, Port, SerialLink, SlcanEnd, SlcanLink};
+use io::serial::{End, MessageLink};
 use io::spec::LinkSpec;
 use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, StateMessage, WrenchMessage};
@@ -31,29 +31,6 @@ use crate::config::{Config, Scenario};
 use crate::rt::monotonic_ns;
 
 const POLL: Duration = Duration::from_millis(100);
-
-fn open(spec: &LinkSpec) -> anyhow::Result<Box<dyn MessageLink>> {
-    if spec.is_pty() {
-        bail!("link {spec}: `pty` is for the board emulator; give the run the path it printed");
-    }
-    Ok(match spec {
-        LinkSpec::Serial { path, baud } => Box::new(SerialLink::open(path, *baud)?),
-        LinkSpec::Slcan {
-            path,
-            baud,
-            bitrate,
-        } => Box::new(SlcanLink::on(
-            Port::open(path, *baud)?,
-            SlcanEnd::Host,
-            *bitrate,
-        )?),
-        LinkSpec::Can { iface, fd } => Box::new(io::can_link::CanLink::open(
-            iface,
-            *fd,
-            io::can_link::CanEnd::Host,
-        )?),
-    })
-}
 
 /// Says HELLO until the board accepts, refuses, or `timeout` passes.
 fn handshake(
@@ -155,11 +132,9 @@ pub fn bridge_main(
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let exec = &config.executive;
-    let mut link = open(spec)?;
+    let mut link = spec.open(End::Host)?;
     if options.link_pace {
-        if let LinkSpec::Serial { baud, .. } | LinkSpec::Slcan { baud, .. } = spec {
-            link.set_pace(Some(*baud));
-        }
+        link.set_pace(spec.baud());
     }
     // Give up a little before the executive's start-up timeout, so the
     // reason printed is this one, not a bare "not ready".

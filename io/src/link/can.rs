@@ -184,6 +184,21 @@ pub enum TransferError {
     Malformed(CodecError),
 }
 
+impl super::serial::FrameCounts {
+    /// Counts a dropped transfer under the cause it maps to.
+    pub fn reject_transfer(&mut self, e: TransferError) {
+        match e {
+            TransferError::Crc => self.crc += 1,
+            TransferError::TooLong => self.oversize += 1,
+            TransferError::Malformed(_) => self.malformed += 1,
+            TransferError::Empty
+            | TransferError::OutOfOrder
+            | TransferError::Toggle
+            | TransferError::TransferId => self.framing += 1,
+        }
+    }
+}
+
 /// Reassembles the transfers of one (source, kind) stream of frames.
 pub struct Reassembler {
     buf: [u8; MAX_TRANSFER],
