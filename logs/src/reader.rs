@@ -86,9 +86,21 @@ impl RunLog {
     /// `MessageStream` trusts the lengths inside a chunk and allocates what
     /// they say, so one damaged byte could abort the process.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        // mcap 0.26's sans-io reader can panic on a damaged uncompressed
+        // chunk (an unchecked subtraction, found by the `read_log` fuzz
+        // target): a damaged file is an error here, not a crash.
+        std::panic::catch_unwind(|| Self::parse(bytes))
+            .unwrap_or_else(|_| Err("the MCAP reader failed on a damaged record".to_string()))
+    }
+
+    fn parse(bytes: &[u8]) -> Result<Self, String> {
         if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
             return Err("not MCAP: no MCAP magic at the start".to_string());
         }
+        // Read no further than the first uncompressed chunk whose records
+        // overrun it: the one thing mcap's reader does not survive.
+        let (sane, damaged) = sane_prefix(bytes);
+        let bytes = &bytes[..sane];
         let limit = usize::try_from(MAX_RECORD_BYTES)
             .unwrap_or(usize::MAX)
             .min(bytes.len().saturating_mul(256).max(1 << 20));
@@ -112,6 +124,15 @@ impl RunLog {
                     continue;
                 }
                 Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
+                    if !WANTED.contains(&opcode) {
+                        continue;
+                    }
+                    // mcap's parser reserves what a length prefix says
+                    // before it reads: check every prefix fits first.
+                    if !lengths_fit(opcode, data) {
+                        complete = false;
+                        break;
+                    }
                     mcap::parse_record(opcode, data)
                 }
                 Err(e) => Err(e),
@@ -155,7 +176,7 @@ impl RunLog {
             events: parts.events,
             metadata,
             attachments,
-            complete: complete && footer,
+            complete: complete && footer && !damaged,
         })
     }
 
@@ -202,6 +223,131 @@ const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 /// project writes (chunks of 1 MiB, messages of a few kB), far below what
 /// would exhaust memory.
 pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+/// The chunk record's opcode.
+const OP_CHUNK: u8 = 0x06;
+
+/// How many leading bytes of `bytes` hold only uncompressed chunks whose
+/// records fit inside them, and whether anything was cut. Compressed
+/// chunks are left to the decompressor and the reader, which bound them.
+fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
+    let u64_at = |at: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
+    };
+    let u32_at = |at: usize| -> Option<u32> {
+        Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+    };
+    // The records of an uncompressed chunk, from `at` to `end`, each
+    // inside the chunk; a file cut short is checked as far as it goes.
+    let records_fit = |mut at: usize, end: usize| -> bool {
+        while at < end {
+            let Some(len) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
+                return at + 9 > bytes.len();
+            };
+            match (at + 9).checked_add(len) {
+                Some(next) if next <= end => at = next,
+                _ => return false,
+            }
+        }
+        at == end
+    };
+    let mut at = MAGIC.len();
+    while at + 9 <= bytes.len() {
+        let Some(length) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
+            return (at, true);
+        };
+        let body = at + 9;
+        let Some(end) = body.checked_add(length) else {
+            return (at, true);
+        };
+        if bytes[at] == OP_CHUNK {
+            // start, end, uncompressed size, crc, compression, records.
+            let ok = (|| {
+                let name_len = u32_at(body + 28)? as usize;
+                let name_end = (body + 32).checked_add(name_len)?;
+                let compression = bytes.get(body + 32..name_end)?;
+                let records_len = usize::try_from(u64_at(name_end)?).ok()?;
+                let records = name_end + 8;
+                let records_end = records.checked_add(records_len).filter(|&e| e <= end)?;
+                Some(!compression.is_empty() || records_fit(records, records_end))
+            })();
+            // A chunk header cut short is left to the reader (it stops at
+            // the end of the file); one that is readable must be sane.
+            let header_readable = bytes.len() >= body + 32;
+            if ok == Some(false) || (ok.is_none() && header_readable && end <= bytes.len()) {
+                return (at, true);
+            }
+            if ok.is_none() && header_readable {
+                return (at, true);
+            }
+        }
+        if end > bytes.len() {
+            // Cut short: the reader stops there by itself.
+            return (bytes.len(), false);
+        }
+        at = end;
+    }
+    (bytes.len(), false)
+}
+
+/// The records the reader uses: footer, channel, message, attachment,
+/// metadata. The others are skipped unparsed.
+const WANTED: [u8; 5] = [0x02, 0x04, 0x05, 0x09, 0x0C];
+
+/// True when every length prefix in a record of `opcode` fits in its body
+/// (channel, attachment and metadata records hold strings and maps; the
+/// footer and message records hold none).
+fn lengths_fit(opcode: u8, body: &[u8]) -> bool {
+    /// Reads a u32 length at `*at` and skips that many bytes, within `end`.
+    fn skip_prefixed(body: &[u8], at: &mut usize, end: usize) -> Option<(usize, usize)> {
+        let len = u32::from_le_bytes(body.get(*at..*at + 4)?.try_into().ok()?) as usize;
+        let start = *at + 4;
+        let stop = start.checked_add(len).filter(|&e| e <= end)?;
+        *at = stop;
+        Some((start, stop))
+    }
+    /// A map: a u32 byte length, then string pairs filling it exactly.
+    fn map_fits(body: &[u8], at: &mut usize) -> Option<()> {
+        let (mut pos, stop) = skip_prefixed(body, at, body.len())?;
+        while pos < stop {
+            skip_prefixed(body, &mut pos, stop)?;
+            skip_prefixed(body, &mut pos, stop)?;
+        }
+        (pos == stop).then_some(())
+    }
+    let fits = || -> Option<()> {
+        let mut at = 0;
+        match opcode {
+            // Channel: u16 id, u16 schema id, topic, encoding, metadata.
+            0x04 => {
+                at = 4;
+                skip_prefixed(body, &mut at, body.len())?;
+                skip_prefixed(body, &mut at, body.len())?;
+                map_fits(body, &mut at)?;
+            }
+            // Attachment: two u64 times, name, media type, u64 data length.
+            0x09 => {
+                at = 16;
+                skip_prefixed(body, &mut at, body.len())?;
+                skip_prefixed(body, &mut at, body.len())?;
+                let len = u64::from_le_bytes(body.get(at..at + 8)?.try_into().ok()?);
+                let len = usize::try_from(len).ok()?;
+                (at + 8)
+                    .checked_add(len)
+                    .and_then(|e| e.checked_add(4))
+                    .filter(|&e| e <= body.len())?;
+            }
+            // Metadata: name, map.
+            0x0C => {
+                skip_prefixed(body, &mut at, body.len())?;
+                map_fits(body, &mut at)?;
+            }
+            _ => {}
+        }
+        Some(())
+    };
+    fits().is_some()
+}
 
 /// The messages of a log, gathered by topic.
 #[derive(Default)]

@@ -43,6 +43,57 @@ fn the_valid_log_reads_whole() {
     assert_eq!(log.cycles.len() as u64, CYCLES);
 }
 
+/// Found by the `read_log` fuzz target: a header record whose string
+/// claims 4 GB made mcap's parser reserve 4 GB before reading it.
+#[test]
+fn a_length_prefix_beyond_its_record_is_refused_without_allocating_it() {
+    let oom: [u8; 61] = [
+        137, 77, 67, 65, 80, 48, 13, 10, 1, 40, 0, 0, 0, 0, 0, 0, 0, 0, 249, 249, 255, 255, 255,
+        255, 178, 188, 65, 80, 48, 13, 10, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0, 137, 77, 155, 10, 255,
+    ];
+    assert!(RunLog::from_bytes(&oom).is_err());
+    // The same trap in a channel record of a valid log: its topic's length
+    // is set to 4 GB.
+    let mut bytes = valid().to_vec();
+    let channel = bytes
+        .windows(b"/octohil/run".len())
+        .position(|w| w == b"/octohil/run")
+        .expect("the run channel's topic");
+    bytes[channel - 4..channel].copy_from_slice(&u32::MAX.to_le_bytes());
+    if let Ok(log) = RunLog::from_bytes(&bytes) {
+        assert!(!log.complete);
+    }
+}
+
+/// Found by the `read_log` fuzz target: a record longer than the
+/// uncompressed chunk around it made mcap's reader panic (an unchecked
+/// subtraction); the reader turns that into an error.
+#[test]
+fn a_record_longer_than_its_uncompressed_chunk_is_an_error_not_a_crash() {
+    let crash: &[u8] = &[
+        137, 77, 67, 65, 80, 48, 13, 10, 6, 231, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 9, 0, 0, 0, 0, 0, 0, 199, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 0,
+        0, 0, 8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 48, 0, 48, 0, 0, 0, 0, 0, 13, 10, 21, 0, 21, 137,
+        64, 21, 0,
+    ];
+    assert!(RunLog::from_bytes(crash).is_err());
+    // Also found: a chunk cut short whose first record overruns it, and an
+    // attachment whose data length overflows the reader's own arithmetic.
+    let cut: &[u8] = &[
+        137, 77, 67, 65, 80, 48, 13, 10, 6, 231, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 0, 9, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0, 3, 0, 191, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 0, 0, 0, 8, 0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 137, 21, 0,
+    ];
+    assert!(RunLog::from_bytes(cut).is_err());
+    let attachment: &[u8] = &[
+        137, 77, 67, 65, 80, 48, 13, 10, 9, 42, 0, 0, 0, 0, 0, 0, 0, 1, 0, 137, 77, 48, 65, 80, 67,
+        13, 10, 12, 0, 21, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 223, 255, 255, 255, 255, 255, 255, 255,
+        0, 125, 125, 125, 125, 125, 125, 125, 125, 125,
+    ];
+    assert!(RunLog::from_bytes(attachment).is_err());
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
