@@ -10,7 +10,9 @@
 //! - [`serial`] (feature `serial`, default): octolink over serial ports and
 //!   pseudo-terminals;
 //! - [`spec`]: the grammar that names a link (`serial:PATH[@BAUD]`, ...);
-//! - [`can_link`] (feature `socketcan`, default): octolink over SocketCAN.
+//! - [`can_link`] (feature `socketcan`, default): octolink over SocketCAN;
+//! - [`link_channel`]: any of those links as a transport of the executive's
+//!   wire messages, under the same contract as [`ipc`].
 //!
 //! Serial, SLCAN and SocketCAN transports over [`link`] come next. This crate
 //! knows nothing of the model or the control laws.
@@ -21,6 +23,8 @@ pub mod can_link;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod link;
+#[cfg(feature = "serial")]
+pub mod link_channel;
 #[cfg(feature = "serial")]
 pub mod serial;
 #[cfg(feature = "serial")]
