@@ -126,7 +126,9 @@ fn main() {
             io::link::Precision::F32
         };
         let spec: io::spec::LinkSpec = "serial:/dev/null@921600".parse().expect("spec");
-        let budget = spec.budget(p).expect("serial budget");
+        let budget = spec
+            .budget(p, io::link::Role::Controller)
+            .expect("serial budget");
         let mut best = None;
         for rate in LADDER {
             // The board's configuration must have the run's rate.

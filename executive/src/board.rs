@@ -6,24 +6,27 @@
 //! cycle's message, time-sync replies, the end of a session. The host side
 //! (the link bridge in the controller process) is `run::roles`'.
 //!
-//! Only the controller role exists so far; the plant role is refused with a
-//! clear message.
+//! As the controller it answers each `STATE` with the paper's controller's
+//! `WRENCH`; as the plant it answers each `WRENCH` (the wrench applied over
+//! the last cycle) by integrating the model and sending its true and its
+//! measured `STATE`.
 
 use std::io::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context as _};
+use anyhow::Context as _;
 use io::link::message::{HelloAck, ACK_OK, VERSION};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
 use io::serial::{End, SerialError};
 use io::spec::LinkSpec;
 
 use crate::config::Scenario;
-use crate::cycle::ControllerCore;
+use crate::cycle::{ControllerCore, PlantCore};
 use crate::rt::monotonic_ns;
 use crate::run::convert::from_wire;
+use crate::run::convert::to_wire;
 
 /// How long a board in a run waits for the next message before it gives
 /// the session up and waits for a new `HELLO`.
@@ -53,6 +56,14 @@ pub fn state_body(v: &io::wire::VehicleState, time: TimeBlock, true_state: bool)
     }
 }
 
+/// The side of the loop a session runs (one per session: its size does not
+/// matter).
+#[allow(clippy::large_enum_variant)]
+enum Side {
+    Controller(ControllerCore),
+    Plant(PlantCore),
+}
+
 /// Options of `octohil board`.
 #[derive(Clone, Debug)]
 pub struct BoardOptions {
@@ -69,9 +80,6 @@ pub struct BoardOptions {
 /// Serves runs until SIGINT or SIGTERM. Prints the link's path as the first
 /// line of stdout.
 pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result<()> {
-    if options.role == Role::Plant {
-        bail!("the plant role of the board emulator is not built yet; use --role controller");
-    }
     let stop = Arc::new(AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
@@ -93,7 +101,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
         link.path()
     );
     let rate_mhz = (scenario.rate_hz * 1000.0).round() as u32;
-    let mut session: Option<(ControllerCore, Precision, Instant)> = None;
+    let mut session: Option<(Side, Precision, Instant)> = None;
     let mut runs = 0u64;
     while !stop.load(Ordering::Relaxed) {
         let message = match link.receive_until(Instant::now() + Duration::from_millis(100)) {
@@ -146,7 +154,11 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                         f64::from(h.rate_mhz) / 1000.0,
                         h.precision
                     );
-                    session = Some((ControllerCore::new(scenario), h.precision, now));
+                    let side = match options.role {
+                        Role::Controller => Side::Controller(ControllerCore::new(scenario)),
+                        Role::Plant => Side::Plant(PlantCore::new(scenario)),
+                    };
+                    session = Some((side, h.precision, now));
                 } else {
                     eprintln!("octohil board: refused a run (status {status}): {h:?}");
                 }
@@ -165,7 +177,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                 link.send(&reply, now + Duration::from_millis(100))?;
             }
             Body::State(s) => {
-                let Some((core, precision, last)) = session.as_mut() else {
+                let Some((Side::Controller(core), precision, last)) = session.as_mut() else {
                     continue;
                 };
                 *last = now;
@@ -192,15 +204,41 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                 };
                 link.send(&answer, now + Duration::from_millis(100))?;
             }
+            Body::Wrench(w) => {
+                let Some((Side::Plant(core), precision, last)) = session.as_mut() else {
+                    continue;
+                };
+                *last = now;
+                // The wrench of cycle k was applied over [t_{k-1}, t_k].
+                if m.cycle > 0 {
+                    let applied = plant::DualVector::from_array(w.wrench);
+                    core.advance(u64::from(m.cycle) - 1, &applied);
+                }
+                let truth = core.truth();
+                let measured = core.measure(&truth);
+                for (state, true_state) in [(truth, true), (measured, false)] {
+                    let answer = Message {
+                        cycle: m.cycle,
+                        precision: *precision,
+                        fallback: false,
+                        body: Body::State(state_body(
+                            &to_wire(&state),
+                            TimeBlock {
+                                rx_ns,
+                                tx_ns: monotonic_ns(),
+                            },
+                            true_state,
+                        )),
+                    };
+                    link.send(&answer, now + Duration::from_millis(100))?;
+                }
+            }
             Body::Bye { .. } => {
                 if session.take().is_some() {
                     eprintln!("octohil board: run {runs} over");
                 }
             }
-            Body::Heartbeat { .. }
-            | Body::HelloAck(_)
-            | Body::Wrench(_)
-            | Body::TimeSyncReply { .. } => {}
+            Body::Heartbeat { .. } | Body::HelloAck(_) | Body::TimeSyncReply { .. } => {}
         }
     }
     let c = link.counts();

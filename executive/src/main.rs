@@ -125,6 +125,10 @@ struct RunArgs {
     /// (for `octohil board --link pty`, the path it printed).
     #[arg(long, value_name = "LINK")]
     controller_link: Option<io::spec::LinkSpec>,
+    /// The plant is a flight board on this link (the board stands for the
+    /// vehicle): serial:PATH[@BAUD], slcan:..., can:...
+    #[arg(long, value_name = "LINK")]
+    plant_link: Option<io::spec::LinkSpec>,
     /// Number width on the board link [default: f64, or the configuration's].
     #[arg(long, value_enum)]
     link_precision: Option<LinkPrecision>,
@@ -519,22 +523,28 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         .transpose()
         .map_err(|e| UsageError(anyhow::anyhow!(e)))?;
     let emulation = link_emulation(args, &scenario)?;
-    if emulation.is_some() && controller_link.is_some() {
+    if emulation.is_some() && (controller_link.is_some() || args.plant_link.is_some()) {
         return Err(UsageError(anyhow::anyhow!(
-            "--link-delay, --link-jitter and --link-loss emulate a link on the shared-memory path; they do not go with --controller-link"
+            "--link-delay, --link-jitter and --link-loss emulate a link on the shared-memory path; they do not go with --controller-link or --plant-link"
         )));
     }
     let mode = run::RunMode {
         afap: args.afap,
         fault: args.fault,
         controller_link: controller_link.clone(),
+        plant_link: args.plant_link.clone(),
         link_precision: link_precision.link(),
         link_pace: config.executive.link_pace,
         emulation,
     };
-    if let Some(link) = &controller_link {
+    for (link, role) in [
+        (controller_link.as_ref(), io::link::Role::Controller),
+        (args.plant_link.as_ref(), io::link::Role::Plant),
+    ] {
+        let Some(link) = link else { continue };
         check_link_budget(
             link,
+            role,
             link_precision,
             config.executive.link_pace,
             &scenario,
@@ -781,6 +791,7 @@ fn link_emulation(
 /// nominal baud, so there the budget is printed, not enforced.
 fn check_link_budget(
     link: &io::spec::LinkSpec,
+    role: io::link::Role,
     precision: LinkPrecision,
     pace: bool,
     scenario: &executive::config::Scenario,
@@ -788,7 +799,7 @@ fn check_link_budget(
     afap: bool,
 ) -> Result<(), UsageError> {
     // (`afap` also stands for --ignore-link-budget here: print, never refuse.)
-    let Some(b) = link.budget(precision.link()) else {
+    let Some(b) = link.budget(precision.link(), role) else {
         eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
         return Ok(());
     };
@@ -841,7 +852,7 @@ fn check_link_budget(
         1e3 / scenario.rate_hz / f64::from(scenario.plant_substeps.max(1))
     );
     if precision == LinkPrecision::F64 {
-        if let Some(f32_budget) = link.budget(io::link::Precision::F32) {
+        if let Some(f32_budget) = link.budget(io::link::Precision::F32, role) {
             let f32_max = f32_budget
                 .max_rate_hz
                 .min(deadline_fraction / f32_budget.exchange_s);

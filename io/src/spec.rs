@@ -282,11 +282,16 @@ fn can_frame_bits(n: usize) -> f64 {
 }
 
 impl LinkSpec {
-    /// The budget of one lockstep exchange (a `STATE` one way, a `WRENCH`
-    /// the other) with `precision` numbers; `None` for SocketCAN, whose bit
-    /// rate the interface sets, not the link's name.
+    /// The budget of one lockstep exchange with a board playing `role`
+    /// (controller: a `STATE` out, a `WRENCH` back; plant: a `WRENCH` out,
+    /// the true and the measured `STATE` back), with `precision` numbers;
+    /// `None` for SocketCAN, whose bit rate the interface sets.
     #[must_use]
-    pub fn budget(&self, precision: crate::link::Precision) -> Option<Budget> {
+    pub fn budget(
+        &self,
+        precision: crate::link::Precision,
+        role: crate::link::Role,
+    ) -> Option<Budget> {
         use crate::link::message::{flags, message_len, Kind};
         let f = if precision == crate::link::Precision::F32 {
             flags::F32
@@ -295,10 +300,15 @@ impl LinkSpec {
         };
         let state = message_len(Kind::State, f);
         let wrench = message_len(Kind::Wrench, f);
+        // Messages out and back per cycle.
+        let (out, back, back_count) = match role {
+            crate::link::Role::Controller => (state, wrench, 1),
+            crate::link::Role::Plant => (wrench, state, 2),
+        };
         match self {
             Self::Serial { baud, .. } => {
                 let line = f64::from(*baud) / 10.0;
-                let (to, from) = (state + 6, wrench + 6);
+                let (to, from) = (out + 6, back_count * (back + 6));
                 Some(Budget {
                     to_board: to,
                     from_board: from,
@@ -317,7 +327,8 @@ impl LinkSpec {
                     let text = (count - 1) * 27 + 11 + 2 * (last + 1);
                     (count, text)
                 };
-                let ((fs, ts), (fw, tw)) = (frames(state), frames(wrench));
+                let ((fs, ts), (fw, tw)) = (frames(out), frames(back));
+                let (fw, tw) = (fw * back_count, tw * back_count);
                 let line = f64::from(*baud) / 10.0;
                 // Both directions share the one CAN bus.
                 let bus_s = (fs as f64 * can_frame_bits(8) + fw as f64 * can_frame_bits(8))
@@ -344,13 +355,17 @@ mod budget_tests {
     #[test]
     fn a_921600_baud_uart_does_not_carry_f64_at_1_khz_but_f32() {
         let s: LinkSpec = "serial:/dev/ttyACM0@921600".parse().expect("spec");
-        let f64_budget = s.budget(Precision::F64).expect("serial has a budget");
+        let f64_budget = s
+            .budget(Precision::F64, crate::link::Role::Controller)
+            .expect("serial has a budget");
         assert_eq!((f64_budget.to_board, f64_budget.from_board), (132, 76));
         assert!(
             (f64_budget.max_rate_hz - 698.18).abs() < 0.1,
             "{f64_budget:?}"
         );
-        let f32_budget = s.budget(Precision::F32).expect("serial has a budget");
+        let f32_budget = s
+            .budget(Precision::F32, crate::link::Role::Controller)
+            .expect("serial has a budget");
         assert_eq!((f32_budget.to_board, f32_budget.from_board), (80, 52));
         assert!(f32_budget.max_rate_hz > 1000.0);
         // But one lockstep exchange, state out then wrench back, takes the
@@ -361,14 +376,22 @@ mod budget_tests {
     #[test]
     fn slcan_carries_3_4_times_the_bytes_and_shares_one_bus() {
         let s: LinkSpec = "slcan:/dev/ttyACM0@921600:1000000".parse().expect("spec");
-        let b = s.budget(Precision::F64).expect("slcan has a budget");
+        let b = s
+            .budget(Precision::F64, crate::link::Role::Controller)
+            .expect("slcan has a budget");
         assert_eq!((b.to_board, b.from_board), (503, 287));
         // 19 + 11 frames of up to 160 bits at 1 Mbit/s: about 200 Hz.
         assert!(b.max_rate_hz < 220.0 && b.max_rate_hz > 150.0, "{b:?}");
         assert!("can:vcan0"
             .parse::<LinkSpec>()
             .expect("spec")
-            .budget(Precision::F64)
+            .budget(Precision::F64, crate::link::Role::Controller)
             .is_none());
+        // A plant board sends two states back per cycle.
+        let p = "serial:/dev/x".parse::<LinkSpec>().expect("spec");
+        let plant = p
+            .budget(Precision::F64, crate::link::Role::Plant)
+            .expect("budget");
+        assert_eq!((plant.to_board, plant.from_board), (76, 264));
     }
 }

@@ -1,5 +1,6 @@
-//! The controller process when the controller is a flight board: a bridge
-//! between the executive's shared memory and an octolink serial link.
+//! The controller (or plant) process when that side of the loop is a flight
+//! board: a bridge between the executive's shared memory and an octolink
+//! link.
 //!
 //! Owns the host's side of the protocol: the handshake (`HELLO`, retried
 //! until the board answers or the start-up timeout), the first clock
@@ -35,6 +36,7 @@ const POLL: Duration = Duration::from_millis(100);
 /// Says HELLO until the board accepts, refuses, or `timeout` passes.
 fn handshake(
     link: &mut dyn MessageLink,
+    role: Role,
     scenario: &Scenario,
     precision: Precision,
     timeout: Duration,
@@ -46,7 +48,7 @@ fn handshake(
         fallback: false,
         body: Body::Hello(Hello {
             version: VERSION,
-            role: Role::Controller,
+            role,
             precision,
             rate_mhz: (scenario.rate_hz * 1000.0).round() as u32,
             planned_cycles: u32::try_from(scenario.cycles)
@@ -72,7 +74,7 @@ fn handshake(
                     link.path(),
                     ack.version
                 ),
-                2 => bail!("the board on {} refuses the controller role", link.path()),
+                2 => bail!("the board on {} refuses the {role:?} role", link.path()),
                 3 => bail!("the board on {} refuses {precision:?} numbers", link.path()),
                 4 => bail!(
                     "the board on {} refuses the rate {} Hz (its configuration has another)",
@@ -140,6 +142,7 @@ pub fn bridge_main(
     // reason printed is this one, not a bare "not ready".
     handshake(
         link.as_mut(),
+        Role::Controller,
         scenario,
         options.link_precision,
         Duration::from_secs_f64(0.8 * exec.startup_timeout_s),
@@ -291,6 +294,149 @@ pub fn bridge_main(
         f.framing,
         f.oversize,
         f.malformed
+    );
+    result
+}
+
+/// The plant process when the plant is a flight board: each release goes
+/// out as `WRENCH` (the wrench applied over the last cycle), and the board's
+/// true and measured `STATE` of that cycle come back and are published as
+/// the plant's. Waits are bounded by the supervision timeout, as the
+/// executive's wait for the plant is; a board that stops answering ends
+/// the process, and the executive stops the run (`plant_lost`).
+pub fn plant_bridge_main(
+    options: &RoleOptions,
+    spec: &LinkSpec,
+    config: &Config,
+    scenario: &Scenario,
+    stop: &AtomicBool,
+) -> anyhow::Result<()> {
+    use io::link::WrenchBody;
+    let exec = &config.executive;
+    let mut link = spec.open(End::Host)?;
+    if options.link_pace {
+        link.set_pace(spec.baud());
+    }
+    handshake(
+        link.as_mut(),
+        Role::Plant,
+        scenario,
+        options.link_precision,
+        Duration::from_secs_f64(0.8 * exec.startup_timeout_s),
+    )?;
+    if let Some(e) = first_offset(link.as_mut())? {
+        eprintln!(
+            "octohil plant: board on {} ready: round trip {:.1} us, clock offset {} ns",
+            link.path(),
+            e.round_trip_ns as f64 / 1e3,
+            e.offset_ns
+        );
+    }
+    let node = IpcNode::new(&options.run_id, "plant")?;
+    let mut releases: IpcReceiver<io::wire::Release> = node.receiver(topics::RELEASE)?;
+    releases.set_yield_wait(options.yield_wait);
+    let mut truth_out: IpcSender<StateMessage> = node.sender(topics::TRUTH)?;
+    let mut state_out: IpcSender<StateMessage> = node.sender(topics::STATE)?;
+    truth_out.set_notify(!options.yield_wait);
+    state_out.set_notify(!options.yield_wait);
+    announce("plant", options)?;
+
+    let answer_within = Duration::from_secs_f64(exec.supervision_timeout_s);
+    let mut lockstep = Lockstep::new();
+    let mut allocations = SinceWarmup::default();
+    track_this_thread();
+    let result = (|| -> anyhow::Result<()> {
+        let mut next_cycle = 0u64;
+        while !stop.load(Ordering::Relaxed) {
+            let Some(release) = releases.receive_until(Instant::now() + POLL)? else {
+                continue;
+            };
+            if release.status & status::FINAL != 0 {
+                break;
+            }
+            if release.cycle != next_cycle {
+                bail!(
+                    "release of cycle {} where cycle {next_cycle} was due: a release was lost",
+                    release.cycle
+                );
+            }
+            allocations.at_cycle(release.cycle);
+            let cycle = u32::try_from(release.cycle).context("cycle beyond 2^32")?;
+            let deadline = Instant::now() + answer_within;
+            let out = Message {
+                cycle,
+                precision: options.link_precision,
+                fallback: release.status & status::FALLBACK != 0,
+                body: Body::Wrench(WrenchBody {
+                    time: TimeBlock {
+                        rx_ns: 0,
+                        tx_ns: monotonic_ns(),
+                    },
+                    wrench: release.applied,
+                    extended: None,
+                }),
+            };
+            link.send(&out, deadline)?;
+            let (mut truth, mut measured) = (None, None);
+            while truth.is_none() || measured.is_none() {
+                let Some(m) = link.receive_until(deadline)? else {
+                    bail!(
+                        "the board on {} sent no state for cycle {cycle} within {:.1} s",
+                        link.path(),
+                        answer_within.as_secs_f64()
+                    );
+                };
+                let Body::State(s) = m.body else { continue };
+                if m.cycle != cycle {
+                    lockstep.classify(cycle, m.cycle);
+                    continue;
+                }
+                if s.true_state {
+                    truth = Some(s);
+                } else {
+                    lockstep.classify(cycle, m.cycle);
+                    measured = Some(s);
+                }
+            }
+            let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
+            for (s, out, bits) in [
+                (truth, &mut truth_out, status::TRUTH),
+                (measured, &mut state_out, status::OK),
+            ] {
+                let s = s.unwrap_or_default();
+                out.send(&StateMessage {
+                    cycle: release.cycle,
+                    status: bits,
+                    allocations: allocated,
+                    sent_ns: monotonic_ns(),
+                    state: crate::board::vehicle_state(&s),
+                })?;
+            }
+            next_cycle = release.cycle + 1;
+        }
+        Ok(())
+    })();
+    let _ = link.send(
+        &Message {
+            cycle: 0,
+            precision: Precision::F64,
+            fallback: false,
+            body: Body::Bye {
+                reason: u8::from(result.is_err()) * 2,
+            },
+        },
+        Instant::now() + POLL,
+    );
+    let c = lockstep.counts();
+    eprintln!(
+        "octohil plant: link {}: states {} lost {} duplicated {} stale {} ahead {}; frames rejected {}",
+        link.path(),
+        c.current,
+        c.lost,
+        c.duplicated,
+        c.stale,
+        c.ahead,
+        link.counts().rejected()
     );
     result
 }

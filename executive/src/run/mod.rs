@@ -88,6 +88,8 @@ pub struct RunMode {
     pub fault: Option<Fault>,
     /// The controller is a flight board behind this link.
     pub controller_link: Option<io::spec::LinkSpec>,
+    /// The plant is a flight board behind this link.
+    pub plant_link: Option<io::spec::LinkSpec>,
     /// Number width on the link.
     pub link_precision: io::link::Precision,
     /// Hold the link to its nominal baud.
@@ -380,9 +382,25 @@ pub fn run(
     if let Some(p) = realtime.priority {
         role_args.extend(["--priority".to_string(), p.to_string()]);
     }
+    let mut plant_args = role_args.clone();
+    if let Some(link) = &mode.plant_link {
+        plant_args.extend([
+            "--link".to_string(),
+            link.to_string(),
+            "--link-precision".to_string(),
+            match mode.link_precision {
+                io::link::Precision::F64 => "f64",
+                io::link::Precision::F32 => "f32",
+            }
+            .to_string(),
+        ]);
+        if mode.link_pace {
+            plant_args.push("--link-pace".to_string());
+        }
+    }
     let plant = Supervisor::start(SpawnSpec {
         role: "plant",
-        args: role_args.clone(),
+        args: plant_args,
         first_only_args: Vec::new(),
         config_json: config_json.clone(),
         respawn: false,

@@ -184,6 +184,9 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
     let stop = stop_flag()?;
     let config = read_config()?;
     let scenario = config.scenario("<from the executive>")?;
+    if let Some(spec) = &options.link {
+        return super::bridge::plant_bridge_main(options, spec, &config, &scenario, &stop);
+    }
     let mut core = PlantCore::new(&scenario);
 
     let node = IpcNode::new(&options.run_id, "plant")?;
