@@ -53,6 +53,8 @@ fn scenario_records() -> Vec<CycleLog> {
             round_trip_ns: Some(25_000 + (k * 32_452_843) % 9_000),
             link_round_trip_ns: None,
             link_offset_ns: None,
+            plant_link_round_trip_ns: None,
+            plant_link_offset_ns: None,
         };
         let publish = time.release(k) + 70_000;
         out.push(cycle_log(

@@ -720,8 +720,11 @@ fn run_table(x: &run::RunExtras) -> String {
         ("cycle", &t.cycle),
         ("round_trip", &t.round_trip),
         ("link_round_trip", &t.link_round_trip),
+        ("plant_link_round_trip", &t.plant_link_round_trip),
     ] {
-        if name == "link_round_trip" && x.link.is_none() {
+        if (name == "link_round_trip" && x.link.is_none())
+            || (name == "plant_link_round_trip" && x.plant_link.is_none())
+        {
             continue;
         }
         let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
@@ -744,9 +747,16 @@ fn run_table(x: &run::RunExtras) -> String {
     );
     let _ = writeln!(o, "misses: host_late {} late_wakeups {} catch_up {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
         m.host_late, m.late_wakeups, m.catch_up, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
-    if let Some(l) = &x.link {
+    for (side, l) in [("controller", &x.link), ("plant", &x.plant_link)] {
+        let Some(l) = l else { continue };
         let counts: Vec<String> = l.counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        let _ = writeln!(o, "link {} ({}): {}", l.spec, l.precision, counts.join(" "));
+        let _ = writeln!(
+            o,
+            "{side} link {} ({}): {}",
+            l.spec,
+            l.precision,
+            counts.join(" ")
+        );
     }
     for e in &x.events {
         let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);

@@ -443,4 +443,8 @@ fn a_board_standing_for_the_plant_flies_the_same_trace_as_sim_and_in_real_time()
     assert_eq!(rt["outcome"], "completed");
     assert_eq!(rt["cycles"], 1000);
     assert_eq!(rt["allocations"]["plant"], 0);
+    // The plant link's exchange and counts are measured and reported.
+    assert_eq!(rt["plant_link"]["counts"]["crc"], 0);
+    assert_eq!(rt["timing"]["plant_link_round_trip"]["count"], 1000);
+    assert!(rt["link"].is_null(), "no controller link in this run");
 }

@@ -70,6 +70,7 @@ impl OverLink for StateMessage {
                 velocity_mps: s.velocity,
                 angular_velocity_radps: s.angular_velocity,
             },
+            ..Self::default()
         })
     }
 }

@@ -106,6 +106,24 @@ pub struct StateMessage {
     pub sent_ns: u64,
     /// The state.
     pub state: VehicleState,
+    /// Over a flight-board link (the plant is a board): the exchange.
+    pub link: LinkFigures,
+}
+
+/// What a flight-board link's bridge measured of one exchange, and its
+/// counts so far; all zero when the sender is not behind a link.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("octohil::LinkFigures"))]
+pub struct LinkFigures {
+    /// The exchange's round trip without the board's own time [ns].
+    pub round_trip_ns: u64,
+    /// Board clock minus host clock [ns].
+    pub offset_ns: i64,
+    /// Counts so far by cause (saturating), in the order of
+    /// [`LINK_COUNT_NAMES`].
+    pub counts: [u32; 8],
 }
 
 /// Controller -> executive: the wrench for `[t_k, t_{k+1}]`.
@@ -131,17 +149,11 @@ pub struct WrenchMessage {
     pub unsaturated: [f64; 6],
     /// The sliding variable s `[real (rad/s), dual (m/s)]`.
     pub surface: [f64; 6],
-    /// Over a flight-board link: the exchange's round trip without the
-    /// board's own time [ns]; 0 when the controller is not behind a link.
-    pub link_round_trip_ns: u64,
-    /// Over a flight-board link: board clock minus host clock [ns].
-    pub link_offset_ns: i64,
-    /// Over a flight-board link, counts so far by cause (saturating), in
-    /// the order of [`LINK_COUNT_NAMES`].
-    pub link_counts: [u32; 8],
+    /// Over a flight-board link (the controller is a board): the exchange.
+    pub link: LinkFigures,
 }
 
-/// The causes of [`WrenchMessage::link_counts`]: cycles never answered,
+/// The causes of [`LinkFigures::counts`]: cycles never answered,
 /// repeated answers, answers for older and for later cycles, and frames
 /// thrown away for a CRC mismatch, bad framing, oversize and a bad message.
 pub const LINK_COUNT_NAMES: [&str; 8] = [
@@ -189,7 +201,7 @@ mod tests {
         // that a link would have to carry.
         assert_eq!(core::mem::size_of::<VehicleState>(), 13 * 8);
         assert_eq!(core::mem::size_of::<Release>(), 8 + 4 + 4 + 8 + 8 + 48);
-        assert_eq!(core::mem::size_of::<StateMessage>(), 8 + 8 + 8 + 104);
+        assert_eq!(core::mem::size_of::<StateMessage>(), 8 + 8 + 8 + 104 + 48);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
             8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4

@@ -35,6 +35,7 @@ fn state(k: u64) -> StateMessage {
             velocity_mps: [0.1, 1e-300, -0.0],
             angular_velocity_radps: [f64::MIN_POSITIVE, 2.0, -3.5],
         },
+        ..StateMessage::default()
     }
 }
 

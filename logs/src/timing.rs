@@ -49,6 +49,12 @@ pub struct CycleTiming {
     /// Over a flight-board link: board clock minus host clock.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub link_offset_ns: Option<i64>,
+    /// Over a plant board's link: its round trip without the board's time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_link_round_trip_ns: Option<u64>,
+    /// Over a plant board's link: board clock minus host clock.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_link_offset_ns: Option<i64>,
 }
 
 /// What went wrong in one cycle, by cause.
@@ -206,6 +212,8 @@ pub struct Timings {
     pub round_trip: Latency,
     /// Over a flight-board link: the link's own round trip.
     pub link_round_trip: Latency,
+    /// Over a plant board's link: its round trip.
+    pub plant_link_round_trip: Latency,
 }
 
 impl Timings {
@@ -227,11 +235,13 @@ impl Timings {
         self.cycle.record_some(t.cycle_ns);
         self.round_trip.record_some(t.round_trip_ns);
         self.link_round_trip.record_some(t.link_round_trip_ns);
+        self.plant_link_round_trip
+            .record_some(t.plant_link_round_trip_ns);
     }
 
     /// Each histogram with its name (the keys of the `timing` object).
     #[must_use]
-    pub fn named(&self) -> [(&'static str, &Latency); 8] {
+    pub fn named(&self) -> [(&'static str, &Latency); 9] {
         [
             ("wakeup", &self.wakeup),
             ("release_lag", &self.release_lag),
@@ -241,6 +251,7 @@ impl Timings {
             ("cycle", &self.cycle),
             ("round_trip", &self.round_trip),
             ("link_round_trip", &self.link_round_trip),
+            ("plant_link_round_trip", &self.plant_link_round_trip),
         ]
     }
 
@@ -274,6 +285,7 @@ impl Timings {
             cycle: self.cycle.summary(),
             round_trip: self.round_trip.summary(),
             link_round_trip: self.link_round_trip.summary(),
+            plant_link_round_trip: self.plant_link_round_trip.summary(),
         }
     }
 }
@@ -299,6 +311,9 @@ pub struct TimingSummary {
     /// without a link).
     #[serde(default = "LatencySummary::empty")]
     pub link_round_trip: LatencySummary,
+    /// Over a plant board's link: its round trip (count 0 without one).
+    #[serde(default = "LatencySummary::empty")]
+    pub plant_link_round_trip: LatencySummary,
 }
 
 impl LatencySummary {

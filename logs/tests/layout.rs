@@ -29,6 +29,8 @@ fn sample_messages() -> BTreeMap<String, Value> {
                 round_trip_ns: Some(1),
                 link_round_trip_ns: Some(1),
                 link_offset_ns: Some(-1),
+                plant_link_round_trip_ns: Some(1),
+                plant_link_offset_ns: Some(1),
             },
             ..CycleLog::default()
         });

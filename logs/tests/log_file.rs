@@ -78,6 +78,8 @@ fn record(k: u64, v: &mut Values) -> CycleLog {
             round_trip_ns: (k % 4 != 0).then_some(9_000 + k),
             link_round_trip_ns: (k % 2 == 0).then_some(30_000 + k),
             link_offset_ns: (k % 2 == 0).then_some(-(k as i64)),
+            plant_link_round_trip_ns: (k % 3 == 1).then_some(20_000 + k),
+            plant_link_offset_ns: (k % 3 == 1).then_some(k as i64),
         },
         status: CycleStatus {
             host_late: k % 11 == 0,

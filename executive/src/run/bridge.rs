@@ -256,9 +256,11 @@ pub fn bridge_main(
                 wrench: w.wrench,
                 unsaturated,
                 surface,
-                link_round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
-                link_offset_ns: exchange.map_or(0, |e| e.offset_ns),
-                link_counts,
+                link: io::wire::LinkFigures {
+                    round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
+                    offset_ns: exchange.map_or(0, |e| e.offset_ns),
+                    counts: link_counts,
+                },
             };
             if message.wrench != message.unsaturated {
                 message.status |= status::SATURATED;
@@ -376,6 +378,7 @@ pub fn plant_bridge_main(
                     extended: None,
                 }),
             };
+            let t1 = monotonic_ns();
             link.send(&out, deadline)?;
             let (mut truth, mut measured) = (None, None);
             while truth.is_none() || measured.is_none() {
@@ -398,7 +401,29 @@ pub fn plant_bridge_main(
                     measured = Some(s);
                 }
             }
+            let t4 = monotonic_ns();
             let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
+            // The exchange: the wrench out at t1, the measured state (sent
+            // after the truth) back at t4.
+            let exchange =
+                measured.and_then(|s| Exchange::measure(t1, s.time.rx_ns, s.time.tx_ns, t4));
+            let c = lockstep.counts();
+            let f = link.counts();
+            let n = |x: u64| u32::try_from(x).unwrap_or(u32::MAX);
+            let figures = io::wire::LinkFigures {
+                round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
+                offset_ns: exchange.map_or(0, |e| e.offset_ns),
+                counts: [
+                    n(c.lost),
+                    n(c.duplicated),
+                    n(c.stale),
+                    n(c.ahead),
+                    n(f.crc),
+                    n(f.framing),
+                    n(f.oversize),
+                    n(f.malformed),
+                ],
+            };
             for (s, out, bits) in [
                 (truth, &mut truth_out, status::TRUTH),
                 (measured, &mut state_out, status::OK),
@@ -410,6 +435,7 @@ pub fn plant_bridge_main(
                     allocations: allocated,
                     sent_ns: monotonic_ns(),
                     state: crate::board::vehicle_state(&s),
+                    link: figures,
                 })?;
             }
             next_cycle = release.cycle + 1;

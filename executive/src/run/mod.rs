@@ -197,6 +197,9 @@ pub struct RunExtras {
     /// The flight-board link, when the controller is behind one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkJson>,
+    /// The flight-board link, when the plant is behind one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plant_link: Option<LinkJson>,
 }
 
 /// The `link` object of `run --json`: the link and what it threw away, by
@@ -210,6 +213,23 @@ pub struct LinkJson {
     /// Counts by cause: `lost`, `duplicated`, `stale`, `ahead`, `crc`,
     /// `framing`, `oversize`, `malformed`.
     pub counts: std::collections::BTreeMap<&'static str, u32>,
+}
+
+impl LinkJson {
+    fn new(spec: &io::spec::LinkSpec, precision: io::link::Precision, counts: [u32; 8]) -> Self {
+        Self {
+            spec: spec.to_string(),
+            precision: match precision {
+                io::link::Precision::F64 => "f64",
+                io::link::Precision::F32 => "f32",
+            },
+            counts: io::wire::LINK_COUNT_NAMES
+                .iter()
+                .copied()
+                .zip(counts)
+                .collect(),
+        }
+    }
 }
 
 /// Heap allocations on the cycle path after warm-up, per process (the
@@ -500,6 +520,10 @@ pub fn run(
     let mut controller_down = false;
     let mut trace_dropped = 0u64;
     let mut link_counts = [0u32; 8];
+    let mut plant_link_counts = [0u32; 8];
+    // What a link threw away: every cause but `lost` (a late answer, which
+    // the executive counts itself).
+    let thrown = |c: &[u32; 8]| c[1..].iter().map(|&x| u64::from(x)).sum::<u64>();
     let mut outcome = Outcome::Completed;
     let mut stop: Option<StopReason> = None;
 
@@ -655,6 +679,15 @@ pub fn run(
         };
         let decided = monotonic_ns();
         role_allocations.plant = role_allocations.plant.max(u64::from(truth.allocations));
+        if mode.plant_link.is_some() {
+            timing.plant_link_round_trip_ns = Some(measured.link.round_trip_ns);
+            timing.plant_link_offset_ns = Some(measured.link.offset_ns);
+            let new = thrown(&measured.link.counts).saturating_sub(thrown(&plant_link_counts));
+            status.link_rejected = status
+                .link_rejected
+                .saturating_add(u32::try_from(new).unwrap_or(u32::MAX));
+            plant_link_counts = measured.link.counts;
+        }
 
         // 4. Decide.
         if wrench.is_some() {
@@ -670,14 +703,13 @@ pub fn run(
                 timing.controller_compute_ns = Some(w.sent_ns.saturating_sub(w.state_received_ns));
                 timing.wrench_to_apply_ns = Some(decided.saturating_sub(w.sent_ns));
                 if mode.controller_link.is_some() {
-                    timing.link_round_trip_ns = Some(w.link_round_trip_ns);
-                    timing.link_offset_ns = Some(w.link_offset_ns);
+                    timing.link_round_trip_ns = Some(w.link.round_trip_ns);
+                    timing.link_offset_ns = Some(w.link.offset_ns);
                     // Lost answers are this cycle's `controller_late`;
                     // the rest are frames and answers thrown away.
-                    let thrown = |c: &[u32; 8]| c[1..].iter().map(|&x| u64::from(x)).sum::<u64>();
-                    let new = thrown(&w.link_counts).saturating_sub(thrown(&link_counts));
+                    let new = thrown(&w.link.counts).saturating_sub(thrown(&link_counts));
                     status.link_rejected = u32::try_from(new).unwrap_or(u32::MAX);
-                    link_counts = w.link_counts;
+                    link_counts = w.link.counts;
                 }
                 let proposed = DualVector::from_array(w.wrench);
                 if !proposed.is_finite() {
@@ -820,18 +852,14 @@ pub fn run(
             processes,
             trace_dropped,
             allocations: role_allocations,
-            link: mode.controller_link.as_ref().map(|spec| LinkJson {
-                spec: spec.to_string(),
-                precision: match mode.link_precision {
-                    io::link::Precision::F64 => "f64",
-                    io::link::Precision::F32 => "f32",
-                },
-                counts: io::wire::LINK_COUNT_NAMES
-                    .iter()
-                    .copied()
-                    .zip(link_counts)
-                    .collect(),
-            }),
+            link: mode
+                .controller_link
+                .as_ref()
+                .map(|spec| LinkJson::new(spec, mode.link_precision, link_counts)),
+            plant_link: mode
+                .plant_link
+                .as_ref()
+                .map(|spec| LinkJson::new(spec, mode.link_precision, plant_link_counts)),
         },
     })
 }

@@ -228,6 +228,7 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
             allocations: allocated,
             sent_ns: monotonic_ns(),
             state: to_wire(&truth),
+            ..StateMessage::default()
         })?;
         state_out.send(&StateMessage {
             cycle: release.cycle,
@@ -235,6 +236,7 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
             allocations: allocated,
             sent_ns: monotonic_ns(),
             state: to_wire(&measured),
+            ..StateMessage::default()
         })?;
         next_cycle = release.cycle + 1;
     }
