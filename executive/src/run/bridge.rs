@@ -125,6 +125,102 @@ fn first_offset(link: &mut dyn MessageLink) -> anyhow::Result<Option<Exchange>> 
     Ok(best)
 }
 
+/// Opens the host's end of `spec` and greets the board as `role`, giving up
+/// a little before the executive's start-up timeout (so the reason printed
+/// is this one, not a bare "not ready"); prints the first clock offset.
+fn connect(
+    options: &RoleOptions,
+    spec: &LinkSpec,
+    config: &Config,
+    scenario: &Scenario,
+    role: Role,
+) -> anyhow::Result<Box<dyn MessageLink>> {
+    let mut link = spec.open(End::Host)?;
+    if options.link_pace {
+        link.set_pace(spec.baud());
+    }
+    handshake(
+        link.as_mut(),
+        role,
+        scenario,
+        options.link_precision,
+        Duration::from_secs_f64(0.8 * config.executive.startup_timeout_s),
+    )?;
+    let who = match role {
+        Role::Controller => "controller",
+        Role::Plant => "plant",
+    };
+    match first_offset(link.as_mut())? {
+        Some(e) => eprintln!(
+            "octohil {who}: board on {} ready: round trip {:.1} us, clock offset {} ns",
+            link.path(),
+            e.round_trip_ns as f64 / 1e3,
+            e.offset_ns
+        ),
+        None => eprintln!(
+            "octohil {who}: board on {} ready (no time-sync reply)",
+            link.path()
+        ),
+    }
+    Ok(link)
+}
+
+/// The exchange's figures and the link's counts, for the wire message.
+fn figures(
+    exchange: Option<Exchange>,
+    lockstep: &Lockstep,
+    link: &dyn MessageLink,
+) -> io::wire::LinkFigures {
+    let c = lockstep.counts();
+    let f = link.counts();
+    let n = |x: u64| u32::try_from(x).unwrap_or(u32::MAX);
+    io::wire::LinkFigures {
+        round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
+        offset_ns: exchange.map_or(0, |e| e.offset_ns),
+        counts: [
+            n(c.lost),
+            n(c.duplicated),
+            n(c.stale),
+            n(c.ahead),
+            n(f.crc),
+            n(f.framing),
+            n(f.oversize),
+            n(f.malformed),
+        ],
+    }
+}
+
+/// Ends the session (`BYE`) and says what the link counted.
+fn finish(who: &str, link: &mut dyn MessageLink, lockstep: &Lockstep, failed: bool) {
+    let _ = link.send(
+        &Message {
+            cycle: 0,
+            precision: Precision::F64,
+            fallback: false,
+            body: Body::Bye {
+                reason: u8::from(failed) * 2,
+            },
+        },
+        Instant::now() + POLL,
+    );
+    let c = lockstep.counts();
+    let f = link.counts();
+    eprintln!(
+        "octohil {who}: link {}: answers {} lost {} duplicated {} stale {} ahead {}; frames rejected {} (crc {}, framing {}, oversize {}, malformed {})",
+        link.path(),
+        c.current,
+        c.lost,
+        c.duplicated,
+        c.stale,
+        c.ahead,
+        f.rejected(),
+        f.crc,
+        f.framing,
+        f.oversize,
+        f.malformed
+    );
+}
+
 /// Runs the bridge until the executive stops it.
 pub fn bridge_main(
     options: &RoleOptions,
@@ -134,31 +230,7 @@ pub fn bridge_main(
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let exec = &config.executive;
-    let mut link = spec.open(End::Host)?;
-    if options.link_pace {
-        link.set_pace(spec.baud());
-    }
-    // Give up a little before the executive's start-up timeout, so the
-    // reason printed is this one, not a bare "not ready".
-    handshake(
-        link.as_mut(),
-        Role::Controller,
-        scenario,
-        options.link_precision,
-        Duration::from_secs_f64(0.8 * exec.startup_timeout_s),
-    )?;
-    match first_offset(link.as_mut())? {
-        Some(e) => eprintln!(
-            "octohil controller: board on {} ready: round trip {:.1} us, clock offset {} ns",
-            link.path(),
-            e.round_trip_ns as f64 / 1e3,
-            e.offset_ns
-        ),
-        None => eprintln!(
-            "octohil controller: board on {} ready (no time-sync reply)",
-            link.path()
-        ),
-    }
+    let mut link = connect(options, spec, config, scenario, Role::Controller)?;
 
     let node = IpcNode::new(
         &options.run_id,
@@ -234,19 +306,7 @@ pub fn bridge_main(
             let Some((w, t4)) = answer else { continue };
             let exchange = Exchange::measure(t1, w.time.rx_ns, w.time.tx_ns, t4);
             let (unsaturated, surface) = w.extended.unwrap_or((w.wrench, [0.0; 6]));
-            let c = lockstep.counts();
-            let f = link.counts();
-            let n = |x: u64| u32::try_from(x).unwrap_or(u32::MAX);
-            let link_counts = [
-                n(c.lost),
-                n(c.duplicated),
-                n(c.stale),
-                n(c.ahead),
-                n(f.crc),
-                n(f.framing),
-                n(f.oversize),
-                n(f.malformed),
-            ];
+            let link_figures = figures(exchange, &lockstep, link.as_ref());
             let mut message = WrenchMessage {
                 cycle: state.cycle,
                 status: status::OK,
@@ -256,11 +316,7 @@ pub fn bridge_main(
                 wrench: w.wrench,
                 unsaturated,
                 surface,
-                link: io::wire::LinkFigures {
-                    round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
-                    offset_ns: exchange.map_or(0, |e| e.offset_ns),
-                    counts: link_counts,
-                },
+                link: link_figures,
             };
             if message.wrench != message.unsaturated {
                 message.status |= status::SATURATED;
@@ -270,33 +326,10 @@ pub fn bridge_main(
         }
         Ok(())
     })();
-    let _ = link.send(
-        &Message {
-            cycle: 0,
-            precision: Precision::F64,
-            fallback: false,
-            body: Body::Bye {
-                reason: u8::from(result.is_err()) * 2,
-            },
-        },
-        Instant::now() + POLL,
-    );
-    let c = lockstep.counts();
-    let f = link.counts();
-    eprintln!(
-        "octohil controller: link {}: states too late to send {late_sends}; answers {} lost {} duplicated {} stale {} ahead {}; frames rejected {} (crc {}, framing {}, oversize {}, malformed {})",
-        link.path(),
-        c.current,
-        c.lost,
-        c.duplicated,
-        c.stale,
-        c.ahead,
-        f.rejected(),
-        f.crc,
-        f.framing,
-        f.oversize,
-        f.malformed
-    );
+    if late_sends > 0 {
+        eprintln!("octohil controller: {late_sends} states were too late to send");
+    }
+    finish("controller", link.as_mut(), &lockstep, result.is_err());
     result
 }
 
@@ -315,25 +348,7 @@ pub fn plant_bridge_main(
 ) -> anyhow::Result<()> {
     use io::link::WrenchBody;
     let exec = &config.executive;
-    let mut link = spec.open(End::Host)?;
-    if options.link_pace {
-        link.set_pace(spec.baud());
-    }
-    handshake(
-        link.as_mut(),
-        Role::Plant,
-        scenario,
-        options.link_precision,
-        Duration::from_secs_f64(0.8 * exec.startup_timeout_s),
-    )?;
-    if let Some(e) = first_offset(link.as_mut())? {
-        eprintln!(
-            "octohil plant: board on {} ready: round trip {:.1} us, clock offset {} ns",
-            link.path(),
-            e.round_trip_ns as f64 / 1e3,
-            e.offset_ns
-        );
-    }
+    let mut link = connect(options, spec, config, scenario, Role::Plant)?;
     let node = IpcNode::new(&options.run_id, "plant")?;
     let mut releases: IpcReceiver<io::wire::Release> = node.receiver(topics::RELEASE)?;
     releases.set_yield_wait(options.yield_wait);
@@ -407,23 +422,7 @@ pub fn plant_bridge_main(
             // after the truth) back at t4.
             let exchange =
                 measured.and_then(|s| Exchange::measure(t1, s.time.rx_ns, s.time.tx_ns, t4));
-            let c = lockstep.counts();
-            let f = link.counts();
-            let n = |x: u64| u32::try_from(x).unwrap_or(u32::MAX);
-            let figures = io::wire::LinkFigures {
-                round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
-                offset_ns: exchange.map_or(0, |e| e.offset_ns),
-                counts: [
-                    n(c.lost),
-                    n(c.duplicated),
-                    n(c.stale),
-                    n(c.ahead),
-                    n(f.crc),
-                    n(f.framing),
-                    n(f.oversize),
-                    n(f.malformed),
-                ],
-            };
+            let link_figures = figures(exchange, &lockstep, link.as_ref());
             for (s, out, bits) in [
                 (truth, &mut truth_out, status::TRUTH),
                 (measured, &mut state_out, status::OK),
@@ -435,34 +434,13 @@ pub fn plant_bridge_main(
                     allocations: allocated,
                     sent_ns: monotonic_ns(),
                     state: crate::board::vehicle_state(&s),
-                    link: figures,
+                    link: link_figures,
                 })?;
             }
             next_cycle = release.cycle + 1;
         }
         Ok(())
     })();
-    let _ = link.send(
-        &Message {
-            cycle: 0,
-            precision: Precision::F64,
-            fallback: false,
-            body: Body::Bye {
-                reason: u8::from(result.is_err()) * 2,
-            },
-        },
-        Instant::now() + POLL,
-    );
-    let c = lockstep.counts();
-    eprintln!(
-        "octohil plant: link {}: states {} lost {} duplicated {} stale {} ahead {}; frames rejected {}",
-        link.path(),
-        c.current,
-        c.lost,
-        c.duplicated,
-        c.stale,
-        c.ahead,
-        link.counts().rejected()
-    );
+    finish("plant", link.as_mut(), &lockstep, result.is_err());
     result
 }

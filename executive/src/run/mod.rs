@@ -402,22 +402,26 @@ pub fn run(
     if let Some(p) = realtime.priority {
         role_args.extend(["--priority".to_string(), p.to_string()]);
     }
-    let mut plant_args = role_args.clone();
-    if let Some(link) = &mode.plant_link {
-        plant_args.extend([
-            "--link".to_string(),
-            link.to_string(),
-            "--link-precision".to_string(),
-            match mode.link_precision {
-                io::link::Precision::F64 => "f64",
-                io::link::Precision::F32 => "f32",
+    // A role behind a board link bridges to it (see `bridge`).
+    let with_link = |mut args: Vec<String>, link: Option<&io::spec::LinkSpec>| {
+        if let Some(link) = link {
+            args.extend([
+                "--link".to_string(),
+                link.to_string(),
+                "--link-precision".to_string(),
+                match mode.link_precision {
+                    io::link::Precision::F64 => "f64",
+                    io::link::Precision::F32 => "f32",
+                }
+                .to_string(),
+            ]);
+            if mode.link_pace {
+                args.push("--link-pace".to_string());
             }
-            .to_string(),
-        ]);
-        if mode.link_pace {
-            plant_args.push("--link-pace".to_string());
         }
-    }
+        args
+    };
+    let plant_args = with_link(role_args.clone(), mode.plant_link.as_ref());
     let plant = Supervisor::start(SpawnSpec {
         role: "plant",
         args: plant_args,
@@ -427,22 +431,7 @@ pub fn run(
         max_generations: 1,
         startup_timeout: startup,
     })?;
-    let mut controller_args = role_args;
-    if let Some(link) = &mode.controller_link {
-        controller_args.extend([
-            "--link".to_string(),
-            link.to_string(),
-            "--link-precision".to_string(),
-            match mode.link_precision {
-                io::link::Precision::F64 => "f64",
-                io::link::Precision::F32 => "f32",
-            }
-            .to_string(),
-        ]);
-        if mode.link_pace {
-            controller_args.push("--link-pace".to_string());
-        }
-    }
+    let mut controller_args = with_link(role_args, mode.controller_link.as_ref());
     if let Some(e) = mode.emulation {
         controller_args.extend([
             "--emulate-delay".to_string(),
