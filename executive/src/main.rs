@@ -485,11 +485,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         e.controller_link = Some(link.to_string());
     }
     if let Some(p) = args.link_precision {
-        e.link_precision = match p {
-            LinkPrecision::F64 => "f64",
-            LinkPrecision::F32 => "f32",
-        }
-        .to_string();
+        e.link_precision = p.link().as_str().to_string();
     }
     e.link_pace |= args.link_pace;
     if let Some(p) = args.policy {
@@ -813,10 +809,7 @@ fn check_link_budget(
         eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
         return Ok(());
     };
-    let width = match precision {
-        LinkPrecision::F64 => "f64",
-        LinkPrecision::F32 => "f32",
-    };
+    let width = precision.link().as_str();
     // In lockstep the state goes out and the wrench comes back within the
     // cycle's deadline, so the line's time for both bounds the rate too. A
     // quarter of the deadline is left for the rest of the path (the hops

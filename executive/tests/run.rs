@@ -447,16 +447,7 @@ fn every_cycle_is_in_the_log_and_report_gives_the_run_metrics() {
     let r = json(&report);
     assert_eq!(r["cycles"], 2000, "one record per cycle");
     assert_eq!(r["mode"], "afap");
-    for key in [
-        "position",
-        "attitude",
-        "force_variance",
-        "torque_variance",
-        "timing",
-        "misses",
-    ] {
-        assert_eq!(v[key], r[key], "{key}");
-    }
+    common::assert_same(&v, &r, &common::REPRODUCED);
 }
 
 #[test]
@@ -479,16 +470,7 @@ fn report_reproduces_a_real_time_runs_timing_misses_and_events() {
     let r = succeeded(&["report", log_arg, "--json"]);
     assert_eq!(r["mode"], "realtime");
     assert_eq!(r["complete_file"], true);
-    for key in [
-        "position",
-        "attitude",
-        "force_variance",
-        "torque_variance",
-        "timing",
-        "misses",
-    ] {
-        assert_eq!(v[key], r[key], "{key}");
-    }
+    common::assert_same(&v, &r, &common::REPRODUCED);
     assert!(v["timing"]["wakeup"]["count"]
         .as_u64()
         .is_some_and(|n| n > 0));

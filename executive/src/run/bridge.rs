@@ -11,21 +11,19 @@
 //! the executive sees a late controller and applies its fallback policy, as
 //! with any controller. The executive and its supervision are unchanged.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
-use io::ipc::{IpcNode, IpcReceiver, IpcSender};
 use io::link::message::{Hello, ACK_OK, VERSION};
 use io::link::session::{Arrival, Exchange, Lockstep};
 use io::link::{Body, Message, Precision, Role, TimeBlock};
 use io::serial::{End, MessageLink};
 use io::spec::LinkSpec;
-use io::transport::{Receiver as _, Sender as _};
+use io::transport::Sender as _;
 use io::wire::{status, StateMessage, WrenchMessage};
 
-use super::roles::{announce, RoleOptions};
-use super::topics;
+use super::roles::{announce, ControllerPorts, PlantPorts, RoleOptions};
 use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::board::state_body;
 use crate::config::{Config, Scenario};
@@ -232,15 +230,7 @@ pub fn bridge_main(
     let exec = &config.executive;
     let mut link = connect(options, spec, config, scenario, Role::Controller)?;
 
-    let node = IpcNode::new(
-        &options.run_id,
-        &format!("controller-{}", std::process::id()),
-    )?;
-    let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
-    states.set_yield_wait(options.yield_wait);
-    let mut wrench_out: IpcSender<WrenchMessage> =
-        node.sender(&topics::wrench(options.generation))?;
-    wrench_out.set_notify(!options.yield_wait);
+    let mut ports = ControllerPorts::open(options)?;
     announce("controller", options)?;
 
     // How long the board has to answer: the executive's own deadline in
@@ -256,13 +246,7 @@ pub fn bridge_main(
     let mut allocations = SinceWarmup::default();
     track_this_thread();
     let result = (|| -> anyhow::Result<()> {
-        while !stop.load(Ordering::Relaxed) {
-            let Some(mut state) = states.receive_until(Instant::now() + POLL)? else {
-                continue;
-            };
-            while let Some(newer) = states.try_receive()? {
-                state = newer;
-            }
+        while let Some(state) = ports.next_state(stop)? {
             let received_ns = monotonic_ns();
             let deadline = Instant::now() + answer_within;
             allocations.at_cycle(state.cycle);
@@ -322,7 +306,7 @@ pub fn bridge_main(
                 message.status |= status::SATURATED;
             }
             message.sent_ns = monotonic_ns();
-            wrench_out.send(&message)?;
+            ports.wrench_out.send(&message)?;
         }
         Ok(())
     })();
@@ -349,13 +333,7 @@ pub fn plant_bridge_main(
     use io::link::WrenchBody;
     let exec = &config.executive;
     let mut link = connect(options, spec, config, scenario, Role::Plant)?;
-    let node = IpcNode::new(&options.run_id, "plant")?;
-    let mut releases: IpcReceiver<io::wire::Release> = node.receiver(topics::RELEASE)?;
-    releases.set_yield_wait(options.yield_wait);
-    let mut truth_out: IpcSender<StateMessage> = node.sender(topics::TRUTH)?;
-    let mut state_out: IpcSender<StateMessage> = node.sender(topics::STATE)?;
-    truth_out.set_notify(!options.yield_wait);
-    state_out.set_notify(!options.yield_wait);
+    let mut ports = PlantPorts::open(options)?;
     announce("plant", options)?;
 
     let answer_within = Duration::from_secs_f64(exec.supervision_timeout_s);
@@ -364,19 +342,7 @@ pub fn plant_bridge_main(
     track_this_thread();
     let result = (|| -> anyhow::Result<()> {
         let mut next_cycle = 0u64;
-        while !stop.load(Ordering::Relaxed) {
-            let Some(release) = releases.receive_until(Instant::now() + POLL)? else {
-                continue;
-            };
-            if release.status & status::FINAL != 0 {
-                break;
-            }
-            if release.cycle != next_cycle {
-                bail!(
-                    "release of cycle {} where cycle {next_cycle} was due: a release was lost",
-                    release.cycle
-                );
-            }
+        while let Some(release) = ports.next_release(next_cycle, stop)? {
             allocations.at_cycle(release.cycle);
             let cycle = u32::try_from(release.cycle).context("cycle beyond 2^32")?;
             let deadline = Instant::now() + answer_within;
@@ -424,8 +390,8 @@ pub fn plant_bridge_main(
                 measured.and_then(|s| Exchange::measure(t1, s.time.rx_ns, s.time.tx_ns, t4));
             let link_figures = figures(exchange, &lockstep, link.as_ref());
             for (s, out, bits) in [
-                (truth, &mut truth_out, status::TRUTH),
-                (measured, &mut state_out, status::OK),
+                (truth, &mut ports.truth_out, status::TRUTH),
+                (measured, &mut ports.state_out, status::OK),
             ] {
                 let s = s.unwrap_or_default();
                 out.send(&StateMessage {

@@ -219,10 +219,7 @@ impl LinkJson {
     fn new(spec: &io::spec::LinkSpec, precision: io::link::Precision, counts: [u32; 8]) -> Self {
         Self {
             spec: spec.to_string(),
-            precision: match precision {
-                io::link::Precision::F64 => "f64",
-                io::link::Precision::F32 => "f32",
-            },
+            precision: precision.as_str(),
             counts: io::wire::LINK_COUNT_NAMES
                 .iter()
                 .copied()
@@ -409,11 +406,7 @@ pub fn run(
                 "--link".to_string(),
                 link.to_string(),
                 "--link-precision".to_string(),
-                match mode.link_precision {
-                    io::link::Precision::F64 => "f64",
-                    io::link::Precision::F32 => "f32",
-                }
-                .to_string(),
+                mode.link_precision.as_str().to_string(),
             ]);
             if mode.link_pace {
                 args.push("--link-pace".to_string());

@@ -178,6 +178,105 @@ pub(super) fn announce(role: &str, options: &RoleOptions) -> anyhow::Result<()> 
     Ok(())
 }
 
+/// The plant role's ports: releases in, true and measured states out.
+pub(super) struct PlantPorts {
+    releases: IpcReceiver<Release>,
+    /// The true state, to the executive.
+    pub truth_out: IpcSender<StateMessage>,
+    /// The measured state, to the controller and the executive.
+    pub state_out: IpcSender<StateMessage>,
+    /// Declared last: dropped after the ports it made.
+    _node: IpcNode,
+}
+
+impl PlantPorts {
+    pub(super) fn open(options: &RoleOptions) -> anyhow::Result<Self> {
+        let node = IpcNode::new(&options.run_id, "plant")?;
+        let mut releases: IpcReceiver<Release> = node.receiver(topics::RELEASE)?;
+        releases.set_yield_wait(options.yield_wait);
+        let mut truth_out: IpcSender<StateMessage> = node.sender(topics::TRUTH)?;
+        let mut state_out: IpcSender<StateMessage> = node.sender(topics::STATE)?;
+        truth_out.set_notify(!options.yield_wait);
+        state_out.set_notify(!options.yield_wait);
+        Ok(Self {
+            releases,
+            truth_out,
+            state_out,
+            _node: node,
+        })
+    }
+
+    /// The release of cycle `next_cycle`; `None` when the run is over (the
+    /// executive's `FINAL` release, or SIGTERM); an error when a release was
+    /// lost. Each wait is bounded, so `stop` is seen promptly.
+    pub(super) fn next_release(
+        &mut self,
+        next_cycle: u64,
+        stop: &AtomicBool,
+    ) -> anyhow::Result<Option<Release>> {
+        while !stop.load(Ordering::Relaxed) {
+            let Some(release) = self.releases.receive_until(Instant::now() + POLL)? else {
+                continue;
+            };
+            if release.status & status::FINAL != 0 {
+                return Ok(None);
+            }
+            if release.cycle != next_cycle {
+                bail!(
+                    "release of cycle {} where cycle {next_cycle} was due: a release was lost",
+                    release.cycle
+                );
+            }
+            return Ok(Some(release));
+        }
+        Ok(None)
+    }
+}
+
+/// The controller role's ports: measured states in, wrenches out on this
+/// process's generation channel.
+pub(super) struct ControllerPorts {
+    states: IpcReceiver<StateMessage>,
+    /// The wrench, to the executive.
+    pub wrench_out: IpcSender<WrenchMessage>,
+    /// Declared last: dropped after the ports it made.
+    _node: IpcNode,
+}
+
+impl ControllerPorts {
+    pub(super) fn open(options: &RoleOptions) -> anyhow::Result<Self> {
+        let node = IpcNode::new(
+            &options.run_id,
+            &format!("controller-{}", std::process::id()),
+        )?;
+        let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
+        states.set_yield_wait(options.yield_wait);
+        let mut wrench_out: IpcSender<WrenchMessage> =
+            node.sender(&topics::wrench(options.generation))?;
+        wrench_out.set_notify(!options.yield_wait);
+        Ok(Self {
+            states,
+            wrench_out,
+            _node: node,
+        })
+    }
+
+    /// The newest state; `None` once `stop` is set. After a stall only the
+    /// newest is answered: the older ones are past their deadlines already.
+    pub(super) fn next_state(&mut self, stop: &AtomicBool) -> anyhow::Result<Option<StateMessage>> {
+        while !stop.load(Ordering::Relaxed) {
+            let Some(mut state) = self.states.receive_until(Instant::now() + POLL)? else {
+                continue;
+            };
+            while let Some(newer) = self.states.try_receive()? {
+                state = newer;
+            }
+            return Ok(Some(state));
+        }
+        Ok(None)
+    }
+}
+
 /// `octohil plant`: the simulated vehicle.
 pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
     die_with_parent(options.parent_pid)?;
@@ -188,32 +287,13 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
         return super::bridge::plant_bridge_main(options, spec, &config, &scenario, &stop);
     }
     let mut core = PlantCore::new(&scenario);
-
-    let node = IpcNode::new(&options.run_id, "plant")?;
-    let mut releases: IpcReceiver<Release> = node.receiver(topics::RELEASE)?;
-    releases.set_yield_wait(options.yield_wait);
-    let mut truth_out: IpcSender<StateMessage> = node.sender(topics::TRUTH)?;
-    let mut state_out: IpcSender<StateMessage> = node.sender(topics::STATE)?;
-    truth_out.set_notify(!options.yield_wait);
-    state_out.set_notify(!options.yield_wait);
+    let mut ports = PlantPorts::open(options)?;
     announce("plant", options)?;
 
     let mut next_cycle = 0u64;
     let mut allocations = SinceWarmup::default();
     track_this_thread();
-    while !stop.load(Ordering::Relaxed) {
-        let Some(release) = releases.receive_until(Instant::now() + POLL)? else {
-            continue;
-        };
-        if release.status & status::FINAL != 0 {
-            break;
-        }
-        if release.cycle != next_cycle {
-            bail!(
-                "release of cycle {} where cycle {next_cycle} was due: a release was lost",
-                release.cycle
-            );
-        }
+    while let Some(release) = ports.next_release(next_cycle, &stop)? {
         if release.status & status::FIRST == 0 {
             let applied = plant::DualVector::from_array(release.applied);
             core.advance(release.cycle - 1, &applied);
@@ -222,7 +302,7 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
         let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
         let truth = core.truth();
         let measured = core.measure(&truth);
-        truth_out.send(&StateMessage {
+        ports.truth_out.send(&StateMessage {
             cycle: release.cycle,
             status: status::TRUTH,
             allocations: allocated,
@@ -230,7 +310,7 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
             state: to_wire(&truth),
             ..StateMessage::default()
         })?;
-        state_out.send(&StateMessage {
+        ports.state_out.send(&StateMessage {
             cycle: release.cycle,
             status: status::OK,
             allocations: allocated,
@@ -254,15 +334,7 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     }
     let mut core = ControllerCore::new(&scenario);
 
-    let node = IpcNode::new(
-        &options.run_id,
-        &format!("controller-{}", std::process::id()),
-    )?;
-    let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
-    states.set_yield_wait(options.yield_wait);
-    let mut wrench_out: IpcSender<WrenchMessage> =
-        node.sender(&topics::wrench(options.generation))?;
-    wrench_out.set_notify(!options.yield_wait);
+    let mut ports = ControllerPorts::open(options)?;
     announce("controller", options)?;
 
     // The emulated link's past commands, newest last; room for the longest
@@ -275,15 +347,7 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     let mut draws = plant::measurement::Rng::seeded(options.emulation.map_or(0, |e| e.seed));
     let mut allocations = SinceWarmup::default();
     track_this_thread();
-    while !stop.load(Ordering::Relaxed) {
-        let Some(mut state) = states.receive_until(Instant::now() + POLL)? else {
-            continue;
-        };
-        // After a stall, answer only the newest state: the older ones are
-        // past their deadlines already.
-        while let Some(newer) = states.try_receive()? {
-            state = newer;
-        }
+    while let Some(state) = ports.next_state(&stop)? {
         let received_ns = monotonic_ns();
         allocations.at_cycle(state.cycle);
         let measured = from_wire(&state.state);
@@ -335,7 +399,7 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
             }
         }
         message.sent_ns = monotonic_ns();
-        wrench_out.send(&message)?;
+        ports.wrench_out.send(&message)?;
     }
     Ok(())
 }

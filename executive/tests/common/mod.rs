@@ -48,3 +48,20 @@ pub fn succeeded(args: &[&str]) -> serde_json::Value {
     );
     json(&out)
 }
+
+/// The keys of `report --json` that must equal the run's own JSON.
+pub const REPRODUCED: [&str; 6] = [
+    "position",
+    "attitude",
+    "force_variance",
+    "torque_variance",
+    "timing",
+    "misses",
+];
+
+/// Asserts that `run` and `report` agree on every key in `keys`.
+pub fn assert_same(run: &serde_json::Value, report: &serde_json::Value, keys: &[&str]) {
+    for key in keys {
+        assert_eq!(run[*key], report[*key], "{key}");
+    }
+}

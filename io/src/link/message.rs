@@ -80,6 +80,15 @@ impl Precision {
         }
     }
 
+    /// Its name on the command line, in the TOML and the JSON.
+    #[must_use]
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::F64 => "f64",
+            Self::F32 => "f32",
+        }
+    }
+
     /// The handshake's precision byte.
     #[must_use]
     pub fn from_width(b: u8) -> Option<Self> {
