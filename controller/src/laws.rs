@@ -209,8 +209,8 @@ fn sat(x: f64, sigma: f64) -> f64 {
 #[inline]
 fn surface(x: &RelativeState, k1: f64, c: f64) -> (DualVector, DualVector) {
     let ck1 = c * k1;
-    let s = x.velocity + x.pose.error_vector().scale(ck1);
-    let drift = x.pose.error_vector_rate(&x.velocity).scale(ck1);
+    let s = x.velocity + x.error.scale(ck1);
+    let drift = x.error_rate.scale(ck1);
     (s, drift)
 }
 
@@ -306,7 +306,7 @@ impl Fsm {
     pub fn acceleration(&self, x: &RelativeState) -> (DualVector, DualVector) {
         let l = &self.lsm;
         let (s, drift) = surface(x, l.k1, l.surface_gain);
-        let e = x.pose.error_vector().to_array();
+        let e = x.error.to_array();
         let v = x.velocity.to_array();
         let s_arr = s.to_array();
         let reach: [f64; 6] =
@@ -323,8 +323,11 @@ impl Pd {
     #[must_use]
     pub fn acceleration(&self, x: &RelativeState) -> (DualVector, DualVector) {
         let err = match self.error {
-            PdError::Vector => x.pose.error_vector().scale(self.surface_gain),
-            PdError::Twistor => DualVector::new(x.pose.p, x.pose.b),
+            PdError::Vector => x.error.scale(self.surface_gain),
+            PdError::Twistor => {
+                let g = x.pose.twistor();
+                DualVector::new(g.p, g.b)
+            }
         };
         let acc = -err.scale(self.kp) - x.velocity.scale(self.kd) + x.desired_acceleration;
         (acc, err)

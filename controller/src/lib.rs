@@ -16,8 +16,9 @@ pub mod reference;
 pub mod relative;
 
 pub use laws::{ControlModel, CoshTerm, Fdsm, Fsm, Lsm, Pd, PdError, PowMode};
+pub use plant::Formulation;
 pub use reference::{DesiredState, HelixTrajectory};
-pub use relative::{relative_pose, RelativeState};
+pub use relative::{relative_pose, RelativePose, RelativeState};
 
 use plant::DualVector;
 

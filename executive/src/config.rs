@@ -15,7 +15,7 @@ use controller::{
 use plant::disturbance::Disturbance;
 use plant::nalgebra::Vector3;
 use plant::rotors::{RotorModel, RotorParams};
-use plant::{DualVector, MassProperties, NoiseLevels, PlantParams, PlantState};
+use plant::{DualVector, Formulation, MassProperties, NoiseLevels, PlantParams, PlantState};
 use serde::{Deserialize, Serialize};
 
 /// A configuration that cannot be used.
@@ -111,6 +111,32 @@ impl NoisePreset {
     }
 }
 
+/// How the pose is carried in the plant and the controller (the `plant`
+/// crate's [`Formulation`]), as the configuration and the CLI spell it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum FormulationName {
+    /// Twistor `Γ = p + ε b`: six numbers, no constraint.
+    #[default]
+    Twistor,
+    /// Unit dual quaternion: eight numbers, normalised after each step.
+    DualQuaternion,
+    /// Position vector and unit quaternion, translation and rotation apart.
+    NewtonEuler,
+}
+
+impl FormulationName {
+    /// The formulation itself.
+    #[must_use]
+    pub fn formulation(self) -> Formulation {
+        match self {
+            Self::Twistor => Formulation::Twistor,
+            Self::DualQuaternion => Formulation::DualQuaternion,
+            Self::NewtonEuler => Formulation::NewtonEuler,
+        }
+    }
+}
+
 /// Disturbance kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -137,6 +163,8 @@ pub struct ScenarioSection {
     pub noise: NoisePreset,
     /// RK4 steps of the plant per control cycle.
     pub plant_substeps: u32,
+    /// How the plant and the controller carry the pose.
+    pub formulation: FormulationName,
 }
 
 /// `[noise]`: the 1σ levels the `default` preset uses (D17).
@@ -483,6 +511,7 @@ impl Default for ScenarioSection {
             seed: 2025,
             noise: NoisePreset::Default,
             plant_substeps: 1,
+            formulation: FormulationName::Twistor,
         }
     }
 }
@@ -642,6 +671,8 @@ pub struct Scenario {
     pub seed: u64,
     /// RK4 steps of the plant per cycle.
     pub plant_substeps: u32,
+    /// How the plant and the controller carry the pose.
+    pub formulation: Formulation,
     /// Noise preset in use.
     pub noise_preset: NoisePreset,
     /// Noise levels in use.
@@ -954,6 +985,7 @@ impl Config {
             cycles: cycles_f as u64,
             seed: s.seed,
             plant_substeps: s.plant_substeps,
+            formulation: s.formulation.formulation(),
             noise_preset: s.noise,
             noise: levels,
             plant: PlantParams {
@@ -1043,6 +1075,13 @@ pub fn default_toml() -> String {
     line(&format!("noise = \"{}\"", d.scenario.noise.as_str()));
     line("# RK4 steps of the plant per control cycle, each 1 / (rate_hz * plant_substeps) s long.");
     line(&format!("plant_substeps = {}", d.scenario.plant_substeps));
+    line("# How the plant and the controller carry the pose: \"twistor\" (six numbers,");
+    line("# no constraint), \"dual-quaternion\" or \"newton-euler\" (position and");
+    line("# quaternion apart). The three give the same loop to rounding (MATH.md D16).");
+    line(&format!(
+        "formulation = \"{}\"",
+        d.scenario.formulation.formulation().as_str()
+    ));
     line("");
     line("[noise]");
     line("# White Gaussian measurement noise, 1 sigma (D17; the paper gives none).");

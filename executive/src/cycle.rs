@@ -2,8 +2,9 @@
 //! that the one-process `sim` and the multi-process `run` execute the very
 //! same arithmetic in the same order and give the same numbers bit for bit.
 //!
-//! - [`PlantCore`]: integrates the vehicle over the last cycle with the
-//!   applied wrench, then samples its true and its measured (noisy) state;
+//! - [`PlantCore`]: integrates the vehicle (in the scenario's formulation)
+//!   over the last cycle with the applied wrench, then samples its true and
+//!   its measured (noisy) state;
 //! - [`ControllerCore`]: forms the relative state against the desired pose at
 //!   `t_k` and runs the control law;
 //! - [`Recorder`]: the executive's record of a cycle: divergence checks, the
@@ -16,7 +17,7 @@ use logs::MetricsAccumulator;
 use plant::nalgebra::{Quaternion, Vector3};
 use plant::rotors::RotorModel;
 use plant::twistor::mrp_from_quaternion;
-use plant::{DualVector, Measurement, MeasurementNoise, PlantParams, PlantState};
+use plant::{DualVector, Formulation, Measurement, MeasurementNoise, PlantParams, Vehicle};
 
 use crate::config::Scenario;
 use crate::sim::{
@@ -27,7 +28,7 @@ use crate::sim::{
 #[derive(Clone, Debug)]
 pub struct PlantCore {
     params: PlantParams,
-    state: PlantState,
+    state: Vehicle,
     noise: MeasurementNoise,
     rate_hz: f64,
     substeps: u32,
@@ -39,7 +40,7 @@ impl PlantCore {
     pub fn new(s: &Scenario) -> Self {
         Self {
             params: s.plant,
-            state: s.initial,
+            state: Vehicle::new(s.formulation, &s.initial),
             noise: MeasurementNoise::new(s.noise, s.seed),
             rate_hz: s.rate_hz,
             substeps: s.plant_substeps.max(1),
@@ -50,18 +51,16 @@ impl PlantCore {
     pub fn advance(&mut self, k: u64, applied: &DualVector) {
         let h = 1.0 / self.rate_hz;
         if self.substeps == 1 {
-            self.state = self
-                .params
-                .step(&self.state, applied, k as f64 / self.rate_hz, h);
+            self.state
+                .step(&self.params, applied, k as f64 / self.rate_hz, h);
             return;
         }
         let n = f64::from(self.substeps);
         let sub = h / n;
         let t0 = k as f64 / self.rate_hz;
         for j in 0..self.substeps {
-            self.state = self
-                .params
-                .step(&self.state, applied, t0 + f64::from(j) * sub, sub);
+            self.state
+                .step(&self.params, applied, t0 + f64::from(j) * sub, sub);
         }
     }
 
@@ -88,6 +87,7 @@ impl PlantCore {
 pub struct ControllerCore {
     trajectory: HelixTrajectory,
     controller: Controller,
+    formulation: Formulation,
     rate_hz: f64,
 }
 
@@ -98,6 +98,7 @@ impl ControllerCore {
         Self {
             trajectory: s.trajectory,
             controller: s.controller,
+            formulation: s.formulation,
             rate_hz: s.rate_hz,
         }
     }
@@ -105,7 +106,7 @@ impl ControllerCore {
     /// The command for cycle `k` from the measured state.
     pub fn update(&mut self, k: u64, measured: &Measurement) -> Command {
         let desired = self.trajectory.at(k as f64 / self.rate_hz);
-        let relative = RelativeState::new(measured, &desired);
+        let relative = RelativeState::in_formulation(self.formulation, measured, &desired);
         self.controller.command(&relative)
     }
 }

@@ -26,7 +26,7 @@ pub fn run_info(s: &Scenario, mode: &str) -> RunInfo {
         controller: s.law.as_str().to_string(),
         noise: s.noise_preset.as_str().to_string(),
         seed: s.seed,
-        formulation: "twistor".to_string(),
+        formulation: s.formulation.as_str().to_string(),
         rate_hz: s.rate_hz,
         planned_cycles: s.cycles,
         mode: mode.to_string(),

@@ -14,7 +14,9 @@ use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
 
 use executive::batch;
-use executive::config::{default_toml, Config, LawName, NoisePreset, Policy, Scenario};
+use executive::config::{
+    default_toml, Config, FormulationName, LawName, NoisePreset, Policy, Scenario,
+};
 use executive::logging;
 use executive::paper::PaperTables;
 use executive::report::{SimReport, TraceWriter};
@@ -271,6 +273,9 @@ pub struct RunOptions {
     /// Noise seed [default: 2025].
     #[arg(long)]
     seed: Option<u64>,
+    /// How the plant and the controller carry the pose [default: twistor].
+    #[arg(long, value_enum)]
+    formulation: Option<FormulationName>,
     /// Control and integration rate in Hz [default: 1000].
     #[arg(long)]
     rate: Option<f64>,
@@ -326,6 +331,9 @@ impl RunOptions {
         }
         if let Some(s) = self.seed {
             config.scenario.seed = s;
+        }
+        if let Some(f) = self.formulation {
+            config.scenario.formulation = f;
         }
         if let Some(r) = self.rate {
             config.scenario.rate_hz = r;

@@ -77,7 +77,7 @@ impl SimReport {
             controller: scenario.law.as_str(),
             noise: scenario.noise_preset.as_str(),
             seed: scenario.seed,
-            formulation: "twistor",
+            formulation: scenario.formulation.as_str(),
             cycles: result.cycles_run,
             planned_cycles: scenario.cycles,
             rate_hz: scenario.rate_hz,

@@ -6,18 +6,18 @@
 //! per-cycle work makes none:
 //! first through `executive::sim::run` on the default scenario (the counter
 //! read by the observer at cycle 10 and at the last cycle), then through a
-//! hand-written loop of measurement noise, `RelativeState::new`,
+//! hand-written loop of measurement noise, `RelativeState::in_formulation`,
 //! `Controller::command`, rotor allocation and the plant's RK4 step for each
-//! of the four laws. It is the only test in its binary so that nothing else
+//! of the four laws in each of the three formulations. It is the only test in its binary so that nothing else
 //! allocates while it counts. Run with `cargo test -p executive --test no_alloc`.
 
 use std::hint::black_box;
 
-use controller::{Controller, Fdsm, Fsm, Law, Lsm, Pd, RelativeState};
+use controller::{Controller, Fdsm, Formulation, Fsm, Law, Lsm, Pd, RelativeState};
 use executive::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::config::{Config, Scenario};
 use executive::sim::{self, Outcome};
-use plant::MeasurementNoise;
+use plant::{MeasurementNoise, Vehicle};
 
 // The binary's own allocator, counting only threads that ask: libtest's main
 // thread allocates for its own bookkeeping after spawning the test thread,
@@ -36,7 +36,7 @@ const COUNTED_CYCLES: u64 = 2000;
 fn run_cycles(
     scenario: &Scenario,
     controller: &mut Controller,
-    state: &mut (plant::PlantState, MeasurementNoise),
+    state: &mut (Vehicle, MeasurementNoise),
     from: u64,
     to: u64,
 ) {
@@ -47,10 +47,10 @@ fn run_cycles(
         let truth = x.measure();
         let desired = scenario.trajectory.at(t);
         let measured = noise.corrupt(&truth);
-        let relative = RelativeState::new(&measured, &desired);
+        let relative = RelativeState::in_formulation(x.formulation(), &measured, &desired);
         let command = controller.command(&relative);
         black_box(scenario.rotors.allocate(&command.wrench));
-        *x = scenario.plant.step(x, &command.wrench, t, h);
+        x.step(&scenario.plant, &command.wrench, t, h);
     }
 }
 
@@ -97,20 +97,24 @@ fn the_closed_loop_allocates_nothing_per_cycle() {
         at_last_cycle - at_cycle_10
     );
 
-    // 2. Plant step + RelativeState::new + Controller::command, for each law.
+    // 2. Plant step + relative state + Controller::command, for each law in
+    //    each formulation.
     let laws = [
         Law::Fdsm(Fdsm::default()),
         Law::Lsm(Lsm::default()),
         Law::Fsm(Fsm::default()),
         Law::Pd(Pd::default()),
     ];
-    for law in laws {
+    for (law, formulation) in laws
+        .into_iter()
+        .flat_map(|l| Formulation::ALL.map(|f| (l, f)))
+    {
         let mut controller = Controller {
             law,
             ..scenario.controller
         };
         let mut state = (
-            scenario.initial,
+            Vehicle::new(formulation, &scenario.initial),
             MeasurementNoise::new(scenario.noise, scenario.seed),
         );
         run_cycles(&scenario, &mut controller, &mut state, 0, WARM_UP_CYCLES);
@@ -125,13 +129,13 @@ fn the_closed_loop_allocates_nothing_per_cycle() {
         let made = allocations() - start;
         assert!(
             state.0.is_finite(),
-            "{}: the plant state stays finite",
+            "{} in {formulation}: the plant state stays finite",
             law.name()
         );
         assert_eq!(
             made,
             0,
-            "{}: {made} allocations over {COUNTED_CYCLES} cycles",
+            "{} in {formulation}: {made} allocations over {COUNTED_CYCLES} cycles",
             law.name()
         );
     }

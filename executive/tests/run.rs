@@ -570,3 +570,50 @@ fn an_emulated_link_delays_and_loses_answers_repeatably() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--link-loss"));
 }
+
+#[test]
+fn every_formulation_runs_as_separate_processes_and_says_which_ran() {
+    let _one = serial();
+    for formulation in ["dual-quaternion", "newton-euler"] {
+        let (run_csv, sim_csv) = (
+            temp(&format!("run-{formulation}.csv")),
+            temp(&format!("sim-{formulation}.csv")),
+        );
+        let common = ["--duration", "2", "--formulation", formulation, "--json"];
+        let run = succeeded(
+            &[
+                &["run", "--afap", "--trace", run_csv.to_str().expect("utf-8")][..],
+                &common,
+            ]
+            .concat(),
+        );
+        let sim = succeeded(
+            &[
+                &["sim", "--trace", sim_csv.to_str().expect("utf-8")][..],
+                &common,
+            ]
+            .concat(),
+        );
+        assert_eq!(run["formulation"], formulation);
+        assert_eq!(sim["formulation"], formulation);
+        let (a, b) = (
+            std::fs::read(&run_csv).expect("run trace"),
+            std::fs::read(&sim_csv).expect("sim trace"),
+        );
+        assert!(a == b, "{formulation}: run --afap and sim traces differ");
+        // And it is not the twistor loop under another name.
+        let twistor = temp(&format!("sim-twistor-vs-{formulation}.csv"));
+        let out = octohil(&[
+            "sim",
+            "--duration",
+            "2",
+            "--trace",
+            twistor.to_str().expect("utf-8"),
+        ]);
+        assert!(out.status.success());
+        assert!(std::fs::read(&twistor).expect("twistor trace") != a);
+    }
+    let bad = octohil(&["sim", "--formulation", "euler-angles"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("newton-euler"));
+}

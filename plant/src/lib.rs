@@ -10,7 +10,8 @@
 //! - [`twistor`]: the pose twistor, its conversions, the shadow switch and the
 //!   kinematics of eq. 15;
 //! - [`mass`]: the dual mass operator of eqs. 18-20;
-//! - [`dynamics`]: the plant state, eq. 17 and the RK4 step;
+//! - [`dynamics`]: eq. 17 and the RK4 step, with the pose carried in one of
+//!   three formulations (twistor, dual quaternion, Newton-Euler);
 //! - [`disturbance`], [`measurement`]: the disturbance wrench, what a sensor
 //!   reports and its seeded noise;
 //! - [`rotors`]: the output-only rotor allocation.
@@ -31,7 +32,7 @@ pub mod twistor;
 
 pub use dual::{Dual, DualVector};
 pub use dual_quaternion::DualQuaternion;
-pub use dynamics::{PlantParams, PlantRate, PlantState};
+pub use dynamics::{Formulation, PlantParams, PlantRate, PlantState, RigidBody, Vehicle};
 pub use mass::MassProperties;
 pub use measurement::{Measurement, MeasurementNoise, NoiseLevels};
 pub use nalgebra;

@@ -1,32 +1,21 @@
-//! The octorotor's rigid-body dynamics in the twistor formulation, and the
-//! fixed-step RK4 that integrates them.
+//! The twistor formulation (the default): the pose carried as the six
+//! numbers of `Γ_{B/I}`, integrated with no constraint to restore.
 //!
-//! Owns the plant state (the twistor `Γ_{B/I}` of the body pose and the body
-//! velocity `V^B_{BI} = ω^B + ε v^B`), its time derivative (eq. 15 for the
-//! pose, eq. 17 with D = I for the velocity: exactly the body-frame
-//! Newton-Euler equations, MATH.md D6) and one step `[t, t+h]` with the
-//! control wrench held constant. No clock is read here: the caller passes
-//! the time of the step's start in seconds.
+//! Owns the twistor plant state (the twistor `Γ_{B/I}` of the body pose and
+//! the body velocity `V^B_{BI} = ω^B + ε v^B`), its time derivative (eq. 15
+//! for the pose, eq. 17 with D = I for the velocity, shared with the other
+//! formulations in [`super::PlantParams::velocity_rate`]) and one RK4 step
+//! `[t, t+h]` with the control wrench held constant, followed by the shadow
+//! switch. No clock is read here: the caller passes the time of the step's
+//! start in seconds.
 
 use nalgebra::Vector3;
 
-use crate::disturbance::{weight, Disturbance};
+use super::PlantParams;
 use crate::dual::DualVector;
 use crate::dual_quaternion::rotate_inverse;
-use crate::mass::MassProperties;
 use crate::measurement::Measurement;
 use crate::twistor::Twistor;
-
-/// Physical parameters of the simulated vehicle and its environment.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantParams {
-    /// Mass and inertia of the vehicle.
-    pub body: MassProperties,
-    /// Gravitational acceleration along `-z` of the inertial frame [m/s²].
-    pub gravity: f64,
-    /// External disturbance wrench, body frame.
-    pub disturbance: Disturbance,
-}
 
 /// The plant's state.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -97,15 +86,9 @@ impl PlantParams {
     #[inline]
     #[must_use]
     pub fn rate(&self, x: &PlantState, u: &DualVector, t: f64) -> PlantRate {
-        let q = x.pose.attitude();
-        let gravity_body = rotate_inverse(&q, &weight(self.body.mass, self.gravity));
-        let v = &x.velocity;
-        let momentum = self.body.apply(v);
-        let mut wrench = *u + self.disturbance.at(t) - v.cross(&momentum);
-        wrench.re += gravity_body;
         PlantRate {
-            pose: x.pose.rate(v),
-            velocity: self.body.apply_inverse(&wrench),
+            pose: x.pose.rate(&x.velocity),
+            velocity: self.velocity_rate(&x.pose.attitude(), &x.velocity, u, t),
         }
     }
 
@@ -113,25 +96,15 @@ impl PlantParams {
     /// held constant, then the shadow switch (never inside the stages, D4).
     #[must_use]
     pub fn step(&self, x: &PlantState, u: &DualVector, t: f64, h: f64) -> PlantState {
-        let k1 = self.rate(x, u, t);
-        let k2 = self.rate(&x.add_scaled(&k1, 0.5 * h), u, t + 0.5 * h);
-        let k3 = self.rate(&x.add_scaled(&k2, 0.5 * h), u, t + 0.5 * h);
-        let k4 = self.rate(&x.add_scaled(&k3, h), u, t + h);
-        let sixth = h / 6.0;
-        let pose = x
-            .pose
-            .add_scaled(&k1.pose, sixth)
-            .add_scaled(&k2.pose, 2.0 * sixth)
-            .add_scaled(&k3.pose, 2.0 * sixth)
-            .add_scaled(&k4.pose, sixth);
-        let velocity = x.velocity
-            + k1.velocity.scale(sixth)
-            + k2.velocity.scale(2.0 * sixth)
-            + k3.velocity.scale(2.0 * sixth)
-            + k4.velocity.scale(sixth);
+        let x = super::rk4(
+            x,
+            h,
+            |x, dt| self.rate(x, u, t + dt),
+            PlantState::add_scaled,
+        );
         PlantState {
-            pose: pose.canonical(),
-            velocity,
+            pose: x.pose.canonical(),
+            velocity: x.velocity,
         }
     }
 }
@@ -139,6 +112,8 @@ impl PlantParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::disturbance::Disturbance;
+    use crate::mass::MassProperties;
 
     fn params() -> PlantParams {
         PlantParams {

@@ -1,0 +1,117 @@
+//! The Newton-Euler formulation: position `r^I` and unit quaternion
+//! `q_{B/I}` apart (seven numbers), the translational and rotational
+//! equations apart:
+//!
+//! `ṙ = R(q) v`, `q̇ = ½ q ω`,
+//! `v̇ = (f_u + f_d + f_g)/m - ω × v`, `ω̇ = J⁻¹(τ_u + τ_d - ω × J ω)`.
+//!
+//! Owns that state, its rate and its RK4 step, after which the quaternion is
+//! renormalised (the one constraint of this formulation). These are the same
+//! equations as eq. 17's dual form, written without dual numbers.
+
+use nalgebra::{Quaternion, Vector3};
+
+use super::{rk4, PlantParams, RigidBody};
+use crate::disturbance::weight;
+use crate::dual::DualVector;
+use crate::dual_quaternion::{pure, rotate, rotate_inverse};
+use crate::measurement::Measurement;
+
+/// The Newton-Euler plant state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonEulerState {
+    /// Position of the body origin, inertial frame [m].
+    pub position: Vector3<f64>,
+    /// Attitude `q_{B/I}`, unit after each step.
+    pub attitude: Quaternion<f64>,
+    /// Linear velocity `v^B`, body axes [m/s].
+    pub velocity: Vector3<f64>,
+    /// Angular velocity `ω^B`, body axes [rad/s].
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// The Newton-Euler state's rate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonEulerRate {
+    /// `ṙ` [m/s].
+    pub position: Vector3<f64>,
+    /// `q̇`.
+    pub attitude: Quaternion<f64>,
+    /// `v̇` [m/s²].
+    pub velocity: Vector3<f64>,
+    /// `ω̇` [rad/s²].
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl NewtonEulerState {
+    /// The rate under the wrench `u` (force `u.re`, torque `u.du`) at `t` [s].
+    #[inline]
+    #[must_use]
+    pub fn rate(&self, params: &PlantParams, u: &DualVector, t: f64) -> NewtonEulerRate {
+        let body = &params.body;
+        let (q, v, w) = (&self.attitude, &self.velocity, &self.angular_velocity);
+        let d = params.disturbance.at(t);
+        let gravity_body = rotate_inverse(q, &weight(body.mass, params.gravity));
+        let force = u.re + d.re + gravity_body;
+        let torque = u.du + d.du - w.cross(&(body.inertia * w));
+        NewtonEulerRate {
+            position: rotate(q, v),
+            attitude: (q * pure(w)) * 0.5,
+            velocity: force / body.mass - w.cross(v),
+            angular_velocity: body.inertia_inverse() * torque,
+        }
+    }
+
+    /// `self + k·rate`.
+    #[inline]
+    #[must_use]
+    pub fn add_scaled(&self, rate: &NewtonEulerRate, k: f64) -> Self {
+        Self {
+            position: self.position + rate.position * k,
+            attitude: self.attitude + rate.attitude * k,
+            velocity: self.velocity + rate.velocity * k,
+            angular_velocity: self.angular_velocity + rate.angular_velocity * k,
+        }
+    }
+}
+
+impl RigidBody for NewtonEulerState {
+    fn from_measurement(m: &Measurement) -> Self {
+        Self {
+            position: m.position,
+            attitude: m.attitude,
+            velocity: m.velocity,
+            angular_velocity: m.angular_velocity,
+        }
+    }
+
+    #[inline]
+    fn step(&self, params: &PlantParams, u: &DualVector, t: f64, h: f64) -> Self {
+        let mut x = rk4(self, h, |x, dt| x.rate(params, u, t + dt), Self::add_scaled);
+        x.attitude /= x.attitude.norm();
+        x
+    }
+
+    #[inline]
+    fn measure(&self) -> Measurement {
+        let mut attitude = self.attitude;
+        if attitude.w < 0.0 {
+            attitude = -attitude;
+        }
+        Measurement {
+            position: self.position,
+            attitude,
+            velocity: self.velocity,
+            angular_velocity: self.angular_velocity,
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.position
+            .iter()
+            .chain(self.attitude.coords.iter())
+            .chain(self.velocity.iter())
+            .chain(self.angular_velocity.iter())
+            .all(|x| x.is_finite())
+    }
+}
