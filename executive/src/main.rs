@@ -409,6 +409,7 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let wall = start.elapsed().as_secs_f64();
     finish_trace(trace, args.trace.as_deref())?;
     let mut report = SimReport::new(&scenario, &result, wall);
+    report.peak_rss_kib = executive::report::peak_rss_kib();
     if let (Some(l), Some(p)) = (log, &args.log) {
         report.log = Some(p.display().to_string());
         let summary = report.to_json().ok();
@@ -600,6 +601,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     finish_trace(trace, args.trace.as_deref())?;
     let mut sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
     sim.log = Some(log_path.display().to_string());
+    sim.peak_rss_kib = executive::report::peak_rss_kib();
     let partial = RunReport {
         sim: sim.clone(),
         extras: output.extras.clone(),

@@ -34,7 +34,8 @@ pub struct SimReport {
     pub noise: &'static str,
     /// The noise seed used.
     pub seed: u64,
-    /// The plant formulation (`twistor`).
+    /// How the plant and the controller carried the pose: `twistor`,
+    /// `dual-quaternion` or `newton-euler`.
     pub formulation: &'static str,
     /// Cycles recorded (equal to `planned_cycles` when completed).
     pub cycles: u64,
@@ -61,6 +62,21 @@ pub struct SimReport {
     pub realtime_factor: f64,
     /// The MCAP log written, if any.
     pub log: Option<String>,
+    /// Peak resident memory of this process [KiB] (for `run`, the
+    /// executive's own, not the roles'); absent where the OS does not say.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_rss_kib: Option<u64>,
+}
+
+/// This process's peak resident set so far [KiB], from Linux's
+/// `/proc/self/status` (`VmHWM`); `None` elsewhere.
+#[must_use]
+pub fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
 impl SimReport {
@@ -97,6 +113,7 @@ impl SimReport {
                 0.0
             },
             log: None,
+            peak_rss_kib: None,
         }
     }
 
@@ -254,5 +271,16 @@ impl TraceWriter {
             return Err(e);
         }
         self.out.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn this_process_has_a_peak_resident_set() {
+        let kib = super::peak_rss_kib().expect("VmHWM in /proc/self/status");
+        // A test binary is at least a few hundred KiB resident.
+        assert!(kib > 100, "{kib} KiB");
     }
 }
