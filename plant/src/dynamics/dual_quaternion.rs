@@ -8,7 +8,7 @@
 //! does without). The velocity equation is the shared
 //! [`super::PlantParams::velocity_rate`].
 
-use super::{rk4, velocity_of, PlantParams, RigidBody};
+use super::{measurement, rk4, velocity_of, PlantParams, RigidBody};
 use crate::dual::DualVector;
 use crate::dual_quaternion::DualQuaternion;
 use crate::measurement::Measurement;
@@ -86,16 +86,12 @@ impl RigidBody for DualQuaternionState {
 
     #[inline]
     fn measure(&self) -> Measurement {
-        let mut attitude = self.pose.re;
-        if attitude.w < 0.0 {
-            attitude = -attitude;
-        }
-        Measurement {
-            position: self.pose.position_outer(),
-            attitude,
-            velocity: self.velocity.du,
-            angular_velocity: self.velocity.re,
-        }
+        measurement(
+            self.pose.position_outer(),
+            &self.pose.re,
+            &self.velocity.du,
+            &self.velocity.re,
+        )
     }
 
     fn is_finite(&self) -> bool {

@@ -24,7 +24,7 @@ pub mod twistor;
 use core::fmt;
 use core::str::FromStr;
 
-use nalgebra::Quaternion;
+use nalgebra::{Quaternion, Vector3};
 
 use crate::disturbance::{weight, Disturbance};
 use crate::dual::DualVector;
@@ -134,10 +134,30 @@ pub trait RigidBody: Copy {
     fn is_finite(&self) -> bool;
 }
 
-/// The position and body velocities of a measurement, for building a state.
+/// The body velocity `ω + ε v` of a measurement, for building a state.
 #[inline]
 fn velocity_of(m: &Measurement) -> DualVector {
     DualVector::new(m.angular_velocity, m.velocity)
+}
+
+/// What a perfect sensor reads: the attitude in the hemisphere `w >= 0`.
+#[inline]
+fn measurement(
+    position: Vector3<f64>,
+    attitude: &Quaternion<f64>,
+    velocity: &Vector3<f64>,
+    angular_velocity: &Vector3<f64>,
+) -> Measurement {
+    Measurement {
+        position,
+        attitude: if attitude.w < 0.0 {
+            -attitude
+        } else {
+            *attitude
+        },
+        velocity: *velocity,
+        angular_velocity: *angular_velocity,
+    }
 }
 
 /// A plant state in the formulation chosen at run time.
@@ -263,19 +283,16 @@ fn rk4<S, R>(x: &S, h: f64, rate: impl Fn(&S, f64) -> R, add: impl Fn(&S, &R, f6
 mod tests {
     use super::*;
     use crate::twistor::quaternion_from_mrp;
-    use nalgebra::Vector3;
 
     fn params() -> PlantParams {
         PlantParams {
-            body: MassProperties::try_diagonal(1.282, Vector3::new(4.586e-3, 4.856e-3, 8.801e-3))
-                .expect("valid body"),
-            gravity: 9.81,
             disturbance: Disturbance::Sinusoidal {
                 offset: DualVector::zero(),
                 amplitude: DualVector::from_array([0.5, 0.5, 0.5, 0.01, 0.01, 0.01]),
                 frequency_hz: 0.3,
                 phase_rad: 0.0,
             },
+            ..twistor::tests::params()
         }
     }
 

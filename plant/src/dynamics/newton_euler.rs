@@ -11,7 +11,7 @@
 
 use nalgebra::{Quaternion, Vector3};
 
-use super::{rk4, PlantParams, RigidBody};
+use super::{measurement, rk4, PlantParams, RigidBody};
 use crate::disturbance::weight;
 use crate::dual::DualVector;
 use crate::dual_quaternion::{pure, rotate, rotate_inverse};
@@ -94,24 +94,16 @@ impl RigidBody for NewtonEulerState {
 
     #[inline]
     fn measure(&self) -> Measurement {
-        let mut attitude = self.attitude;
-        if attitude.w < 0.0 {
-            attitude = -attitude;
-        }
-        Measurement {
-            position: self.position,
-            attitude,
-            velocity: self.velocity,
-            angular_velocity: self.angular_velocity,
-        }
+        measurement(
+            self.position,
+            &self.attitude,
+            &self.velocity,
+            &self.angular_velocity,
+        )
     }
 
     fn is_finite(&self) -> bool {
-        self.position
-            .iter()
-            .chain(self.attitude.coords.iter())
-            .chain(self.velocity.iter())
-            .chain(self.angular_velocity.iter())
-            .all(|x| x.is_finite())
+        // The measurement holds the same numbers (the sign flip keeps finiteness).
+        self.measure().is_finite()
     }
 }

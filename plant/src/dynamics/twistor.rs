@@ -61,16 +61,12 @@ impl PlantState {
     /// The noise-free measurement of this state.
     #[must_use]
     pub fn measure(&self) -> Measurement {
-        let mut attitude = self.pose.attitude();
-        if attitude.w < 0.0 {
-            attitude = -attitude;
-        }
-        Measurement {
-            position: self.pose.position_outer(),
-            attitude,
-            velocity: self.velocity.du,
-            angular_velocity: self.velocity.re,
-        }
+        super::measurement(
+            self.pose.position_outer(),
+            &self.pose.attitude(),
+            &self.velocity.du,
+            &self.velocity.re,
+        )
     }
 
     /// True when every component is finite.
@@ -110,12 +106,12 @@ impl PlantParams {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::disturbance::Disturbance;
     use crate::mass::MassProperties;
 
-    fn params() -> PlantParams {
+    pub(in crate::dynamics) fn params() -> PlantParams {
         PlantParams {
             body: MassProperties::try_diagonal(1.282, Vector3::new(4.586e-3, 4.856e-3, 8.801e-3))
                 .expect("valid body"),
