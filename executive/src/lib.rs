@@ -13,10 +13,13 @@
 //!
 //! - [`rt`]: clock, absolute sleeps, real-time thread set-up;
 //! - [`run`]: the real-time executive, with plant and controller as separate
-//!   processes over iceoryx2.
+//!   processes over iceoryx2;
+//! - [`bench`]: `octohil bench`, the executive against the host's own limits
+//!   (cyclictest, a raw iceoryx2 round trip, the logger).
 
 pub mod alloc_count;
 pub mod batch;
+pub mod bench;
 pub mod board;
 pub mod config;
 pub mod cycle;

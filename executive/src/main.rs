@@ -64,6 +64,18 @@ enum Command {
     Report(ReportArgs),
     /// Work with configuration files.
     Config(ConfigArgs),
+    /// Measure this host: the executive next to cyclictest and a raw
+    /// iceoryx2 round trip, with the ratios; `run --afap` and the logger.
+    ///
+    /// One thing at a time: cyclictest then the executive in real time at
+    /// 1 kHz, the same at 10 kHz, a raw iceoryx2 round trip in the
+    /// executive's wake-up mode, `run --afap` (median of 3 runs; 1 run when
+    /// --seconds is under 5), the logger at 10 kHz. Real-time measurements run SCHED_FIFO 80 on the
+    /// last CPU.
+    Bench(BenchArgs),
+    /// (Started by `bench`.) The echo side of the raw iceoryx2 round trip.
+    #[command(hide = true)]
+    BenchEcho(BenchEchoArgs),
 }
 
 #[derive(Args, Debug)]
@@ -1138,6 +1150,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => batch_command(a, false),
         Command::Report(a) => report_command(a),
         Command::Config(a) => config_command(a),
+        c @ (Command::Bench(_) | Command::BenchEcho(_)) => bench_command(c),
     };
     match result {
         Ok(code) => code,
@@ -1145,5 +1158,61 @@ fn main() -> ExitCode {
             eprintln!("octohil: error: {e:#}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[derive(Args, Debug)]
+struct BenchArgs {
+    /// Print exactly one JSON object on stdout: the raw figures and `ratios`.
+    #[arg(long, conflicts_with = "markdown")]
+    json: bool,
+    /// Print a markdown section for BENCHMARKS.md, between its markers.
+    #[arg(long)]
+    markdown: bool,
+    /// Duration of each real-time measurement at 1 kHz [s]; the 10 kHz ones
+    /// and the logger's run for half of it.
+    #[arg(long, value_name = "S", default_value_t = executive::bench::DEFAULT_SECONDS, allow_negative_numbers = true)]
+    seconds: f64,
+    /// Also replace the section between the markers in FILE (appended if it
+    /// has none), leaving the rest of the file as it is.
+    #[arg(long, value_name = "FILE")]
+    write: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct BenchEchoArgs {
+    /// The iceoryx2 namespace of the bench.
+    #[arg(long)]
+    run_id: String,
+    /// CPU to run on.
+    #[arg(long)]
+    cpu: usize,
+}
+
+/// `octohil bench` and its echo side: all in [`executive::bench`].
+fn bench_command(command: &Command) -> Result<ExitCode, UsageError> {
+    use executive::bench;
+    let fail = |e: bench::BenchError| UsageError(e.into());
+    match command {
+        Command::BenchEcho(a) => match bench::round_trip::echo_main(&a.run_id, a.cpu) {
+            Ok(()) => Ok(ExitCode::SUCCESS),
+            Err(e) => {
+                eprintln!("octohil bench-echo: {e}");
+                Ok(ExitCode::from(1))
+            }
+        },
+        Command::Bench(a) => {
+            let exe = std::env::current_exe().map_err(|e| fail(bench::BenchError::Exe(e)))?;
+            let options =
+                bench::BenchOptions::new(exe, a.seconds, bench::command_line()).map_err(fail)?;
+            let format = match (a.json, a.markdown) {
+                (true, _) => bench::Format::Json,
+                (_, true) => bench::Format::Markdown,
+                _ => bench::Format::Table,
+            };
+            bench::bench_main(&options, format, a.write.as_deref()).map_err(fail)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        _ => Ok(ExitCode::from(2)),
     }
 }

@@ -1,0 +1,208 @@
+//! The executive itself, as a user runs it: `octohil run --json` in real
+//! time, and `octohil run --afap --json`, read from their JSON objects.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use serde::Serialize;
+use serde_json::Value;
+
+use super::stats::{median, Figures};
+use super::{output_within, MeasureError, PRIORITY};
+
+/// The executive in real time at one rate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ExecutiveFigures {
+    /// Wake-up latency of the cycles that slept (comparable with
+    /// cyclictest's), and the share of them later than T/2.
+    #[serde(flatten)]
+    pub wakeup: Figures,
+    /// State -> controller -> wrench round trip [µs].
+    #[serde(skip)]
+    pub round_trip: Figures,
+    /// Cycles run.
+    pub cycles: u64,
+    /// Cycles run at once to catch up with the schedule (not in `wakeup`).
+    pub catch_up: u64,
+    /// Cycles whose wrench missed the deadline.
+    pub controller_late: u64,
+    /// Records the logger dropped.
+    pub logger_dropped: u64,
+}
+
+/// `octohil run --afap`: the real-time factor (simulated / wall seconds).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AfapFigures {
+    /// The median of the runs.
+    pub realtime_factor: f64,
+    /// Each run's, in order.
+    pub runs: Vec<f64>,
+    /// Simulated seconds of each run (the default scenario).
+    pub simulated_s: f64,
+}
+
+/// A log file for one spawned run, removed when dropped.
+struct TempLog(PathBuf);
+
+impl TempLog {
+    fn new(name: &str) -> Self {
+        Self(std::env::temp_dir().join(format!("octohil-bench-{}-{name}.mcap", std::process::id())))
+    }
+}
+
+impl Drop for TempLog {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Runs `exe run --json` with `args` and returns its JSON object. The run's
+/// log goes to a temporary file, removed afterwards. A run that stopped
+/// early still prints its object; that is read, not refused.
+fn run_json(
+    exe: &Path,
+    args: &[String],
+    name: &str,
+    timeout: Duration,
+) -> Result<Value, MeasureError> {
+    let log = TempLog::new(name);
+    let mut cmd = Command::new(exe);
+    cmd.arg("run")
+        .arg("--json")
+        .args(args)
+        .arg("--log")
+        .arg(&log.0);
+    let what = format!("octohil run {}", args.join(" "));
+    let out = output_within(&mut cmd, &what, timeout)?;
+    serde_json::from_slice(&out.stdout).map_err(|e| MeasureError::Output {
+        what: what.clone(),
+        detail: format!(
+            "no JSON object on stdout ({e}; exit {}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        ),
+    })
+}
+
+/// Figures of one `timing` histogram of `run --json`.
+fn figures(h: &Value) -> Figures {
+    Figures {
+        p50_us: h["p50_us"].as_f64(),
+        p90_us: h["p90_us"].as_f64(),
+        p99_us: h["p99_us"].as_f64(),
+        max_us: h["max_us"].as_f64(),
+        late_share: None,
+        count: h["count"].as_u64().unwrap_or(0),
+    }
+}
+
+/// Reads the figures of a real-time `run --json` object.
+pub fn from_run_json(v: &Value) -> Result<ExecutiveFigures, MeasureError> {
+    let t = &v["timing"];
+    if !t.is_object() {
+        return Err(MeasureError::Output {
+            what: "octohil run".to_string(),
+            detail: "its JSON has no `timing` object".to_string(),
+        });
+    }
+    let mut wakeup = figures(&t["wakeup"]);
+    // Like cyclictest's: late wake-ups among the wake-ups from a sleep.
+    // (Overdue cycles run at once to catch up, where cyclictest skips.)
+    let late = v["misses"]["late_wakeups"].as_u64().unwrap_or(0);
+    wakeup.late_share = (wakeup.count > 0).then(|| late as f64 / wakeup.count as f64);
+    let count = |k: &str| v["misses"][k].as_u64().unwrap_or(0);
+    Ok(ExecutiveFigures {
+        wakeup,
+        round_trip: figures(&t["round_trip"]),
+        cycles: v["cycles"].as_u64().unwrap_or(0),
+        catch_up: count("catch_up"),
+        controller_late: count("controller_late"),
+        logger_dropped: v["logger_dropped"].as_u64().unwrap_or(0),
+    })
+}
+
+/// The executive in real time at `rate` Hz for `seconds`, its cycle
+/// threads at the bench's priority on `cpu`.
+pub fn realtime(
+    exe: &Path,
+    rate: u32,
+    seconds: f64,
+    cpu: usize,
+) -> Result<ExecutiveFigures, MeasureError> {
+    let args = [
+        "--rate".to_string(),
+        rate.to_string(),
+        "--duration".to_string(),
+        seconds.to_string(),
+        "--priority".to_string(),
+        PRIORITY.to_string(),
+        "--cpu".to_string(),
+        cpu.to_string(),
+    ];
+    let timeout = Duration::from_secs_f64(seconds * 3.0 + 60.0);
+    let v = run_json(exe, &args, &format!("{rate}hz"), timeout)?;
+    from_run_json(&v)
+}
+
+/// `runs` runs of `octohil run --afap` (the default 20-s scenario): their
+/// real-time factors and the median.
+pub fn afap(exe: &Path, runs: usize) -> Result<AfapFigures, MeasureError> {
+    let mut factors = Vec::with_capacity(runs);
+    let mut simulated_s = 0.0;
+    let mut last_error = None;
+    for i in 0..runs {
+        let args = ["--afap".to_string()];
+        match run_json(exe, &args, &format!("afap-{i}"), Duration::from_secs(300)) {
+            Ok(v) => match v["realtime_factor"].as_f64() {
+                Some(f) if f.is_finite() && f > 0.0 => {
+                    factors.push(f);
+                    simulated_s = v["duration_s"].as_f64().unwrap_or(simulated_s);
+                }
+                _ => {
+                    last_error = Some(MeasureError::Output {
+                        what: "octohil run --afap".to_string(),
+                        detail: "no positive `realtime_factor` in its JSON".to_string(),
+                    });
+                }
+            },
+            Err(e) => last_error = Some(e),
+        }
+    }
+    match (median(&factors), last_error) {
+        (Some(realtime_factor), _) => Ok(AfapFigures {
+            realtime_factor,
+            runs: factors,
+            simulated_s,
+        }),
+        (None, Some(e)) => Err(e),
+        (None, None) => Err(MeasureError::Output {
+            what: "octohil run --afap".to_string(),
+            detail: "no run".to_string(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_the_figures_of_a_run() {
+        let v: Value = serde_json::from_str(
+            r#"{"cycles": 1000, "logger_dropped": 2,
+                "timing": {"wakeup": {"p50_us": 10.0, "p90_us": 12.5, "p99_us": 20.0, "max_us": 90.0, "count": 998},
+                           "round_trip": {"p50_us": 30.0, "p90_us": null, "p99_us": 50.0, "max_us": 70.0, "count": 1000}},
+                "misses": {"late_wakeups": 1, "catch_up": 2, "controller_late": 0}}"#,
+        )
+        .expect("json");
+        let f = from_run_json(&v).expect("figures");
+        assert_eq!(f.wakeup.p90_us, Some(12.5));
+        assert_eq!(f.wakeup.count, 998);
+        assert_eq!(f.wakeup.late_share, Some(1.0 / 998.0));
+        assert_eq!(f.round_trip.p50_us, Some(30.0));
+        assert_eq!(f.round_trip.p90_us, None);
+        assert_eq!((f.cycles, f.catch_up, f.logger_dropped), (1000, 2, 2));
+        assert!(from_run_json(&serde_json::json!({"error": "x"})).is_err());
+    }
+}

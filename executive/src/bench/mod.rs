@@ -1,0 +1,393 @@
+//! `octohil bench`: the executive measured against this host's own limits,
+//! in one go, one thing at a time.
+//!
+//! In order, never two at once (on a 2-vCPU VM a second load would be the
+//! measurement):
+//!
+//! 1. cyclictest at 1 kHz, then the executive in real time at 1 kHz
+//!    (`octohil run --json`), with the same priority ([`PRIORITY`]), CPU
+//!    (the last) and period; then the same pair at 10 kHz, for half the
+//!    time;
+//! 2. a raw iceoryx2 round trip between two processes in the executive's
+//!    wake-up mode (and, for reference, with one long wait), against the
+//!    executive's state -> controller -> wrench round trip of step 1;
+//! 3. `octohil run --afap`: the real-time factor, the median of a few runs;
+//! 4. the logger at 10 kHz on a SCHED_FIFO producer: drops and push cost.
+//!
+//! It then divides the executive's figures by the references'.
+//!
+//! **Owns** the measuring (spawning cyclictest, the echo process and the
+//! executive runs, and reading their output), the arithmetic of figures and
+//! ratios ([`stats`]) and the three outputs ([`report`]).
+//! **Must not** change the executive to measure it: the executive runs as a
+//! user runs it, from the `octohil` binary whose path it is given; nor run
+//! two measurements at once; nor abort the whole bench for one failed
+//! measurement (that one's figures are `null`, with the reason on stderr
+//! and in `errors`). `cargo bench --bench realtime` and `--bench logger`
+//! are thin wrappers over this module.
+
+pub mod cyclictest;
+pub mod executive;
+pub mod logger;
+pub mod report;
+pub mod round_trip;
+pub mod stats;
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use self::report::BenchReport;
+use crate::rt::DmaLatencyGuard;
+
+/// SCHED_FIFO priority of every real-time measurement: the executive's
+/// default.
+pub const PRIORITY: u8 = 80;
+
+/// `run --afap` runs whose median is the real-time factor; a short bench
+/// (`--seconds` under [`QUICK_SECONDS`]) runs one.
+pub const AFAP_RUNS: usize = 3;
+
+/// Below this `--seconds`, the bench is a quick look: one `--afap` run.
+pub const QUICK_SECONDS: f64 = 5.0;
+
+/// The default duration of each real-time measurement at 1 kHz [s].
+pub const DEFAULT_SECONDS: f64 = 20.0;
+
+/// The CPU of every real-time measurement: the last, as the executive's.
+#[must_use]
+pub fn cpu() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZero::get) - 1
+}
+
+/// A measurement that gave no figures.
+#[derive(Debug, thiserror::Error)]
+pub enum MeasureError {
+    /// A process would not start.
+    #[error("cannot start {what}: {source}")]
+    Spawn {
+        /// The command.
+        what: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A process ran too long and was killed.
+    #[error("{what} did not finish within {seconds:.0} s and was killed")]
+    Timeout {
+        /// The command.
+        what: String,
+        /// The limit [s].
+        seconds: f64,
+    },
+    /// A process said something unexpected, or nothing.
+    #[error("{what}: {detail}")]
+    Output {
+        /// The command or measurement.
+        what: String,
+        /// What was wrong.
+        detail: String,
+    },
+    /// cyclictest is missing and could not be installed.
+    #[error("cyclictest is not installed and could not be installed here; install it with `{}` (Debian's rt-tests) and run the bench again", cyclictest::INSTALL_HINT)]
+    NoCyclictest,
+    /// iceoryx2 refused.
+    #[error(transparent)]
+    Ipc(#[from] io::ipc::IpcError),
+    /// The logger failed.
+    #[error(transparent)]
+    Log(#[from] logs::LogError),
+    /// The scenario of the logger's records.
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+}
+
+/// A bench that cannot run or report.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// `--seconds` out of range.
+    #[error("--seconds must be a finite number of seconds greater than 0, got {0}")]
+    Seconds(f64),
+    /// The `octohil` binary to measure.
+    #[error("cannot find the octohil binary to measure: {0}")]
+    Exe(std::io::Error),
+    /// The JSON could not be encoded.
+    #[error("cannot encode the report: {0}")]
+    Json(#[from] serde_json::Error),
+    /// `--write` failed.
+    #[error("--write {0}")]
+    Write(#[from] report::WriteError),
+}
+
+/// What to measure with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchOptions {
+    /// The `octohil` binary: runs the executive and the echo side.
+    pub exe: PathBuf,
+    /// Duration of each real-time measurement at 1 kHz [s]; 10 kHz: half.
+    pub seconds: f64,
+    /// `run --afap` runs.
+    pub afap_runs: usize,
+    /// The command line, for the report.
+    pub command: String,
+}
+
+impl BenchOptions {
+    /// Checks `seconds` (finite, > 0).
+    pub fn new(exe: PathBuf, seconds: f64, command: String) -> Result<Self, BenchError> {
+        if !seconds.is_finite() || seconds <= 0.0 {
+            return Err(BenchError::Seconds(seconds));
+        }
+        Ok(Self {
+            exe,
+            seconds,
+            afap_runs: if seconds < QUICK_SECONDS {
+                1
+            } else {
+                AFAP_RUNS
+            },
+            command,
+        })
+    }
+}
+
+/// What `octohil bench` prints on stdout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// The human-readable table.
+    Table,
+    /// Exactly one JSON object.
+    Json,
+    /// The markdown section for BENCHMARKS.md, with its markers.
+    Markdown,
+}
+
+/// Runs `cmd` with its output captured, killing it after `timeout`.
+pub(crate) fn output_within(
+    cmd: &mut Command,
+    what: &str,
+    timeout: Duration,
+) -> Result<Output, MeasureError> {
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|source| MeasureError::Spawn {
+            what: what.to_string(),
+            source,
+        })?;
+    // Read both pipes while waiting, so a full pipe never stalls the child.
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let out = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let err = drain(child.stderr.take().map(|p| Box::new(p) as _));
+    let deadline = Instant::now() + timeout;
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+            Ok(None) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(MeasureError::Timeout {
+                    what: what.to_string(),
+                    seconds: timeout.as_secs_f64(),
+                });
+            }
+            Err(source) => {
+                return Err(MeasureError::Spawn {
+                    what: what.to_string(),
+                    source,
+                })
+            }
+        }
+    };
+    Ok(Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    })
+}
+
+/// Keeps a measurement's figures, or its error (printed on stderr now and
+/// kept in the report).
+fn keep<T>(errors: &mut Vec<String>, name: &str, r: Result<T, MeasureError>) -> Option<T> {
+    match r {
+        Ok(v) => {
+            eprintln!("octohil bench: {name}: done");
+            Some(v)
+        }
+        Err(e) => {
+            let line = format!("{name}: {e}");
+            eprintln!("octohil bench: {line}");
+            errors.push(line);
+            None
+        }
+    }
+}
+
+/// Measures everything, one thing at a time, and computes the ratios.
+/// Progress goes to stderr.
+#[must_use]
+pub fn measure(options: &BenchOptions) -> BenchReport {
+    let cpu = cpu();
+    let s = options.seconds;
+    let mut r = BenchReport {
+        machine: report::Machine::this_host(cpu, PRIORITY),
+        command: options.command.clone(),
+        seconds: s,
+        ..BenchReport::default()
+    };
+    let mut errors = Vec::new();
+    // No deep idle states while measuring (cyclictest and the executive ask
+    // for this too; holding it throughout keeps every step alike).
+    let _dma = DmaLatencyGuard::hold().ok();
+    let have_cyclictest = match cyclictest::ensure() {
+        Ok(()) => true,
+        Err(e) => {
+            eprintln!("octohil bench: {e}; its figures and the ratios over them will be null");
+            errors.push(format!("cyclictest: {e}"));
+            false
+        }
+    };
+    let step = |name: &str| eprintln!("octohil bench: {name} ...");
+    for rate in [1000u32, 10_000] {
+        let secs = if rate == 1000 { s } else { s / 2.0 };
+        let period_us = 1_000_000 / u64::from(rate);
+        if have_cyclictest {
+            let name = format!("cyclictest {rate} Hz, {secs} s");
+            step(&name);
+            let loops = (secs * f64::from(rate)).round() as u64;
+            let ct = keep(
+                &mut errors,
+                &name,
+                cyclictest::measure(period_us, loops, cpu),
+            );
+            if rate == 1000 {
+                r.cyclictest_1000hz = ct;
+            } else {
+                r.cyclictest_10000hz = ct;
+            }
+        }
+        let name = format!("executive {rate} Hz, {secs} s");
+        step(&name);
+        let ex = keep(
+            &mut errors,
+            &name,
+            executive::realtime(&options.exe, rate, secs, cpu),
+        );
+        if rate == 1000 {
+            r.executive_round_trip = ex.map(|e| e.round_trip);
+            r.executive_1000hz = ex;
+        } else {
+            r.executive_10000hz = ex;
+        }
+    }
+    let samples = ((s / 2.0) * 1000.0).round().max(1.0) as u64;
+    for (wait, name) in [
+        (
+            round_trip::Wait::Deadline,
+            "raw iceoryx2 round trip, waits bounded by 0.8 T",
+        ),
+        (
+            round_trip::Wait::Long,
+            "raw iceoryx2 round trip, one long wait",
+        ),
+    ] {
+        step(name);
+        let f = keep(
+            &mut errors,
+            name,
+            round_trip::measure(&options.exe, 1_000_000, samples, wait, cpu),
+        );
+        match wait {
+            round_trip::Wait::Deadline => r.raw_round_trip = f,
+            round_trip::Wait::Long => r.raw_round_trip_long_wait = f,
+        }
+    }
+    let name = format!("run --afap, {} runs", options.afap_runs);
+    step(&name);
+    r.afap = keep(
+        &mut errors,
+        &name,
+        executive::afap(&options.exe, options.afap_runs),
+    );
+    let name = format!("logger {} kHz, {} s", logger::RATE_HZ / 1000, s / 2.0);
+    step(&name);
+    r.logger = keep(
+        &mut errors,
+        &name,
+        logger::scenario_records().and_then(|records| {
+            logger::real_time(&records, Some(logs::Compression::Zstd), s / 2.0, None, cpu)
+        }),
+    );
+    r.errors = errors;
+    r.compute_ratios();
+    r
+}
+
+/// `octohil bench`: measures, prints `format` on stdout, and with `write`
+/// splices the markdown section into that file.
+pub fn bench_main(
+    options: &BenchOptions,
+    format: Format,
+    write: Option<&Path>,
+) -> Result<(), BenchError> {
+    let report = measure(options);
+    // The file first: a broken file is reported before stdout is used.
+    if let Some(path) = write {
+        report::write_section(path, &report.to_markdown())?;
+        eprintln!("octohil bench: wrote the section into {}", path.display());
+    }
+    match format {
+        Format::Json => println!("{}", serde_json::to_string(&report)?),
+        Format::Markdown => print!("{}", report.to_markdown()),
+        Format::Table => print!("{}", report.to_table()),
+    }
+    Ok(())
+}
+
+/// The command line of this process, for the report.
+#[must_use]
+pub fn command_line() -> String {
+    let mut words = vec!["octohil".to_string()];
+    words.extend(std::env::args().skip(1));
+    words.join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seconds_must_be_finite_and_positive() {
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let e = BenchOptions::new(PathBuf::from("octohil"), bad, String::new())
+                .expect_err("refused");
+            assert!(e.to_string().contains("--seconds"), "{e}");
+        }
+        let ok = BenchOptions::new(PathBuf::from("octohil"), 0.5, String::new()).expect("ok");
+        assert_eq!((ok.seconds, ok.afap_runs), (0.5, 1));
+        let ok = BenchOptions::new(PathBuf::from("octohil"), 20.0, String::new()).expect("ok");
+        assert_eq!(ok.afap_runs, AFAP_RUNS);
+    }
+
+    #[test]
+    fn a_hung_process_is_killed() {
+        let e = output_within(
+            Command::new("sleep").arg("10"),
+            "sleep",
+            Duration::from_millis(100),
+        )
+        .expect_err("timed out");
+        assert!(matches!(e, MeasureError::Timeout { .. }), "{e}");
+    }
+}

@@ -1,0 +1,218 @@
+//! A raw iceoryx2 round trip between two processes, with nothing of the
+//! executive in it: the floor of the executive's state -> controller ->
+//! wrench round trip.
+//!
+//! The pinging side (this process) sends a message every period on an
+//! absolute schedule and waits for its echo; the echo side (`octohil
+//! bench-echo`, [`echo_main`]) answers each at once. Both run SCHED_FIFO on
+//! the same CPU as the executive's cycle threads, and both wait in the
+//! kernel (ppoll), as the executive and its roles do.
+
+use std::io::BufRead as _;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use io::ipc::IpcNode;
+use io::transport::{Receiver as _, Sender as _};
+use io::wire::StateMessage;
+
+use super::stats::{from_samples_ns, Figures};
+use super::{MeasureError, PRIORITY};
+use crate::rt::{monotonic_ns, setup_current_thread, sleep_until, RealtimeRequest};
+
+/// The message that tells the echo side to exit.
+const STOP: u32 = u32::MAX;
+/// Round trips before the measured ones (page faults, first wake-ups).
+const WARM_UP: u64 = 100;
+/// The echo side exits after this long without a message.
+const ECHO_IDLE: Duration = Duration::from_secs(10);
+
+/// How the pinging side waits for the echo.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wait {
+    /// The executive's wake-up mode: waits bounded by its deadline (0.8 T),
+    /// which on a VM costs a timer reprogramming per wait.
+    Deadline,
+    /// One long wait (no short timer armed).
+    Long,
+}
+
+/// The echo side: answers every message on `ping` on `pong`, until told to
+/// stop or idle for [`ECHO_IDLE`]. Prints `ready` once subscribed.
+pub fn echo_main(run_id: &str, cpu: usize) -> Result<(), MeasureError> {
+    let report = setup_current_thread(&RealtimeRequest {
+        priority: Some(PRIORITY),
+        cpu: Some(cpu),
+        lock_memory: true,
+    });
+    for r in &report.refused {
+        eprintln!("octohil bench-echo: refused: {r}");
+    }
+    let node = IpcNode::new(run_id, "echo")?;
+    let mut rx = node.receiver::<StateMessage>("ping")?;
+    let mut tx = node.sender::<StateMessage>("pong")?;
+    println!("ready");
+    let mut last = Instant::now();
+    while last.elapsed() < ECHO_IDLE {
+        // The controller's wait: long, only to notice the end.
+        if let Some(m) = rx.receive_until(Instant::now() + Duration::from_millis(100))? {
+            if m.status == STOP {
+                return Ok(());
+            }
+            tx.send(&m)?;
+            last = Instant::now();
+        }
+    }
+    Ok(())
+}
+
+/// Kills the echo process unless it was waited for.
+struct EchoChild(Option<Child>);
+
+impl Drop for EchoChild {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// `samples` raw round trips paced at `period_ns`, against `exe
+/// bench-echo` (the `octohil` binary) as the echo side, on `cpu`.
+///
+/// The pinging side is a thread of its own, so the real-time priority and
+/// the pinning end with it (processes started later do not inherit them).
+pub fn measure(
+    exe: &Path,
+    period_ns: u64,
+    samples: u64,
+    wait: Wait,
+    cpu: usize,
+) -> Result<Figures, MeasureError> {
+    std::thread::scope(|s| {
+        s.spawn(|| measure_here(exe, period_ns, samples, wait, cpu))
+            .join()
+            .unwrap_or_else(|_| {
+                Err(MeasureError::Output {
+                    what: "raw round trip".to_string(),
+                    detail: "the pinging thread panicked".to_string(),
+                })
+            })
+    })
+}
+
+fn measure_here(
+    exe: &Path,
+    period_ns: u64,
+    samples: u64,
+    wait: Wait,
+    cpu: usize,
+) -> Result<Figures, MeasureError> {
+    let run_id = format!(
+        "bench-{}-{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000_000
+    );
+    let node = IpcNode::new(&run_id, "ping")?;
+    let _channels = [
+        node.create_channel::<StateMessage>("ping")?,
+        node.create_channel::<StateMessage>("pong")?,
+    ];
+    let mut tx = node.sender::<StateMessage>("ping")?;
+    let mut rx = node.receiver::<StateMessage>("pong")?;
+    let what = format!("{} bench-echo", exe.display());
+    let mut child = Command::new(exe)
+        .args(["bench-echo", "--run-id", &run_id, "--cpu", &cpu.to_string()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .spawn()
+        .map_err(|source| MeasureError::Spawn {
+            what: what.clone(),
+            source,
+        })?;
+    let stdout = child.stdout.take();
+    let mut guard = EchoChild(Some(child));
+    let mut line = String::new();
+    if let Some(out) = stdout {
+        let _ = std::io::BufReader::new(out).read_line(&mut line);
+    }
+    if line.trim() != "ready" {
+        return Err(MeasureError::Output {
+            what,
+            detail: "the echo side did not start (no `ready`)".to_string(),
+        });
+    }
+    let report = setup_current_thread(&RealtimeRequest {
+        priority: Some(PRIORITY),
+        cpu: Some(cpu),
+        lock_memory: true,
+    });
+    for r in &report.refused {
+        eprintln!("octohil bench: raw round trip: refused: {r}");
+    }
+    let result = ping(&mut tx, &mut rx, period_ns, samples, wait);
+    let _ = tx.send(&StateMessage {
+        status: STOP,
+        ..StateMessage::default()
+    });
+    if let Some(mut c) = guard.0.take() {
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while matches!(c.try_wait(), Ok(None)) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        guard.0 = Some(c);
+    }
+    drop(guard);
+    let mut ns = result?;
+    Ok(from_samples_ns(&mut ns))
+}
+
+/// The measuring loop; the round trips [ns] after the warm-up.
+fn ping(
+    tx: &mut io::ipc::IpcSender<StateMessage>,
+    rx: &mut io::ipc::IpcReceiver<StateMessage>,
+    period_ns: u64,
+    samples: u64,
+    wait: Wait,
+) -> Result<Vec<u64>, MeasureError> {
+    let mut ns: Vec<u64> = Vec::with_capacity(usize::try_from(samples).unwrap_or(0));
+    let t0 = monotonic_ns() + 10 * period_ns;
+    let slice = match wait {
+        Wait::Deadline => Duration::from_nanos(period_ns * 4 / 5),
+        Wait::Long => Duration::from_secs(1),
+    };
+    let mut lost_in_a_row = 0;
+    for k in 0..samples + WARM_UP {
+        sleep_until(t0 + k * period_ns);
+        let sent = monotonic_ns();
+        tx.send(&StateMessage {
+            cycle: k,
+            sent_ns: sent,
+            ..StateMessage::default()
+        })?;
+        let give_up = Instant::now() + Duration::from_secs(1);
+        let mut answered = false;
+        while Instant::now() < give_up {
+            match rx.receive_until(Instant::now() + slice)? {
+                Some(back) if back.cycle == k => {
+                    if k >= WARM_UP {
+                        ns.push(monotonic_ns().saturating_sub(sent));
+                    }
+                    answered = true;
+                    break;
+                }
+                _ => {}
+            }
+        }
+        lost_in_a_row = if answered { 0 } else { lost_in_a_row + 1 };
+        if lost_in_a_row >= 3 {
+            return Err(MeasureError::Output {
+                what: "raw round trip".to_string(),
+                detail: "the echo side stopped answering (3 messages lost in a row)".to_string(),
+            });
+        }
+    }
+    Ok(ns)
+}

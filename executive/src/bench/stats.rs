@@ -1,0 +1,174 @@
+//! Percentiles, late shares and ratios: the arithmetic of the bench, with
+//! no I/O, so it is tested on fixed inputs.
+
+use serde::Serialize;
+
+/// Percentiles [µs] of one measurement; `None` (JSON `null`) when it had no
+/// samples or the figure does not apply (no late share for a round trip).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Figures {
+    /// Median [µs].
+    pub p50_us: Option<f64>,
+    /// 90th percentile [µs].
+    pub p90_us: Option<f64>,
+    /// 99th percentile [µs].
+    pub p99_us: Option<f64>,
+    /// Largest [µs].
+    pub max_us: Option<f64>,
+    /// Share of the samples later than T/2, for wake-ups.
+    pub late_share: Option<f64>,
+    /// Samples.
+    pub count: u64,
+}
+
+/// Figures from a histogram of `(value [µs], count)` buckets in increasing
+/// order. With `late_above_us`, the late share counts the samples in the
+/// buckets above it (a wake-up later than T/2: `late_above_us` = T/2).
+///
+/// A percentile is the first bucket at which the cumulative count reaches
+/// that fraction of the total; the maximum is the last non-empty bucket.
+#[must_use]
+pub fn from_histogram(hist: &[(u64, u64)], late_above_us: Option<u64>) -> Figures {
+    let total: u64 = hist.iter().map(|&(_, c)| c).sum();
+    let mut f = Figures {
+        count: total,
+        ..Figures::default()
+    };
+    if total == 0 {
+        return f;
+    }
+    // Per mille, exact in integers: acc / total >= q / 1000.
+    let reached = |acc: u64, per_mille: u64| {
+        u128::from(acc) * 1000 >= u128::from(total) * u128::from(per_mille)
+    };
+    let (mut acc, mut late) = (0u64, 0u64);
+    for &(us, c) in hist {
+        acc += c;
+        let v = Some(us as f64);
+        if f.p50_us.is_none() && reached(acc, 500) {
+            f.p50_us = v;
+        }
+        if f.p90_us.is_none() && reached(acc, 900) {
+            f.p90_us = v;
+        }
+        if f.p99_us.is_none() && reached(acc, 990) {
+            f.p99_us = v;
+        }
+        if c > 0 {
+            f.max_us = v;
+        }
+        if late_above_us.is_some_and(|t| us > t) {
+            late += c;
+        }
+    }
+    f.late_share = late_above_us.map(|_| late as f64 / total as f64);
+    f
+}
+
+/// Figures from raw samples [ns] (sorted here), reported in µs with the
+/// same percentile rule as [`from_histogram`]; no late share.
+#[must_use]
+pub fn from_samples_ns(samples: &mut [u64]) -> Figures {
+    samples.sort_unstable();
+    let n = samples.len();
+    let at = |per_mille: usize| -> Option<f64> {
+        // The smallest index i with (i + 1) / n >= q.
+        let i = (n * per_mille).div_ceil(1000).max(1) - 1;
+        samples.get(i).map(|&ns| ns as f64 / 1000.0)
+    };
+    Figures {
+        p50_us: at(500),
+        p90_us: at(900),
+        p99_us: at(990),
+        max_us: samples.last().map(|&ns| ns as f64 / 1000.0),
+        late_share: None,
+        count: n as u64,
+    }
+}
+
+/// `a / b`, or `None` (JSON `null`) when either is missing or not finite or
+/// `b` is zero: a ratio is only printed where it means something, and both
+/// figures stay in the raw figures.
+#[must_use]
+pub fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) if a.is_finite() && b.is_finite() && b != 0.0 => Some(a / b),
+        _ => None,
+    }
+}
+
+/// The median of `values` (the upper one of an even count), `None` if empty.
+#[must_use]
+pub fn median(values: &[f64]) -> Option<f64> {
+    let mut v: Vec<f64> = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_and_late_share_from_a_histogram() {
+        // 100 samples: 50 at 10 us, 40 at 20 us, 9 at 30 us, 1 at 600 us.
+        let hist = [(10, 50), (20, 40), (25, 0), (30, 9), (600, 1), (700, 0)];
+        let f = from_histogram(&hist, Some(500));
+        assert_eq!(f.count, 100);
+        assert_eq!(f.p50_us, Some(10.0));
+        assert_eq!(f.p90_us, Some(20.0));
+        assert_eq!(f.p99_us, Some(30.0));
+        assert_eq!(f.max_us, Some(600.0), "the last non-empty bucket");
+        assert_eq!(f.late_share, Some(0.01));
+        // The bucket at exactly T/2 is not late.
+        let f = from_histogram(&[(500, 1), (501, 1)], Some(500));
+        assert_eq!(f.late_share, Some(0.5));
+    }
+
+    #[test]
+    fn an_empty_histogram_has_no_percentiles() {
+        let f = from_histogram(&[(1, 0), (2, 0)], Some(500));
+        assert_eq!(f.count, 0);
+        assert_eq!(f.p50_us, None);
+        assert_eq!(f.max_us, None);
+        assert_eq!(f.late_share, None);
+        assert_eq!(from_histogram(&[(3, 4)], None).late_share, None);
+    }
+
+    #[test]
+    fn percentiles_from_samples() {
+        let mut ns: Vec<u64> = (1..=100).rev().map(|k| k * 1000).collect();
+        let f = from_samples_ns(&mut ns);
+        assert_eq!(f.count, 100);
+        assert_eq!(f.p50_us, Some(50.0));
+        assert_eq!(f.p90_us, Some(90.0));
+        assert_eq!(f.p99_us, Some(99.0));
+        assert_eq!(f.max_us, Some(100.0));
+        assert_eq!(f.late_share, None);
+        let f = from_samples_ns(&mut []);
+        assert_eq!((f.count, f.p50_us), (0, None));
+        let f = from_samples_ns(&mut [7_500]);
+        assert_eq!((f.p50_us, f.p99_us), (Some(7.5), Some(7.5)));
+    }
+
+    #[test]
+    fn a_ratio_over_zero_or_nothing_is_null() {
+        assert_eq!(ratio(Some(3.0), Some(2.0)), Some(1.5));
+        assert_eq!(ratio(Some(0.0), Some(2.0)), Some(0.0));
+        assert_eq!(ratio(Some(3.0), Some(0.0)), None);
+        assert_eq!(ratio(Some(0.0), Some(0.0)), None);
+        assert_eq!(ratio(None, Some(2.0)), None);
+        assert_eq!(ratio(Some(3.0), None), None);
+        assert_eq!(ratio(Some(f64::NAN), Some(2.0)), None);
+        assert_eq!(ratio(Some(1.0), Some(f64::INFINITY)), None);
+        let json = serde_json::to_string(&ratio(Some(1.0), Some(0.0))).unwrap_or_default();
+        assert_eq!(json, "null");
+    }
+
+    #[test]
+    fn median_of_a_few_runs() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0]), Some(4.0));
+        assert_eq!(median(&[]), None);
+    }
+}
