@@ -8,7 +8,8 @@
 //!    SCHED_FIFO on the last CPU, released every 100 µs on an absolute
 //!    schedule, pushes one record per release, as `octohil run`'s cycle
 //!    thread does; measured: records dropped, the cost of `push` on the
-//!    producer (one clock read included), bytes per cycle in the file;
+//!    producer (one clock read included), bytes per cycle in the file
+//!    (`executive::bench::logger`, which `octohil bench` runs with zstd);
 //! 2. the writer's capacity: records per second when it is fed as fast as
 //!    it takes them (`push_waiting`, as `sim` does);
 //! 3. the encoding: the same six messages per cycle as JSON (what the log
@@ -23,139 +24,31 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use executive::config::Config;
-use executive::logging::{cycle_log, run_info, TimeBase};
-use executive::rt::{monotonic_ns, setup_current_thread, sleep_until, RealtimeRequest};
-use logs::{Compression, CycleLog, CycleStatus, CycleTiming, Latency, LogOptions, LogSink};
+use executive::bench::logger::{self, LoggerFigures, RATE_HZ};
+use logs::{Compression, CycleLog, LogOptions, LogSink};
 
-const RATE_HZ: u64 = 10_000;
-
-/// The scenario's records (20 s at 1 kHz), with plausible timings.
-fn scenario_records() -> Vec<CycleLog> {
-    let config = Config::default();
-    let scenario = config
-        .scenario("the default configuration")
-        .expect("defaults are valid");
-    let time = TimeBase {
-        start_unix_ns: 1_765_000_000_000_000_000,
-        period_ns: 1_000_000_000 / RATE_HZ,
-    };
-    let mut out = Vec::with_capacity(scenario.cycles as usize);
-    executive::sim::run(&scenario, |c| {
-        let k = c.k;
-        let timing = CycleTiming {
-            wakeup_ns: Some(20_000 + (k * 7919) % 9_000),
-            release_lag_ns: Some(20_000 + (k * 7919) % 9_000),
-            state_to_controller_ns: Some(6_000 + (k * 104_729) % 3_000),
-            controller_compute_ns: Some(900 + (k * 31) % 400),
-            wrench_to_apply_ns: Some(5_000 + (k * 1_299_709) % 2_000),
-            cycle_ns: Some(60_000 + (k * 15_485_863) % 20_000),
-            round_trip_ns: Some(25_000 + (k * 32_452_843) % 9_000),
-            link_round_trip_ns: None,
-            link_offset_ns: None,
-            plant_link_round_trip_ns: None,
-            plant_link_offset_ns: None,
-        };
-        let publish = time.release(k) + 70_000;
-        out.push(cycle_log(
-            c,
-            &time,
-            publish,
-            &timing,
-            &CycleStatus::default(),
-        ));
-    });
-    out
-}
-
-fn scenario_info(cycles: u64) -> logs::RunInfo {
-    let config = Config::default();
-    let scenario = config
-        .scenario("the default configuration")
-        .expect("defaults are valid");
-    let mut info = run_info(&scenario, "realtime");
-    info.rate_hz = RATE_HZ as f64;
-    info.planned_cycles = cycles;
-    info
-}
-
-struct RealTimeFigures {
-    compression: &'static str,
-    cycles: u64,
-    dropped: u64,
-    push: logs::LatencySummary,
-    bytes_per_cycle: f64,
-}
-
-/// Step 1: a real-time producer at 10 kHz for `seconds`; with no
-/// compression given, the baseline: the same loop with the same timed
-/// window left empty and no logger running (two clock reads: the host's own
-/// noise in that window).
+/// Step 1: `executive::bench::logger::real_time` (what `octohil bench`
+/// measures, there with zstd only) for each compression and the baseline.
 fn real_time(
     records: &[CycleLog],
     compression: Option<Compression>,
     seconds: u64,
-) -> RealTimeFigures {
-    let cycles = seconds * RATE_HZ;
-    let name = compression.map_or("baseline (no logger)", Compression::as_str);
-    let path = std::env::temp_dir().join(format!("octohil-logger-bench-{}.mcap", name.len()));
-    let sink = compression.map(|compression| {
-        let options = LogOptions {
-            compression,
-            queue_capacity: std::env::var("LOGGER_BENCH_QUEUE")
-                .ok()
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(logs::writer::QUEUE_CAPACITY),
-            ..LogOptions::default()
-        };
-        LogSink::create(&path, &scenario_info(cycles), BTreeMap::new(), &options).expect("log")
-    });
-    let cpus = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
-    let push = std::thread::scope(|s| {
-        s.spawn(|| {
-            let report = setup_current_thread(&RealtimeRequest {
-                priority: Some(80),
-                cpu: Some(cpus - 1),
-                lock_memory: true,
-            });
-            for r in &report.refused {
-                eprintln!("logger bench: refused: {r}");
-            }
-            // As the executive does: no deep idle states between releases.
-            let _dma = executive::rt::DmaLatencyGuard::hold().ok();
-            let mut push = Latency::new();
-            let period = 1_000_000_000 / RATE_HZ;
-            let t0 = monotonic_ns() + 1_000_000;
-            for k in 0..cycles {
-                sleep_until(t0 + k * period);
-                // The record is made before the timed window, as the
-                // executive's is (from hot data): the window holds the push.
-                let mut r = records[(k as usize) % records.len()];
-                r.cycle = k;
-                r.log_time_ns = 1_765_000_000_000_000_000 + k * period;
-                std::hint::black_box(&r);
-                let before = monotonic_ns();
-                if let Some(sink) = &sink {
-                    sink.push(&r);
-                }
-                push.record(monotonic_ns() - before);
-            }
-            push
-        })
-        .join()
-        .expect("producer")
-    });
-    let stats = sink
-        .map(|s| s.finish(Vec::new()).expect("finish"))
-        .unwrap_or_default();
-    let _ = std::fs::remove_file(&path);
-    RealTimeFigures {
-        compression: name,
-        cycles,
-        dropped: stats.dropped,
-        push: push.summary(),
-        bytes_per_cycle: stats.bytes as f64 / cycles as f64,
-    }
+) -> LoggerFigures {
+    let queue = std::env::var("LOGGER_BENCH_QUEUE")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    logger::real_time(
+        records,
+        compression,
+        seconds as f64,
+        queue,
+        executive::bench::cpu(),
+    )
+    .expect("logger run")
+}
+
+fn scenario_info(cycles: u64) -> logs::RunInfo {
+    logger::scenario_info(cycles).expect("defaults are valid")
 }
 
 /// Step 2: records per second the writer takes when fed without pause.
@@ -314,7 +207,7 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(60);
-    let records = scenario_records();
+    let records = logger::scenario_records().expect("the scenario's records");
     println!(
         "## Logger at {} kHz, {seconds} s per compression ({} scenario records of {} bytes replayed)\n",
         RATE_HZ / 1000,
@@ -336,7 +229,7 @@ fn main() {
             "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.0} |",
             f.compression,
             f.cycles,
-            f.dropped,
+            f.drops,
             ns(f.push.p50_us),
             ns(f.push.p99_us),
             ns(f.push.p999_us),

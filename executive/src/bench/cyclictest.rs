@@ -166,7 +166,7 @@ mod tests {
 
     #[test]
     fn late_share_counts_wakeups_above_half_the_period() {
-        let text = "# Histogram\n000005 000090\n000006 000009\n000060 000001\n# Max Latencies: 00060\n# Histogram Overflows: 00000\n";
+        let text = "# Histogram\n000005 000089\n000006 000010\n000060 000001\n# Max Latencies: 00060\n# Histogram Overflows: 00000\n";
         let f = parse(text, 100).expect("parses");
         assert_eq!(f.count, 100);
         assert_eq!(f.p50_us, Some(5.0));

@@ -341,6 +341,10 @@ pub fn bench_main(
     format: Format,
     write: Option<&Path>,
 ) -> Result<(), BenchError> {
+    // A file whose markers are broken fails now, not after the measuring.
+    if let Some(path) = write {
+        report::check_file(path)?;
+    }
     let report = measure(options);
     // The file first: a broken file is reported before stdout is used.
     if let Some(path) = write {

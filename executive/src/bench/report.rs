@@ -598,6 +598,19 @@ pub enum WriteError {
     },
 }
 
+/// The text of the file at `path` (empty if missing), checked to take a
+/// section: run before measuring, so a broken file fails at once.
+pub fn check_file(path: &Path) -> Result<String, WriteError> {
+    let name = path.display().to_string();
+    let existing = match std::fs::read_to_string(path) {
+        Ok(s) => s,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(source) => return Err(WriteError::Io { path: name, source }),
+    };
+    splice(&existing, "").map_err(|source| WriteError::Markers { path: name, source })?;
+    Ok(existing)
+}
+
 /// Splices `section` into the file at `path` (created if missing): the new
 /// text goes to a temporary file beside it, renamed over it, so a failure
 /// never leaves the file half-written.
@@ -607,11 +620,7 @@ pub fn write_section(path: &Path, section: &str) -> Result<(), WriteError> {
         path: name.clone(),
         source,
     };
-    let existing = match std::fs::read_to_string(path) {
-        Ok(s) => s,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
-        Err(e) => return Err(io(e)),
-    };
+    let existing = check_file(path)?;
     let text = splice(&existing, section).map_err(|source| WriteError::Markers {
         path: name.clone(),
         source,
@@ -706,6 +715,7 @@ mod tests {
         std::fs::write(&path, &only_begin).expect("write");
         let e = write_section(&path, &section("f")).expect_err("refused");
         assert!(e.to_string().contains("BENCH.md"), "{e}");
+        assert!(check_file(&path).is_err());
         assert_eq!(std::fs::read_to_string(&path).expect("read"), only_begin);
         // A good file is updated in place; a missing one is created.
         std::fs::write(&path, format!("top\n{}bottom\n", section("old"))).expect("write");

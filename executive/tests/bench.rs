@@ -1,0 +1,130 @@
+//! `octohil bench`, run as a user runs it, briefly: the JSON's shape and
+//! its null rule, and the refusal of a bad `--seconds`. (Its own test
+//! binary, so no other test runs beside it: the bench measures one thing
+//! at a time.)
+
+mod common;
+
+use common::{json, octohil};
+use serde_json::Value;
+
+/// True when `v` is null or zero: a denominator that allows a null ratio.
+fn zero_or_missing(v: &Value) -> bool {
+    v.is_null() || v.as_f64() == Some(0.0)
+}
+
+#[test]
+fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
+    let start = std::time::Instant::now();
+    let out = octohil(&["bench", "--json", "--seconds", "0.5"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let v = json(&out);
+    let ratios = &v["ratios"];
+    assert!(ratios.is_object(), "{v}");
+    for key in [
+        "cyclictest_1000hz",
+        "executive_1000hz",
+        "cyclictest_10000hz",
+        "executive_10000hz",
+        "raw_round_trip",
+        "executive_round_trip",
+        "afap",
+        "logger",
+        "machine",
+        "ratios_10000hz",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    // Each wake-up ratio: a number, or null over a missing or zero figure.
+    for (ratios, exec, ct) in [
+        (ratios, &v["executive_1000hz"], &v["cyclictest_1000hz"]),
+        (
+            &v["ratios_10000hz"],
+            &v["executive_10000hz"],
+            &v["cyclictest_10000hz"],
+        ),
+    ] {
+        for (key, figure) in [
+            ("wakeup_p50", "p50_us"),
+            ("wakeup_p90", "p90_us"),
+            ("wakeup_p99", "p99_us"),
+            ("late_share", "late_share"),
+        ] {
+            let r = ratios
+                .get(key)
+                .unwrap_or_else(|| panic!("ratio {key}: {v}"));
+            if r.is_null() {
+                assert!(
+                    exec[figure].is_null() || zero_or_missing(&ct[figure]),
+                    "{key} is null over {} / {}",
+                    exec[figure],
+                    ct[figure]
+                );
+            } else {
+                let e = exec[figure].as_f64().expect("numerator");
+                let c = ct[figure].as_f64().expect("denominator");
+                let r = r.as_f64().expect("a number");
+                assert!((r - e / c).abs() <= 1e-9 * r.abs().max(1.0), "{key}");
+            }
+        }
+    }
+    let rt = ratios.get("round_trip").expect("round_trip");
+    if rt.is_null() {
+        assert!(
+            v["executive_round_trip"]["p50_us"].is_null()
+                || zero_or_missing(&v["raw_round_trip"]["p50_us"]),
+            "{v}"
+        );
+    } else {
+        assert!(rt.as_f64().is_some_and(|r| r > 0.0), "{rt}");
+    }
+    let afap = ratios["afap_realtime_factor"].as_f64();
+    assert!(afap.is_some_and(|f| f > 0.0), "afap: {v}\n{stderr}");
+    assert_eq!(Some(afap), Some(v["afap"]["realtime_factor"].as_f64()));
+    assert!(ratios["logger_drops"].is_u64(), "logger: {v}\n{stderr}");
+    assert_eq!(ratios["logger_drops"], v["logger"]["drops"]);
+    assert!(v["machine"]["nproc"].as_u64().is_some_and(|n| n >= 1));
+    assert!(
+        start.elapsed().as_secs() < 60,
+        "a 0.5-s bench took {:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn bench_refuses_a_duration_that_is_not_positive_and_finite() {
+    for bad in ["0", "-1", "nan", "inf"] {
+        let out = octohil(&["bench", "--json", "--seconds", bad]);
+        assert_eq!(out.status.code(), Some(2), "--seconds {bad}");
+        assert!(out.stdout.is_empty(), "nothing measured, nothing printed");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--seconds must be a finite number of seconds greater than 0"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn bench_write_refuses_a_file_with_one_marker_before_measuring() {
+    let path = common::temp("BENCHMARKS.md");
+    let text = "# Benchmarks\n\n<!-- octohil bench: begin -->\nold figures\n";
+    std::fs::write(&path, text).expect("write");
+    let start = std::time::Instant::now();
+    let out = octohil(&[
+        "bench",
+        "--seconds",
+        "0.5",
+        "--write",
+        path.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(start.elapsed().as_secs() < 5, "refused before measuring");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("BENCHMARKS.md") && err.contains("<!-- octohil bench: end -->"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&path).expect("read"), text);
+}
