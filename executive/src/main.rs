@@ -70,8 +70,8 @@ enum Command {
     /// One thing at a time: cyclictest then the executive in real time at
     /// 1 kHz, the same at 10 kHz, a raw iceoryx2 round trip in the
     /// executive's wake-up mode, `run --afap` (median of 3 runs; 1 run when
-    /// --seconds is under 5), the logger at 10 kHz. Real-time measurements run SCHED_FIFO 80 on the
-    /// last CPU.
+    /// --seconds is under 5), the logger at 10 kHz. Real-time measurements
+    /// run SCHED_FIFO 80 on the last CPU.
     Bench(BenchArgs),
     /// (Started by `bench`.) The echo side of the raw iceoryx2 round trip.
     #[command(hide = true)]
@@ -1150,7 +1150,8 @@ fn main() -> ExitCode {
         Command::Compare(a) => batch_command(a, false),
         Command::Report(a) => report_command(a),
         Command::Config(a) => config_command(a),
-        c @ (Command::Bench(_) | Command::BenchEcho(_)) => bench_command(c),
+        Command::Bench(a) => bench_command(a),
+        Command::BenchEcho(a) => bench_echo_command(a),
     };
     match result {
         Ok(code) => code,
@@ -1189,30 +1190,28 @@ struct BenchEchoArgs {
     cpu: usize,
 }
 
-/// `octohil bench` and its echo side: all in [`executive::bench`].
-fn bench_command(command: &Command) -> Result<ExitCode, UsageError> {
+/// `octohil bench`: all in [`executive::bench`].
+fn bench_command(a: &BenchArgs) -> Result<ExitCode, UsageError> {
     use executive::bench;
     let fail = |e: bench::BenchError| UsageError(e.into());
-    match command {
-        Command::BenchEcho(a) => match bench::round_trip::echo_main(&a.run_id, a.cpu) {
-            Ok(()) => Ok(ExitCode::SUCCESS),
-            Err(e) => {
-                eprintln!("octohil bench-echo: {e}");
-                Ok(ExitCode::from(1))
-            }
-        },
-        Command::Bench(a) => {
-            let exe = std::env::current_exe().map_err(|e| fail(bench::BenchError::Exe(e)))?;
-            let options =
-                bench::BenchOptions::new(exe, a.seconds, bench::command_line()).map_err(fail)?;
-            let format = match (a.json, a.markdown) {
-                (true, _) => bench::Format::Json,
-                (_, true) => bench::Format::Markdown,
-                _ => bench::Format::Table,
-            };
-            bench::bench_main(&options, format, a.write.as_deref()).map_err(fail)?;
-            Ok(ExitCode::SUCCESS)
+    let exe = std::env::current_exe().map_err(|e| fail(bench::BenchError::Exe(e)))?;
+    let options = bench::BenchOptions::new(exe, a.seconds, bench::command_line()).map_err(fail)?;
+    let format = match (a.json, a.markdown) {
+        (true, _) => bench::Format::Json,
+        (_, true) => bench::Format::Markdown,
+        _ => bench::Format::Table,
+    };
+    bench::bench_main(&options, format, a.write.as_deref()).map_err(fail)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The echo side of `bench`'s raw round trip.
+fn bench_echo_command(a: &BenchEchoArgs) -> Result<ExitCode, UsageError> {
+    match executive::bench::round_trip::echo_main(&a.run_id, a.cpu) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) => {
+            eprintln!("octohil bench-echo: {e}");
+            Ok(ExitCode::from(1))
         }
-        _ => Ok(ExitCode::from(2)),
     }
 }

@@ -111,7 +111,9 @@ pub fn measure(period_us: u64, loops: u64, cpu: usize) -> Result<Figures, Measur
     let out = output_within(
         &mut cmd,
         "cyclictest",
-        expected * 3 + Duration::from_secs(30),
+        expected
+            .saturating_mul(3)
+            .saturating_add(Duration::from_secs(30)),
     )?;
     parse(&String::from_utf8_lossy(&out.stdout), period_us)
 }

@@ -140,7 +140,7 @@ pub fn realtime(
         "--cpu".to_string(),
         cpu.to_string(),
     ];
-    let timeout = Duration::from_secs_f64(seconds * 3.0 + 60.0);
+    let timeout = Duration::try_from_secs_f64(seconds * 3.0 + 60.0).unwrap_or(Duration::MAX);
     let v = run_json(exe, &args, &format!("{rate}hz"), timeout)?;
     from_run_json(&v)
 }

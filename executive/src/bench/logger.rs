@@ -115,6 +115,12 @@ pub fn real_time(
     queue_capacity: Option<usize>,
     cpu: usize,
 ) -> Result<LoggerFigures, MeasureError> {
+    if records.is_empty() {
+        return Err(MeasureError::Output {
+            what: "logger".to_string(),
+            detail: "no records to push".to_string(),
+        });
+    }
     let cycles = ((seconds * RATE_HZ as f64) as u64).max(1);
     let name = compression.map_or("baseline (no logger)", Compression::as_str);
     let path = TempFile(std::env::temp_dir().join(format!(

@@ -177,7 +177,7 @@ fn ping(
     samples: u64,
     wait: Wait,
 ) -> Result<Vec<u64>, MeasureError> {
-    let mut ns: Vec<u64> = Vec::with_capacity(usize::try_from(samples).unwrap_or(0));
+    let mut ns: Vec<u64> = Vec::with_capacity(usize::try_from(samples.min(1 << 22)).unwrap_or(0));
     let t0 = monotonic_ns() + 10 * period_ns;
     let slice = match wait {
         Wait::Deadline => Duration::from_nanos(period_ns * 4 / 5),
