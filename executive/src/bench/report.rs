@@ -320,10 +320,13 @@ impl BenchReport {
         let mut out = Vec::new();
         match &self.afap {
             Some(a) => out.push(format!(
-                "run --afap ({} s scenario): {:.0}x real time, median of {} runs (all: {})",
+                "run --afap ({} s scenario): {:.0}x real time, {} (all: {})",
                 a.simulated_s,
                 a.realtime_factor,
-                a.runs.len(),
+                match a.runs.len() {
+                    1 => "one run".to_string(),
+                    n => format!("median of {n} runs"),
+                },
                 a.runs
                     .iter()
                     .map(|f| format!("{f:.0}"))
