@@ -154,6 +154,9 @@ fn printed_defaults_are_a_valid_config_that_reproduces_the_default_run() {
         let o = v.as_object_mut().expect("object");
         o.remove("wall_time_s");
         o.remove("realtime_factor");
+        // Resident memory is the process's, not the run's: it varies.
+        let rss = o.remove("peak_rss_kib").and_then(|r| r.as_u64());
+        assert!(rss.is_some_and(|kib| kib > 0), "peak_rss_kib: {rss:?}");
     }
     assert_eq!(a, b);
 }
