@@ -174,6 +174,20 @@ pub struct BenchReport {
     pub errors: Vec<String>,
 }
 
+/// One row of figures as printed: p50, p90, p99, max [us] to 0.1, the late
+/// share to 1e-4 (`-` where none), and the count.
+fn cells(x: &Figures) -> [String; 6] {
+    let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
+    [
+        us(x.p50_us),
+        us(x.p90_us),
+        us(x.p99_us),
+        us(x.max_us),
+        x.late_share.map_or("-".to_string(), |v| format!("{v:.4}")),
+        x.count.to_string(),
+    ]
+}
+
 impl BenchReport {
     /// Fills in the ratios from the raw figures.
     pub fn compute_ratios(&mut self) {
@@ -395,19 +409,13 @@ impl BenchReport {
             "{:<62}{:>9}{:>9}{:>9}{:>10}{:>11}{:>9}",
             "measurement [us]", "p50", "p90", "p99", "max", "late>T/2", "count"
         );
-        let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
         for (name, fig) in self.rows() {
             match fig {
                 Some(x) => {
+                    let [p50, p90, p99, max, late, count] = cells(&x);
                     let _ = writeln!(
                         o,
-                        "{name:<62}{:>9}{:>9}{:>9}{:>10}{:>11}{:>9}",
-                        f(x.p50_us),
-                        f(x.p90_us),
-                        f(x.p99_us),
-                        f(x.max_us),
-                        x.late_share.map_or("-".to_string(), |v| format!("{v:.4}")),
-                        x.count
+                        "{name:<62}{p50:>9}{p90:>9}{p99:>9}{max:>10}{late:>11}{count:>9}"
                     );
                 }
                 None => {
@@ -478,20 +486,10 @@ impl BenchReport {
         let _ = writeln!(o);
         let _ = writeln!(o, "| measurement | p50 (us) | p90 (us) | p99 (us) | max (us) | late share (> T/2) | samples |");
         let _ = writeln!(o, "|---|---|---|---|---|---|---|");
-        let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
         for (name, fig) in self.rows() {
             match fig {
                 Some(x) => {
-                    let _ = writeln!(
-                        o,
-                        "| {name} | {} | {} | {} | {} | {} | {} |",
-                        f(x.p50_us),
-                        f(x.p90_us),
-                        f(x.p99_us),
-                        f(x.max_us),
-                        x.late_share.map_or("-".to_string(), |v| format!("{v:.4}")),
-                        x.count
-                    );
+                    let _ = writeln!(o, "| {name} | {} |", cells(&x).join(" | "));
                 }
                 None => {
                     let _ = writeln!(o, "| {name} | - | - | - | - | - | not measured |");

@@ -38,17 +38,23 @@ pub enum Wait {
     Long,
 }
 
-/// The echo side: answers every message on `ping` on `pong`, until told to
-/// stop or idle for [`ECHO_IDLE`]. Prints `ready` once subscribed.
-pub fn echo_main(run_id: &str, cpu: usize) -> Result<(), MeasureError> {
+/// The calling thread at the bench's priority on `cpu`, memory locked; what
+/// the OS refused is said on stderr under `who`.
+fn realtime(who: &str, cpu: usize) {
     let report = setup_current_thread(&RealtimeRequest {
         priority: Some(PRIORITY),
         cpu: Some(cpu),
         lock_memory: true,
     });
     for r in &report.refused {
-        eprintln!("octohil bench-echo: refused: {r}");
+        eprintln!("{who}: refused: {r}");
     }
+}
+
+/// The echo side: answers every message on `ping` on `pong`, until told to
+/// stop or idle for [`ECHO_IDLE`]. Prints `ready` once subscribed.
+pub fn echo_main(run_id: &str, cpu: usize) -> Result<(), MeasureError> {
+    realtime("octohil bench-echo", cpu);
     let node = IpcNode::new(run_id, "echo")?;
     let mut rx = node.receiver::<StateMessage>("ping")?;
     let mut tx = node.sender::<StateMessage>("pong")?;
@@ -144,14 +150,7 @@ fn measure_here(
             detail: "the echo side did not start (no `ready`)".to_string(),
         });
     }
-    let report = setup_current_thread(&RealtimeRequest {
-        priority: Some(PRIORITY),
-        cpu: Some(cpu),
-        lock_memory: true,
-    });
-    for r in &report.refused {
-        eprintln!("octohil bench: raw round trip: refused: {r}");
-    }
+    realtime("octohil bench: raw round trip", cpu);
     let result = ping(&mut tx, &mut rx, period_ns, samples, wait);
     let _ = tx.send(&StateMessage {
         status: STOP,
