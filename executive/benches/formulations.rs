@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 use controller::{DesiredState, Formulation, RelativeState};
 use criterion::Criterion;
 use executive::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
+use executive::bench::stats::median;
 use executive::config::{Config, FormulationName, NoisePreset, Scenario};
 use executive::sim;
 use plant::dynamics::dual_quaternion::{DualQuaternionRate, DualQuaternionState};
@@ -126,11 +127,6 @@ fn criterion_benches(c: &mut Criterion, m: &MidFlight) {
     g.finish();
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// Nanoseconds per call of `f`, over `n` calls.
 fn per_call(n: u32, mut f: impl FnMut()) -> f64 {
     let start = Instant::now();
@@ -220,9 +216,10 @@ fn table(m: &MidFlight) {
         .into_iter()
         .zip(samples)
         .map(|(f, [pl, co, sc])| Row {
-            plant_ns: median(pl),
-            controller_ns: median(co),
-            scenario_ms: median(sc),
+            // `rounds` >= 1, so every list holds a sample.
+            plant_ns: median(&pl).unwrap_or(f64::NAN),
+            controller_ns: median(&co).unwrap_or(f64::NAN),
+            scenario_ms: median(&sc).unwrap_or(f64::NAN),
             allocations: allocations_per_step(f, m),
             state_bytes: plant::Vehicle::state_bytes(f),
             rate_bytes: match f {

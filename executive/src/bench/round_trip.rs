@@ -16,8 +16,9 @@ use std::time::{Duration, Instant};
 use io::ipc::IpcNode;
 use io::transport::{Receiver as _, Sender as _};
 use io::wire::StateMessage;
+use logs::Latency;
 
-use super::stats::{from_samples_ns, Figures};
+use super::stats::Figures;
 use super::{MeasureError, PRIORITY};
 use crate::rt::{monotonic_ns, setup_current_thread, sleep_until, RealtimeRequest};
 
@@ -164,19 +165,18 @@ fn measure_here(
         guard.0 = Some(c);
     }
     drop(guard);
-    let mut ns = result?;
-    Ok(from_samples_ns(&mut ns))
+    Ok(Figures::from(&result?.summary()))
 }
 
-/// The measuring loop; the round trips [ns] after the warm-up.
+/// The measuring loop; the round trips after the warm-up.
 fn ping(
     tx: &mut io::ipc::IpcSender<StateMessage>,
     rx: &mut io::ipc::IpcReceiver<StateMessage>,
     period_ns: u64,
     samples: u64,
     wait: Wait,
-) -> Result<Vec<u64>, MeasureError> {
-    let mut ns: Vec<u64> = Vec::with_capacity(usize::try_from(samples.min(1 << 22)).unwrap_or(0));
+) -> Result<Latency, MeasureError> {
+    let mut ns = Latency::new();
     let t0 = monotonic_ns() + 10 * period_ns;
     let slice = match wait {
         Wait::Deadline => Duration::from_nanos(period_ns * 4 / 5),
@@ -197,7 +197,7 @@ fn ping(
             match rx.receive_until(Instant::now() + slice)? {
                 Some(back) if back.cycle == k => {
                     if k >= WARM_UP {
-                        ns.push(monotonic_ns().saturating_sub(sent));
+                        ns.record(monotonic_ns().saturating_sub(sent));
                     }
                     answered = true;
                     break;

@@ -65,24 +65,19 @@ pub fn from_histogram(hist: &[(u64, u64)], late_above_us: Option<u64>) -> Figure
     f
 }
 
-/// Figures from raw samples [ns] (sorted here), reported in µs with the
-/// same percentile rule as [`from_histogram`]; no late share.
-#[must_use]
-pub fn from_samples_ns(samples: &mut [u64]) -> Figures {
-    samples.sort_unstable();
-    let n = samples.len();
-    let at = |per_mille: usize| -> Option<f64> {
-        // The smallest index i with (i + 1) / n >= q.
-        let i = (n * per_mille).div_ceil(1000).max(1) - 1;
-        samples.get(i).map(|&ns| ns as f64 / 1000.0)
-    };
-    Figures {
-        p50_us: at(500),
-        p90_us: at(900),
-        p99_us: at(990),
-        max_us: samples.last().map(|&ns| ns as f64 / 1000.0),
-        late_share: None,
-        count: n as u64,
+/// Figures of a latency histogram (the one the executive's own round trip
+/// is measured with, so both sides of a ratio use the same instrument); no
+/// late share.
+impl From<&logs::LatencySummary> for Figures {
+    fn from(l: &logs::LatencySummary) -> Self {
+        Self {
+            p50_us: l.p50_us,
+            p90_us: l.p90_us,
+            p99_us: l.p99_us,
+            max_us: l.max_us,
+            late_share: None,
+            count: l.count,
+        }
     }
 }
 
@@ -133,22 +128,6 @@ mod tests {
         assert_eq!(f.max_us, None);
         assert_eq!(f.late_share, None);
         assert_eq!(from_histogram(&[(3, 4)], None).late_share, None);
-    }
-
-    #[test]
-    fn percentiles_from_samples() {
-        let mut ns: Vec<u64> = (1..=100).rev().map(|k| k * 1000).collect();
-        let f = from_samples_ns(&mut ns);
-        assert_eq!(f.count, 100);
-        assert_eq!(f.p50_us, Some(50.0));
-        assert_eq!(f.p90_us, Some(90.0));
-        assert_eq!(f.p99_us, Some(99.0));
-        assert_eq!(f.max_us, Some(100.0));
-        assert_eq!(f.late_share, None);
-        let f = from_samples_ns(&mut []);
-        assert_eq!((f.count, f.p50_us), (0, None));
-        let f = from_samples_ns(&mut [7_500]);
-        assert_eq!((f.p50_us, f.p99_us), (Some(7.5), Some(7.5)));
     }
 
     #[test]
