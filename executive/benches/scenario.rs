@@ -13,7 +13,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use executive::config::{Config, NoisePreset, Scenario};
-use executive::sim::{self, Outcome};
+use executive::cycle::Outcome;
+use executive::sim;
 
 /// The default scenario with the given noise preset.
 fn scenario(noise: NoisePreset) -> Scenario {

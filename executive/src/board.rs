@@ -14,7 +14,7 @@
 use std::io::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::Context as _;
 use io::link::message::{HelloAck, ACK_OK, VERSION};
@@ -23,14 +23,17 @@ use io::serial::{End, SerialError};
 use io::spec::LinkSpec;
 
 use crate::config::Scenario;
+use crate::cycle::convert::{from_wire, to_wire};
 use crate::cycle::{ControllerCore, PlantCore};
-use crate::rt::monotonic_ns;
-use crate::run::convert::from_wire;
-use crate::run::convert::to_wire;
+use crate::rt::{Clock, MonotonicClock};
 
 /// How long a board in a run waits for the next message before it gives
 /// the session up and waits for a new `HELLO`.
 pub const SESSION_TIMEOUT: Duration = Duration::from_secs(2);
+
+fn ns(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
 
 /// The wire state of a link state message.
 #[must_use]
@@ -101,10 +104,12 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
         link.path()
     );
     let rate_mhz = (scenario.rate_hz * 1000.0).round() as u32;
-    let mut session: Option<(Side, Precision, Instant)> = None;
+    let clock = MonotonicClock;
+    let reply_within = ns(Duration::from_millis(100));
+    let mut session: Option<(Side, Precision, u64)> = None;
     let mut runs = 0u64;
     while !stop.load(Ordering::Relaxed) {
-        let message = match link.receive_until(Instant::now() + Duration::from_millis(100)) {
+        let message = match link.receive_until(clock.now_ns() + reply_within) {
             Ok(m) => m,
             // The host closed its end between runs: wait for the next one.
             Err(SerialError::Disconnected { .. }) if options.link.is_pty() => {
@@ -113,15 +118,15 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
             }
             Err(e) => return Err(e.into()),
         };
-        let now = Instant::now();
+        let now = clock.now_ns();
         if let Some((_, _, last)) = &session {
-            if now.duration_since(*last) > SESSION_TIMEOUT {
+            if now.saturating_sub(*last) > ns(SESSION_TIMEOUT) {
                 eprintln!("octohil board: the host went silent; the session is over");
                 session = None;
             }
         }
         let Some(m) = message else { continue };
-        let rx_ns = monotonic_ns();
+        let rx_ns = clock.now_ns();
         match m.body {
             Body::Hello(h) => {
                 let status = if h.version != VERSION {
@@ -145,7 +150,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                         status,
                     }),
                 };
-                link.send(&ack, now + Duration::from_millis(100))?;
+                link.send(&ack, now + reply_within)?;
                 if status == ACK_OK {
                     runs += 1;
                     eprintln!(
@@ -171,10 +176,10 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                     body: Body::TimeSyncReply {
                         t1,
                         t2: rx_ns,
-                        t3: monotonic_ns(),
+                        t3: clock.now_ns(),
                     },
                 };
-                link.send(&reply, now + Duration::from_millis(100))?;
+                link.send(&reply, now + reply_within)?;
             }
             Body::State(s) => {
                 let Some((Side::Controller(core), precision, last)) = session.as_mut() else {
@@ -194,7 +199,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                     body: Body::Wrench(WrenchBody {
                         time: TimeBlock {
                             rx_ns,
-                            tx_ns: monotonic_ns(),
+                            tx_ns: clock.now_ns(),
                         },
                         wrench: command.wrench.to_array(),
                         extended: options
@@ -202,7 +207,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                             .then(|| (command.unsaturated.to_array(), command.surface.to_array())),
                     }),
                 };
-                link.send(&answer, now + Duration::from_millis(100))?;
+                link.send(&answer, now + reply_within)?;
             }
             Body::Wrench(w) => {
                 let Some((Side::Plant(core), precision, last)) = session.as_mut() else {
@@ -225,12 +230,12 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                             &to_wire(&state),
                             TimeBlock {
                                 rx_ns,
-                                tx_ns: monotonic_ns(),
+                                tx_ns: clock.now_ns(),
                             },
                             true_state,
                         )),
                     };
-                    link.send(&answer, now + Duration::from_millis(100))?;
+                    link.send(&answer, now + reply_within)?;
                 }
             }
             Body::Bye { .. } => {

@@ -15,8 +15,8 @@ use logs::{
 };
 
 use crate::config::{Config, Scenario};
+use crate::cycle::CycleRecord;
 use crate::run::RealtimeJson;
-use crate::sim::CycleRecord;
 
 /// What the run is, for the log's first message. `mode` is `sim`,
 /// `realtime` or `afap`.

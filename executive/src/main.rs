@@ -17,11 +17,12 @@ use executive::batch;
 use executive::config::{
     default_toml, Config, FormulationName, LawName, NoisePreset, Policy, Scenario,
 };
+use executive::cycle::{CycleRecord, Outcome};
 use executive::logging;
 use executive::paper::PaperTables;
 use executive::report::{SimReport, TraceWriter};
 use executive::run::{self, roles::Fault};
-use executive::sim::{self, Outcome};
+use executive::sim;
 
 /// Counts the cycle threads' allocations (see `alloc_count`).
 #[global_allocator]
@@ -658,7 +659,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
 /// What `octohil run` does with each cycle: the log, and the trace queue.
 struct RunObserver<'a> {
     log: &'a logs::LogSink,
-    trace: Option<&'a crossbeam::queue::ArrayQueue<sim::CycleRecord>>,
+    trace: Option<&'a crossbeam::queue::ArrayQueue<CycleRecord>>,
     afap: bool,
     time: logging::TimeBase,
 }
@@ -672,7 +673,7 @@ impl run::Observer for RunObserver<'_> {
 
     fn cycle(
         &mut self,
-        record: &sim::CycleRecord,
+        record: &CycleRecord,
         timing: &logs::CycleTiming,
         status: &logs::CycleStatus,
     ) -> bool {
@@ -698,7 +699,7 @@ impl run::Observer for RunObserver<'_> {
         }
     }
 
-    fn event(&mut self, e: &run::timing::Event, start_unix_ns: u64) {
+    fn event(&mut self, e: &executive::cycle::events::Event, start_unix_ns: u64) {
         self.log.push_event(&logs::EventLog {
             cycle: e.cycle,
             log_time_ns: start_unix_ns + e.cycle * self.time.period_ns,
@@ -787,7 +788,7 @@ fn run_table(x: &run::RunExtras) -> String {
 fn link_emulation(
     args: &RunArgs,
     scenario: &executive::config::Scenario,
-) -> Result<Option<run::roles::LinkEmulation>, UsageError> {
+) -> Result<Option<executive::cycle::emulation::LinkEmulation>, UsageError> {
     if args.link_delay.is_none() && args.link_jitter.is_none() && args.link_loss.is_none() {
         return Ok(None);
     }
@@ -806,7 +807,7 @@ fn link_emulation(
             "--link-loss must be a probability from 0 to 1, got {loss}"
         )));
     }
-    Ok(Some(run::roles::LinkEmulation {
+    Ok(Some(executive::cycle::emulation::LinkEmulation {
         delay: cycles("link-delay", args.link_delay)?,
         jitter: cycles("link-jitter", args.link_jitter)?,
         loss,
@@ -927,12 +928,14 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
         link: args.link.clone(),
         link_precision: args.link_precision.link(),
         link_pace: args.link_pace,
-        emulation: args.emulate_delay.map(|delay| run::roles::LinkEmulation {
-            delay,
-            jitter: args.emulate_jitter,
-            loss: args.emulate_loss,
-            seed: args.emulate_seed,
-        }),
+        emulation: args
+            .emulate_delay
+            .map(|delay| executive::cycle::emulation::LinkEmulation {
+                delay,
+                jitter: args.emulate_jitter,
+                loss: args.emulate_loss,
+                seed: args.emulate_seed,
+            }),
     };
     let result = if controller {
         run::roles::controller_main(&options)

@@ -14,7 +14,7 @@ use logs::Metrics;
 use serde::Serialize;
 
 use crate::config::Scenario;
-use crate::sim::{CycleRecord, Outcome, RunResult};
+use crate::cycle::{CycleRecord, Outcome, RunResult};
 
 /// Rotor figures in the JSON.
 #[derive(Clone, Copy, Debug, Serialize)]

@@ -9,55 +9,19 @@
 
 use std::fs::File;
 use std::io::Write as _;
-use std::time::{Duration, Instant};
 
-use nix::sys::time::TimeSpec;
-use nix::time::{clock_gettime, clock_nanosleep, ClockId, ClockNanosleepFlags};
 use serde::Serialize;
 use thread_priority::{
     set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
     ThreadPriorityValue, ThreadSchedulePolicy,
 };
 
-/// CLOCK_MONOTONIC now [ns]. The same clock in every process of the host, so
-/// timestamps in messages compare across processes.
-#[must_use]
-pub fn monotonic_ns() -> u64 {
-    match clock_gettime(ClockId::CLOCK_MONOTONIC) {
-        Ok(ts) => (ts.tv_sec() as u64) * 1_000_000_000 + ts.tv_nsec() as u64,
-        // CLOCK_MONOTONIC cannot fail on Linux; 0 keeps the types simple.
-        Err(_) => 0,
-    }
-}
+pub use io::clock::{monotonic_ns, Clock, MonotonicClock};
 
-/// The [`Instant`] of a CLOCK_MONOTONIC time `t_ns` (std's `Instant` is that
-/// clock on Linux, but opaque).
-#[must_use]
-pub fn instant_at(t_ns: u64) -> Instant {
-    let (now_i, now_ns) = (Instant::now(), monotonic_ns());
-    if t_ns >= now_ns {
-        now_i + Duration::from_nanos(t_ns - now_ns)
-    } else {
-        now_i
-            .checked_sub(Duration::from_nanos(now_ns - t_ns))
-            .unwrap_or(now_i)
-    }
-}
-
-/// Sleeps until CLOCK_MONOTONIC reaches `t_ns`: an absolute sleep, so a late
-/// wake-up never shifts the schedule that follows.
+/// Sleeps until CLOCK_MONOTONIC reaches `t_ns` ([`MonotonicClock`]'s
+/// absolute sleep).
 pub fn sleep_until(t_ns: u64) {
-    let ts = TimeSpec::new((t_ns / 1_000_000_000) as i64, (t_ns % 1_000_000_000) as i64);
-    loop {
-        match clock_nanosleep(
-            ClockId::CLOCK_MONOTONIC,
-            ClockNanosleepFlags::TIMER_ABSTIME,
-            &ts,
-        ) {
-            Err(nix::errno::Errno::EINTR) => continue,
-            _ => return,
-        }
-    }
+    MonotonicClock.sleep_until(t_ns);
 }
 
 /// What a cycle thread asks for.
@@ -148,30 +112,5 @@ impl DmaLatencyGuard {
         file.write_all(&0i32.to_ne_bytes())
             .map_err(|e| format!("/dev/cpu_dma_latency: {e}"))?;
         Ok(Self { _file: file })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn absolute_sleep_never_returns_early() {
-        let target = monotonic_ns() + 2_000_000;
-        sleep_until(target);
-        assert!(monotonic_ns() >= target);
-        // A time in the past returns at once.
-        sleep_until(monotonic_ns() - 1_000_000);
-    }
-
-    #[test]
-    fn instants_and_monotonic_times_agree() {
-        let t = monotonic_ns() + 5_000_000;
-        let i = instant_at(t);
-        let d = i.saturating_duration_since(Instant::now());
-        assert!(
-            d <= Duration::from_millis(6) && d >= Duration::from_millis(4),
-            "{d:?}"
-        );
     }
 }

@@ -4,7 +4,8 @@
 
 use controller::{CoshTerm, Law};
 use executive::config::{Config, CoshReading, LawName, NoisePreset, Scenario};
-use executive::sim::{self, Divergence, Outcome};
+use executive::cycle::{Divergence, Outcome};
+use executive::sim;
 
 fn scenario(edit: impl FnOnce(&mut Config)) -> Scenario {
     let mut c = Config::default();

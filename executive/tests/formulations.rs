@@ -25,7 +25,7 @@ fn fly(law: LawName, formulation: FormulationName) -> Flight {
             c.command.wrench.to_array(),
         ));
     });
-    assert_eq!(r.outcome, sim::Outcome::Completed);
+    assert_eq!(r.outcome, executive::cycle::Outcome::Completed);
     flight
 }
 

@@ -16,7 +16,8 @@ use std::hint::black_box;
 use controller::{Controller, Fdsm, Formulation, Fsm, Law, Lsm, Pd, RelativeState};
 use executive::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::config::{Config, Scenario};
-use executive::sim::{self, Outcome};
+use executive::cycle::Outcome;
+use executive::sim;
 use plant::{MeasurementNoise, Vehicle};
 
 // The binary's own allocator, counting only threads that ask: libtest's main

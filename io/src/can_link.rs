@@ -5,7 +5,7 @@
 //! CAN support refuses to open the socket; that is reported as a setup
 //! error naming the interface, never a hang.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use socketcan::{
     CanAnyFrame, CanDataFrame, CanFdFrame, CanFdSocket, EmbeddedFrame as _, ExtendedId, Frame as _,
@@ -61,7 +61,7 @@ impl CanLink {
 }
 
 impl MessageLink for CanLink {
-    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
         let mut frames = [(0u32, [0u8; 64], 0usize); 32];
         let mut n = 0;
         let (source, destination) = nodes(self.end);
@@ -91,7 +91,7 @@ impl MessageLink for CanLink {
                 match sent {
                     Ok(()) => break,
                     Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                        let left = deadline.saturating_duration_since(Instant::now());
+                        let left = crate::clock::until(deadline_ns);
                         if left.is_zero() || !self.ready(nix::poll::PollFlags::POLLOUT, left) {
                             return Err(SerialError::WriteTimeout {
                                 path: format!("CAN interface {}", self.iface),
@@ -106,15 +106,15 @@ impl MessageLink for CanLink {
         Ok(bytes)
     }
 
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
         let (me, _) = nodes(self.end);
         loop {
             let frame = match self.socket.read_frame() {
                 Ok(f) => f,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    let left = deadline.saturating_duration_since(Instant::now());
+                    let left = crate::clock::until(deadline_ns);
                     if (left.is_zero() || !self.ready(nix::poll::PollFlags::POLLIN, left))
-                        && Instant::now() >= deadline
+                        && crate::clock::monotonic_ns() >= deadline_ns
                     {
                         return Ok(None);
                     }

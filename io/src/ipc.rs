@@ -23,7 +23,6 @@
 //! executive and the roles handle SIGINT and SIGTERM themselves.
 
 use std::fmt::Debug;
-use std::time::Instant;
 
 use iceoryx2::node::NodeState;
 use iceoryx2::port::listener::Listener;
@@ -33,7 +32,8 @@ use iceoryx2::port::writer::EntryHandleMut;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::blackboard::PortFactory as BlackboardFactory;
 
-use crate::transport::{ErrorKind, Receiver, Sender, TransportError};
+use crate::clock::monotonic_ns;
+use crate::transport::{Delivery, ErrorKind, Receiver, Sender, TransportError};
 
 /// An iceoryx2 failure, with its kind and iceoryx2's own description.
 #[derive(Debug, thiserror::Error)]
@@ -284,13 +284,17 @@ impl<T: Payload> Receiver<T> for IpcReceiver<T> {
         Ok(Some(*self.last))
     }
 
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<T>, IpcError> {
+    fn delivery(&self) -> Delivery {
+        Delivery::Newest
+    }
+
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<T>, IpcError> {
         loop {
             if let Some(m) = self.try_receive()? {
                 return Ok(Some(m));
             }
-            let now = Instant::now();
-            if now >= deadline {
+            let now = monotonic_ns();
+            if now >= deadline_ns {
                 return Ok(None);
             }
             if self.yield_wait {
@@ -303,7 +307,10 @@ impl<T: Payload> Receiver<T> for IpcReceiver<T> {
             // HZ=250), so a sub-millisecond deadline would be overslept by
             // several cycles. ppoll on the listener's descriptor sleeps on a
             // high-resolution timer instead.
-            if !wait_readable(&self.listener, deadline - now) {
+            if !wait_readable(
+                &self.listener,
+                std::time::Duration::from_nanos(deadline_ns - now),
+            ) {
                 // Interrupted by a signal: the caller, who handles signals,
                 // decides what to do.
                 return self.try_receive();

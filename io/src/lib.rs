@@ -4,6 +4,8 @@
 //! - [`wire`] (`no_std`): the `#[repr(C)]` message layouts and status bits;
 //! - [`link`] (`no_std`, no allocation): octolink, the framed protocol to
 //!   flight boards over serial and CAN (`io/PROTOCOL.md`);
+//! - [`clock`] (`std`): CLOCK_MONOTONIC nanoseconds, the one time base of
+//!   every deadline, and the [`clock::Clock`] trait a test can fake;
 //! - [`transport`] (`std`): the send / receive-with-deadline contract every
 //!   backend keeps;
 //! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory;
@@ -14,12 +16,13 @@
 //! - [`link_channel`]: any of those links as a transport of the executive's
 //!   wire messages, under the same contract as [`ipc`].
 //!
-//! Serial, SLCAN and SocketCAN transports over [`link`] come next. This crate
-//! knows nothing of the model or the control laws.
+//! This crate knows nothing of the model or the control laws.
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "socketcan")]
 pub mod can_link;
+#[cfg(feature = "std")]
+pub mod clock;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod link;

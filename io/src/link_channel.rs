@@ -8,11 +8,11 @@
 //! variable as `EXTENDED`), the `TRUTH` and `FALLBACK` bits. Not carried:
 //! the other status bits and the allocation counts, which stay on the host.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::link::{Body, Message, Precision, StateBody, TimeBlock, WrenchBody};
 use crate::serial::{MessageLink, SerialError};
-use crate::transport::{Receiver, Sender};
+use crate::transport::{Delivery, Receiver, Sender};
 use crate::wire::{status, StateMessage, VehicleState, WrenchMessage};
 
 /// A wire message that travels as an octolink message.
@@ -146,7 +146,7 @@ impl<T: OverLink> Sender<T> for LinkChannel {
 
     fn send(&mut self, message: &T) -> Result<(), SerialError> {
         let m = message.to_message(self.precision);
-        self.link.send(&m, Instant::now() + self.send_within)?;
+        self.link.send(&m, crate::clock::after(self.send_within))?;
         Ok(())
     }
 }
@@ -154,10 +154,14 @@ impl<T: OverLink> Sender<T> for LinkChannel {
 impl<T: OverLink> Receiver<T> for LinkChannel {
     type Error = SerialError;
 
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<T>, SerialError> {
+    fn delivery(&self) -> Delivery {
+        Delivery::Queue
+    }
+
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<T>, SerialError> {
         // Messages of other kinds (a handshake, a heartbeat) are not this
         // channel's: skipped.
-        while let Some(m) = self.link.receive_until(deadline)? {
+        while let Some(m) = self.link.receive_until(deadline_ns)? {
             if let Some(t) = T::from_message(&m) {
                 return Ok(Some(t));
             }
@@ -166,6 +170,6 @@ impl<T: OverLink> Receiver<T> for LinkChannel {
     }
 
     fn try_receive(&mut self) -> Result<Option<T>, SerialError> {
-        <Self as Receiver<T>>::receive_until(self, Instant::now())
+        <Self as Receiver<T>>::receive_until(self, crate::clock::monotonic_ns())
     }
 }

@@ -161,8 +161,8 @@ impl Port {
         }
     }
 
-    /// Writes all of `bytes`, giving up at `deadline`.
-    pub fn write_all(&mut self, bytes: &[u8], deadline: Instant) -> Result<(), SerialError> {
+    /// Writes all of `bytes`, giving up at `deadline_ns` (CLOCK_MONOTONIC).
+    pub fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), SerialError> {
         // Paced: the bytes take the line for their length at the byte rate,
         // as a real UART's would, and reach the peer when the last one
         // does: so the write waits out their time on the line first.
@@ -175,7 +175,7 @@ impl Port {
         }
         let mut at = 0;
         while at < bytes.len() {
-            let left = deadline.saturating_duration_since(Instant::now());
+            let left = crate::clock::until(deadline_ns);
             if left.is_zero() {
                 return Err(SerialError::WriteTimeout {
                     path: self.path.clone(),
@@ -210,19 +210,19 @@ impl Port {
         wait_fd(self.port.as_raw_fd(), nix::poll::PollFlags::POLLIN, timeout)
     }
 
-    /// The next byte, waiting no later than `deadline`.
-    pub fn next_byte(&mut self, deadline: Instant) -> Result<Option<u8>, SerialError> {
+    /// The next byte, waiting no later than `deadline_ns` (CLOCK_MONOTONIC).
+    pub fn next_byte(&mut self, deadline_ns: u64) -> Result<Option<u8>, SerialError> {
         loop {
             if self.rx_at < self.rx_len {
                 self.rx_at += 1;
                 return Ok(Some(self.rx[self.rx_at - 1]));
             }
-            let left = deadline.saturating_duration_since(Instant::now());
+            let left = crate::clock::until(deadline_ns);
             // Wait here, not in the port's read: its timeout is an error
             // that allocates, and this runs every cycle on a cycle thread.
             // One poll even at the deadline, so bytes already here are seen.
             if !self.readable_within(left) {
-                if Instant::now() >= deadline {
+                if crate::clock::monotonic_ns() >= deadline_ns {
                     return Ok(None);
                 }
                 continue;
@@ -252,7 +252,7 @@ impl Port {
             };
             self.rx_at = 0;
             self.rx_len = n;
-            if n == 0 && Instant::now() >= deadline {
+            if n == 0 && crate::clock::monotonic_ns() >= deadline_ns {
                 return Ok(None);
             }
         }
@@ -278,12 +278,12 @@ pub(crate) fn wait_fd(
 
 /// What a link end offers: messages out and in, every wait bounded.
 pub trait MessageLink: Send {
-    /// Sends one message, giving up at `deadline`; returns the bytes it put
+    /// Sends one message, giving up at `deadline_ns` (CLOCK_MONOTONIC); returns the bytes it put
     /// on the line.
-    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError>;
-    /// The next message, waiting no later than `deadline`; what is damaged
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError>;
+    /// The next message, waiting no later than `deadline_ns`; what is damaged
     /// or out of order is counted and skipped.
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError>;
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError>;
     /// The path a peer opens.
     fn path(&self) -> &str;
     /// What was received and thrown away, by cause.
@@ -320,18 +320,18 @@ impl SerialLink {
 }
 
 impl MessageLink for SerialLink {
-    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
         let mut frame = [0u8; MAX_ENCODED_FRAME];
         let n = encode_frame(message, &mut frame).map_err(|e| SerialError::Io {
             path: self.port.path.clone(),
             source: std::io::Error::other(format!("encoding: {e:?}")),
         })?;
-        self.port.write_all(&frame[..n], deadline)?;
+        self.port.write_all(&frame[..n], deadline_ns)?;
         Ok(n)
     }
 
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
-        while let Some(b) = self.port.next_byte(deadline)? {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
+        while let Some(b) = self.port.next_byte(deadline_ns)? {
             if let Some(Ok(m)) = self.decoder.push(b) {
                 return Ok(Some(m));
             }
@@ -399,12 +399,12 @@ impl SlcanLink {
                 path: link.port.path.clone(),
                 reason: format!("SLCAN has no CAN bit rate {bitrate}"),
             })?;
-            let deadline = Instant::now() + Duration::from_millis(500);
+            let deadline_ns = crate::clock::after(Duration::from_millis(500));
             for command in [slcan::CLOSE, &speed[..], slcan::OPEN] {
-                link.port.write_all(command, deadline)?;
+                link.port.write_all(command, deadline_ns)?;
             }
             // An adapter answers each command with \r, or BEL to refuse.
-            let settle = Instant::now() + Duration::from_millis(100);
+            let settle = crate::clock::after(Duration::from_millis(100));
             while let Some(b) = link.port.next_byte(settle)? {
                 if let Some(Ok(Line::Nack)) = link.lines.push(b) {
                     return Err(SerialError::Open {
@@ -419,7 +419,7 @@ impl SlcanLink {
 }
 
 impl MessageLink for SlcanLink {
-    fn send(&mut self, message: &Message, deadline: Instant) -> Result<usize, SerialError> {
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
         // Every frame's line, written in one go.
         let mut text = [0u8; 32 * slcan::MAX_LINE];
         let mut len = 0;
@@ -445,13 +445,13 @@ impl MessageLink for SlcanLink {
                 source: std::io::Error::other("a message longer than 32 CAN frames"),
             });
         }
-        self.port.write_all(&text[..len], deadline)?;
+        self.port.write_all(&text[..len], deadline_ns)?;
         Ok(len)
     }
 
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<Message>, SerialError> {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
         let (me, _) = nodes(self.end);
-        while let Some(b) = self.port.next_byte(deadline)? {
+        while let Some(b) = self.port.next_byte(deadline_ns)? {
             let Some(line) = self.lines.push(b) else {
                 continue;
             };
@@ -482,7 +482,7 @@ impl MessageLink for SlcanLink {
                 Ok(Line::Other) if self.end == End::Board => {
                     // The host's adapter commands (S, O, C, ...): answer as
                     // an adapter would.
-                    self.port.write_all(b"\r", deadline)?;
+                    self.port.write_all(b"\r", deadline_ns)?;
                 }
                 Ok(_) => {}
                 Err(LineError::TooLong) => self.counts.oversize += 1,

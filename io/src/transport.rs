@@ -1,20 +1,28 @@
 //! The transport contract: how a role sends a message and waits for one.
 //!
-//! One contract for every backend (iceoryx2 shared memory now; serial, SLCAN
-//! and SocketCAN next), so the executive never knows which it talks to:
+//! One contract for every backend (iceoryx2 shared memory; serial, SLCAN
+//! and SocketCAN links through [`crate::link_channel`]), true of each of
+//! them, so the executive never needs to know which it talks to:
 //!
-//! - `send` never blocks for long: a transport with no room drops the oldest
-//!   message or fails with [`ErrorKind::Overflow`], it never waits;
-//! - `receive_until` returns the oldest unread message, or waits until the
-//!   deadline and returns `Ok(None)`; every wait is bounded by the deadline,
-//!   so a silent peer can never hang the caller;
+//! - `send` never blocks for long: a backend with no room overwrites what
+//!   the receiver has not taken, or fails with [`ErrorKind::Overflow`]; it
+//!   never waits on the receiver;
+//! - a receive never returns a message older than the last one it returned
+//!   from the same sender, and never the same message twice;
+//! - the newest message sent is always delivered: a receiver that keeps
+//!   receiving gets it, whatever came before it;
+//! - older unread messages are either kept, in order, or skipped in favour
+//!   of newer ones: each backend says which ([`Receiver::delivery`]). The
+//!   iceoryx2 channel keeps only the newest ([`Delivery::Newest`]); serial,
+//!   SLCAN and CAN queue in order ([`Delivery::Queue`]);
+//! - `receive_until` waits no later than its deadline, in nanoseconds of
+//!   CLOCK_MONOTONIC ([`crate::clock`]), and returns `Ok(None)` then: a
+//!   silent peer never hangs the caller;
 //! - messages carry their cycle number ([`crate::wire::CycleMessage`]); the
-//!   transport delivers them in order and does not filter by cycle: stale and
-//!   duplicate detection is the caller's, who knows which cycle is current;
+//!   transport does not filter by cycle: stale and duplicate detection is
+//!   the caller's, who knows which cycle is current;
 //! - errors carry an [`ErrorKind`] every backend maps to, so callers act on
 //!   the kind and print the backend's own details.
-
-use std::time::Instant;
 
 /// What went wrong, in terms a caller can act on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,6 +38,16 @@ pub enum ErrorKind {
     Malformed,
     /// Anything else the backend reports.
     Other,
+}
+
+/// What a backend does with messages the receiver has not taken yet when
+/// a newer one is sent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Delivery {
+    /// Keeps only the newest: an unread message is overwritten.
+    Newest,
+    /// Keeps them all, in the order sent (up to the backend's buffer).
+    Queue,
 }
 
 /// A transport error with a kind.
@@ -50,8 +68,12 @@ pub trait Sender<T> {
 pub trait Receiver<T> {
     /// The backend's error.
     type Error: TransportError;
-    /// The oldest unread message, waiting no later than `deadline`.
-    fn receive_until(&mut self, deadline: Instant) -> Result<Option<T>, Self::Error>;
-    /// The oldest unread message, without waiting.
+    /// What this backend does with messages sent faster than they are
+    /// taken.
+    fn delivery(&self) -> Delivery;
+    /// The next message under [`Self::delivery`], waiting no later than
+    /// `deadline_ns` (CLOCK_MONOTONIC).
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<T>, Self::Error>;
+    /// The next message under [`Self::delivery`], without waiting.
     fn try_receive(&mut self) -> Result<Option<T>, Self::Error>;
 }

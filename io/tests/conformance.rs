@@ -63,7 +63,7 @@ where
     // Silence: nothing, at the deadline.
     let start = Instant::now();
     let got = rx
-        .receive_until(start + Duration::from_millis(20))
+        .receive_until(io::clock::after(Duration::from_millis(20)))
         .expect("no error on silence");
     let waited = start.elapsed();
     assert!(got.is_none(), "{name}: a message out of nowhere");
@@ -79,7 +79,7 @@ where
     for k in 0..50 {
         tx.send(&make(k)).expect("send");
         let got = rx
-            .receive_until(Instant::now() + Duration::from_millis(500))
+            .receive_until(io::clock::after(Duration::from_millis(500)))
             .expect("receive")
             .unwrap_or_else(|| panic!("{name}: message {k} never came"));
         assert_eq!(got, make(k), "{name}: message {k} changed on the way");
@@ -169,7 +169,8 @@ fn a_vanished_peer_is_an_error_of_kind_disconnected() {
     let (mut host, board) = pty_pair("serial");
     drop(board);
     let start = Instant::now();
-    let r: Result<Option<StateMessage>, _> = host.receive_until(start + Duration::from_millis(200));
+    let r: Result<Option<StateMessage>, _> =
+        host.receive_until(io::clock::after(Duration::from_millis(200)));
     let sent = Sender::<StateMessage>::send(&mut host, &state(1));
     let kinds: Vec<_> = [r.err(), sent.err()]
         .into_iter()

@@ -20,8 +20,8 @@ fn wrench(cycle: u32) -> Message {
     }
 }
 
-fn soon(ms: u64) -> Instant {
-    Instant::now() + Duration::from_millis(ms)
+fn soon(ms: u64) -> u64 {
+    io::clock::after(Duration::from_millis(ms))
 }
 
 #[test]
@@ -55,7 +55,7 @@ fn a_silent_peer_costs_exactly_the_deadline() {
     let mut host = SerialLink::open(board.path(), 921_600).expect("open");
     let start = Instant::now();
     let got = host
-        .receive_until(start + Duration::from_millis(30))
+        .receive_until(io::clock::after(Duration::from_millis(30)))
         .expect("no error");
     let waited = start.elapsed();
     assert!(got.is_none());
@@ -93,7 +93,7 @@ fn a_vanished_board_is_reported_not_waited_for() {
     let mut host = SerialLink::open(board.path(), 921_600).expect("open");
     drop(board);
     let start = Instant::now();
-    let r = host.receive_until(start + Duration::from_millis(200));
+    let r = host.receive_until(io::clock::after(Duration::from_millis(200)));
     assert!(
         matches!(r, Err(SerialError::Disconnected { .. }) | Ok(None)),
         "{r:?}"

@@ -51,10 +51,10 @@ fn messages_cross_vcan_in_classic_and_fd_frames() {
         };
         for (k, p) in [(1, Precision::F64), (2, Precision::F32)] {
             let m = state(k, p);
-            host.send(&m, Instant::now() + Duration::from_millis(100))
+            host.send(&m, io::clock::after(Duration::from_millis(100)))
                 .expect("send");
             let got = board
-                .receive_until(Instant::now() + Duration::from_millis(500))
+                .receive_until(io::clock::after(Duration::from_millis(500)))
                 .expect("receive")
                 .expect("a message");
             assert_eq!(got.cycle, k);
@@ -70,7 +70,7 @@ fn a_silent_bus_costs_the_deadline_and_no_more() {
     };
     let start = Instant::now();
     let got = host
-        .receive_until(start + Duration::from_millis(30))
+        .receive_until(io::clock::after(Duration::from_millis(30)))
         .expect("no error");
     assert!(got.is_none());
     assert!(start.elapsed() < Duration::from_millis(500));

@@ -63,7 +63,7 @@ pub fn echo_main(run_id: &str, cpu: usize) -> Result<(), MeasureError> {
     let mut last = Instant::now();
     while last.elapsed() < ECHO_IDLE {
         // The controller's wait: long, only to notice the end.
-        if let Some(m) = rx.receive_until(Instant::now() + Duration::from_millis(100))? {
+        if let Some(m) = rx.receive_until(io::clock::after(Duration::from_millis(100)))? {
             if m.status == STOP {
                 return Ok(());
             }
@@ -194,7 +194,7 @@ fn ping(
         let give_up = Instant::now() + Duration::from_secs(1);
         let mut answered = false;
         while Instant::now() < give_up {
-            match rx.receive_until(Instant::now() + slice)? {
+            match rx.receive_until(io::clock::after(slice))? {
                 Some(back) if back.cycle == k => {
                     if k >= WARM_UP {
                         ns.record(monotonic_ns().saturating_sub(sent));

@@ -12,7 +12,7 @@
 //! with any controller. The executive and its supervision are unchanged.
 
 use std::sync::atomic::AtomicBool;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{bail, Context as _};
 use io::link::message::{Hello, ACK_OK, VERSION};
@@ -54,10 +54,10 @@ fn handshake(
             session,
         }),
     };
-    let give_up = Instant::now() + timeout;
-    while Instant::now() < give_up {
-        link.send(&hello, Instant::now() + POLL)?;
-        let retry = (Instant::now() + Duration::from_millis(200)).min(give_up);
+    let give_up = io::clock::after(timeout);
+    while monotonic_ns() < give_up {
+        link.send(&hello, io::clock::after(POLL))?;
+        let retry = io::clock::after(Duration::from_millis(200)).min(give_up);
         while let Some(m) = link.receive_until(retry)? {
             let Body::HelloAck(ack) = m.body else {
                 continue;
@@ -103,9 +103,9 @@ fn first_offset(link: &mut dyn MessageLink) -> anyhow::Result<Option<Exchange>> 
                 fallback: false,
                 body: Body::TimeSync { t1 },
             },
-            Instant::now() + POLL,
+            io::clock::after(POLL),
         )?;
-        let deadline = Instant::now() + POLL;
+        let deadline = io::clock::after(POLL);
         while let Some(m) = link.receive_until(deadline)? {
             if let Body::TimeSyncReply { t1: echo, t2, t3 } = m.body {
                 if echo == t1 {
@@ -199,7 +199,7 @@ fn finish(who: &str, link: &mut dyn MessageLink, lockstep: &Lockstep, failed: bo
                 reason: u8::from(failed) * 2,
             },
         },
-        Instant::now() + POLL,
+        io::clock::after(POLL),
     );
     let c = lockstep.counts();
     let f = link.counts();
@@ -248,7 +248,7 @@ pub fn bridge_main(
     let result = (|| -> anyhow::Result<()> {
         while let Some(state) = ports.next_state(stop)? {
             let received_ns = monotonic_ns();
-            let deadline = Instant::now() + answer_within;
+            let deadline = io::clock::after(answer_within);
             allocations.at_cycle(state.cycle);
             let cycle = u32::try_from(state.cycle).context("cycle beyond 2^32")?;
             let t1 = monotonic_ns();
@@ -345,7 +345,7 @@ pub fn plant_bridge_main(
         while let Some(release) = ports.next_release(next_cycle, stop)? {
             allocations.at_cycle(release.cycle);
             let cycle = u32::try_from(release.cycle).context("cycle beyond 2^32")?;
-            let deadline = Instant::now() + answer_within;
+            let deadline = io::clock::after(answer_within);
             let out = Message {
                 cycle,
                 precision: options.link_precision,

@@ -27,10 +27,8 @@
 //! equal `octohil sim` bit for bit.
 
 pub mod bridge;
-pub mod convert;
 pub mod roles;
 pub mod supervisor;
-pub mod timing;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -46,19 +44,19 @@ use plant::nalgebra::Vector3;
 use plant::DualVector;
 use serde::Serialize;
 
-use self::convert::{command, from_wire};
 use self::roles::Fault;
 use self::supervisor::{SpawnSpec, Supervisor};
-use self::timing::{
-    CycleStatus, CycleTiming, Event, EventJson, EventKind, Events, Misses, TimingSummary, Timings,
-};
 use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::config::{Config, Policy, Scenario};
+use crate::cycle::convert::{command, from_wire};
+use crate::cycle::events::{
+    CycleStatus, CycleTiming, Event, EventJson, EventKind, Events, Misses, TimingSummary, Timings,
+};
+use crate::cycle::{CycleRecord, Outcome, RunResult};
 use crate::rt::{
-    instant_at, monotonic_ns, setup_current_thread, sleep_until, DmaLatencyGuard, RealtimeReport,
+    monotonic_ns, setup_current_thread, sleep_until, DmaLatencyGuard, RealtimeReport,
     RealtimeRequest,
 };
-use crate::sim::{CycleRecord, Outcome, RunResult};
 
 /// Channel names, shared by the executive and the roles.
 pub mod topics {
@@ -95,7 +93,7 @@ pub struct RunMode {
     /// Hold the link to its nominal baud.
     pub link_pace: bool,
     /// A link emulated on the shared-memory path.
-    pub emulation: Option<roles::LinkEmulation>,
+    pub emulation: Option<crate::cycle::emulation::LinkEmulation>,
 }
 
 /// Why the loop stopped before its last cycle.
@@ -283,7 +281,7 @@ struct Ports {
 fn receive_cycle<T: io::wire::CycleMessage>(
     rx: &mut impl io::transport::Receiver<T>,
     k: u64,
-    deadline: Instant,
+    deadline: u64,
     stale: &mut u64,
     out_of_order: &mut u64,
 ) -> anyhow::Result<Option<T>> {
@@ -323,7 +321,7 @@ pub fn run(
     } else {
         (exec.deadline_fraction * period_ns as f64) as u64
     };
-    let supervision = Duration::from_secs_f64(exec.supervision_timeout_s);
+    let supervision_ns = (exec.supervision_timeout_s * 1e9) as u64;
     let cpus = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
     // --afap takes no real-time priority, but it keeps the CPU pinning and
     // the DMA latency request, and its waits yield instead of sleeping: the
@@ -616,7 +614,7 @@ pub fn run(
         })?;
 
         // 2-3. The controller's answer, by the deadline.
-        let deadline = instant_at(released + deadline_ns);
+        let deadline = released + deadline_ns;
         let generation_index =
             ((controller_generation.max(1) - 1) as usize).min(ports.wrench.len() - 1);
         let (mut stale, mut out_of_order) = (0u64, 0u64);
@@ -634,7 +632,7 @@ pub fn run(
         let wrench_received = monotonic_ns();
         // The plant sent its states before the controller could answer, so
         // they are here unless the plant is in trouble.
-        let plant_deadline = instant_at(released) + supervision;
+        let plant_deadline = released + supervision_ns;
         let (mut ignored_stale, mut ignored_order) = (0, 0);
         let truth = receive_cycle(
             &mut ports.truth,

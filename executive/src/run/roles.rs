@@ -12,17 +12,18 @@
 use std::io::{Read as _, Write as _};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{bail, Context as _};
 use io::ipc::{IpcNode, IpcReceiver, IpcSender};
 use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, Release, StateMessage, WrenchMessage};
 
-use super::convert::{from_wire, to_wire};
 use super::topics;
 use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::config::Config;
+use crate::cycle::convert::{from_wire, to_wire};
+use crate::cycle::emulation::{DelayLine, LinkEmulation};
 use crate::cycle::{ControllerCore, PlantCore};
 use crate::rt::{monotonic_ns, setup_current_thread, RealtimeRequest};
 
@@ -120,25 +121,6 @@ pub struct RoleOptions {
     pub emulation: Option<LinkEmulation>,
 }
 
-/// A link emulated on the shared-memory path: the wrench applied at cycle k
-/// is the one the controller computed for cycle `k - d - j`, where `d` is
-/// the delay and `j` a jitter drawn uniformly from `0..=jitter` each cycle
-/// (both in cycles), and each answer is lost with probability `loss`. A
-/// lost answer, or one with no command old enough yet, is sent as
-/// `NO_WRENCH`: the executive applies its fallback at once. Seeded, so an
-/// `--afap` run with emulation is as repeatable as one without.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LinkEmulation {
-    /// Delay [cycles].
-    pub delay: u64,
-    /// Largest extra delay [cycles].
-    pub jitter: u64,
-    /// Probability of losing an answer.
-    pub loss: f64,
-    /// Seed of the jitter and loss draws.
-    pub seed: u64,
-}
-
 /// Reads the configuration the executive wrote to stdin.
 fn read_config() -> anyhow::Result<Config> {
     let mut text = String::new();
@@ -215,7 +197,7 @@ impl PlantPorts {
         stop: &AtomicBool,
     ) -> anyhow::Result<Option<Release>> {
         while !stop.load(Ordering::Relaxed) {
-            let Some(release) = self.releases.receive_until(Instant::now() + POLL)? else {
+            let Some(release) = self.releases.receive_until(io::clock::after(POLL))? else {
                 continue;
             };
             if release.status & status::FINAL != 0 {
@@ -265,7 +247,7 @@ impl ControllerPorts {
     /// newest is answered: the older ones are past their deadlines already.
     pub(super) fn next_state(&mut self, stop: &AtomicBool) -> anyhow::Result<Option<StateMessage>> {
         while !stop.load(Ordering::Relaxed) {
-            let Some(mut state) = self.states.receive_until(Instant::now() + POLL)? else {
+            let Some(mut state) = self.states.receive_until(io::clock::after(POLL))? else {
                 continue;
             };
             while let Some(newer) = self.states.try_receive()? {
@@ -337,14 +319,7 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     let mut ports = ControllerPorts::open(options)?;
     announce("controller", options)?;
 
-    // The emulated link's past commands, newest last; room for the longest
-    // delay made now, so the loop never allocates.
-    let history_len = options.emulation.map_or(1, |e| {
-        usize::try_from(e.delay + e.jitter + 1).unwrap_or(usize::MAX)
-    });
-    let mut history: std::collections::VecDeque<(u64, controller::Command)> =
-        std::collections::VecDeque::with_capacity(history_len);
-    let mut draws = plant::measurement::Rng::seeded(options.emulation.map_or(0, |e| e.seed));
+    let mut delay_line = options.emulation.map(DelayLine::new);
     let mut allocations = SinceWarmup::default();
     track_this_thread();
     while let Some(state) = ports.next_state(&stop)? {
@@ -353,21 +328,10 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
         let measured = from_wire(&state.state);
         let mut command = core.update(state.cycle, &measured);
         let mut status_bits = status::OK;
-        if let Some(e) = options.emulation {
-            if history.len() == history_len {
-                history.pop_front();
-            }
-            history.push_back((state.cycle, command));
-            let jitter = if e.jitter > 0 {
-                draws.next_u64() % (e.jitter + 1)
-            } else {
-                0
-            };
-            let lost = e.loss > 0.0 && draws.uniform_open0() < e.loss;
-            let wanted = state.cycle.checked_sub(e.delay + jitter);
-            match wanted.and_then(|w| history.iter().find(|(k, _)| *k == w)) {
-                Some((_, old)) if !lost => command = *old,
-                _ => status_bits |= status::NO_WRENCH,
+        if let Some(line) = delay_line.as_mut() {
+            match line.pass(state.cycle, command) {
+                Some(old) => command = old,
+                None => status_bits |= status::NO_WRENCH,
             }
         }
         let mut message = WrenchMessage {

@@ -14,15 +14,15 @@
 
 use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
 use logs::MetricsAccumulator;
-use plant::nalgebra::{Quaternion, Vector3};
 use plant::rotors::RotorModel;
 use plant::twistor::mrp_from_quaternion;
 use plant::{DualVector, Formulation, Measurement, MeasurementNoise, PlantParams, Vehicle};
 
-use crate::config::Scenario;
-use crate::sim::{
-    CycleRecord, Divergence, Outcome, RotorSummary, RunResult, DIVERGENCE_DISTANCE_M,
+use super::outcome::{
+    CycleRecord, Divergence, Outcome, Pose, RotorSummary, RunResult, TrueErrors,
+    DIVERGENCE_DISTANCE_M,
 };
+use crate::config::Scenario;
 
 /// The simulated vehicle.
 #[derive(Clone, Debug)]
@@ -119,28 +119,6 @@ pub struct Recorder {
     rate_hz: f64,
     metrics: MetricsAccumulator,
     rotor_summary: RotorSummary,
-}
-
-/// The true tracking errors of one cycle, and the two poses they compare.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TrueErrors {
-    /// r^B_BD [m].
-    pub position: Vector3<f64>,
-    /// p_BD, |p| <= 1.
-    pub attitude: Vector3<f64>,
-    /// The vehicle's true pose.
-    pub vehicle: Pose,
-    /// The desired pose.
-    pub desired: Pose,
-}
-
-/// A pose in the inertial frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pose {
-    /// Position [m].
-    pub position: Vector3<f64>,
-    /// Attitude `q_{B/I}` (or `q_{D/I}`), unit.
-    pub attitude: Quaternion<f64>,
 }
 
 impl Recorder {
