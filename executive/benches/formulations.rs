@@ -22,9 +22,9 @@ use std::time::{Duration, Instant};
 
 use controller::{DesiredState, Formulation, RelativeState};
 use criterion::Criterion;
-use executive::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::bench::stats::median;
 use executive::config::{Config, FormulationName, NoisePreset, Scenario};
+use executive::rt::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::sim;
 use plant::dynamics::dual_quaternion::{DualQuaternionRate, DualQuaternionState};
 use plant::dynamics::newton_euler::{NewtonEulerRate, NewtonEulerState};

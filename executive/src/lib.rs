@@ -17,7 +17,6 @@
 //! - [`bench`]: `octohil bench`, the executive against the host's own limits
 //!   (cyclictest, a raw iceoryx2 round trip, the logger).
 
-pub mod alloc_count;
 pub mod batch;
 pub mod bench;
 pub mod board;

@@ -1,5 +1,6 @@
 //! From a run to its MCAP log: the record of each cycle, what the run is,
-//! the host's real-time facts, the attachments, and where the file goes.
+//! the run's real-time facts as metadata, the attachments, and where the
+//! file goes.
 //!
 //! Owns the mapping of the executive's types onto `logs`' records, the
 //! metadata and the default file name; the writing itself is
@@ -7,7 +8,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::{SystemTime, UNIX_EPOCH};
 
 use logs::{
     CycleLog, CycleStatus, CycleTiming, LogAttachment, LogError, LogOptions, LogSink, Pose,
@@ -16,7 +16,8 @@ use logs::{
 
 use crate::config::{Config, Scenario};
 use crate::cycle::CycleRecord;
-use crate::run::RealtimeJson;
+use crate::rt::host::{host_metadata, unix_now_ns};
+use crate::rt::RealtimeJson;
 
 /// What the run is, for the log's first message. `mode` is `sim`,
 /// `realtime` or `afap`.
@@ -32,14 +33,6 @@ pub fn run_info(s: &Scenario, mode: &str) -> RunInfo {
         mode: mode.to_string(),
         arm_length_m: s.rotors.params().arm_length_m,
     }
-}
-
-/// Now, in nanoseconds since the Unix epoch (the log's time base).
-#[must_use]
-pub fn unix_now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
 fn pose(p: &crate::cycle::Pose) -> Pose {
@@ -109,71 +102,6 @@ pub fn default_path() -> PathBuf {
         unix_now_ns() / 1_000_000_000,
         std::process::id()
     ))
-}
-
-fn read_trimmed(path: &str) -> Option<String> {
-    std::fs::read_to_string(path)
-        .ok()
-        .map(|s| s.trim().to_string())
-}
-
-/// The kernel's preemption model, as far as the host tells: `PREEMPT_RT`,
-/// the dynamic model in force (`full`, `voluntary`, `none`, `lazy`), or what
-/// the kernel's version string names.
-#[must_use]
-pub fn preemption_model() -> String {
-    if read_trimmed("/sys/kernel/realtime").as_deref() == Some("1") {
-        return "PREEMPT_RT".to_string();
-    }
-    // With PREEMPT_DYNAMIC the model in force is the one in parentheses.
-    for path in [
-        "/sys/kernel/debug/sched/preempt",
-        "/sys/kernel/sched/preempt",
-    ] {
-        if let Some(text) = read_trimmed(path) {
-            if let Some(active) = text
-                .split_whitespace()
-                .find(|w| w.starts_with('(') && w.ends_with(')'))
-            {
-                return active.trim_matches(['(', ')']).to_string();
-            }
-        }
-    }
-    let version = read_trimmed("/proc/sys/kernel/version").unwrap_or_default();
-    for model in ["PREEMPT_RT", "PREEMPT_DYNAMIC", "PREEMPT_LAZY", "PREEMPT"] {
-        if version.contains(model) {
-            return model.to_string();
-        }
-    }
-    "none (voluntary or server)".to_string()
-}
-
-/// The host's facts that bear on timing, for the log's metadata.
-#[must_use]
-pub fn host_metadata() -> BTreeMap<String, String> {
-    let mut m = BTreeMap::new();
-    if let Some(k) = read_trimmed("/proc/sys/kernel/osrelease") {
-        m.insert("kernel".to_string(), k);
-    }
-    if let Some(v) = read_trimmed("/proc/sys/kernel/version") {
-        m.insert("kernel_version".to_string(), v);
-    }
-    m.insert("preemption".to_string(), preemption_model());
-    // Counted from /proc/cpuinfo: the calling thread may be pinned already,
-    // and `available_parallelism` counts its affinity mask.
-    if let Ok(info) = std::fs::read_to_string("/proc/cpuinfo") {
-        let cpus = info.lines().filter(|l| l.starts_with("processor")).count();
-        m.insert("cpus_online".to_string(), cpus.to_string());
-    }
-    if let Some(cpu) = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|c| {
-        c.lines()
-            .find(|l| l.starts_with("model name"))
-            .and_then(|l| l.split_once(':'))
-            .map(|(_, v)| v.trim().to_string())
-    }) {
-        m.insert("cpu_model".to_string(), cpu);
-    }
-    m
 }
 
 /// What the executive's cycle thread got, for the log's metadata.

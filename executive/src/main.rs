@@ -26,8 +26,8 @@ use executive::sim;
 
 /// Counts the cycle threads' allocations (see `alloc_count`).
 #[global_allocator]
-static ALLOCATOR: executive::alloc_count::CountingAllocator =
-    executive::alloc_count::CountingAllocator;
+static ALLOCATOR: executive::rt::alloc_count::CountingAllocator =
+    executive::rt::alloc_count::CountingAllocator;
 
 /// Open hardware-in-the-loop bridge for a coaxial octorotor: the paper's
 /// twistor model and its FDSM, LSM, FSM and PD controllers.
@@ -402,7 +402,7 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
         None => None,
     };
     let time = logging::TimeBase {
-        start_unix_ns: logging::unix_now_ns(),
+        start_unix_ns: executive::rt::host::unix_now_ns(),
         period_ns: (1e9 / scenario.rate_hz).round() as u64,
     };
     let start = Instant::now();
@@ -422,7 +422,7 @@ fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let wall = start.elapsed().as_secs_f64();
     finish_trace(trace, args.trace.as_deref())?;
     let mut report = SimReport::new(&scenario, &result, wall);
-    report.peak_rss_kib = executive::report::peak_rss_kib();
+    report.peak_rss_kib = executive::rt::host::peak_rss_kib();
     if let (Some(l), Some(p)) = (log, &args.log) {
         report.log = Some(p.display().to_string());
         let summary = report.to_json().ok();
@@ -492,7 +492,7 @@ struct RunReport {
     #[serde(flatten)]
     sim: SimReport,
     #[serde(flatten)]
-    extras: run::RunExtras,
+    extras: run::summary::RunExtras,
     /// Cycle records the logger dropped (real time only; zero is the target).
     logger_dropped: u64,
 }
@@ -560,15 +560,16 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         (args.plant_link.as_ref(), io::link::Role::Plant),
     ] {
         let Some(link) = link else { continue };
-        check_link_budget(
+        run::budget::check(
             link,
             role,
-            link_precision,
+            link_precision.link(),
             config.executive.link_pace,
             &scenario,
             config.executive.deadline_fraction,
-            args.afap || args.ignore_link_budget,
-        )?;
+            !(args.afap || args.ignore_link_budget),
+        )
+        .map_err(UsageError)?;
     }
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
     let mode_name = if args.afap { "afap" } else { "realtime" };
@@ -614,7 +615,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     finish_trace(trace, args.trace.as_deref())?;
     let mut sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
     sim.log = Some(log_path.display().to_string());
-    sim.peak_rss_kib = executive::report::peak_rss_kib();
+    sim.peak_rss_kib = executive::rt::host::peak_rss_kib();
     let partial = RunReport {
         sim: sim.clone(),
         extras: output.extras.clone(),
@@ -664,8 +665,8 @@ struct RunObserver<'a> {
     time: logging::TimeBase,
 }
 
-impl run::Observer for RunObserver<'_> {
-    fn started(&mut self, start_unix_ns: u64, realtime: &run::RealtimeJson) {
+impl run::cycle_loop::Observer for RunObserver<'_> {
+    fn started(&mut self, start_unix_ns: u64, realtime: &executive::rt::RealtimeJson) {
         self.time.start_unix_ns = start_unix_ns;
         self.log
             .add_metadata("realtime", logging::realtime_metadata(realtime));
@@ -677,7 +678,13 @@ impl run::Observer for RunObserver<'_> {
         timing: &logs::CycleTiming,
         status: &logs::CycleStatus,
     ) -> bool {
-        let entry = logging::cycle_log(record, &self.time, logging::unix_now_ns(), timing, status);
+        let entry = logging::cycle_log(
+            record,
+            &self.time,
+            executive::rt::host::unix_now_ns(),
+            timing,
+            status,
+        );
         if self.afap {
             self.log.push_waiting(&entry);
         } else {
@@ -710,7 +717,7 @@ impl run::Observer for RunObserver<'_> {
     }
 }
 
-fn run_table(x: &run::RunExtras) -> String {
+fn run_table(x: &run::summary::RunExtras) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
     let _ = writeln!(
@@ -813,84 +820,6 @@ fn link_emulation(
         loss,
         seed: scenario.seed ^ 0x6c69_6e6b,
     }))
-}
-
-/// Prints what the link must carry and refuses a rate it cannot, naming
-/// what would fit. An unpaced pseudo-terminal is far faster than its
-/// nominal baud, so there the budget is printed, not enforced.
-fn check_link_budget(
-    link: &io::spec::LinkSpec,
-    role: io::link::Role,
-    precision: LinkPrecision,
-    pace: bool,
-    scenario: &executive::config::Scenario,
-    executive_deadline_fraction: f64,
-    afap: bool,
-) -> Result<(), UsageError> {
-    // (`afap` also stands for --ignore-link-budget here: print, never refuse.)
-    let Some(b) = link.budget(precision.link(), role) else {
-        eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
-        return Ok(());
-    };
-    let width = precision.link().as_str();
-    // In lockstep the state goes out and the wrench comes back within the
-    // cycle's deadline, so the line's time for both bounds the rate too. A
-    // quarter of the deadline is left for the rest of the path (the hops
-    // through shared memory, the wake-ups, the board's computation):
-    // measured on a paced pty, the round trip is the line's time plus
-    // 0.1-0.3 ms.
-    let deadline_fraction = 0.75 * executive_deadline_fraction;
-    let lockstep_max_hz = deadline_fraction / b.exchange_s;
-    let max_hz = b.max_rate_hz.min(lockstep_max_hz);
-    eprintln!(
-        "octohil: link {link} ({width}): {} bytes/cycle to the board, {} back; the line carries {:.0} bytes/s each way (up to {:.0} Hz), and one exchange takes it {:.2} ms (lockstep, the line's share {:.0} % of the period: up to {:.0} Hz)",
-        b.to_board,
-        b.from_board,
-        b.line_bytes_per_s,
-        b.max_rate_hz,
-        b.exchange_s * 1e3,
-        deadline_fraction * 100.0,
-        lockstep_max_hz
-    );
-    // --afap runs against no clock, and --ignore-link-budget asked: the
-    // budget is information only.
-    if afap || scenario.rate_hz <= max_hz {
-        return Ok(());
-    }
-    let pty = matches!(link, io::spec::LinkSpec::Serial { path, .. } | io::spec::LinkSpec::Slcan { path, .. } if path.starts_with("/dev/pts/"));
-    if pty && !pace {
-        eprintln!(
-            "octohil: {} Hz is more than that line would carry, but {link} is a pseudo-terminal, not held to its baud (--link-pace holds it)",
-            scenario.rate_hz
-        );
-        return Ok(());
-    }
-    let fits = [
-        1000.0, 800.0, 500.0, 400.0, 250.0, 200.0, 100.0, 50.0, 20.0, 10.0,
-    ]
-    .into_iter()
-    .find(|&r| r <= max_hz)
-    .unwrap_or(1.0);
-    let substeps =
-        (scenario.rate_hz / fits).ceil().max(1.0) * f64::from(scenario.plant_substeps.max(1));
-    let mut hint = format!(
-        "--rate {fits} --plant-substeps {substeps} (the plant keeps its step of {:.3} ms)",
-        1e3 / scenario.rate_hz / f64::from(scenario.plant_substeps.max(1))
-    );
-    if precision == LinkPrecision::F64 {
-        if let Some(f32_budget) = link.budget(io::link::Precision::F32, role) {
-            let f32_max = f32_budget
-                .max_rate_hz
-                .min(deadline_fraction / f32_budget.exchange_s);
-            if f32_max > max_hz {
-                hint = format!("--link-precision f32 (up to {f32_max:.0} Hz), or {hint}");
-            }
-        }
-    }
-    Err(UsageError(anyhow::anyhow!(
-        "link {link} cannot carry {} Hz with {width} numbers in lockstep: at most {max_hz:.0} Hz. Try {hint}",
-        scenario.rate_hz
-    )))
 }
 
 fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {

@@ -68,17 +68,6 @@ pub struct SimReport {
     pub peak_rss_kib: Option<u64>,
 }
 
-/// This process's peak resident set so far [KiB], from Linux's
-/// `/proc/self/status` (`VmHWM`); `None` elsewhere.
-#[must_use]
-pub fn peak_rss_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-}
-
 impl SimReport {
     /// The report of `result`, run from `scenario` in `wall_time_s`.
     #[must_use]
@@ -271,16 +260,5 @@ impl TraceWriter {
             return Err(e);
         }
         self.out.flush()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    #[cfg(target_os = "linux")]
-    fn this_process_has_a_peak_resident_set() {
-        let kib = super::peak_rss_kib().expect("VmHWM in /proc/self/status");
-        // A test binary is at least a few hundred KiB resident.
-        assert!(kib > 100, "{kib} KiB");
     }
 }

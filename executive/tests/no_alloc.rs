@@ -1,7 +1,7 @@
 //! The closed loop allocates nothing per cycle.
 //!
 //! This test binary installs the executive's counting global allocator
-//! (`executive::alloc_count`, which counts the allocations and reallocations
+//! (`executive::rt::alloc_count`, which counts the allocations and reallocations
 //! of the threads that ask to be counted: here the test's own) and checks, after setup and a warm-up, that the
 //! per-cycle work makes none:
 //! first through `executive::sim::run` on the default scenario (the counter
@@ -14,9 +14,9 @@
 use std::hint::black_box;
 
 use controller::{Controller, Fdsm, Formulation, Fsm, Law, Lsm, Pd, RelativeState};
-use executive::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::config::{Config, Scenario};
 use executive::cycle::Outcome;
+use executive::rt::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
 use executive::sim;
 use plant::{MeasurementNoise, Vehicle};
 

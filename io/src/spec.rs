@@ -273,6 +273,45 @@ pub struct Budget {
     pub exchange_s: f64,
 }
 
+/// The share of a lockstep cycle's deadline the line may take: the rest is
+/// left for the path around it (the hops through shared memory, the
+/// wake-ups, the board's computation). Measured on a paced pty, the round
+/// trip is the line's time plus 0.1-0.3 ms.
+pub const LINE_SHARE_OF_DEADLINE: f64 = 0.75;
+
+/// The loop rates a budget proposes instead of one that does not fit, in
+/// order of preference.
+pub const USUAL_RATES_HZ: [f64; 10] = [
+    1000.0, 800.0, 500.0, 400.0, 250.0, 200.0, 100.0, 50.0, 20.0, 10.0,
+];
+
+impl Budget {
+    /// The highest lockstep rate [Hz] when the deadline is
+    /// `deadline_fraction` of the period: the exchange within
+    /// [`LINE_SHARE_OF_DEADLINE`] of the deadline.
+    #[must_use]
+    pub fn lockstep_max_hz(&self, deadline_fraction: f64) -> f64 {
+        LINE_SHARE_OF_DEADLINE * deadline_fraction / self.exchange_s
+    }
+
+    /// The highest rate [Hz] the link carries in lockstep: by bandwidth
+    /// and by the exchange's time within the deadline.
+    #[must_use]
+    pub fn max_hz(&self, deadline_fraction: f64) -> f64 {
+        self.max_rate_hz
+            .min(self.lockstep_max_hz(deadline_fraction))
+    }
+}
+
+/// The first of [`USUAL_RATES_HZ`] at or under `max_hz`; 1 Hz when none is.
+#[must_use]
+pub fn fitting_rate(max_hz: f64) -> f64 {
+    USUAL_RATES_HZ
+        .into_iter()
+        .find(|&r| r <= max_hz)
+        .unwrap_or(1.0)
+}
+
 /// Bits on a classic CAN bus for one extended data frame of `n` bytes, with
 /// worst-case bit stuffing (a frame is 67 + 8n bits before stuffing, of
 /// which 54 + 8n can be stuffed, one bit in four at worst).
@@ -371,6 +410,22 @@ mod budget_tests {
         // But one lockstep exchange, state out then wrench back, takes the
         // line 1.43 ms with f32: more than a 1 kHz cycle.
         assert!((f32_budget.exchange_s - 132.0 / 92_160.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lockstep_at_921600_baud_tops_out_near_265_hz_with_f64_and_419_with_f32() {
+        // The figures io/PROTOCOL.md and the README quote, with the
+        // executive's default deadline of 0.8 T.
+        let s: LinkSpec = "serial:/dev/ttyACM0@921600".parse().expect("spec");
+        let role = crate::link::Role::Controller;
+        let b64 = s.budget(Precision::F64, role).expect("budget");
+        let b32 = s.budget(Precision::F32, role).expect("budget");
+        assert!((b64.max_hz(0.8) - 265.8).abs() < 0.5, "{}", b64.max_hz(0.8));
+        assert!((b32.max_hz(0.8) - 418.9).abs() < 0.5, "{}", b32.max_hz(0.8));
+        assert_eq!(fitting_rate(b64.max_hz(0.8)), 250.0);
+        assert_eq!(fitting_rate(b32.max_hz(0.8)), 400.0);
+        assert_eq!(fitting_rate(0.5), 1.0);
+        assert_eq!(fitting_rate(5000.0), 1000.0);
     }
 
     #[test]

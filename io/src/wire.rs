@@ -121,9 +121,67 @@ pub struct LinkFigures {
     pub round_trip_ns: u64,
     /// Board clock minus host clock [ns].
     pub offset_ns: i64,
-    /// Counts so far by cause (saturating), in the order of
-    /// [`LINK_COUNT_NAMES`].
-    pub counts: [u32; 8],
+    /// Counts so far by cause (saturating).
+    pub counts: LinkCounts,
+}
+
+/// What a flight-board link threw away so far, by cause (saturating
+/// totals since the session began). Eight `u32`s in the order of
+/// [`LINK_COUNT_NAMES`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("octohil::LinkCounts"))]
+pub struct LinkCounts {
+    /// Cycles the board never answered by the deadline.
+    pub lost: u32,
+    /// Answers repeated for a cycle already answered.
+    pub duplicated: u32,
+    /// Answers for an earlier cycle.
+    pub stale: u32,
+    /// Answers for a later cycle than the current one.
+    pub ahead: u32,
+    /// Frames with a CRC mismatch.
+    pub crc: u32,
+    /// Frames with bad framing.
+    pub framing: u32,
+    /// Frames longer than any message.
+    pub oversize: u32,
+    /// Frames that carried no valid message.
+    pub malformed: u32,
+}
+
+impl LinkCounts {
+    /// Every count with its name, in the order of [`LINK_COUNT_NAMES`].
+    #[must_use]
+    pub fn named(&self) -> [(&'static str, u32); 8] {
+        let v = [
+            self.lost,
+            self.duplicated,
+            self.stale,
+            self.ahead,
+            self.crc,
+            self.framing,
+            self.oversize,
+            self.malformed,
+        ];
+        let mut out = [("", 0); 8];
+        for (o, (name, value)) in out.iter_mut().zip(LINK_COUNT_NAMES.iter().zip(v)) {
+            *o = (name, value);
+        }
+        out
+    }
+
+    /// What the link threw away: every cause but `lost` (an unanswered
+    /// cycle, which the executive sees for itself as a late controller).
+    #[must_use]
+    pub fn thrown(&self) -> u64 {
+        self.named()
+            .iter()
+            .skip(1)
+            .map(|&(_, n)| u64::from(n))
+            .sum()
+    }
 }
 
 /// Controller -> executive: the wrench for `[t_k, t_{k+1}]`.
@@ -153,7 +211,7 @@ pub struct WrenchMessage {
     pub link: LinkFigures,
 }
 
-/// The causes of [`LinkFigures::counts`]: cycles never answered,
+/// The names of [`LinkCounts`]' fields, in order: cycles never answered,
 /// repeated answers, answers for older and for later cycles, and frames
 /// thrown away for a CRC mismatch, bad framing, oversize and a bad message.
 pub const LINK_COUNT_NAMES: [&str; 8] = [
@@ -206,6 +264,29 @@ mod tests {
             core::mem::size_of::<WrenchMessage>(),
             8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4
         );
+    }
+
+    #[test]
+    fn link_counts_are_eight_words_named_in_order_and_thrown_leaves_lost_out() {
+        assert_eq!(core::mem::size_of::<LinkCounts>(), 8 * 4);
+        let c = LinkCounts {
+            lost: 1,
+            duplicated: 2,
+            stale: 3,
+            ahead: 4,
+            crc: 5,
+            framing: 6,
+            oversize: 7,
+            malformed: u32::MAX,
+        };
+        let named = c.named();
+        for (i, (name, value)) in named.iter().enumerate() {
+            assert_eq!(*name, LINK_COUNT_NAMES[i]);
+            if i < 7 {
+                assert_eq!(*value, i as u32 + 1, "{name}");
+            }
+        }
+        assert_eq!(c.thrown(), 2 + 3 + 4 + 5 + 6 + 7 + u64::from(u32::MAX));
     }
 
     #[test]

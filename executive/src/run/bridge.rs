@@ -24,9 +24,9 @@ use io::transport::Sender as _;
 use io::wire::{status, StateMessage, WrenchMessage};
 
 use super::roles::{announce, ControllerPorts, PlantPorts, RoleOptions};
-use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::board::state_body;
 use crate::config::{Config, Scenario};
+use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::monotonic_ns;
 
 const POLL: Duration = Duration::from_millis(100);
@@ -175,16 +175,16 @@ fn figures(
     io::wire::LinkFigures {
         round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
         offset_ns: exchange.map_or(0, |e| e.offset_ns),
-        counts: [
-            n(c.lost),
-            n(c.duplicated),
-            n(c.stale),
-            n(c.ahead),
-            n(f.crc),
-            n(f.framing),
-            n(f.oversize),
-            n(f.malformed),
-        ],
+        counts: io::wire::LinkCounts {
+            lost: n(c.lost),
+            duplicated: n(c.duplicated),
+            stale: n(c.stale),
+            ahead: n(c.ahead),
+            crc: n(f.crc),
+            framing: n(f.framing),
+            oversize: n(f.oversize),
+            malformed: n(f.malformed),
+        },
     }
 }
 

@@ -20,11 +20,11 @@ use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, Release, StateMessage, WrenchMessage};
 
 use super::topics;
-use crate::alloc_count::{track_this_thread, SinceWarmup};
 use crate::config::Config;
 use crate::cycle::convert::{from_wire, to_wire};
 use crate::cycle::emulation::{DelayLine, LinkEmulation};
 use crate::cycle::{ControllerCore, PlantCore};
+use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::{monotonic_ns, setup_current_thread, RealtimeRequest};
 
 /// How long a role waits for a message before it checks whether to stop.

@@ -1,6 +1,11 @@
 //! Real time on Linux: the clock, absolute sleeps, and the set-up of a
 //! cycle thread (SCHED_FIFO priority, CPU affinity, locked memory, the CPU
-//! DMA latency request).
+//! DMA latency request), with what the run reports of them.
+//!
+//! - [`Clock`] and [`MonotonicClock`] (from `io::clock`, where every
+//!   transport's deadline is defined): time as the loop reads it;
+//! - [`host`]: facts of the host (kernel, preemption model, CPUs, memory);
+//! - [`alloc_count`]: the allocation counter of the cycle threads.
 //!
 //! Owns every system call that touches scheduling or time; the executive and
 //! the roles call these and record what they got. Each set-up step that
@@ -15,6 +20,9 @@ use thread_priority::{
     set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
     ThreadPriorityValue, ThreadSchedulePolicy,
 };
+
+pub mod alloc_count;
+pub mod host;
 
 pub use io::clock::{monotonic_ns, Clock, MonotonicClock};
 
@@ -113,4 +121,21 @@ impl DmaLatencyGuard {
             .map_err(|e| format!("/dev/cpu_dma_latency: {e}"))?;
         Ok(Self { _file: file })
     }
+}
+
+/// The real-time facts of the run (the `realtime` object).
+#[derive(Clone, Debug, Serialize)]
+pub struct RealtimeJson {
+    /// `SCHED_FIFO` or `SCHED_OTHER` (the executive's cycle thread).
+    pub sched_policy: String,
+    /// SCHED_FIFO priority in force.
+    pub priority: Option<u8>,
+    /// CPU of the cycle threads.
+    pub affinity: Option<usize>,
+    /// mlockall in force in the executive.
+    pub mlockall: bool,
+    /// /dev/cpu_dma_latency held at 0.
+    pub dma_latency_held: bool,
+    /// What was asked for and refused.
+    pub refused: Vec<String>,
 }

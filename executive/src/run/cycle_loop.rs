@@ -1,0 +1,541 @@
+//! The executive's cycle loop, generic over its clock and its ports, so a
+//! test drives its timing (late wake-ups, catch-up, deadlines, a silent
+//! peer) with a fake clock and fake ports, deterministically, and a real
+//! run drives it with CLOCK_MONOTONIC and iceoryx2.
+//!
+//! For cycle k with period T:
+//!
+//! 1. sleep until the absolute release `t0 + kT`, or run at once when that
+//!    time has passed (catching up: no cycle is ever skipped); send the
+//!    plant the release with the command applied over the last cycle;
+//! 2. collect the controller's answers until the deadline and the plant's
+//!    true and measured states;
+//! 3. let the arbiter decide what is applied, record the cycle and tell the
+//!    observer.
+//!
+//! Owns the order of those steps and the timing figures of each cycle. It
+//! decides nothing itself (the arbiter does) and never allocates after its
+//! warm-up; the set-up and the end of a run are `run`'s.
+
+use io::wire::{status, LinkCounts, Release, StateMessage, WrenchMessage};
+use logs::{CycleStatus, CycleTiming};
+use plant::disturbance::weight;
+use plant::dual_quaternion::rotate_inverse;
+use plant::nalgebra::Vector3;
+use plant::DualVector;
+
+use super::ports::{Health, LoopPorts};
+use super::summary::{AllocationsJson, StopReason};
+use crate::config::Policy;
+use crate::config::Scenario;
+use crate::cycle::arbiter::{CycleAnswers, LinkTally, Notice, Rejection};
+use crate::cycle::convert::{command, from_wire};
+use crate::cycle::events::{Event, EventKind, Events, Misses, Timings};
+use crate::cycle::{Arbiter, Arrival, CycleRecord, Outcome, Recorder, WrenchRules};
+use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
+use crate::rt::{Clock, RealtimeJson};
+
+/// What the loop tells whoever records the run (the log, the trace). Called
+/// on the cycle thread: nothing here may block or, after `started`, allocate.
+pub trait Observer {
+    /// Every role is ready and the release clock starts: cycle k is released
+    /// at `start_unix_ns + k T` (the log's time base). `realtime` is what the
+    /// cycle thread got. Called once, before the first cycle.
+    fn started(&mut self, start_unix_ns: u64, realtime: &RealtimeJson);
+    /// A recorded cycle with what the executive measured of it; false when
+    /// the observer had to drop something (counted as `trace_dropped`).
+    fn cycle(&mut self, record: &CycleRecord, timing: &CycleTiming, status: &CycleStatus) -> bool;
+    /// An event, in order.
+    fn event(&mut self, event: &Event, start_unix_ns: u64);
+}
+
+/// How the loop runs: the schedule, the deadlines and the supervision.
+#[derive(Clone, Copy, Debug)]
+pub struct LoopSettings {
+    /// Cycles to run.
+    pub cycles: u64,
+    /// T [ns].
+    pub period_ns: u64,
+    /// How long after its release a cycle waits for the controller [ns].
+    pub answer_within_ns: u64,
+    /// How long a cycle waits for the plant [ns].
+    pub supervision_ns: u64,
+    /// Sleep until each release (real time); false runs as fast as
+    /// possible, in lockstep.
+    pub sleep: bool,
+    /// A controller that exits is restarted (the run goes on).
+    pub respawn: bool,
+    /// The controller is a board behind a link (its figures are recorded).
+    pub controller_link: bool,
+    /// The plant is a board behind a link.
+    pub plant_link: bool,
+    /// Wall clock minus the loop's clock [ns], for the log's time base.
+    pub unix_minus_clock_ns: i128,
+    /// A fixed safe wrench; `None`: gravity compensation.
+    pub safe_wrench: Option<DualVector>,
+}
+
+/// What the loop leaves for the run's report.
+pub struct LoopOutput {
+    /// The executive's record of the cycles.
+    pub recorder: Recorder,
+    /// How the vehicle fared.
+    pub outcome: Outcome,
+    /// Why the loop stopped early, if it did.
+    pub stop: Option<StopReason>,
+    /// The latency histograms.
+    pub timings: Timings,
+    /// Miss counts by cause.
+    pub misses: Misses,
+    /// What happened.
+    pub events: Events,
+    /// Records the observer dropped.
+    pub trace_dropped: u64,
+    /// The controller link's counts, as last reported.
+    pub link_counts: LinkCounts,
+    /// The plant link's counts, as last reported.
+    pub plant_link_counts: LinkCounts,
+    /// Heap allocations of each process's cycle thread after warm-up.
+    pub allocations: AllocationsJson,
+    /// The loop's time on its clock [s].
+    pub wall_time_s: f64,
+    /// Cycle 0's scheduled release [ns since the Unix epoch].
+    pub start_unix_ns: u64,
+}
+
+/// One cycle's release.
+struct Released {
+    at_ns: u64,
+    timing: CycleTiming,
+    status: CycleStatus,
+}
+
+/// What came back in one cycle.
+struct Exchange {
+    answers: CycleAnswers<controller::Command>,
+    /// The message that answered this cycle, whether or not it is applied.
+    wrench: Option<WrenchMessage>,
+    wrench_received_ns: u64,
+    truth: StateMessage,
+    measured: StateMessage,
+    decided_ns: u64,
+}
+
+/// The loop's state across cycles.
+struct CycleLoop<'a, C: Clock, P: LoopPorts, O: Observer> {
+    clock: &'a C,
+    ports: &'a mut P,
+    observer: &'a mut O,
+    settings: LoopSettings,
+    scenario: &'a Scenario,
+    arbiter: Arbiter<WrenchRules>,
+    recorder: Recorder,
+    timings: Timings,
+    misses: Misses,
+    events: Events,
+    events_told: usize,
+    t0: u64,
+    start_unix_ns: u64,
+    applied_prev: DualVector,
+    applied_prev_fallback: bool,
+    controller_generation: u32,
+    controller_down: bool,
+    trace_dropped: u64,
+    link_counts: LinkCounts,
+    plant_link_counts: LinkCounts,
+    link_tally: LinkTally,
+    plant_link_tally: LinkTally,
+    allocations: AllocationsJson,
+}
+
+/// Runs the loop to its last cycle or its stop. `events` may already hold
+/// what the set-up noticed; `policy` and `stop_after` are the arbiter's.
+#[allow(clippy::too_many_arguments)]
+pub fn run_loop<C: Clock, P: LoopPorts, O: Observer>(
+    clock: &C,
+    ports: &mut P,
+    observer: &mut O,
+    scenario: &Scenario,
+    settings: LoopSettings,
+    arbiter: crate::cycle::ArbiterSettings,
+    events: Events,
+    realtime: &RealtimeJson,
+) -> anyhow::Result<LoopOutput> {
+    let generation = ports.health().controller_generation;
+    let t0 = clock.now_ns() + 2 * settings.period_ns;
+    let start_unix_ns = u64::try_from(i128::from(t0) + settings.unix_minus_clock_ns).unwrap_or(0);
+    let mut lp = CycleLoop {
+        clock,
+        ports,
+        observer,
+        settings,
+        scenario,
+        arbiter: Arbiter::new(
+            WrenchRules {
+                limits: scenario.controller.limits,
+            },
+            arbiter,
+        ),
+        recorder: Recorder::new(scenario),
+        timings: Timings::new(),
+        misses: Misses::default(),
+        events,
+        events_told: 0,
+        t0,
+        start_unix_ns,
+        applied_prev: DualVector::zero(),
+        applied_prev_fallback: false,
+        controller_generation: generation,
+        controller_down: false,
+        trace_dropped: 0,
+        link_counts: LinkCounts::default(),
+        plant_link_counts: LinkCounts::default(),
+        link_tally: LinkTally::default(),
+        plant_link_tally: LinkTally::default(),
+        allocations: AllocationsJson::default(),
+    };
+    lp.observer.started(start_unix_ns, realtime);
+    lp.events.push(
+        0,
+        EventKind::Started,
+        "every role is ready; the release clock starts",
+    );
+    let mut warmup = SinceWarmup::default();
+    track_this_thread();
+    let start = clock.now_ns();
+    let (outcome, stop) = lp.cycles(&mut warmup)?;
+    let wall_time_s = clock.now_ns().saturating_sub(start) as f64 / 1e9;
+    lp.allocations.executive = warmup.allocations();
+    Ok(lp.finish(outcome, stop, wall_time_s))
+}
+
+impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
+    /// Every cycle, until the last or a stop.
+    fn cycles(
+        &mut self,
+        warmup: &mut SinceWarmup,
+    ) -> anyhow::Result<(Outcome, Option<StopReason>)> {
+        for k in 0..self.settings.cycles {
+            if let Some(stop) = self.watch(k, self.ports.health()) {
+                return Ok((Outcome::Completed, Some(stop)));
+            }
+            warmup.at_cycle(k);
+            let released = self.release(k)?;
+            let Some(exchange) = self.exchange(k, released.at_ns)? else {
+                self.events.push(
+                    k,
+                    EventKind::PlantUnresponsive,
+                    "no state from the plant within the supervision timeout",
+                );
+                return Ok((Outcome::Completed, Some(StopReason::PlantLost)));
+            };
+            match self.decide(k, released, &exchange) {
+                CycleEnd::Next => {}
+                CycleEnd::Stop(outcome, stop) => return Ok((outcome, Some(stop))),
+            }
+        }
+        Ok((Outcome::Completed, None))
+    }
+
+    /// The roles and signals at the top of cycle `k`: why to stop, if so.
+    fn watch(&mut self, k: u64, h: Health) -> Option<StopReason> {
+        if h.interrupted {
+            return Some(StopReason::Interrupted);
+        }
+        if h.terminated {
+            return Some(StopReason::Terminated);
+        }
+        if !h.plant_alive {
+            self.events
+                .push(k, EventKind::PlantExited, "the plant process exited");
+            return Some(StopReason::PlantLost);
+        }
+        if !h.controller_alive && !self.controller_down {
+            self.controller_down = true;
+            self.events.push(
+                k,
+                EventKind::ControllerExited,
+                "the controller process ended",
+            );
+            if !self.settings.respawn {
+                return Some(StopReason::ControllerExited);
+            }
+        }
+        if h.controller_alive && h.controller_generation != self.controller_generation {
+            self.controller_generation = h.controller_generation;
+            self.controller_down = false;
+            self.events.push(
+                k,
+                EventKind::ControllerRespawned,
+                "a new controller process is ready",
+            );
+        }
+        None
+    }
+
+    /// Releases cycle `k`: sleeps until its time (or catches up), then
+    /// sends the plant the command applied over the last cycle.
+    fn release(&mut self, k: u64) -> anyhow::Result<Released> {
+        // A cycle whose time has already come (the host was late before)
+        // runs at once: that is how the absolute schedule catches up. Its
+        // lateness goes into `release_lag`, not into `wakeup`, which holds
+        // real sleeps only, as cyclictest's does.
+        let period = self.settings.period_ns;
+        let scheduled = self.t0 + k * period;
+        let mut timing = CycleTiming::default();
+        let mut status = CycleStatus::default();
+        if self.settings.sleep {
+            let slept = self.clock.now_ns() < scheduled;
+            if slept {
+                self.clock.sleep_until(scheduled);
+            } else {
+                status.catch_up = true;
+            }
+            let lag = self.clock.now_ns().saturating_sub(scheduled);
+            if slept {
+                timing.wakeup_ns = Some(lag);
+                status.late_wakeup = lag > period / 2;
+            }
+            timing.release_lag_ns = Some(lag);
+            status.host_late = lag > period / 2;
+        }
+        let at_ns = self.clock.now_ns();
+        let mut release_status = if k == 0 { status::FIRST } else { status::OK };
+        if self.applied_prev_fallback {
+            release_status |= status::FALLBACK;
+        }
+        self.ports.send_release(&Release {
+            cycle: k,
+            status: release_status,
+            reserved: 0,
+            scheduled_ns: scheduled - self.t0,
+            sent_ns: at_ns,
+            applied: self.applied_prev.to_array(),
+        })?;
+        Ok(Released {
+            at_ns,
+            timing,
+            status,
+        })
+    }
+
+    /// The controller's answers by the deadline, then the plant's states;
+    /// `None` when the plant said nothing within the supervision timeout.
+    fn exchange(&mut self, k: u64, released_ns: u64) -> anyhow::Result<Option<Exchange>> {
+        let generation = self
+            .controller_generation
+            .max(1)
+            .min(self.ports.max_generations().max(1));
+        if generation != self.arbiter.live_generation() {
+            self.arbiter.generation_started(generation);
+        }
+        let deadline = released_ns + self.settings.answer_within_ns;
+        let mut answers = self.arbiter.begin(k);
+        let mut wrench = None;
+        while let Some(w) = self.ports.receive_wrench(generation, deadline)? {
+            if answers.classify(w.cycle, generation) == Arrival::Current
+                && w.status & status::NO_WRENCH != 0
+            {
+                // An emulated link's lost answer: a late controller, at once.
+                break;
+            }
+            let c = command(w.wrench, w.unsaturated, w.surface);
+            if answers.offer(w.cycle, generation, c) == Arrival::Current {
+                wrench = Some(w);
+                break;
+            }
+        }
+        let wrench_received_ns = self.clock.now_ns();
+        // The plant sent its states before the controller could answer, so
+        // they are here unless the plant is in trouble.
+        let plant_deadline = released_ns + self.settings.supervision_ns;
+        let truth = receive_for(k, plant_deadline, |d| self.ports.receive_truth(d))?;
+        let measured = receive_for(k, plant_deadline, |d| self.ports.receive_state(d))?;
+        let (Some(truth), Some(measured)) = (truth, measured) else {
+            return Ok(None);
+        };
+        Ok(Some(Exchange {
+            answers,
+            wrench,
+            wrench_received_ns,
+            truth,
+            measured,
+            decided_ns: self.clock.now_ns(),
+        }))
+    }
+
+    /// Decides cycle `k`, records it and tells the observer.
+    fn decide(&mut self, k: u64, released: Released, x: &Exchange) -> CycleEnd {
+        let Released {
+            at_ns: released_ns,
+            mut timing,
+            mut status,
+        } = released;
+        self.allocations.plant = self.allocations.plant.max(u64::from(x.truth.allocations));
+        self.link_figures(x, &mut timing, &mut status);
+        let measured = from_wire(&x.measured.state);
+        let (scenario, safe_fixed) = (self.scenario, self.settings.safe_wrench);
+        let safe = || {
+            let w =
+                safe_fixed.unwrap_or_else(|| gravity_compensation(scenario, &measured.attitude));
+            controller::Command {
+                wrench: w,
+                unsaturated: w,
+                surface: DualVector::zero(),
+            }
+        };
+        let decision = self.arbiter.decide(&x.answers, safe, &mut status);
+        for notice in decision.notices() {
+            let (kind, detail) = event_of(notice);
+            self.events.push(k, kind, detail);
+        }
+        timing.cycle_ns = Some(x.decided_ns.saturating_sub(released_ns));
+        let truth = from_wire(&x.truth.state);
+        let errors = match self.recorder.check(k, &truth) {
+            Ok(e) => e,
+            Err(why) => {
+                return CycleEnd::Stop(Outcome::Diverged { cycle: k, why }, StopReason::Diverged)
+            }
+        };
+        // The histograms and counts are filled from exactly what the log
+        // gets, so `octohil report` reproduces them.
+        self.timings.record(&timing);
+        self.misses.add(&status);
+        let record = self
+            .recorder
+            .record(k, &errors, &measured, &decision.applied);
+        if !self.observer.cycle(&record, &timing, &status) {
+            self.trace_dropped += 1;
+        }
+        self.tell_events();
+        self.applied_prev = decision.applied.wrench;
+        self.applied_prev_fallback = decision.fallback;
+        if decision.stop {
+            return CycleEnd::Stop(Outcome::Completed, StopReason::TooManyMisses);
+        }
+        CycleEnd::Next
+    }
+
+    /// The cycle's stage timings, the links' figures and this cycle's link
+    /// rejections (both links' added up).
+    fn link_figures(&mut self, x: &Exchange, timing: &mut CycleTiming, status: &mut CycleStatus) {
+        let mut rejected = 0u32;
+        if self.settings.plant_link {
+            let l = &x.measured.link;
+            timing.plant_link_round_trip_ns = Some(l.round_trip_ns);
+            timing.plant_link_offset_ns = Some(l.offset_ns);
+            rejected =
+                rejected.saturating_add(self.plant_link_tally.new_rejections(l.counts.thrown()));
+            self.plant_link_counts = l.counts;
+        }
+        if let Some(w) = &x.wrench {
+            timing.round_trip_ns = Some(x.wrench_received_ns.saturating_sub(x.measured.sent_ns));
+            self.allocations.controller = self.allocations.controller.max(u64::from(w.allocations));
+            timing.state_to_controller_ns =
+                Some(w.state_received_ns.saturating_sub(x.truth.sent_ns));
+            timing.controller_compute_ns = Some(w.sent_ns.saturating_sub(w.state_received_ns));
+            timing.wrench_to_apply_ns = Some(x.decided_ns.saturating_sub(w.sent_ns));
+            if self.settings.controller_link {
+                timing.link_round_trip_ns = Some(w.link.round_trip_ns);
+                timing.link_offset_ns = Some(w.link.offset_ns);
+                // Lost answers are this cycle's `controller_late`; the rest
+                // are frames and answers thrown away.
+                rejected =
+                    rejected.saturating_add(self.link_tally.new_rejections(w.link.counts.thrown()));
+                self.link_counts = w.link.counts;
+            }
+        }
+        status.link_rejected = rejected;
+    }
+
+    /// Tells the observer the events it has not heard yet.
+    fn tell_events(&mut self) {
+        for e in &self.events.list()[self.events_told..] {
+            self.observer.event(e, self.start_unix_ns);
+        }
+        self.events_told = self.events.list().len();
+    }
+
+    fn finish(
+        mut self,
+        mut outcome: Outcome,
+        stop: Option<StopReason>,
+        wall_time_s: f64,
+    ) -> LoopOutput {
+        let last_cycle = self.recorder.cycles();
+        if let Some(s) = stop {
+            self.events.push(last_cycle, EventKind::Stopped, s.as_str());
+            if outcome == Outcome::Completed {
+                outcome = Outcome::Stopped { cycle: last_cycle };
+            }
+        }
+        self.tell_events();
+        LoopOutput {
+            recorder: self.recorder,
+            outcome,
+            stop,
+            timings: self.timings,
+            misses: self.misses,
+            events: self.events,
+            trace_dropped: self.trace_dropped,
+            link_counts: self.link_counts,
+            plant_link_counts: self.plant_link_counts,
+            allocations: self.allocations,
+            wall_time_s,
+            start_unix_ns: self.start_unix_ns,
+        }
+    }
+}
+
+/// How a cycle ended.
+enum CycleEnd {
+    Next,
+    Stop(Outcome, StopReason),
+}
+
+/// The event of an arbiter's notice.
+fn event_of(notice: Notice) -> (EventKind, &'static str) {
+    match notice {
+        Notice::Rejected(Rejection::NonFinite) => (EventKind::WrenchRejected, "non-finite wrench"),
+        Notice::Rejected(Rejection::OutOfLimit) => {
+            (EventKind::WrenchRejected, "wrench outside the limits")
+        }
+        // The arbiter reports a late answer as a fallback, not a rejection.
+        Notice::Rejected(Rejection::Late) => {
+            (EventKind::WrenchRejected, "no wrench by the deadline")
+        }
+        Notice::FallbackApplied(Policy::Safe) => {
+            (EventKind::FallbackApplied, "safe wrench applied")
+        }
+        Notice::FallbackApplied(_) => (EventKind::FallbackApplied, "last good wrench held"),
+        Notice::ControlResumed => (
+            EventKind::ControlResumed,
+            "the controller's wrench is applied again",
+        ),
+    }
+}
+
+/// The message of cycle `k` from `receive`, waiting until `deadline_ns`;
+/// messages of other cycles are dropped.
+fn receive_for<T: io::wire::CycleMessage>(
+    k: u64,
+    deadline_ns: u64,
+    mut receive: impl FnMut(u64) -> anyhow::Result<Option<T>>,
+) -> anyhow::Result<Option<T>> {
+    while let Some(m) = receive(deadline_ns)? {
+        if m.cycle() == k {
+            return Ok(Some(m));
+        }
+    }
+    Ok(None)
+}
+
+/// Gravity compensation `-F_g` in body axes for the measured attitude.
+fn gravity_compensation(
+    scenario: &Scenario,
+    attitude: &plant::nalgebra::Quaternion<f64>,
+) -> DualVector {
+    let model = &scenario.controller.model;
+    let f = -rotate_inverse(attitude, &weight(model.body.mass, model.gravity));
+    DualVector::new(f, Vector3::zeros())
+}
