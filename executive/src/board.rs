@@ -17,8 +17,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context as _;
-use io::link::message::{HelloAck, ACK_OK, VERSION};
-use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
+use io::link::message::{HelloAck, HelloStatus, VERSION};
+use io::link::{Body, Message, Precision, Role, TimeBlock, WrenchBody};
+use io::over_link::{state_body, vehicle_state};
 use io::serial::{End, SerialError};
 use io::spec::LinkSpec;
 
@@ -33,30 +34,6 @@ pub const SESSION_TIMEOUT: Duration = Duration::from_secs(2);
 
 fn ns(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
-}
-
-/// The wire state of a link state message.
-#[must_use]
-pub fn vehicle_state(s: &StateBody) -> io::wire::VehicleState {
-    io::wire::VehicleState {
-        position_m: s.position,
-        attitude_wxyz: s.attitude,
-        velocity_mps: s.velocity,
-        angular_velocity_radps: s.angular_velocity,
-    }
-}
-
-/// A link state message of a wire state.
-#[must_use]
-pub fn state_body(v: &io::wire::VehicleState, time: TimeBlock, true_state: bool) -> StateBody {
-    StateBody {
-        time,
-        position: v.position_m,
-        attitude: v.attitude_wxyz,
-        velocity: v.velocity_mps,
-        angular_velocity: v.angular_velocity_radps,
-        true_state,
-    }
 }
 
 /// The side of the loop a session runs (one per session: its size does not
@@ -130,13 +107,13 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
         match m.body {
             Body::Hello(h) => {
                 let status = if h.version != VERSION {
-                    1
+                    HelloStatus::Version
                 } else if h.role != options.role {
-                    2
+                    HelloStatus::Role
                 } else if h.rate_mhz != rate_mhz {
-                    4
+                    HelloStatus::Rate
                 } else {
-                    ACK_OK
+                    HelloStatus::Accepted
                 };
                 let ack = Message {
                     cycle: 0,
@@ -151,7 +128,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                     }),
                 };
                 link.send(&ack, now + reply_within)?;
-                if status == ACK_OK {
+                if status == HelloStatus::Accepted {
                     runs += 1;
                     eprintln!(
                         "octohil board: run {runs}: {} cycles at {} Hz, {:?} numbers",
@@ -165,7 +142,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                     };
                     session = Some((side, h.precision, now));
                 } else {
-                    eprintln!("octohil board: refused a run (status {status}): {h:?}");
+                    eprintln!("octohil board: refused a run ({status:?}): {h:?}");
                 }
             }
             Body::TimeSync { t1 } => {
@@ -215,10 +192,8 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
                 };
                 *last = now;
                 // The wrench of cycle k was applied over [t_{k-1}, t_k].
-                if m.cycle > 0 {
-                    let applied = plant::DualVector::from_array(w.wrench);
-                    core.advance(u64::from(m.cycle) - 1, &applied);
-                }
+                let applied = plant::DualVector::from_array(w.wrench);
+                core.integrate_to(u64::from(m.cycle), false, &applied);
                 let truth = core.truth();
                 let measured = core.measure(&truth);
                 for (state, true_state) in [(truth, true), (measured, false)] {

@@ -21,7 +21,7 @@ use executive::cycle::{CycleRecord, Outcome};
 use executive::logging;
 use executive::paper::PaperTables;
 use executive::report::{SimReport, TraceWriter};
-use executive::run::{self, roles::Fault};
+use executive::run::{self, role::options::Fault};
 use executive::sim;
 
 /// Counts the cycle threads' allocations (see `alloc_count`).
@@ -843,7 +843,7 @@ fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
 }
 
 fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageError> {
-    let options = run::roles::RoleOptions {
+    let options = run::role::options::RoleOptions {
         run_id: args.run_id.clone(),
         parent_pid: args.parent_pid,
         realtime: executive::rt::RealtimeRequest {
@@ -867,9 +867,9 @@ fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode, UsageErro
             }),
     };
     let result = if controller {
-        run::roles::controller_main(&options)
+        run::role::controller_main(&options)
     } else {
-        run::roles::plant_main(&options)
+        run::role::plant_main(&options)
     };
     match result {
         Ok(()) => Ok(ExitCode::SUCCESS),

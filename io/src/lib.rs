@@ -13,6 +13,8 @@
 //!   pseudo-terminals;
 //! - [`spec`]: the grammar that names a link (`serial:PATH[@BAUD]`, ...);
 //! - [`can_link`] (feature `socketcan`, default): octolink over SocketCAN;
+//! - [`over_link`] (`no_std`): the one mapping between the wire messages
+//!   and octolink's, for the host's bridges and for boards;
 //! - [`link_channel`]: any of those links as a transport of the executive's
 //!   wire messages, under the same contract as [`ipc`].
 //!
@@ -28,6 +30,7 @@ pub mod ipc;
 pub mod link;
 #[cfg(feature = "serial")]
 pub mod link_channel;
+pub mod over_link;
 #[cfg(feature = "serial")]
 pub mod serial;
 #[cfg(feature = "serial")]

@@ -1,118 +1,16 @@
 //! The io transport contract ([`crate::transport`]) over a flight-board
-//! link: the executive's wire messages carried as octolink messages, so a
-//! serial, SLCAN or CAN link is a [`Sender`] and a [`Receiver`] like the
-//! iceoryx2 channels, and passes the same conformance tests.
-//!
-//! Owns the mapping between the two message sets. Carried: cycle, times,
-//! the state and the wrench (with the unsaturated wrench and the sliding
-//! variable as `EXTENDED`), the `TRUTH` and `FALLBACK` bits. Not carried:
-//! the other status bits and the allocation counts, which stay on the host.
+//! link: the executive's wire messages carried as octolink messages (by
+//! [`crate::over_link`]'s mapping), so a serial, SLCAN or CAN link is a
+//! [`Sender`] and a [`Receiver`] like the iceoryx2 channels, and passes the
+//! same conformance tests. The host's bridges carry every cycle through
+//! it; the handshake and the clock probes go through [`LinkChannel::link`].
 
 use std::time::Duration;
 
-use crate::link::{Body, Message, Precision, StateBody, TimeBlock, WrenchBody};
+use crate::link::{Precision, TimeBlock};
+use crate::over_link::OverLink;
 use crate::serial::{MessageLink, SerialError};
 use crate::transport::{Delivery, Receiver, Sender};
-use crate::wire::{status, StateMessage, VehicleState, WrenchMessage};
-
-/// A wire message that travels as an octolink message.
-pub trait OverLink: Copy {
-    /// As an octolink message with `precision` numbers.
-    fn to_message(&self, precision: Precision) -> Message;
-    /// Back from an octolink message of the right kind.
-    fn from_message(m: &Message) -> Option<Self>;
-}
-
-fn cycle32(cycle: u64) -> u32 {
-    u32::try_from(cycle).unwrap_or(u32::MAX)
-}
-
-impl OverLink for StateMessage {
-    fn to_message(&self, precision: Precision) -> Message {
-        let s = &self.state;
-        Message {
-            cycle: cycle32(self.cycle),
-            precision,
-            fallback: self.status & status::FALLBACK != 0,
-            body: Body::State(StateBody {
-                time: TimeBlock {
-                    rx_ns: 0,
-                    tx_ns: self.sent_ns,
-                },
-                position: s.position_m,
-                attitude: s.attitude_wxyz,
-                velocity: s.velocity_mps,
-                angular_velocity: s.angular_velocity_radps,
-                true_state: self.status & status::TRUTH != 0,
-            }),
-        }
-    }
-
-    fn from_message(m: &Message) -> Option<Self> {
-        let Body::State(s) = &m.body else {
-            return None;
-        };
-        let mut bits = status::OK;
-        if s.true_state {
-            bits |= status::TRUTH;
-        }
-        if m.fallback {
-            bits |= status::FALLBACK;
-        }
-        Some(Self {
-            cycle: u64::from(m.cycle),
-            status: bits,
-            allocations: 0,
-            sent_ns: s.time.tx_ns,
-            state: VehicleState {
-                position_m: s.position,
-                attitude_wxyz: s.attitude,
-                velocity_mps: s.velocity,
-                angular_velocity_radps: s.angular_velocity,
-            },
-            ..Self::default()
-        })
-    }
-}
-
-impl OverLink for WrenchMessage {
-    fn to_message(&self, precision: Precision) -> Message {
-        Message {
-            cycle: cycle32(self.cycle),
-            precision,
-            fallback: self.status & status::FALLBACK != 0,
-            body: Body::Wrench(WrenchBody {
-                time: TimeBlock {
-                    rx_ns: self.state_received_ns,
-                    tx_ns: self.sent_ns,
-                },
-                wrench: self.wrench,
-                extended: Some((self.unsaturated, self.surface)),
-            }),
-        }
-    }
-
-    fn from_message(m: &Message) -> Option<Self> {
-        let Body::Wrench(w) = &m.body else {
-            return None;
-        };
-        let (unsaturated, surface) = w.extended.unwrap_or((w.wrench, [0.0; 6]));
-        Some(Self {
-            cycle: u64::from(m.cycle),
-            status: if m.fallback {
-                status::FALLBACK
-            } else {
-                status::OK
-            },
-            state_received_ns: w.time.rx_ns,
-            sent_ns: w.time.tx_ns,
-            wrench: w.wrench,
-            unsaturated,
-            surface,
-            ..Self::default()
-        })
-    }
-}
 
 /// A link used through the transport contract.
 pub struct LinkChannel {
@@ -121,6 +19,8 @@ pub struct LinkChannel {
     /// The longest a send may take before it fails (the contract's "never
     /// blocks for long").
     send_within: Duration,
+    /// The time block of the last message received.
+    last_time: Option<TimeBlock>,
 }
 
 impl LinkChannel {
@@ -132,12 +32,39 @@ impl LinkChannel {
             link,
             precision,
             send_within,
+            last_time: None,
         }
     }
 
-    /// The link underneath.
+    /// The link underneath, for the messages that are not a cycle's (the
+    /// handshake, the clock probes, the end of a session).
     pub fn link(&mut self) -> &mut dyn MessageLink {
         self.link.as_mut()
+    }
+
+    /// The link underneath, to read its path and counts.
+    #[must_use]
+    pub fn link_ref(&self) -> &dyn MessageLink {
+        self.link.as_ref()
+    }
+
+    /// Sends `message`, giving up at `deadline_ns` (CLOCK_MONOTONIC)
+    /// rather than after the channel's own send time.
+    pub fn send_by<T: OverLink>(
+        &mut self,
+        message: &T,
+        deadline_ns: u64,
+    ) -> Result<usize, SerialError> {
+        self.link
+            .send(&message.to_message(self.precision), deadline_ns)
+    }
+
+    /// The peer's time block on the last message received: its clock when it
+    /// received this side's message of that cycle, and when it sent its own
+    /// (the `t2`, `t3` of a round-trip measurement).
+    #[must_use]
+    pub fn last_time(&self) -> Option<TimeBlock> {
+        self.last_time
     }
 }
 
@@ -163,6 +90,7 @@ impl<T: OverLink> Receiver<T> for LinkChannel {
         // channel's: skipped.
         while let Some(m) = self.link.receive_until(deadline_ns)? {
             if let Some(t) = T::from_message(&m) {
+                self.last_time = m.body.time();
                 return Ok(Some(t));
             }
         }

@@ -37,6 +37,9 @@ pub mod status {
     /// to deliver yet). The executive counts a late controller at once
     /// instead of waiting for one.
     pub const NO_WRENCH: u32 = 1 << 6;
+    /// The wrench message's unsaturated wrench and sliding variable are
+    /// the controller's (on a link: sent with the `EXTENDED` flag).
+    pub const EXTENDED: u32 = 1 << 7;
 }
 
 /// A vehicle state: pose in the inertial frame, velocities in body axes.

@@ -3,7 +3,7 @@
 //! into a different message; arbitrary bytes never panic a decoder.
 
 use io::link::can::{split_message, CanKind, Reassembler, BOARD_NODE, HOST_NODE};
-use io::link::message::{Hello, HelloAck, ACK_OK};
+use io::link::message::{Hello, HelloAck, HelloStatus};
 use io::link::serial::{encode_frame, FrameDecoder, MAX_ENCODED_FRAME};
 use io::link::slcan::{self, Line, LineDecoder};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
@@ -84,16 +84,17 @@ fn body() -> impl Strategy<Value = Body> {
                 session,
             })
         });
-    let ack =
-        (role, precision, any::<u32>(), 0u8..5).prop_map(|(role, precision, session, status)| {
+    let ack = (role, precision, any::<u32>(), any::<u8>()).prop_map(
+        |(role, precision, session, status)| {
             Body::HelloAck(HelloAck {
                 version: 1,
                 role,
                 precision,
                 session,
-                status: if status == 0 { ACK_OK } else { status },
+                status: HelloStatus::from_u8(status),
             })
-        });
+        },
+    );
     prop_oneof![
         4 => state,
         4 => wrench,

@@ -1,6 +1,7 @@
 //! octolink over SocketCAN, on `vcan0` where the kernel has it. This
 //! project's development VM has no CAN in its kernel: there the tests say so
-//! and pass without checking anything, which is why they print it.
+//! and pass without checking anything, which is why they print it; with
+//! `OCTOHIL_REQUIRE_VCAN=1` they fail instead.
 
 use std::time::{Duration, Instant};
 
@@ -33,6 +34,10 @@ fn pair(fd: bool) -> Option<(CanLink, CanLink)> {
     let host = match CanLink::open("vcan0", fd, End::Host) {
         Ok(l) => l,
         Err(e) => {
+            assert!(
+                std::env::var("OCTOHIL_REQUIRE_VCAN").as_deref() != Ok("1"),
+                "OCTOHIL_REQUIRE_VCAN=1 and no vcan0: {e}"
+            );
             eprintln!(
                 "SKIPPED: SocketCAN test needs a vcan0 interface (modprobe vcan; ip link add vcan0 type vcan; ip link set up vcan0): {e}"
             );

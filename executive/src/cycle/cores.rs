@@ -64,6 +64,19 @@ impl PlantCore {
         }
     }
 
+    /// Brings the vehicle to `t_cycle`: integrates the cycle before it with
+    /// `applied`, the wrench the executive applied there. Nothing for the
+    /// first cycle of a run (`first`) or for cycle 0, before which nothing
+    /// was applied, however the release is marked.
+    pub fn integrate_to(&mut self, cycle: u64, first: bool, applied: &DualVector) {
+        if first {
+            return;
+        }
+        if let Some(previous) = cycle.checked_sub(1) {
+            self.advance(previous, applied);
+        }
+    }
+
     /// The true state now, as a sensor without noise would report it.
     #[must_use]
     pub fn truth(&self) -> Measurement {
@@ -209,5 +222,32 @@ impl Recorder {
             metrics: self.metrics.finish(outcome == Outcome::Completed),
             rotors: self.rotor_summary,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    #[test]
+    fn integrating_to_cycle_0_or_a_first_cycle_leaves_the_vehicle_where_it_starts() {
+        let s = Config::default().scenario("<test>").expect("scenario");
+        let push = DualVector::from_array([5.0, 0.0, 30.0, 0.0, 0.1, 0.0]);
+        let start = PlantCore::new(&s).truth();
+        let mut p = PlantCore::new(&s);
+        p.integrate_to(0, false, &push);
+        assert_eq!(
+            p.truth(),
+            start,
+            "cycle 0 not marked FIRST: no step, no panic"
+        );
+        p.integrate_to(7, true, &push);
+        assert_eq!(p.truth(), start);
+        p.integrate_to(1, false, &push);
+        let mut q = PlantCore::new(&s);
+        q.advance(0, &push);
+        assert_eq!(p.truth(), q.truth(), "cycle 1 integrates cycle 0");
+        assert_ne!(p.truth(), start);
     }
 }

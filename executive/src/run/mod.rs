@@ -30,11 +30,10 @@
 //! supervision timeout, so the results never depend on the host's timing and
 //! equal `octohil sim` bit for bit.
 
-pub mod bridge;
 pub mod budget;
 pub mod cycle_loop;
 pub mod ports;
-pub mod roles;
+pub mod role;
 pub mod setup;
 pub mod summary;
 pub mod supervisor;
@@ -46,7 +45,7 @@ use plant::DualVector;
 
 use self::cycle_loop::{run_loop, LoopOutput, LoopSettings, Observer};
 use self::ports::LoopPorts as _;
-use self::roles::Fault;
+use self::role::options::Fault;
 use self::summary::{LinkJson, ProcessJson, RunExtras, RunOutput};
 use crate::config::{Config, Policy, Scenario};
 use crate::cycle::events::{EventJson, EventKind, Events};

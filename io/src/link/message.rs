@@ -174,8 +174,50 @@ pub struct Hello {
     pub session: u32,
 }
 
-/// `HELLO_ACK` status: accepted.
-pub const ACK_OK: u8 = 0;
+/// `HELLO_ACK`'s status: whether the board takes the run, and if not why.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HelloStatus {
+    /// 0: the run is accepted.
+    Accepted,
+    /// 1: the board does not speak this protocol version.
+    Version,
+    /// 2: the board does not play the role asked.
+    Role,
+    /// 3: the board does not take numbers of this precision.
+    Precision,
+    /// 4: the board does not run at this rate.
+    Rate,
+    /// Any other value: refused for a reason this version does not name.
+    Other(u8),
+}
+
+impl HelloStatus {
+    /// The byte on the wire.
+    #[must_use]
+    pub fn to_u8(self) -> u8 {
+        match self {
+            Self::Accepted => 0,
+            Self::Version => 1,
+            Self::Role => 2,
+            Self::Precision => 3,
+            Self::Rate => 4,
+            Self::Other(v) => v,
+        }
+    }
+
+    /// From the byte on the wire (every byte has a meaning).
+    #[must_use]
+    pub fn from_u8(v: u8) -> Self {
+        match v {
+            0 => Self::Accepted,
+            1 => Self::Version,
+            2 => Self::Role,
+            3 => Self::Precision,
+            4 => Self::Rate,
+            v => Self::Other(v),
+        }
+    }
+}
 
 /// `HELLO_ACK`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -188,8 +230,8 @@ pub struct HelloAck {
     pub precision: Precision,
     /// Session id (echoed).
     pub session: u32,
-    /// 0 accepted; 1 version, 2 role, 3 precision, 4 rate not supported.
-    pub status: u8,
+    /// Accepted, or why not.
+    pub status: HelloStatus,
 }
 
 /// What a message says, by kind.
@@ -305,6 +347,9 @@ fn allowed_flags(kind: Kind) -> u8 {
     match kind {
         Kind::State => flags::F32 | flags::TRUE_STATE | flags::FALLBACK,
         Kind::Wrench => flags::F32 | flags::FALLBACK | flags::EXTENDED,
+        // The handshake carries no numbers; a peer may still mark it with
+        // the precision it speaks.
+        Kind::Hello | Kind::HelloAck => flags::F32,
         _ => 0,
     }
 }
@@ -387,6 +432,18 @@ impl Get<'_> {
     }
 }
 
+impl Body {
+    /// The time block of a `STATE` or `WRENCH`; `None` for other kinds.
+    #[must_use]
+    pub fn time(&self) -> Option<TimeBlock> {
+        match self {
+            Self::State(s) => Some(s.time),
+            Self::Wrench(w) => Some(w.time),
+            _ => None,
+        }
+    }
+}
+
 impl Message {
     /// The header's flag byte.
     #[must_use]
@@ -457,7 +514,7 @@ impl Message {
                 w.u8(a.role as u8);
                 w.u8(a.precision.width() as u8);
                 w.u32(a.session);
-                w.u8(a.status);
+                w.u8(a.status.to_u8());
             }
             Body::State(s) => {
                 w.u64(s.time.rx_ns);
@@ -558,7 +615,7 @@ impl Message {
                     role,
                     precision,
                     session: r.u32(),
-                    status: r.u8(),
+                    status: HelloStatus::from_u8(r.u8()),
                 })
             }
             Kind::State => Body::State(StateBody {
@@ -696,5 +753,41 @@ mod tests {
         buf[0] = 42;
         assert_eq!(Message::decode(&buf[..n]), Err(CodecError::UnknownKind(42)));
         assert_eq!(Message::decode(&buf[..3]), Err(CodecError::Truncated));
+    }
+
+    #[test]
+    fn the_handshake_may_carry_the_f32_flag_and_a_status_names_every_byte() {
+        let ack = Message {
+            cycle: 0,
+            precision: Precision::F32,
+            fallback: false,
+            body: Body::HelloAck(HelloAck {
+                version: VERSION,
+                role: Role::Controller,
+                precision: Precision::F32,
+                session: 7,
+                status: HelloStatus::Accepted,
+            }),
+        };
+        let mut buf = [0u8; 64];
+        let n = ack.encode(&mut buf).expect("encodes");
+        // v1 sends the handshake with its flags clear...
+        assert_eq!(buf[1], 0);
+        let clear = Message::decode(&buf[..n]).expect("decodes");
+        assert_eq!(clear.precision, Precision::F64);
+        // ... and takes it marked F32, as a board may send it.
+        buf[1] = flags::F32;
+        assert_eq!(Message::decode(&buf[..n]), Ok(ack));
+        buf[1] |= flags::FALLBACK;
+        assert_eq!(
+            Message::decode(&buf[..n]),
+            Err(CodecError::BadFlags(buf[1]))
+        );
+        for b in 0..=255u8 {
+            assert_eq!(HelloStatus::from_u8(b).to_u8(), b);
+        }
+        assert_eq!(HelloStatus::from_u8(0), HelloStatus::Accepted);
+        assert_eq!(HelloStatus::from_u8(4), HelloStatus::Rate);
+        assert_eq!(HelloStatus::from_u8(9), HelloStatus::Other(9));
     }
 }

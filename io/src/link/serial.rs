@@ -13,8 +13,20 @@ pub const MAX_ENCODED_FRAME: usize = cobs::max_encoded_len(MAX_MESSAGE_LEN + 4) 
 
 /// Writes `msg` as one frame, delimiter included; returns its length.
 pub fn encode_frame(msg: &Message, out: &mut [u8]) -> Result<usize, CodecError> {
-    let mut raw = [0u8; MAX_MESSAGE_LEN + 4];
+    let mut raw = [0u8; MAX_MESSAGE_LEN];
     let n = msg.encode(&mut raw)?;
+    frame_bytes(&raw[..n], out)
+}
+
+/// Writes the encoded message `message` as one frame (its CRC-32C, COBS,
+/// the delimiter); returns its length. For peers and tests that build a
+/// message's bytes themselves.
+pub fn frame_bytes(message: &[u8], out: &mut [u8]) -> Result<usize, CodecError> {
+    let n = message.len();
+    let mut raw = [0u8; MAX_MESSAGE_LEN + 4];
+    raw.get_mut(..n)
+        .ok_or(CodecError::BufferTooSmall)?
+        .copy_from_slice(message);
     let crc = crc32c(&raw[..n]);
     raw[n..n + 4].copy_from_slice(&crc.to_le_bytes());
     let m = cobs::encode(&raw[..n + 4], out).map_err(|_| CodecError::BufferTooSmall)?;

@@ -1,0 +1,59 @@
+//! The simulated plant process: each release brings the vehicle to its
+//! cycle with the wrench the executive applied over the last one, and is
+//! answered with the true state (to the executive) and the measured state
+//! (to the controller and the executive). No allocation per release.
+
+use std::sync::atomic::AtomicBool;
+
+use io::transport::Sender as _;
+use io::wire::{status, StateMessage};
+
+use super::options::RoleOptions;
+use super::ports::{announce, PlantPorts};
+use crate::config::Scenario;
+use crate::cycle::convert::to_wire;
+use crate::cycle::PlantCore;
+use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
+use crate::rt::Clock;
+
+/// Answers releases until the run is over.
+pub fn serve(
+    options: &RoleOptions,
+    scenario: &Scenario,
+    stop: &AtomicBool,
+    clock: &impl Clock,
+) -> anyhow::Result<()> {
+    let mut core = PlantCore::new(scenario);
+    let mut ports = PlantPorts::open(options)?;
+    announce("plant", options)?;
+
+    let mut next_cycle = 0u64;
+    let mut allocations = SinceWarmup::default();
+    track_this_thread();
+    while let Some(release) = ports.next_release(next_cycle, stop)? {
+        let applied = plant::DualVector::from_array(release.applied);
+        core.integrate_to(release.cycle, release.status & status::FIRST != 0, &applied);
+        allocations.at_cycle(release.cycle);
+        let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
+        let truth = core.truth();
+        let measured = core.measure(&truth);
+        ports.truth_out.send(&StateMessage {
+            cycle: release.cycle,
+            status: status::TRUTH,
+            allocations: allocated,
+            sent_ns: clock.now_ns(),
+            state: to_wire(&truth),
+            ..StateMessage::default()
+        })?;
+        ports.state_out.send(&StateMessage {
+            cycle: release.cycle,
+            status: status::OK,
+            allocations: allocated,
+            sent_ns: clock.now_ns(),
+            state: to_wire(&measured),
+            ..StateMessage::default()
+        })?;
+        next_cycle = release.cycle + 1;
+    }
+    Ok(())
+}

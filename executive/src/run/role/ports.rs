@@ -1,0 +1,135 @@
+//! A role's side of the run's shared-memory channels: the plant's
+//! (releases in, true and measured states out) and the controller's
+//! (measured states in, wrenches out on its generation's channel), shared
+//! by the simulated roles and the board bridges. Every wait is bounded by
+//! [`POLL`], so a role sees the end of the run promptly.
+
+use std::io::Write as _;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{bail, Context as _};
+use io::ipc::{IpcNode, IpcReceiver, IpcSender};
+use io::transport::Receiver as _;
+use io::wire::{status, Release, StateMessage, WrenchMessage};
+
+use super::options::RoleOptions;
+use crate::rt::setup_current_thread;
+use crate::run::topics;
+
+/// How long a role waits for a message before it checks whether to stop.
+pub const POLL: Duration = Duration::from_millis(100);
+
+/// Sets up the role's cycle thread and tells the executive it is ready
+/// (`ready` on stdout).
+pub fn announce(role: &str, options: &RoleOptions) -> anyhow::Result<()> {
+    let report = setup_current_thread(&options.realtime);
+    for r in &report.refused {
+        eprintln!("octohil {role}: real-time request refused: {r}");
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "ready").context("announcing readiness")?;
+    out.flush().context("announcing readiness")?;
+    Ok(())
+}
+
+/// The plant role's ports: releases in, true and measured states out.
+pub struct PlantPorts {
+    releases: IpcReceiver<Release>,
+    /// The true state, to the executive.
+    pub truth_out: IpcSender<StateMessage>,
+    /// The measured state, to the controller and the executive.
+    pub state_out: IpcSender<StateMessage>,
+    /// Declared last: dropped after the ports it made.
+    _node: IpcNode,
+}
+
+impl PlantPorts {
+    /// Opens the plant's channels of the run.
+    pub fn open(options: &RoleOptions) -> anyhow::Result<Self> {
+        let node = IpcNode::new(&options.run_id, "plant")?;
+        let mut releases: IpcReceiver<Release> = node.receiver(topics::RELEASE)?;
+        releases.set_yield_wait(options.yield_wait);
+        let mut truth_out: IpcSender<StateMessage> = node.sender(topics::TRUTH)?;
+        let mut state_out: IpcSender<StateMessage> = node.sender(topics::STATE)?;
+        truth_out.set_notify(!options.yield_wait);
+        state_out.set_notify(!options.yield_wait);
+        Ok(Self {
+            releases,
+            truth_out,
+            state_out,
+            _node: node,
+        })
+    }
+
+    /// The release of cycle `next_cycle`; `None` when the run is over (the
+    /// executive's `FINAL` release, or SIGTERM); an error when a release was
+    /// lost. Each wait is bounded, so `stop` is seen promptly.
+    pub fn next_release(
+        &mut self,
+        next_cycle: u64,
+        stop: &AtomicBool,
+    ) -> anyhow::Result<Option<Release>> {
+        while !stop.load(Ordering::Relaxed) {
+            let Some(release) = self.releases.receive_until(io::clock::after(POLL))? else {
+                continue;
+            };
+            if release.status & status::FINAL != 0 {
+                return Ok(None);
+            }
+            if release.cycle != next_cycle {
+                bail!(
+                    "release of cycle {} where cycle {next_cycle} was due: a release was lost",
+                    release.cycle
+                );
+            }
+            return Ok(Some(release));
+        }
+        Ok(None)
+    }
+}
+
+/// The controller role's ports: measured states in, wrenches out on this
+/// process's generation channel.
+pub struct ControllerPorts {
+    states: IpcReceiver<StateMessage>,
+    /// The wrench, to the executive.
+    pub wrench_out: IpcSender<WrenchMessage>,
+    /// Declared last: dropped after the ports it made.
+    _node: IpcNode,
+}
+
+impl ControllerPorts {
+    /// Opens this controller process's channels of the run.
+    pub fn open(options: &RoleOptions) -> anyhow::Result<Self> {
+        let node = IpcNode::new(
+            &options.run_id,
+            &format!("controller-{}", std::process::id()),
+        )?;
+        let mut states: IpcReceiver<StateMessage> = node.receiver(topics::STATE)?;
+        states.set_yield_wait(options.yield_wait);
+        let mut wrench_out: IpcSender<WrenchMessage> =
+            node.sender(&topics::wrench(options.generation))?;
+        wrench_out.set_notify(!options.yield_wait);
+        Ok(Self {
+            states,
+            wrench_out,
+            _node: node,
+        })
+    }
+
+    /// The newest state; `None` once `stop` is set. After a stall only the
+    /// newest is answered: the older ones are past their deadlines already.
+    pub fn next_state(&mut self, stop: &AtomicBool) -> anyhow::Result<Option<StateMessage>> {
+        while !stop.load(Ordering::Relaxed) {
+            let Some(mut state) = self.states.receive_until(io::clock::after(POLL))? else {
+                continue;
+            };
+            while let Some(newer) = self.states.try_receive()? {
+                state = newer;
+            }
+            return Ok(Some(state));
+        }
+        Ok(None)
+    }
+}
