@@ -1,21 +1,25 @@
-//! The `octohil` runtime: configuration, the scenario runner and the
-//! command-line tool's pieces.
+//! The `octohil` runtime, in layers (each may use the ones above it in this
+//! list, never one below):
 //!
-//! - [`alloc_count`]: the allocation counter of the cycle threads;
-//! - [`config`]: the TOML schema, its defaults and validation;
-//! - [`cycle`]: the plant, controller and record parts of one cycle, shared
-//!   by every way of running them;
+//! - [`config`]: the TOML schema, its defaults, validation, the command
+//!   line's overrides;
+//! - [`cycle`]: the pure pieces of one cycle (cores, arbiter, outcome,
+//!   events), shared by every way of running it;
+//! - [`rt`]: the clock, real-time set-up, host facts, the allocation
+//!   counter;
 //! - [`sim`]: the closed loop in one process, as fast as possible;
-//! - [`logging`]: a run's cycles into its MCAP log;
-//! - [`report`]: the JSON object and the table a run prints, and the trace;
-//! - [`batch`]: `sweep` and `compare`, many runs spread over the cores;
-//! - [`paper`]: the paper's tables, embedded, for side-by-side reports.
+//! - [`run`]: the real-time executive, with plant and controller as
+//!   separate processes over iceoryx2, and the role processes;
+//! - [`board`]: `octohil board`, the flight-board emulator;
+//! - [`logging`], [`observe`]: a run's cycles into its MCAP log and trace;
+//! - [`report`]: the JSON object and the table a run prints, the trace
+//!   file;
+//! - [`batch`], [`paper`]: `sweep` and `compare`, and the paper's tables;
+//! - [`bench`]: `octohil bench`, the executive against the host's own
+//!   limits.
 //!
-//! - [`rt`]: clock, absolute sleeps, real-time thread set-up;
-//! - [`run`]: the real-time executive, with plant and controller as separate
-//!   processes over iceoryx2;
-//! - [`bench`]: `octohil bench`, the executive against the host's own limits
-//!   (cyclictest, a raw iceoryx2 round trip, the logger).
+//! The command line itself (`src/main.rs`, `src/cli/`) only parses,
+//! dispatches and prints.
 
 pub mod batch;
 pub mod bench;
@@ -23,6 +27,7 @@ pub mod board;
 pub mod config;
 pub mod cycle;
 pub mod logging;
+pub mod observe;
 pub mod paper;
 pub mod report;
 pub mod rt;

@@ -312,6 +312,65 @@ fn no_board_on_the_path_is_a_clear_error_not_a_hang() {
 }
 
 #[test]
+fn a_failed_handshake_still_prints_one_json_object_and_exits_as_a_stopped_run() {
+    let _one = serial();
+    let silent = io::serial::Port::open_pty().expect("pty");
+    let config = temp("short-startup-json.toml");
+    std::fs::write(&config, "[executive]\nstartup_timeout_s = 1.0\n").expect("config");
+    let log = temp("failed-start.mcap");
+    let out = octohil(&[
+        "run",
+        "--json",
+        "--duration",
+        "1",
+        "--config",
+        config.to_str().expect("utf-8"),
+        "--log",
+        log.to_str().expect("utf-8"),
+        "--controller-link",
+        &format!("serial:{}", silent.path()),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a stopped run, not a usage error"
+    );
+    let v = json(&out);
+    assert_eq!(v["outcome"], "stopped");
+    assert_eq!(v["stop_reason"], "startup_failed");
+    assert_eq!(v["cycles"], 0);
+    assert!(
+        v["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("controller")),
+        "{v}"
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no board answered"), "{stderr}");
+    // The log of a run that never started still reads back.
+    let read = octohil(&["report", log.to_str().expect("utf-8"), "--json"]);
+    assert!(
+        read.status.success(),
+        "{}",
+        String::from_utf8_lossy(&read.stderr)
+    );
+    assert_eq!(json(&read)["cycles"], 0);
+}
+
+#[test]
+fn the_toml_names_a_plant_link_as_it_names_a_controller_link() {
+    let bad = temp("bad-plant-link.toml");
+    std::fs::write(&bad, "[executive]\nplant_link = \"usb:/dev/x\"\n").expect("config");
+    let out = octohil(&["run", "--config", bad.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("executive.plant_link") && stderr.contains("unknown kind"),
+        "{stderr}"
+    );
+}
+
+#[test]
 fn a_paced_link_refuses_a_rate_it_cannot_carry_and_flies_one_it_can() {
     let _one = serial();
     let board = Board::start(&["--link-pace", "--rate", "250"]);

@@ -312,3 +312,23 @@ fn report_overlays_several_logs_and_writes_the_seven_plots() {
         assert!(bytes.starts_with(b"\x89PNG"), "{name} is a PNG");
     }
 }
+
+#[test]
+fn a_missing_log_is_one_clear_error_said_once() {
+    let out = octohil(&["report", "/nonexistent/run.mcap"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
+    let out = octohil(&["run", "--config", "/nonexistent/octohil.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
+}
+
+#[test]
+fn the_help_says_what_the_tool_does_now() {
+    let out = octohil(&["--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("real-time executive"), "{help}");
+    assert!(!help.contains("(next)"), "{help}");
+}

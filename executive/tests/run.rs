@@ -617,3 +617,21 @@ fn every_formulation_runs_as_separate_processes_and_says_which_ran() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("newton-euler"));
 }
+
+#[test]
+fn the_text_summary_names_priority_and_cpu_in_words() {
+    let _one = serial();
+    let out = octohil(&["run", "--afap", "--duration", "0.1", "--cpu", "0"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("mode afap"))
+        .unwrap_or_else(|| panic!("no mode line in {text}"));
+    assert!(!line.contains("Some(") && !line.contains("None"), "{line}");
+    assert!(line.contains("on CPU 0"), "{line}");
+}

@@ -23,12 +23,12 @@ use crate::writer::{topics, LogAttachment};
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file could not be read.
-    #[error("log {path}: {source}")]
+    #[error("log {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why (in the message, so not also a `source`: `{:#}` would say it twice).
+        error: std::io::Error,
     },
     /// The file is not an octohil MCAP log.
     #[error("log {path}: {reason}")]
@@ -69,9 +69,9 @@ struct TimingRead {
 impl RunLog {
     /// Reads a log.
     pub fn read(path: &Path) -> Result<Self, ReadError> {
-        let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
+        let bytes = std::fs::read(path).map_err(|error| ReadError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_bytes(&bytes).map_err(|reason| ReadError::Format {
             path: path.to_path_buf(),

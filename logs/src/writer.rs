@@ -53,28 +53,28 @@ use crate::timing::{CycleStatus, CycleTiming};
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
     /// The file could not be created or written.
-    #[error("log {path}: {source}")]
+    #[error("log {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why (in the message, so not also a `source`: `{:#}` would say it twice).
+        error: std::io::Error,
     },
     /// The MCAP writer failed.
-    #[error("log {path}: MCAP: {source}")]
+    #[error("log {path}: MCAP: {error}")]
     Mcap {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: mcap::McapError,
+        /// Why (in the message, so not also a `source`: `{:#}` would say it twice).
+        error: mcap::McapError,
     },
     /// A record could not be encoded.
-    #[error("log {path}: encoding: {source}")]
+    #[error("log {path}: encoding: {error}")]
     Encode {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: serde_json::Error,
+        /// Why (in the message, so not also a `source`: `{:#}` would say it twice).
+        error: serde_json::Error,
     },
     /// The writer thread panicked.
     #[error("log {0}: the writer thread stopped unexpectedly")]
@@ -240,7 +240,7 @@ impl FileWriter {
     fn mcap_error(&self, source: mcap::McapError) -> LogError {
         LogError::Mcap {
             path: self.path.clone(),
-            source,
+            error: source,
         }
     }
 
@@ -253,9 +253,9 @@ impl FileWriter {
         message: &T,
     ) -> Result<(), LogError> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, message).map_err(|source| LogError::Encode {
+        serde_json::to_writer(&mut self.buf, message).map_err(|error| LogError::Encode {
             path: self.path.clone(),
-            source,
+            error,
         })?;
         let header = MessageHeader {
             channel_id,
@@ -267,7 +267,7 @@ impl FileWriter {
             .write_to_known_channel(&header, &self.buf)
             .map_err(|e| LogError::Mcap {
                 path: self.path.clone(),
-                source: e,
+                error: e,
             })
     }
 
@@ -356,17 +356,17 @@ impl LogSink {
         metadata: BTreeMap<String, String>,
         options: &LogOptions,
     ) -> Result<Self, LogError> {
-        let io_error = |source| LogError::Io {
+        let io_error = |error| LogError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io_error)?;
         }
         let file = File::create(path).map_err(io_error)?;
-        let mcap_err = |source| LogError::Mcap {
+        let mcap_err = |error| LogError::Mcap {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         let mut mcap = mcap::WriteOptions::new()
             .compression(options.compression.mcap())

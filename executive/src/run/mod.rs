@@ -113,7 +113,10 @@ pub fn run(
         cpu: Some(exec.cpu.unwrap_or(cpus - 1)),
         lock_memory: !mode.afap && exec.lock_memory,
     };
-    let mut started = setup::start(config, mode, &request)?;
+    let mut started = match setup::start(config, mode, &request) {
+        Ok(s) => s,
+        Err(e) => return Ok(failed_start(scenario, mode, policy, &e)),
+    };
 
     // The cycle thread is this one: real-time set-up after the children are
     // up, so their start-up is not at real-time priority.
@@ -276,6 +279,53 @@ fn report(
                 .plant_link
                 .as_ref()
                 .map(|spec| LinkJson::new(spec, mode.link_precision, &out.plant_link_counts)),
+            error: None,
         },
     }
+}
+
+/// The output of a run whose roles never became ready: no cycle, the
+/// reason, and the same report as any stopped run, so `--json` still
+/// prints its one object and the log still closes with its summary.
+fn failed_start(
+    scenario: &Scenario,
+    mode: &RunMode,
+    policy: Policy,
+    e: &anyhow::Error,
+) -> RunOutput {
+    let mut events = Events::with_capacity(1);
+    events.push(
+        0,
+        EventKind::Stopped,
+        summary::StopReason::StartupFailed.as_str(),
+    );
+    let out = LoopOutput {
+        recorder: crate::cycle::Recorder::new(scenario),
+        outcome: crate::cycle::Outcome::Stopped { cycle: 0 },
+        stop: Some(summary::StopReason::StartupFailed),
+        timings: crate::cycle::events::Timings::new(),
+        misses: crate::cycle::events::Misses::default(),
+        events,
+        trace_dropped: 0,
+        link_counts: io::wire::LinkCounts::default(),
+        plant_link_counts: io::wire::LinkCounts::default(),
+        allocations: summary::AllocationsJson::default(),
+        wall_time_s: 0.0,
+        start_unix_ns: crate::rt::host::unix_now_ns(),
+    };
+    let realtime = RealtimeJson {
+        sched_policy: "SCHED_OTHER".to_string(),
+        priority: None,
+        affinity: None,
+        mlockall: false,
+        dma_latency_held: false,
+        refused: Vec::new(),
+    };
+    let executive = ProcessJson {
+        role: "executive",
+        pid: std::process::id(),
+    };
+    let mut output = report(out, mode, policy, realtime, vec![executive]);
+    output.extras.error = Some(format!("{e:#}"));
+    output
 }

@@ -3,6 +3,8 @@
 //! the events, the links' counts. Plain serialisable data, filled by the
 //! loop and the set-up; nothing here runs anything.
 
+use std::fmt::Write as _;
+
 use io::wire::LinkCounts;
 use serde::Serialize;
 
@@ -25,6 +27,9 @@ pub enum StopReason {
     PlantLost,
     /// The vehicle diverged.
     Diverged,
+    /// A role never became ready (a board that would not answer, a process
+    /// that would not start): no cycle ran.
+    StartupFailed,
 }
 
 impl StopReason {
@@ -38,6 +43,7 @@ impl StopReason {
             Self::ControllerExited => "controller_exited",
             Self::PlantLost => "plant_lost",
             Self::Diverged => "diverged",
+            Self::StartupFailed => "startup_failed",
         }
     }
 
@@ -95,6 +101,93 @@ pub struct RunExtras {
     /// The flight-board link, when the plant is behind one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plant_link: Option<LinkJson>,
+    /// Why the run could not start (with `stop_reason` `startup_failed`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl RunExtras {
+    /// The readable table `run` prints after the metrics.
+    #[must_use]
+    pub fn to_table(&self) -> String {
+        let x = self;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "mode {} | policy {} | {}{} on {} | mlockall {} | dma latency held {}",
+            x.mode,
+            x.policy,
+            x.realtime.sched_policy,
+            x.realtime
+                .priority
+                .map_or_else(String::new, |p| format!(" priority {p}")),
+            x.realtime
+                .affinity
+                .map_or_else(|| "any CPU".to_string(), |c| format!("CPU {c}")),
+            x.realtime.mlockall,
+            x.realtime.dma_latency_held
+        );
+        let _ = writeln!(
+            o,
+            "{:<22}{:>10}{:>10}{:>10}{:>10}{:>10}{:>9}",
+            "timing [us]", "p50", "p90", "p99", "p99.9", "max", "count"
+        );
+        let t = &x.timing;
+        for (name, s) in [
+            ("wakeup", &t.wakeup),
+            ("release_lag", &t.release_lag),
+            ("state_to_controller", &t.state_to_controller),
+            ("controller_compute", &t.controller_compute),
+            ("wrench_to_apply", &t.wrench_to_apply),
+            ("cycle", &t.cycle),
+            ("round_trip", &t.round_trip),
+            ("link_round_trip", &t.link_round_trip),
+            ("plant_link_round_trip", &t.plant_link_round_trip),
+        ] {
+            if (name == "link_round_trip" && x.link.is_none())
+                || (name == "plant_link_round_trip" && x.plant_link.is_none())
+            {
+                continue;
+            }
+            let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
+            let _ = writeln!(
+                o,
+                "{name:<22}{:>10}{:>10}{:>10}{:>10}{:>10}{:>9}",
+                f(s.p50_us),
+                f(s.p90_us),
+                f(s.p99_us),
+                f(s.p999_us),
+                f(s.max_us),
+                s.count
+            );
+        }
+        let m = &x.misses;
+        let _ = writeln!(
+            o,
+            "allocations after warm-up: executive {} plant {} controller {}",
+            x.allocations.executive, x.allocations.plant, x.allocations.controller
+        );
+        let _ = writeln!(o, "misses: host_late {} late_wakeups {} catch_up {} controller_late {} non_finite {} out_of_limit {} stale {} out_of_order {} fallback_applied {}",
+            m.host_late, m.late_wakeups, m.catch_up, m.controller_late, m.non_finite, m.out_of_limit, m.stale, m.out_of_order, m.fallback_applied);
+        for (side, l) in [("controller", &x.link), ("plant", &x.plant_link)] {
+            let Some(l) = l else { continue };
+            let counts: Vec<String> = l.counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
+            let _ = writeln!(
+                o,
+                "{side} link {} ({}): {}",
+                l.spec,
+                l.precision,
+                counts.join(" ")
+            );
+        }
+        for e in &x.events {
+            let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
+        }
+        if let Some(e) = &x.error {
+            let _ = writeln!(o, "the run could not start: {e}");
+        }
+        o
+    }
 }
 
 /// The `link` object of `run --json`: the link and what it threw away, by

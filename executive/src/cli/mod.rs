@@ -1,0 +1,121 @@
+//! The `octohil` subcommands: each one's arguments and its handler, in a
+//! file of its own. A handler parses what it was given into the library's
+//! types, calls the library, and prints; the decisions are the library's.
+//!
+//! Exit codes: 0 a completed run; 1 a diverged run, or a `run` stopped by
+//! its policy, a dead role, divergence or a failed start (a board that
+//! would not answer); 2 a usage or configuration error (and any other
+//! failure, such as an unwritable trace); 130 and 143 a `run` stopped by
+//! SIGINT and SIGTERM.
+
+pub(crate) mod batch;
+pub(crate) mod bench;
+pub(crate) mod board;
+pub(crate) mod config;
+pub(crate) mod report;
+pub(crate) mod role;
+pub(crate) mod run;
+pub(crate) mod sim;
+
+use anyhow::Context as _;
+use clap::Args;
+use std::path::PathBuf;
+
+use executive::config::{Config, FormulationName, LawName, NoisePreset, Overrides, Scenario};
+use executive::report::TraceWriter;
+
+/// A failure that is the user's to fix: exit code 2.
+#[derive(Debug)]
+pub(crate) struct UsageError(pub(crate) anyhow::Error);
+
+/// Options every scenario run takes; each overrides the configuration file.
+#[derive(Args, Debug, Clone, Default)]
+pub(crate) struct RunOptions {
+    /// Control law [default: fdsm, or the config's controller.law].
+    #[arg(long, value_enum)]
+    pub(crate) controller: Option<LawName>,
+    /// Measurement noise preset [default: default, the MATH.md D17 levels].
+    #[arg(long, value_enum)]
+    pub(crate) noise: Option<NoisePreset>,
+    /// Noise seed [default: 2025].
+    #[arg(long)]
+    pub(crate) seed: Option<u64>,
+    /// How the plant and the controller carry the pose [default: twistor].
+    #[arg(long, value_enum)]
+    pub(crate) formulation: Option<FormulationName>,
+    /// Control and integration rate in Hz [default: 1000].
+    #[arg(long)]
+    pub(crate) rate: Option<f64>,
+    /// Run length in seconds [default: 20].
+    #[arg(long)]
+    pub(crate) duration: Option<f64>,
+    /// TOML file overriding the embedded defaults (see `octohil config --print-default`).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) config: Option<PathBuf>,
+}
+
+impl RunOptions {
+    /// The flags of this group as overrides of the file.
+    pub(crate) fn overrides(&self) -> Overrides {
+        Overrides {
+            law: self.controller,
+            noise: self.noise,
+            seed: self.seed,
+            formulation: self.formulation,
+            rate_hz: self.rate,
+            duration_s: self.duration,
+            ..Overrides::default()
+        }
+    }
+
+    /// The file (or the defaults), not yet overridden, and its name.
+    pub(crate) fn load(&self) -> anyhow::Result<(Config, String)> {
+        Ok(match &self.config {
+            Some(path) => (Config::load(path)?, path.display().to_string()),
+            None => (Config::default(), "<defaults>".to_string()),
+        })
+    }
+
+    /// The configuration: the file (or defaults) with the flags applied.
+    pub(crate) fn config(&self) -> anyhow::Result<(Config, String)> {
+        let (mut config, source) = self.load()?;
+        self.overrides().apply(&mut config);
+        Ok((config, source))
+    }
+
+    /// The checked scenario of [`Self::config`].
+    pub(crate) fn scenario(&self) -> anyhow::Result<Scenario> {
+        let (config, source) = self.config()?;
+        let label = if self.config.is_some() {
+            format!("{source} (with command-line flags)")
+        } else {
+            "<command line>".to_string()
+        };
+        Ok(config.scenario(&label)?)
+    }
+}
+
+/// Creates the `--trace` file, if one was asked for.
+pub(crate) fn open_trace(
+    path: Option<&std::path::Path>,
+) -> Result<Option<TraceWriter>, UsageError> {
+    path.map(|p| {
+        TraceWriter::create(p)
+            .with_context(|| format!("cannot create trace file {}", p.display()))
+            .map_err(UsageError)
+    })
+    .transpose()
+}
+
+/// Flushes the trace and reports the first write error, if any.
+pub(crate) fn finish_trace(
+    trace: Option<TraceWriter>,
+    path: Option<&std::path::Path>,
+) -> Result<(), UsageError> {
+    if let (Some(t), Some(p)) = (trace, path) {
+        t.finish()
+            .with_context(|| format!("cannot write trace file {}", p.display()))
+            .map_err(UsageError)?;
+    }
+    Ok(())
+}

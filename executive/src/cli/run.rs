@@ -1,0 +1,269 @@
+//! `octohil run`: the real-time executive, its log, its trace and its
+//! report.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::Args;
+
+use executive::config::{Config, LinkPrecision, Overrides, Policy, Scenario};
+use executive::report::SimReport;
+use executive::run::role::options::Fault;
+use executive::{logging, observe, run};
+
+use super::{finish_trace, open_trace, RunOptions, UsageError};
+
+#[derive(Args, Debug)]
+pub(crate) struct RunArgs {
+    #[command(flatten)]
+    run: RunOptions,
+    /// As fast as possible: no sleeping, no real-time priority, strict
+    /// lockstep (results equal `sim`'s bit for bit).
+    #[arg(long)]
+    afap: bool,
+    /// RK4 steps of the plant per cycle [default: 1].
+    #[arg(long, value_name = "N")]
+    plant_substeps: Option<u32>,
+    /// What a late, missing, non-finite or out-of-limit wrench gets [default: hold].
+    #[arg(long, value_enum)]
+    policy: Option<Policy>,
+    /// Stop after N consecutive misses [default: never].
+    #[arg(long, value_name = "N")]
+    stop_after: Option<u64>,
+    /// Restart a controller process that exits, and resume control.
+    #[arg(long)]
+    respawn: bool,
+    /// SCHED_FIFO priority of the cycle threads, 0 for none [default: 80].
+    #[arg(long)]
+    priority: Option<u8>,
+    /// CPU for the cycle threads [default: the last one].
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Print exactly one JSON object on stdout, whatever the outcome.
+    #[arg(long)]
+    json: bool,
+    /// Write the per-cycle CSV trace (the format of `sim --trace`).
+    #[arg(long, value_name = "FILE.csv")]
+    trace: Option<PathBuf>,
+    /// The MCAP log [default: runs/run-<time>-<pid>.mcap].
+    #[arg(long, value_name = "FILE.mcap")]
+    log: Option<PathBuf>,
+    /// Testing: make the first controller process misbehave at one cycle:
+    /// nan@K, out-of-limit@K, sleep:MS@K, exit@K or kill@K.
+    #[arg(long, value_name = "KIND@CYCLE")]
+    fault: Option<Fault>,
+    /// The controller is a flight board on this link: serial:PATH[@BAUD]
+    /// (for `octohil board --link pty`, the path it printed).
+    #[arg(long, value_name = "LINK")]
+    controller_link: Option<io::spec::LinkSpec>,
+    /// The plant is a flight board on this link (the board stands for the
+    /// vehicle): serial:PATH[@BAUD], slcan:..., can:...
+    #[arg(long, value_name = "LINK")]
+    plant_link: Option<io::spec::LinkSpec>,
+    /// Number width on the board link [default: f64, or the configuration's].
+    #[arg(long, value_enum)]
+    link_precision: Option<LinkPrecision>,
+    /// Hold the board link to the byte rate of its nominal baud (for a
+    /// pseudo-terminal, which is otherwise far faster than the line it
+    /// stands for).
+    #[arg(long)]
+    link_pace: bool,
+    /// Run even where the link budget says the rate does not fit (the
+    /// misses will tell).
+    #[arg(long)]
+    ignore_link_budget: bool,
+    /// Emulate a link on the shared-memory path: the wrench applied at each
+    /// cycle is the one computed MS milliseconds earlier.
+    #[arg(long, value_name = "MS")]
+    link_delay: Option<f64>,
+    /// Emulated link: up to MS more delay, drawn per cycle (seeded).
+    #[arg(long, value_name = "MS")]
+    link_jitter: Option<f64>,
+    /// Emulated link: lose each answer with probability P (seeded).
+    #[arg(long, value_name = "P")]
+    link_loss: Option<f64>,
+}
+
+/// The `run --json` object: the `sim` keys and the executive's.
+#[derive(serde::Serialize)]
+pub(crate) struct RunReport {
+    #[serde(flatten)]
+    sim: SimReport,
+    #[serde(flatten)]
+    extras: run::summary::RunExtras,
+    /// Cycle records the logger dropped (real time only; zero is the target).
+    logger_dropped: u64,
+}
+
+pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
+    let (config, scenario, mode) = resolve(args)?;
+    let mut trace = open_trace(args.trace.as_deref())?;
+    let log_path = args.log.clone().unwrap_or_else(logging::default_path);
+    let log = logging::open(
+        &log_path,
+        &scenario,
+        &config,
+        if args.afap { "afap" } else { "realtime" },
+    )
+    .map_err(|e| UsageError(e.into()))?;
+    eprintln!("octohil: logging to {}", log_path.display());
+    let period_ns = (1e9 / scenario.rate_hz).round() as u64;
+    let (output, time) =
+        observe::observed(&log, trace.as_mut(), args.afap, period_ns, |observer| {
+            run::run(&config, &scenario, &mode, observer)
+        });
+    let output = output.map_err(UsageError)?;
+    finish_trace(trace, args.trace.as_deref())?;
+    let mut sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
+    sim.log = Some(log_path.display().to_string());
+    sim.peak_rss_kib = executive::rt::host::peak_rss_kib();
+    let mut report = RunReport {
+        sim,
+        extras: output.extras,
+        logger_dropped: 0,
+    };
+    // The log's summary is written before the logger's own count is known.
+    let summary = serde_json::to_string(&report).ok();
+    let log_stats = log
+        .finish(logging::attachments(
+            summary,
+            Some((&report.extras.timings, &time, output.wall_time_s)),
+        ))
+        .map_err(|e| UsageError(e.into()))?;
+    if log_stats.dropped > 0 {
+        eprintln!(
+            "octohil: the logger dropped {} cycle records",
+            log_stats.dropped
+        );
+    }
+    report.logger_dropped = log_stats.dropped;
+    print_report(&report, args.json)?;
+    Ok(match output.stop {
+        Some(s) => {
+            if let Some(e) = &report.extras.error {
+                eprintln!("octohil: the run could not start: {e}");
+            }
+            eprintln!("octohil: the run stopped: {}", s.as_str());
+            ExitCode::from(s.exit_code())
+        }
+        None => ExitCode::SUCCESS,
+    })
+}
+
+/// The command line's values over the file's (see `config::Overrides`).
+fn overrides(args: &RunArgs) -> Overrides {
+    Overrides {
+        plant_substeps: args.plant_substeps,
+        policy: args.policy,
+        stop_after: args.stop_after,
+        respawn: args.respawn,
+        priority: args.priority,
+        cpu: args.cpu,
+        controller_link: args.controller_link.as_ref().map(ToString::to_string),
+        plant_link: args.plant_link.as_ref().map(ToString::to_string),
+        link_precision: args.link_precision,
+        link_pace: args.link_pace,
+        ..args.run.overrides()
+    }
+}
+
+/// The configuration with the flags applied, the scenario it gives, and
+/// how to run it; refuses what cannot run (a bad value, a link that cannot
+/// carry the rate, emulation with a real link).
+fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageError> {
+    let (mut config, source) = args.run.load().map_err(UsageError)?;
+    overrides(args).apply(&mut config);
+    let scenario = config
+        .scenario(&format!("{source} (with command-line flags)"))
+        .map_err(|e| UsageError(e.into()))?;
+    let e = &config.executive;
+    // Both links were checked with the rest of the configuration above.
+    let link = |spec: &Option<String>| {
+        spec.as_deref()
+            .map(str::parse::<io::spec::LinkSpec>)
+            .transpose()
+            .map_err(|e| UsageError(anyhow::anyhow!(e)))
+    };
+    let (controller_link, plant_link) = (link(&e.controller_link)?, link(&e.plant_link)?);
+    let emulation = link_emulation(args, &scenario)?;
+    if emulation.is_some() && (controller_link.is_some() || plant_link.is_some()) {
+        return Err(UsageError(anyhow::anyhow!(
+            "--link-delay, --link-jitter and --link-loss emulate a link on the shared-memory path; they do not go with --controller-link or --plant-link"
+        )));
+    }
+    let precision = e.link_precision.precision();
+    for (link, role) in [
+        (controller_link.as_ref(), io::link::Role::Controller),
+        (plant_link.as_ref(), io::link::Role::Plant),
+    ] {
+        let Some(link) = link else { continue };
+        let enforce = !(args.afap || args.ignore_link_budget);
+        run::budget::check(
+            link,
+            role,
+            precision,
+            e.link_pace,
+            &scenario,
+            e.deadline_fraction,
+            enforce,
+        )
+        .map_err(UsageError)?;
+    }
+    let mode = run::RunMode {
+        afap: args.afap,
+        fault: args.fault,
+        controller_link,
+        plant_link,
+        link_precision: precision,
+        link_pace: e.link_pace,
+        emulation,
+    };
+    Ok((config, scenario, mode))
+}
+
+/// The one JSON object, or the tables.
+fn print_report(report: &RunReport, json: bool) -> Result<(), UsageError> {
+    if json {
+        let json = serde_json::to_string(report)
+            .context("cannot encode the report")
+            .map_err(UsageError)?;
+        println!("{json}");
+    } else {
+        print!("{}", report.sim.to_table());
+        print!("{}", report.extras.to_table());
+    }
+    Ok(())
+}
+
+/// The emulated link of `--link-delay/--link-jitter/--link-loss`, in
+/// cycles of the scenario's rate.
+fn link_emulation(
+    args: &RunArgs,
+    scenario: &Scenario,
+) -> Result<Option<executive::cycle::emulation::LinkEmulation>, UsageError> {
+    if args.link_delay.is_none() && args.link_jitter.is_none() && args.link_loss.is_none() {
+        return Ok(None);
+    }
+    let cycles = |name: &str, ms: Option<f64>| -> Result<u64, UsageError> {
+        let ms = ms.unwrap_or(0.0);
+        if !(0.0..=60_000.0).contains(&ms) {
+            return Err(UsageError(anyhow::anyhow!(
+                "--{name} must be 0 to 60000 ms, got {ms}"
+            )));
+        }
+        Ok((ms * scenario.rate_hz / 1000.0).round() as u64)
+    };
+    let loss = args.link_loss.unwrap_or(0.0);
+    if !(0.0..=1.0).contains(&loss) {
+        return Err(UsageError(anyhow::anyhow!(
+            "--link-loss must be a probability from 0 to 1, got {loss}"
+        )));
+    }
+    Ok(Some(executive::cycle::emulation::LinkEmulation {
+        delay: cycles("link-delay", args.link_delay)?,
+        jitter: cycles("link-jitter", args.link_jitter)?,
+        loss,
+        seed: scenario.seed ^ 0x6c69_6e6b,
+    }))
+}

@@ -1,0 +1,88 @@
+//! `octohil sim`: the scenario in one process, as fast as possible.
+
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context as _;
+use clap::Args;
+use std::path::PathBuf;
+
+use executive::cycle::Outcome;
+use executive::logging;
+use executive::report::SimReport;
+use executive::sim;
+
+use super::{finish_trace, open_trace, RunOptions, UsageError};
+
+#[derive(Args, Debug)]
+pub(crate) struct SimArgs {
+    #[command(flatten)]
+    run: RunOptions,
+    /// Print exactly one JSON object on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write one CSV row per cycle: t, r_BD, p_BD (true, body frame), applied f, tau.
+    #[arg(long, value_name = "FILE.csv")]
+    trace: Option<PathBuf>,
+    /// Write every cycle to an MCAP log (open it in Foxglove, or `octohil report`).
+    #[arg(long, value_name = "FILE.mcap")]
+    log: Option<PathBuf>,
+}
+
+pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
+    let scenario = args.run.scenario().map_err(UsageError)?;
+    let mut trace = open_trace(args.trace.as_deref())?;
+    let (config, _) = args.run.config().map_err(UsageError)?;
+    let log = match &args.log {
+        Some(p) => {
+            Some(logging::open(p, &scenario, &config, "sim").map_err(|e| UsageError(e.into()))?)
+        }
+        None => None,
+    };
+    let time = logging::TimeBase {
+        start_unix_ns: executive::rt::host::unix_now_ns(),
+        period_ns: (1e9 / scenario.rate_hz).round() as u64,
+    };
+    let start = Instant::now();
+    let (no_timing, no_status) = (logs::CycleTiming::default(), logs::CycleStatus::default());
+    let result = sim::run(&scenario, |c| {
+        if let Some(t) = trace.as_mut() {
+            t.write(c);
+        }
+        if let Some(l) = &log {
+            // Nothing runs against a clock here: wait for room, lose nothing.
+            let scheduled = time.release(c.k);
+            l.push_waiting(&logging::cycle_log(
+                c, &time, scheduled, &no_timing, &no_status,
+            ));
+        }
+    });
+    let wall = start.elapsed().as_secs_f64();
+    finish_trace(trace, args.trace.as_deref())?;
+    let mut report = SimReport::new(&scenario, &result, wall);
+    report.peak_rss_kib = executive::rt::host::peak_rss_kib();
+    if let (Some(l), Some(p)) = (log, &args.log) {
+        report.log = Some(p.display().to_string());
+        let summary = report.to_json().ok();
+        l.finish(logging::attachments(summary, None))
+            .map_err(|e| UsageError(e.into()))?;
+        eprintln!("octohil: log written to {}", p.display());
+    }
+    if args.json {
+        let json = report
+            .to_json()
+            .context("cannot encode the report")
+            .map_err(UsageError)?;
+        println!("{json}");
+    } else {
+        print!("{}", report.to_table());
+    }
+    if let Outcome::Diverged { cycle, why } = result.outcome {
+        eprintln!(
+            "octohil: the run diverged at cycle {cycle}: {}",
+            why.reason()
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,26 @@
+//! The run configuration: a typed, defaulted schema checked at load.
+//!
+//! - [`schema`]: every section and key, typed, with its default;
+//! - [`keys`]: the keys' order and meanings, the one table the commented
+//!   default file is written from;
+//! - `default_file`: that file (`octohil config --print-default`);
+//! - `validate`: every value checked, with errors that name the file, the
+//!   key and the reason, and the conversion into a [`Scenario`];
+//! - [`Overrides`]: the command line's values over the file's, in one place;
+//! - [`ConfigError`], [`Scenario`].
+//!
+//! It must not run anything.
+
+mod default_file;
+mod error;
+pub mod keys;
+mod overrides;
+mod scenario;
+pub mod schema;
+mod validate;
+
+pub use default_file::default_toml;
+pub use error::ConfigError;
+pub use overrides::Overrides;
+pub use scenario::Scenario;
+pub use schema::*;

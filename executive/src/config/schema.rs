@@ -1,0 +1,647 @@
+//! The configuration's schema: every section and key of the TOML file,
+//! typed, with its default (the paper's scenario: Table 3, eqs. 49-50,
+//! MATH.md D9-D21). Plain data: checking the values is `validate`'s, the
+//! commented file `default_file`'s.
+
+use controller::{Fdsm, Fsm, HelixTrajectory, Limits, Lsm, Pd};
+use plant::rotors::RotorParams;
+use plant::{Formulation, NoiseLevels};
+use serde::{Deserialize, Serialize};
+
+/// Which control law runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum LawName {
+    /// Finite-time double-hyperbolic sliding mode (the paper's).
+    Fdsm,
+    /// Linear sliding mode.
+    Lsm,
+    /// Fuzzy sliding mode.
+    Fsm,
+    /// PD with model compensation.
+    Pd,
+}
+
+impl LawName {
+    /// Every law, in the paper's order of Tables 5-6.
+    pub const ALL: [Self; 4] = [Self::Fdsm, Self::Fsm, Self::Lsm, Self::Pd];
+
+    /// The short name used in the CLI, the JSON and the paper's tables.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Fdsm => "fdsm",
+            Self::Lsm => "lsm",
+            Self::Fsm => "fsm",
+            Self::Pd => "pd",
+        }
+    }
+}
+
+/// Measurement noise preset: a multiple of the `[noise]` levels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoisePreset {
+    /// No noise.
+    Off,
+    /// The `[noise]` levels (MATH.md D17 by default).
+    Default,
+    /// Ten times the `[noise]` levels.
+    X10,
+}
+
+impl NoisePreset {
+    /// The name used in the CLI and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Off => "off",
+            Self::Default => "default",
+            Self::X10 => "x10",
+        }
+    }
+
+    /// The multiple of the `[noise]` levels.
+    #[must_use]
+    pub fn scale(self) -> f64 {
+        match self {
+            Self::Off => 0.0,
+            Self::Default => 1.0,
+            Self::X10 => 10.0,
+        }
+    }
+}
+
+/// How the pose is carried in the plant and the controller (the `plant`
+/// crate's [`Formulation`]), as the configuration and the CLI spell it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum FormulationName {
+    /// Twistor `Γ = p + ε b`: six numbers, no constraint.
+    #[default]
+    Twistor,
+    /// Unit dual quaternion: eight numbers, normalised after each step.
+    DualQuaternion,
+    /// Position vector and unit quaternion, translation and rotation apart.
+    NewtonEuler,
+}
+
+impl FormulationName {
+    /// The formulation itself.
+    #[must_use]
+    pub fn formulation(self) -> Formulation {
+        match self {
+            Self::Twistor => Formulation::Twistor,
+            Self::DualQuaternion => Formulation::DualQuaternion,
+            Self::NewtonEuler => Formulation::NewtonEuler,
+        }
+    }
+}
+
+/// Disturbance kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DisturbanceKind {
+    /// No disturbance.
+    None,
+    /// `force_n`, `torque_nm` held constant.
+    Constant,
+    /// `force_n + amplitude_force_n sin(2π f t + φ)` and likewise for torque.
+    Sinusoidal,
+}
+
+/// `[scenario]`: timing, seed and noise preset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioSection {
+    /// Control and integration rate [Hz].
+    pub rate_hz: f64,
+    /// Length of the run [s].
+    pub duration_s: f64,
+    /// Seed of the measurement noise.
+    pub seed: u64,
+    /// Noise preset.
+    pub noise: NoisePreset,
+    /// RK4 steps of the plant per control cycle.
+    pub plant_substeps: u32,
+    /// How the plant and the controller carry the pose.
+    pub formulation: FormulationName,
+}
+
+/// `[noise]`: the 1σ levels the `default` preset uses (D17).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSection {
+    /// Position [m].
+    pub position_m: f64,
+    /// Attitude, rotation vector on the body side [rad].
+    pub attitude_rad: f64,
+    /// Linear velocity [m/s].
+    pub velocity_mps: f64,
+    /// Angular velocity [rad/s].
+    pub angular_velocity_radps: f64,
+}
+
+/// `[vehicle]`: the simulated vehicle (the plant's truth).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleSection {
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Diagonal of the inertia, body frame [kg·m²].
+    pub inertia_kg_m2: [f64; 3],
+    /// Gravity along -z inertial [m/s²].
+    pub gravity_mps2: f64,
+}
+
+/// `[initial]`: the vehicle's state at t = 0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialSection {
+    /// Position, inertial frame [m].
+    pub position_m: [f64; 3],
+    /// Attitude as MRP, |p| <= 1.
+    pub attitude_mrp: [f64; 3],
+    /// Linear velocity v^B, body axes [m/s].
+    pub velocity_mps: [f64; 3],
+    /// Angular velocity ω^B, body axes [rad/s].
+    pub angular_velocity_radps: [f64; 3],
+}
+
+/// `[trajectory]`: the desired pose (eqs. 49-50).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrajectorySection {
+    /// Circle centre, inertial x-y [m].
+    pub center_m: [f64; 2],
+    /// Circle radius [m].
+    pub radius_m: f64,
+    /// Rate along the circle [rad/s].
+    pub circle_rate_radps: f64,
+    /// Height at t = 0 [m].
+    pub start_height_m: f64,
+    /// Climb rate [m/s].
+    pub climb_rate_mps: f64,
+    /// Roll rate of the desired attitude about x [rad/s].
+    pub roll_rate_radps: f64,
+}
+
+/// `[disturbance]`: external wrench on the vehicle, body frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DisturbanceSection {
+    /// Kind.
+    pub kind: DisturbanceKind,
+    /// Constant force [N].
+    pub force_n: [f64; 3],
+    /// Constant torque [N·m].
+    pub torque_nm: [f64; 3],
+    /// Sinusoidal force amplitude [N].
+    pub amplitude_force_n: [f64; 3],
+    /// Sinusoidal torque amplitude [N·m].
+    pub amplitude_torque_nm: [f64; 3],
+    /// Frequency of the sinusoid [Hz].
+    pub frequency_hz: f64,
+    /// Phase of the sinusoid at t = 0 [rad].
+    pub phase_rad: f64,
+}
+
+/// `[controller.model]`: the controller's own model; unset keys take the
+/// vehicle's values.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelSection {
+    /// Mass the controller assumes [kg].
+    pub mass_kg: Option<f64>,
+    /// Inertia diagonal the controller assumes [kg·m²].
+    pub inertia_kg_m2: Option<[f64; 3]>,
+    /// Gravity the controller assumes [m/s²].
+    pub gravity_mps2: Option<f64>,
+}
+
+/// `[controller.fdsm]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FdsmSection {
+    /// Surface slope [1/s].
+    pub k1: f64,
+    /// tanh gain.
+    pub k2: f64,
+    /// cosh gain.
+    pub k3: f64,
+    /// tanh slope.
+    pub a: f64,
+    /// cosh scale.
+    pub b: f64,
+    /// Exponent of |s|^α, in (0, 1).
+    pub alpha: f64,
+    /// c in s = V + c k1 e.
+    pub surface_gain: f64,
+    /// `odd` or `literal`.
+    pub cosh: CoshReading,
+    /// `elementwise` or `norm`.
+    pub pow_mode: PowReading,
+}
+
+/// `[controller.lsm]` and the sliding part of `[controller.fsm]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LsmSection {
+    /// Surface slope [1/s].
+    pub k1: f64,
+    /// Reaching gain.
+    pub k2: f64,
+    /// Boundary layer width.
+    pub sigma: f64,
+    /// c in s = V + c k1 e.
+    pub surface_gain: f64,
+}
+
+/// `[controller.fsm]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FsmSection {
+    /// Surface slope [1/s].
+    pub k1: f64,
+    /// Reaching gain, scaled by the fuzzy κ.
+    pub k2: f64,
+    /// Boundary layer width.
+    pub sigma: f64,
+    /// c in s = V + c k1 e.
+    pub surface_gain: f64,
+    /// Error that maps to the fuzzy input 1.
+    pub error_scale: f64,
+    /// Velocity that maps to the fuzzy input 1.
+    pub velocity_scale: f64,
+}
+
+/// `[controller.pd]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PdSection {
+    /// Proportional gain [1/s²].
+    pub kp: f64,
+    /// Derivative gain [1/s].
+    pub kd: f64,
+    /// c multiplying the error vector.
+    pub surface_gain: f64,
+    /// `vector` (c·e) or `twistor` (Γ).
+    pub pd_error: PdErrorReading,
+}
+
+/// Reading of eq. 31's cosh term (MATH.md D10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CoshReading {
+    /// `-k3 |s|^α cosh(b s) sgn(s)`.
+    Odd,
+    /// `-k3 |s|^α cosh(b s)` as printed.
+    Literal,
+}
+
+/// Reading of `|s|^α` (MATH.md D11).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PowReading {
+    /// Per component.
+    Elementwise,
+    /// One norm per part.
+    Norm,
+}
+
+/// The PD error (MATH.md D14).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PdErrorReading {
+    /// c·e.
+    Vector,
+    /// Γ.
+    Twistor,
+}
+
+/// `[controller]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// Which law runs.
+    pub law: LawName,
+    /// Per-axis force limit [N].
+    pub force_limit_n: f64,
+    /// Per-axis torque limit [N·m].
+    pub torque_limit_nm: f64,
+    /// The controller's model.
+    pub model: ModelSection,
+    /// FDSM gains.
+    pub fdsm: FdsmSection,
+    /// LSM gains.
+    pub lsm: LsmSection,
+    /// FSM gains.
+    pub fsm: FsmSection,
+    /// PD gains.
+    pub pd: PdSection,
+}
+
+/// `[rotors]`: the output-only rotor model (D21).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RotorsSection {
+    /// Centre to each coaxial pair [m].
+    pub arm_length_m: f64,
+    /// k_f in T = k_f Ω² [N·s²].
+    pub thrust_coefficient: f64,
+    /// C_M, yaw moment per newton of thrust [m].
+    pub moment_coefficient_m: f64,
+    /// Rotor speed limit [rad/s].
+    pub max_speed_radps: f64,
+}
+
+/// What the executive does when the controller's wrench for a cycle is
+/// late, missing, non-finite or out of limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Policy {
+    /// Apply the last good wrench (the safe one before any).
+    Hold,
+    /// Apply the safe wrench: gravity compensation from the last measured
+    /// attitude, or `executive.safe_wrench`.
+    Safe,
+    /// Wait for the wrench (strict lockstep; simulated time slips) up to the
+    /// supervision timeout, then hold.
+    Wait,
+}
+
+impl Policy {
+    /// The name used in the CLI and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Hold => "hold",
+            Self::Safe => "safe",
+            Self::Wait => "wait",
+        }
+    }
+}
+
+/// Number width on a flight-board link.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum LinkPrecision {
+    /// IEEE 754 binary64: bit-exact.
+    F64,
+    /// IEEE 754 binary32: half the bytes (tolerance in io/PROTOCOL.md).
+    F32,
+}
+
+impl LinkPrecision {
+    /// The link's precision.
+    #[must_use]
+    pub fn precision(self) -> io::link::Precision {
+        match self {
+            Self::F64 => io::link::Precision::F64,
+            Self::F32 => io::link::Precision::F32,
+        }
+    }
+}
+
+/// `[executive]`: the real-time loop of `octohil run`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExecutiveSection {
+    /// Fallback policy.
+    pub policy: Policy,
+    /// Stop after this many consecutive misses; 0 never stops.
+    pub stop_after: u64,
+    /// Restart a controller process that exits.
+    pub respawn: bool,
+    /// The controller's deadline, as a fraction of the period, from the
+    /// actual release.
+    pub deadline_fraction: f64,
+    /// Longest wait for any role before it is declared hung [s].
+    pub supervision_timeout_s: f64,
+    /// Longest a role may take to start [s].
+    pub startup_timeout_s: f64,
+    /// SCHED_FIFO priority of the cycle threads (1-99); 0 keeps the normal
+    /// scheduler.
+    pub priority: u8,
+    /// CPU for the cycle threads; unset: the last CPU.
+    pub cpu: Option<usize>,
+    /// Lock memory (mlockall) in every process.
+    pub lock_memory: bool,
+    /// Hold /dev/cpu_dma_latency at 0 while running.
+    pub dma_latency: bool,
+    /// The safe wrench `[f [N], τ [N·m]]`; unset: gravity compensation.
+    pub safe_wrench: Option<[f64; 6]>,
+    /// The controller is a flight board on this link (`serial:PATH[@BAUD]`,
+    /// the grammar of `--controller-link`); unset: the controller process.
+    pub controller_link: Option<String>,
+    /// The plant is a flight board on this link (the grammar of
+    /// `--plant-link`); unset: the plant process.
+    pub plant_link: Option<String>,
+    /// Numbers on the board link.
+    pub link_precision: LinkPrecision,
+    /// Hold the board link to its nominal baud.
+    pub link_pace: bool,
+}
+
+impl Default for ExecutiveSection {
+    fn default() -> Self {
+        Self {
+            policy: Policy::Hold,
+            stop_after: 0,
+            respawn: false,
+            deadline_fraction: 0.8,
+            supervision_timeout_s: 1.0,
+            startup_timeout_s: 10.0,
+            priority: 80,
+            cpu: None,
+            lock_memory: true,
+            dma_latency: true,
+            safe_wrench: None,
+            controller_link: None,
+            plant_link: None,
+            link_precision: LinkPrecision::F64,
+            link_pace: false,
+        }
+    }
+}
+
+/// The whole configuration file.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Timing, seed, noise preset.
+    pub scenario: ScenarioSection,
+    /// Noise levels.
+    pub noise: NoiseSection,
+    /// The simulated vehicle.
+    pub vehicle: VehicleSection,
+    /// Initial state.
+    pub initial: InitialSection,
+    /// Desired trajectory.
+    pub trajectory: TrajectorySection,
+    /// Disturbance.
+    pub disturbance: DisturbanceSection,
+    /// Controller.
+    pub controller: ControllerSection,
+    /// Rotor model.
+    pub rotors: RotorsSection,
+    /// The real-time executive.
+    pub executive: ExecutiveSection,
+}
+
+impl Default for ScenarioSection {
+    fn default() -> Self {
+        Self {
+            rate_hz: 1000.0,
+            duration_s: 20.0,
+            seed: 2025,
+            noise: NoisePreset::Default,
+            plant_substeps: 1,
+            formulation: FormulationName::Twistor,
+        }
+    }
+}
+
+impl Default for NoiseSection {
+    fn default() -> Self {
+        let d = NoiseLevels::DEFAULT;
+        Self {
+            position_m: d.position_m,
+            attitude_rad: d.attitude_rad,
+            velocity_mps: d.velocity_mps,
+            angular_velocity_radps: d.angular_velocity_radps,
+        }
+    }
+}
+
+impl Default for VehicleSection {
+    fn default() -> Self {
+        Self {
+            mass_kg: 1.282,
+            inertia_kg_m2: [4.586e-3, 4.856e-3, 8.801e-3],
+            gravity_mps2: 9.81,
+        }
+    }
+}
+
+impl Default for InitialSection {
+    fn default() -> Self {
+        Self {
+            position_m: [0.0; 3],
+            attitude_mrp: [0.1346, -0.1567, 0.0951],
+            velocity_mps: [0.0; 3],
+            angular_velocity_radps: [0.0; 3],
+        }
+    }
+}
+
+impl Default for TrajectorySection {
+    fn default() -> Self {
+        let h = HelixTrajectory::default();
+        Self {
+            center_m: h.center_m,
+            radius_m: h.radius_m,
+            circle_rate_radps: h.circle_rate_radps,
+            start_height_m: h.start_height_m,
+            climb_rate_mps: h.climb_rate_mps,
+            roll_rate_radps: h.roll_rate_radps,
+        }
+    }
+}
+
+impl Default for DisturbanceSection {
+    fn default() -> Self {
+        Self {
+            kind: DisturbanceKind::None,
+            force_n: [0.0; 3],
+            torque_nm: [0.0; 3],
+            amplitude_force_n: [0.0; 3],
+            amplitude_torque_nm: [0.0; 3],
+            frequency_hz: 0.0,
+            phase_rad: 0.0,
+        }
+    }
+}
+
+impl Default for FdsmSection {
+    fn default() -> Self {
+        let f = Fdsm::default();
+        Self {
+            k1: f.k1,
+            k2: f.k2,
+            k3: f.k3,
+            a: f.a,
+            b: f.b,
+            alpha: f.alpha,
+            surface_gain: f.surface_gain,
+            cosh: CoshReading::Odd,
+            pow_mode: PowReading::Elementwise,
+        }
+    }
+}
+
+impl Default for LsmSection {
+    fn default() -> Self {
+        let l = Lsm::default();
+        Self {
+            k1: l.k1,
+            k2: l.k2,
+            sigma: l.sigma,
+            surface_gain: l.surface_gain,
+        }
+    }
+}
+
+impl Default for FsmSection {
+    fn default() -> Self {
+        let f = Fsm::default();
+        Self {
+            k1: f.lsm.k1,
+            k2: f.lsm.k2,
+            sigma: f.lsm.sigma,
+            surface_gain: f.lsm.surface_gain,
+            error_scale: f.error_scale,
+            velocity_scale: f.velocity_scale,
+        }
+    }
+}
+
+impl Default for PdSection {
+    fn default() -> Self {
+        let p = Pd::default();
+        Self {
+            kp: p.kp,
+            kd: p.kd,
+            surface_gain: p.surface_gain,
+            pd_error: PdErrorReading::Vector,
+        }
+    }
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        let l = Limits::default();
+        Self {
+            law: LawName::Fdsm,
+            force_limit_n: l.force_n,
+            torque_limit_nm: l.torque_nm,
+            model: ModelSection::default(),
+            fdsm: FdsmSection::default(),
+            lsm: LsmSection::default(),
+            fsm: FsmSection::default(),
+            pd: PdSection::default(),
+        }
+    }
+}
+
+impl Default for RotorsSection {
+    fn default() -> Self {
+        let r = RotorParams::default();
+        Self {
+            arm_length_m: r.arm_length_m,
+            thrust_coefficient: r.thrust_coefficient,
+            moment_coefficient_m: r.moment_coefficient_m,
+            max_speed_radps: r.max_speed_radps,
+        }
+    }
+}
