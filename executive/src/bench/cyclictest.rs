@@ -4,15 +4,15 @@
 use std::process::Command;
 use std::time::Duration;
 
+use super::measure::{output_within, MeasureError, PRIORITY};
 use super::stats::{from_histogram, Figures};
-use super::{output_within, MeasureError, PRIORITY};
 
 /// Histogram buckets [µs] asked of cyclictest (1 µs each); later wake-ups
 /// are counted as overflows, which land in one bucket just above.
 pub const HISTOGRAM_US: u64 = 20_000;
 
 /// How to get cyclictest where it is missing.
-pub const INSTALL_HINT: &str = "sudo apt-get install rt-tests";
+pub use super::measure::INSTALL_HINT;
 
 /// True when `cyclictest` can be started.
 #[must_use]

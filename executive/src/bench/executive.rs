@@ -8,8 +8,8 @@ use std::time::Duration;
 use serde::Serialize;
 use serde_json::Value;
 
+use super::measure::{output_within, MeasureError, PRIORITY};
 use super::stats::{median, Figures};
-use super::{output_within, MeasureError, PRIORITY};
 
 /// The executive in real time at one rate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

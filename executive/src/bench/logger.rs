@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use logs::{Compression, CycleLog, CycleStatus, CycleTiming, Latency, LogOptions, LogSink};
 use serde::Serialize;
 
-use super::{MeasureError, PRIORITY};
+use super::measure::{MeasureError, PRIORITY};
 use crate::config::Config;
 use crate::logging::{cycle_log, run_info, TimeBase};
 use crate::rt::{

@@ -18,8 +18,8 @@ use io::transport::{Receiver as _, Sender as _};
 use io::wire::StateMessage;
 use logs::Latency;
 
+use super::measure::{MeasureError, PRIORITY};
 use super::stats::Figures;
-use super::{MeasureError, PRIORITY};
 use crate::rt::{monotonic_ns, setup_current_thread, sleep_until, RealtimeRequest};
 
 /// The message that tells the echo side to exit.
