@@ -199,18 +199,11 @@ impl<C: Clock> Board<'_, C> {
         } else {
             HelloStatus::Accepted
         };
-        let ack = Message {
-            cycle: 0,
-            precision: Precision::F64,
-            fallback: false,
-            body: Body::HelloAck(HelloAck {
-                version: VERSION,
-                role: self.options.role,
-                precision: h.precision,
-                session: h.session,
-                status,
-            }),
-        };
+        let ack = Message::outside_cycles(Body::HelloAck(HelloAck::answering(
+            h,
+            self.options.role,
+            status,
+        )));
         self.link.send(&ack, self.reply_by())?;
         if status != HelloStatus::Accepted {
             eprintln!("octohil board: refused a run ({status:?}): {h:?}");

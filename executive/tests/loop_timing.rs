@@ -266,14 +266,7 @@ fn run(
             stop_after,
         },
         Events::with_capacity(64),
-        &RealtimeJson {
-            sched_policy: "SCHED_OTHER".to_string(),
-            priority: None,
-            affinity: None,
-            mlockall: false,
-            dma_latency_held: false,
-            refused: Vec::new(),
-        },
+        &RealtimeJson::none(),
     )
     .expect("the fake ports never fail");
     (out, seen)

@@ -139,3 +139,19 @@ pub struct RealtimeJson {
     /// What was asked for and refused.
     pub refused: Vec<String>,
 }
+
+impl RealtimeJson {
+    /// A cycle thread that asked for nothing and got nothing (a run that
+    /// never started, a test).
+    #[must_use]
+    pub fn none() -> Self {
+        Self {
+            sched_policy: "SCHED_OTHER".to_string(),
+            priority: None,
+            affinity: None,
+            mlockall: false,
+            dma_latency_held: false,
+            refused: Vec::new(),
+        }
+    }
+}

@@ -313,14 +313,7 @@ fn failed_start(
         wall_time_s: 0.0,
         start_unix_ns: crate::rt::host::unix_now_ns(),
     };
-    let realtime = RealtimeJson {
-        sched_policy: "SCHED_OTHER".to_string(),
-        priority: None,
-        affinity: None,
-        mlockall: false,
-        dma_latency_held: false,
-        refused: Vec::new(),
-    };
+    let realtime = RealtimeJson::none();
     let executive = ProcessJson {
         role: "executive",
         pid: std::process::id(),

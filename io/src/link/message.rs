@@ -444,7 +444,34 @@ impl Body {
     }
 }
 
+impl HelloAck {
+    /// The answer of a board playing `role` to `hello`: this version, the
+    /// precision asked, the session echoed, and `status`.
+    #[must_use]
+    pub fn answering(hello: &Hello, role: Role, status: HelloStatus) -> Self {
+        Self {
+            version: VERSION,
+            role,
+            precision: hello.precision,
+            session: hello.session,
+            status,
+        }
+    }
+}
+
 impl Message {
+    /// A message that belongs to no cycle (the handshake, a clock probe,
+    /// the end of a session): cycle 0, flags clear.
+    #[must_use]
+    pub fn outside_cycles(body: Body) -> Self {
+        Self {
+            cycle: 0,
+            precision: Precision::F64,
+            fallback: false,
+            body,
+        }
+    }
+
     /// The header's flag byte.
     #[must_use]
     pub fn flags(&self) -> u8 {

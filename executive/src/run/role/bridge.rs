@@ -60,20 +60,15 @@ fn hello(
     precision: Precision,
     session: u32,
 ) -> anyhow::Result<Message> {
-    Ok(Message {
-        cycle: 0,
-        precision: Precision::F64,
-        fallback: false,
-        body: Body::Hello(Hello {
-            version: VERSION,
-            role,
-            precision,
-            rate_mhz: (scenario.rate_hz * 1000.0).round() as u32,
-            planned_cycles: u32::try_from(scenario.cycles)
-                .context("a link run has at most 2^32 cycles")?,
-            session,
-        }),
-    })
+    Ok(Message::outside_cycles(Body::Hello(Hello {
+        version: VERSION,
+        role,
+        precision,
+        rate_mhz: (scenario.rate_hz * 1000.0).round() as u32,
+        planned_cycles: u32::try_from(scenario.cycles)
+            .context("a link run has at most 2^32 cycles")?,
+        session,
+    })))
 }
 
 /// Says HELLO until the board accepts, refuses, or `timeout` passes. A
@@ -297,14 +292,9 @@ fn figures(exchange: Option<Exchange>, lockstep: &Lockstep, link: &dyn MessageLi
 
 /// Ends the session (`BYE`) and says what the link counted.
 fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, failed: bool) {
-    let bye = Message {
-        cycle: 0,
-        precision: Precision::F64,
-        fallback: false,
-        body: Body::Bye {
-            reason: u8::from(failed) * 2,
-        },
-    };
+    let bye = Message::outside_cycles(Body::Bye {
+        reason: u8::from(failed) * 2,
+    });
     let _ = channel.link().send(&bye, io::clock::after(POLL));
     let c = lockstep.counts();
     let link = channel.link_ref();
@@ -588,18 +578,9 @@ mod tests {
                     continue;
                 };
                 let Body::Hello(h) = m.body else { continue };
-                let ack = Message {
-                    cycle: 0,
-                    precision: Precision::F64,
-                    fallback: false,
-                    body: Body::HelloAck(HelloAck {
-                        version: VERSION,
-                        role: h.role,
-                        precision: h.precision,
-                        session: h.session.wrapping_add(answer.session_offset),
-                        status: HelloStatus::Accepted,
-                    }),
-                };
+                let mut ack = HelloAck::answering(&h, h.role, HelloStatus::Accepted);
+                ack.session = ack.session.wrapping_add(answer.session_offset);
+                let ack = Message::outside_cycles(Body::HelloAck(ack));
                 let mut raw = [0u8; 64];
                 let n = ack.encode(&mut raw).expect("encode");
                 raw[1] = answer.flags;
