@@ -16,7 +16,7 @@ use serde_json::{json, Value};
 
 use crate::config::{Config, ConfigError, CoshReading, LawName, NoisePreset};
 use crate::paper::PaperTables;
-use crate::report::SimReport;
+use crate::report::RunReport;
 use crate::sim;
 
 /// One row to run.
@@ -38,7 +38,7 @@ pub struct RowResult {
     /// The row's parameters.
     pub params: Value,
     /// The `sim --json` object of the run.
-    pub metrics: SimReport,
+    pub metrics: RunReport,
 }
 
 /// The FDSM parameters of a configuration, for the JSON.
@@ -142,7 +142,7 @@ pub fn run_rows(rows: &[Row], threads: usize, source: &str) -> Result<Vec<RowRes
                 };
                 let start = Instant::now();
                 let result = sim::run(scenario, |_| {});
-                let report = SimReport::new(scenario, &result, start.elapsed().as_secs_f64());
+                let report = RunReport::of_run(scenario, &result, start.elapsed().as_secs_f64());
                 let row = RowResult {
                     id: rows[i].id.clone(),
                     params: rows[i].params.clone(),
@@ -211,7 +211,7 @@ pub fn sweep_markdown(results: &[RowResult], paper: &PaperTables) -> String {
             cell(Some(m.attitude.overshoot), 4),
             cell(m.attitude.settling_time_s, 3),
             cell(Some(m.attitude.torque_variance_sum * 1e3), 4),
-            r.metrics.outcome,
+            r.metrics.outcome().unwrap_or("-"),
         );
         if let Some(p) = paper.sensitivity.rows.get(&r.id) {
             let g = |i: usize| p.get(i).copied().flatten();
@@ -251,7 +251,7 @@ pub fn compare_markdown(results: &[RowResult], paper: &PaperTables) -> String {
             o,
             "| {} | {} | octohil | {:.4} | {:.4} | {:.4} | {:.5} | {:.5} | {:.5} | {} | {} | {} | {} | {} |",
             r.id,
-            r.metrics.noise,
+            r.metrics.run.noise,
             f[0],
             f[1],
             f[2],
@@ -262,10 +262,10 @@ pub fn compare_markdown(results: &[RowResult], paper: &PaperTables) -> String {
             cell_e(m.position.steady_state_error_m),
             cell(m.attitude.settling_time_s, 3),
             cell_e(m.attitude.steady_state_error),
-            r.metrics.outcome,
+            r.metrics.outcome().unwrap_or("-"),
         );
         // The paper's Tables 5-6 are with measurement noise.
-        if r.metrics.noise != "off" {
+        if r.metrics.run.noise != "off" {
             if let (Some(pf), Some(pt)) = (
                 paper.force_variance.rows.get(&r.id),
                 paper.torque_variance.rows.get(&r.id),

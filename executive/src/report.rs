@@ -1,5 +1,6 @@
-//! What a run prints and writes: the JSON object, the readable table, the
-//! per-cycle CSV trace.
+//! What a run prints and writes: the report of a finished run (one type,
+//! whether the run ran here or was read back from its log), its readable
+//! table, the per-cycle CSV trace.
 //!
 //! Owns the output formats (a public interface: people script against the
 //! JSON keys and the CSV columns, so keys are only ever added). It computes
@@ -14,29 +15,21 @@ use logs::Metrics;
 use serde::Serialize;
 
 use crate::config::Scenario;
-use crate::cycle::{CycleRecord, Outcome, RunResult};
+use crate::cycle::{CycleRecord, Outcome, RotorSummary, RunResult};
 
-/// Rotor figures in the JSON.
-#[derive(Clone, Copy, Debug, Serialize)]
-pub struct RotorJson {
-    /// Cycles whose wrench the rotors could not make.
-    pub infeasible_cycles: u64,
-    /// Highest rotor speed asked for [rad/s].
-    pub max_rotor_speed_radps: f64,
-}
-
-/// The `sim --json` object.
+/// What ran: the keys every report of a finished run has, whatever ran it
+/// (`sim`, `run`) or read it back (`report`).
 #[derive(Clone, Debug, Serialize)]
-pub struct SimReport {
+pub struct RunHeader {
     /// `fdsm`, `lsm`, `fsm` or `pd`.
-    pub controller: &'static str,
+    pub controller: String,
     /// `off`, `default` or `x10`.
-    pub noise: &'static str,
+    pub noise: String,
     /// The noise seed used.
     pub seed: u64,
     /// How the plant and the controller carried the pose: `twistor`,
     /// `dual-quaternion` or `newton-euler`.
-    pub formulation: &'static str,
+    pub formulation: String,
     /// Cycles recorded (equal to `planned_cycles` when completed).
     pub cycles: u64,
     /// Cycles the run was to have.
@@ -45,17 +38,19 @@ pub struct SimReport {
     pub rate_hz: f64,
     /// Planned duration [s].
     pub duration_s: f64,
+}
+
+/// What a run that just ran adds: how it ended, its rotors, its time.
+#[derive(Clone, Debug, Serialize)]
+pub struct Ran {
     /// `completed`, `diverged` or (`run` only) `stopped`.
     pub outcome: &'static str,
     /// The first cycle that could not run, when diverged.
     pub diverged_at_cycle: Option<u64>,
     /// Why it diverged.
     pub divergence_reason: Option<String>,
-    /// The metrics: `position`, `attitude`, `force_variance`, `torque_variance`.
-    #[serde(flatten)]
-    pub metrics: Metrics,
     /// Rotor figures.
-    pub rotors: RotorJson,
+    pub rotors: RotorSummary,
     /// Wall-clock time of the loop [s] (not deterministic).
     pub wall_time_s: f64,
     /// Simulated seconds per wall-clock second.
@@ -68,10 +63,55 @@ pub struct SimReport {
     pub peak_rss_kib: Option<u64>,
 }
 
-impl SimReport {
+/// What a run read back from its log adds: how it ran, whether the file is
+/// whole, and (for logs of `run`) the timing, misses and events.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReadBack {
+    /// `sim`, `realtime` or `afap`.
+    pub mode: String,
+    /// False when the file ends early (a killed run).
+    pub complete_file: bool,
+    /// `run --json`'s `timing`, refilled from the per-cycle timings.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<logs::TimingSummary>,
+    /// `run --json`'s `misses`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub misses: Option<logs::Misses>,
+    /// What happened.
+    pub events: Vec<logs::EventRecord>,
+    /// The file read.
+    pub log: String,
+}
+
+/// Where a report's facts beyond the header and the metrics come from.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum Source {
+    /// The run just ran here.
+    Ran(Ran),
+    /// The run was read back from its log (boxed: the larger of the two).
+    ReadBack(Box<ReadBack>),
+}
+
+/// The report of a finished run: the `sim --json` object, the body of
+/// `run --json` and the object of `report --json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    /// What ran.
+    #[serde(flatten)]
+    pub run: RunHeader,
+    /// What the source adds.
+    #[serde(flatten)]
+    pub source: Source,
+    /// The metrics: `position`, `attitude`, `force_variance`, `torque_variance`.
+    #[serde(flatten)]
+    pub metrics: Metrics,
+}
+
+impl RunReport {
     /// The report of `result`, run from `scenario` in `wall_time_s`.
     #[must_use]
-    pub fn new(scenario: &Scenario, result: &RunResult, wall_time_s: f64) -> Self {
+    pub fn of_run(scenario: &Scenario, result: &RunResult, wall_time_s: f64) -> Self {
         let (outcome, cycle, reason) = match result.outcome {
             Outcome::Completed => ("completed", None, None),
             Outcome::Diverged { cycle, why } => ("diverged", Some(cycle), Some(why.reason())),
@@ -79,30 +119,82 @@ impl SimReport {
         };
         let simulated = result.cycles_run as f64 / scenario.rate_hz;
         Self {
-            controller: scenario.law.as_str(),
-            noise: scenario.noise_preset.as_str(),
-            seed: scenario.seed,
-            formulation: scenario.formulation.as_str(),
-            cycles: result.cycles_run,
-            planned_cycles: scenario.cycles,
-            rate_hz: scenario.rate_hz,
-            duration_s: scenario.duration_s(),
-            outcome,
-            diverged_at_cycle: cycle,
-            divergence_reason: reason,
+            run: RunHeader {
+                controller: scenario.law.as_str().to_string(),
+                noise: scenario.noise_preset.as_str().to_string(),
+                seed: scenario.seed,
+                formulation: scenario.formulation.as_str().to_string(),
+                cycles: result.cycles_run,
+                planned_cycles: scenario.cycles,
+                rate_hz: scenario.rate_hz,
+                duration_s: scenario.duration_s(),
+            },
+            source: Source::Ran(Ran {
+                outcome,
+                diverged_at_cycle: cycle,
+                divergence_reason: reason,
+                rotors: result.rotors,
+                wall_time_s,
+                realtime_factor: if wall_time_s > 0.0 {
+                    simulated / wall_time_s
+                } else {
+                    0.0
+                },
+                log: None,
+                peak_rss_kib: None,
+            }),
             metrics: result.metrics,
-            rotors: RotorJson {
-                infeasible_cycles: result.rotors.infeasible_cycles,
-                max_rotor_speed_radps: result.rotors.max_rotor_speed_radps,
+        }
+    }
+
+    /// The report of the run that wrote `log` (read from `path`): the
+    /// metrics to the last bit, and for logs of `run` its timing and misses.
+    #[must_use]
+    pub fn of_log(log: &logs::RunLog, path: &Path) -> Self {
+        let cycles = log.cycles.len() as u64;
+        let i = &log.info;
+        let completed = log.complete && cycles == i.planned_cycles;
+        let timed = i.has_timing();
+        Self {
+            run: RunHeader {
+                controller: i.controller.clone(),
+                noise: i.noise.clone(),
+                seed: i.seed,
+                formulation: i.formulation.clone(),
+                cycles,
+                planned_cycles: i.planned_cycles,
+                rate_hz: i.rate_hz,
+                duration_s: i.planned_cycles as f64 / i.rate_hz,
             },
-            wall_time_s,
-            realtime_factor: if wall_time_s > 0.0 {
-                simulated / wall_time_s
-            } else {
-                0.0
-            },
-            log: None,
-            peak_rss_kib: None,
+            source: Source::ReadBack(Box::new(ReadBack {
+                mode: i.mode.clone(),
+                complete_file: log.complete,
+                timing: timed.then(|| log.timings().summary()),
+                misses: timed.then(|| log.misses()),
+                events: log.events.clone(),
+                log: path.display().to_string(),
+            })),
+            metrics: log.metrics(completed),
+        }
+    }
+
+    /// Names the log the run wrote and this process's peak memory (a run
+    /// that just ran; nothing for one read back).
+    #[must_use]
+    pub fn with_log_and_memory(mut self, log: Option<&Path>, peak_rss_kib: Option<u64>) -> Self {
+        if let Source::Ran(r) = &mut self.source {
+            r.log = log.map(|p| p.display().to_string());
+            r.peak_rss_kib = peak_rss_kib;
+        }
+        self
+    }
+
+    /// How a run that ran here ended; `None` for one read back.
+    #[must_use]
+    pub fn outcome(&self) -> Option<&'static str> {
+        match &self.source {
+            Source::Ran(r) => Some(r.outcome),
+            Source::ReadBack(_) => None,
         }
     }
 
@@ -114,7 +206,14 @@ impl SimReport {
     /// The readable table.
     #[must_use]
     pub fn to_table(&self) -> String {
-        let m = &self.metrics;
+        match &self.source {
+            Source::Ran(r) => self.ran_table(r),
+            Source::ReadBack(b) => self.read_back_table(b),
+        }
+    }
+
+    fn ran_table(&self, ran: &Ran) -> String {
+        let (h, m) = (&self.run, &self.metrics);
         let opt = |x: Option<f64>, unit: &str| match x {
             Some(v) => format!("{v:.4} {unit}"),
             None => "N/A".to_string(),
@@ -127,16 +226,16 @@ impl SimReport {
         let _ = writeln!(
             o,
             "octohil sim: {} | noise {} (seed {}) | {} plant | {} cycles at {} Hz ({} s) | {}",
-            self.controller,
-            self.noise,
-            self.seed,
-            self.formulation,
-            self.cycles,
-            self.rate_hz,
-            self.duration_s,
-            self.outcome
+            h.controller,
+            h.noise,
+            h.seed,
+            h.formulation,
+            h.cycles,
+            h.rate_hz,
+            h.duration_s,
+            ran.outcome
         );
-        if let (Some(c), Some(r)) = (self.diverged_at_cycle, &self.divergence_reason) {
+        if let (Some(c), Some(r)) = (ran.diverged_at_cycle, &ran.divergence_reason) {
             let _ = writeln!(o, "diverged at cycle {c}: {r}");
         }
         let _ = writeln!(o, "{:<26}{:>18}{:>18}", "", "position", "attitude (MRP)");
@@ -186,13 +285,78 @@ impl SimReport {
         let _ = writeln!(
             o,
             "rotors: {} infeasible cycles, highest speed {:.1} rad/s",
-            self.rotors.infeasible_cycles, self.rotors.max_rotor_speed_radps
+            ran.rotors.infeasible_cycles, ran.rotors.max_rotor_speed_radps
         );
         let _ = writeln!(
             o,
             "wall time {:.4} s ({:.0}x real time)",
-            self.wall_time_s, self.realtime_factor
+            ran.wall_time_s, ran.realtime_factor
         );
+        o
+    }
+
+    fn read_back_table(&self, b: &ReadBack) -> String {
+        let (h, m) = (&self.run, &self.metrics);
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "{}: {} | {} | noise {} (seed {}) | {} of {} cycles at {} Hz{}",
+            b.log,
+            h.controller,
+            b.mode,
+            h.noise,
+            h.seed,
+            h.cycles,
+            h.planned_cycles,
+            h.rate_hz,
+            if b.complete_file {
+                ""
+            } else {
+                " | file cut short"
+            }
+        );
+        let f = |x: Option<f64>| x.map_or("N/A".to_string(), |v| format!("{v:.4}"));
+        let _ = writeln!(
+            o,
+            "position: OS {:.4} m, ST {} s, SSE {} m, AFV {:.4} N²",
+            m.position.overshoot_m,
+            f(m.position.settling_time_s),
+            f(m.position.steady_state_error_m),
+            m.position.force_variance_sum
+        );
+        let _ = writeln!(
+            o,
+            "attitude: OS {:.4}, ST {} s, SSE {}, ATV {:.4e} N²m²",
+            m.attitude.overshoot,
+            f(m.attitude.settling_time_s),
+            f(m.attitude.steady_state_error),
+            m.attitude.torque_variance_sum
+        );
+        if let (Some(t), Some(x)) = (&b.timing, &b.misses) {
+            let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
+            for (name, l) in [
+                ("wakeup", &t.wakeup),
+                ("round_trip", &t.round_trip),
+                ("cycle", &t.cycle),
+            ] {
+                let _ = writeln!(
+                    o,
+                    "{name} [us]: p50 {} p99 {} max {} ({} values)",
+                    us(l.p50_us),
+                    us(l.p99_us),
+                    us(l.max_us),
+                    l.count
+                );
+            }
+            let _ = writeln!(
+                o,
+                "misses: host_late {} controller_late {} non_finite {} out_of_limit {} fallback_applied {}",
+                x.host_late, x.controller_late, x.non_finite, x.out_of_limit, x.fallback_applied
+            );
+        }
+        for e in &b.events {
+            let _ = writeln!(o, "event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
+        }
         o
     }
 }

@@ -7,6 +7,8 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::Args;
 
+use executive::report::RunReport;
+
 use super::UsageError;
 
 #[derive(Args, Debug)]
@@ -25,116 +27,6 @@ pub(crate) struct ReportArgs {
     plots: Option<PathBuf>,
 }
 
-/// What a log says of its run, in the shape of `sim --json` (and, for logs
-/// of `octohil run`, with `run --json`'s `timing` and `misses`).
-#[derive(serde::Serialize)]
-pub(crate) struct LogReport {
-    controller: String,
-    noise: String,
-    seed: u64,
-    formulation: String,
-    /// `sim`, `realtime` or `afap`.
-    mode: String,
-    cycles: u64,
-    planned_cycles: u64,
-    rate_hz: f64,
-    duration_s: f64,
-    /// False when the file ends early (a killed run).
-    complete_file: bool,
-    #[serde(flatten)]
-    metrics: logs::Metrics,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    timing: Option<logs::TimingSummary>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    misses: Option<logs::Misses>,
-    events: Vec<logs::EventRecord>,
-    log: String,
-}
-
-impl LogReport {
-    fn new(log: &logs::RunLog, path: &std::path::Path) -> Self {
-        let cycles = log.cycles.len() as u64;
-        let i = &log.info;
-        let completed = log.complete && cycles == i.planned_cycles;
-        let timed = i.has_timing();
-        Self {
-            controller: i.controller.clone(),
-            noise: i.noise.clone(),
-            seed: i.seed,
-            formulation: i.formulation.clone(),
-            mode: i.mode.clone(),
-            cycles,
-            planned_cycles: i.planned_cycles,
-            rate_hz: i.rate_hz,
-            duration_s: i.planned_cycles as f64 / i.rate_hz,
-            complete_file: log.complete,
-            metrics: log.metrics(completed),
-            timing: timed.then(|| log.timings().summary()),
-            misses: timed.then(|| log.misses()),
-            events: log.events.clone(),
-            log: path.display().to_string(),
-        }
-    }
-
-    fn print(&self) {
-        let m = &self.metrics;
-        println!(
-            "{}: {} | {} | noise {} (seed {}) | {} of {} cycles at {} Hz{}",
-            self.log,
-            self.controller,
-            self.mode,
-            self.noise,
-            self.seed,
-            self.cycles,
-            self.planned_cycles,
-            self.rate_hz,
-            if self.complete_file {
-                ""
-            } else {
-                " | file cut short"
-            }
-        );
-        let f = |x: Option<f64>| x.map_or("N/A".to_string(), |v| format!("{v:.4}"));
-        println!(
-            "position: OS {:.4} m, ST {} s, SSE {} m, AFV {:.4} N²",
-            m.position.overshoot_m,
-            f(m.position.settling_time_s),
-            f(m.position.steady_state_error_m),
-            m.position.force_variance_sum
-        );
-        println!(
-            "attitude: OS {:.4}, ST {} s, SSE {}, ATV {:.4e} N²m²",
-            m.attitude.overshoot,
-            f(m.attitude.settling_time_s),
-            f(m.attitude.steady_state_error),
-            m.attitude.torque_variance_sum
-        );
-        if let (Some(t), Some(x)) = (&self.timing, &self.misses) {
-            let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
-            for (name, l) in [
-                ("wakeup", &t.wakeup),
-                ("round_trip", &t.round_trip),
-                ("cycle", &t.cycle),
-            ] {
-                println!(
-                    "{name} [us]: p50 {} p99 {} max {} ({} values)",
-                    us(l.p50_us),
-                    us(l.p99_us),
-                    us(l.max_us),
-                    l.count
-                );
-            }
-            println!(
-                "misses: host_late {} controller_late {} non_finite {} out_of_limit {} fallback_applied {}",
-                x.host_late, x.controller_late, x.non_finite, x.out_of_limit, x.fallback_applied
-            );
-        }
-        for e in &self.events {
-            println!("event at cycle {}: {} ({})", e.cycle, e.kind, e.detail);
-        }
-    }
-}
-
 pub(crate) fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> {
     let mut logs_read = Vec::new();
     for path in &args.files {
@@ -148,10 +40,10 @@ pub(crate) fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> 
         }
         logs_read.push(log);
     }
-    let reports: Vec<LogReport> = logs_read
+    let reports: Vec<RunReport> = logs_read
         .iter()
         .zip(&args.files)
-        .map(|(log, path)| LogReport::new(log, path))
+        .map(|(log, path)| RunReport::of_log(log, path))
         .collect();
     if args.json {
         let json = if let [one] = reports.as_slice() {
@@ -164,7 +56,7 @@ pub(crate) fn report_command(args: &ReportArgs) -> Result<ExitCode, UsageError> 
         println!("{json}");
     } else {
         for r in &reports {
-            r.print();
+            print!("{}", r.to_table());
         }
     }
     if let Some(dir) = &args.plots {

@@ -8,7 +8,7 @@ use anyhow::Context as _;
 use clap::Args;
 
 use executive::config::{Config, LinkPrecision, Overrides, Policy, Scenario};
-use executive::report::SimReport;
+use executive::report::RunReport;
 use executive::run::role::options::Fault;
 use executive::{logging, observe, run};
 
@@ -87,9 +87,9 @@ pub(crate) struct RunArgs {
 
 /// The `run --json` object: the `sim` keys and the executive's.
 #[derive(serde::Serialize)]
-pub(crate) struct RunReport {
+pub(crate) struct RunJson {
     #[serde(flatten)]
-    sim: SimReport,
+    sim: RunReport,
     #[serde(flatten)]
     extras: run::summary::RunExtras,
     /// Cycle records the logger dropped (real time only; zero is the target).
@@ -115,10 +115,9 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         });
     let output = output.map_err(UsageError)?;
     finish_trace(trace, args.trace.as_deref())?;
-    let mut sim = SimReport::new(&scenario, &output.result, output.wall_time_s);
-    sim.log = Some(log_path.display().to_string());
-    sim.peak_rss_kib = executive::rt::host::peak_rss_kib();
-    let mut report = RunReport {
+    let sim = RunReport::of_run(&scenario, &output.result, output.wall_time_s)
+        .with_log_and_memory(Some(&log_path), executive::rt::host::peak_rss_kib());
+    let mut report = RunJson {
         sim,
         extras: output.extras,
         logger_dropped: 0,
@@ -223,7 +222,7 @@ fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageErro
 }
 
 /// The one JSON object, or the tables.
-fn print_report(report: &RunReport, json: bool) -> Result<(), UsageError> {
+fn print_report(report: &RunJson, json: bool) -> Result<(), UsageError> {
     if json {
         let json = serde_json::to_string(report)
             .context("cannot encode the report")

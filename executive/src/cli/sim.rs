@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use executive::cycle::Outcome;
 use executive::logging;
-use executive::report::SimReport;
+use executive::report::RunReport;
 use executive::sim;
 
 use super::{finish_trace, open_trace, RunOptions, UsageError};
@@ -59,10 +59,9 @@ pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     });
     let wall = start.elapsed().as_secs_f64();
     finish_trace(trace, args.trace.as_deref())?;
-    let mut report = SimReport::new(&scenario, &result, wall);
-    report.peak_rss_kib = executive::rt::host::peak_rss_kib();
+    let report = RunReport::of_run(&scenario, &result, wall)
+        .with_log_and_memory(args.log.as_deref(), executive::rt::host::peak_rss_kib());
     if let (Some(l), Some(p)) = (log, &args.log) {
-        report.log = Some(p.display().to_string());
         let summary = report.to_json().ok();
         l.finish(logging::attachments(summary, None))
             .map_err(|e| UsageError(e.into()))?;

@@ -77,8 +77,8 @@ pub enum Outcome {
     },
 }
 
-/// Rotor figures over a run.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// Rotor figures over a run (the `rotors` object of the JSON).
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize)]
 pub struct RotorSummary {
     /// Cycles whose wrench the rotors could not make (negative thrust or over
     /// the speed limit).
