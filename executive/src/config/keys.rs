@@ -1,12 +1,32 @@
-//! The configuration's keys, their order and their meanings: the one
-//! table the commented default file is written from (the values come from
-//! the schema's `Default`s, serialised). A test holds the table and the
-//! schema to the same keys, so a key added to one and not the other fails.
+//! The configuration's keys, their order, their meanings and the rule each
+//! value must keep: the one table the commented default file is written
+//! from (the values come from the schema's `Default`s, serialised) and the
+//! range checks are read from. A test holds the table and the schema to the
+//! same keys, so a key added to one and not the other fails.
+
+/// What a key's value must be, checked before anything is built from it
+/// (every element, for an array). Rules that span keys, enums and integer
+/// ranges are `validate`'s own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// Anything its type allows.
+    Any,
+    /// A finite number.
+    Finite,
+    /// A finite number > 0.
+    Positive,
+    /// A finite number >= 0.
+    NonNegative,
+    /// A number in (0, 1).
+    Open01,
+}
 
 /// A key of a section, with the comment lines printed before it.
 pub struct Key {
     /// The key's name in its section.
     pub name: &'static str,
+    /// What its value must be.
+    pub rule: Rule,
     /// Comment lines printed before the key.
     pub doc: &'static [&'static str],
     /// For a key that is unset by default: the example printed, commented
@@ -38,31 +58,37 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "rate_hz",
+                rule: Rule::Positive,
                 doc: &["Control and integration rate: one control update and one RK4 step per cycle."],
                 unset_example: None,
             },
             Key {
                 name: "duration_s",
+                rule: Rule::Positive,
                 doc: &["Run length; 20 s is two periods of the desired roll (D16)."],
                 unset_example: None,
             },
             Key {
                 name: "seed",
+                rule: Rule::Any,
                 doc: &["Seed of the measurement noise generator."],
                 unset_example: None,
             },
             Key {
                 name: "noise",
+                rule: Rule::Any,
                 doc: &["Noise preset: \"off\", \"default\" (the [noise] levels) or \"x10\"."],
                 unset_example: None,
             },
             Key {
                 name: "plant_substeps",
+                rule: Rule::Any,
                 doc: &["RK4 steps of the plant per control cycle, each 1 / (rate_hz * plant_substeps) s long."],
                 unset_example: None,
             },
             Key {
                 name: "formulation",
+                rule: Rule::Any,
                 doc: &["How the plant and the controller carry the pose: \"twistor\" (six numbers,", "no constraint), \"dual-quaternion\" or \"newton-euler\" (position and", "quaternion apart). The three give the same loop to rounding (MATH.md D16)."],
                 unset_example: None,
             },
@@ -73,21 +99,25 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "position_m",
+                rule: Rule::NonNegative,
                 doc: &["White Gaussian measurement noise, 1 sigma (D17; the paper gives none)."],
                 unset_example: None,
             },
             Key {
                 name: "attitude_rad",
+                rule: Rule::NonNegative,
                 doc: &["A rotation vector composed on the body side."],
                 unset_example: None,
             },
             Key {
                 name: "velocity_mps",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "angular_velocity_radps",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
@@ -98,16 +128,19 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "mass_kg",
+                rule: Rule::Positive,
                 doc: &["The simulated octorotor (Table 3; J read as x1e-3, D19)."],
                 unset_example: None,
             },
             Key {
                 name: "inertia_kg_m2",
+                rule: Rule::Positive,
                 doc: &["Diagonal of the inertia about the centre of mass, body axes."],
                 unset_example: None,
             },
             Key {
                 name: "gravity_mps2",
+                rule: Rule::NonNegative,
                 doc: &["Gravity along -z of the inertial frame (z up, D16)."],
                 unset_example: None,
             },
@@ -118,21 +151,25 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "position_m",
+                rule: Rule::Finite,
                 doc: &["Position in the inertial frame."],
                 unset_example: None,
             },
             Key {
                 name: "attitude_mrp",
+                rule: Rule::Finite,
                 doc: &["Attitude as modified Rodrigues parameters, |p| <= 1 (Table 3)."],
                 unset_example: None,
             },
             Key {
                 name: "velocity_mps",
+                rule: Rule::Finite,
                 doc: &["Body-axes velocities."],
                 unset_example: None,
             },
             Key {
                 name: "angular_velocity_radps",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
@@ -143,31 +180,37 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "center_m",
+                rule: Rule::Finite,
                 doc: &["Desired pose (eqs. 49-50): r = [cx + R cos(w t), cy + R sin(w t), z0 + vz t],", "attitude rolling about x at roll_rate_radps (eq. 50: pi/5 rad/s)."],
                 unset_example: None,
             },
             Key {
                 name: "radius_m",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "circle_rate_radps",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "start_height_m",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "climb_rate_mps",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "roll_rate_radps",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
@@ -178,36 +221,43 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "kind",
+                rule: Rule::Any,
                 doc: &["External wrench on the vehicle, body axes, unknown to the controller.", "kind: \"none\", \"constant\" (force_n, torque_nm) or \"sinusoidal\"", "(force_n + amplitude_force_n * sin(2 pi frequency_hz t + phase_rad), same for torque)."],
                 unset_example: None,
             },
             Key {
                 name: "force_n",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "torque_nm",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "amplitude_force_n",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "amplitude_torque_nm",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "frequency_hz",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "phase_rad",
+                rule: Rule::Finite,
                 doc: &[],
                 unset_example: None,
             },
@@ -218,16 +268,19 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "law",
+                rule: Rule::Any,
                 doc: &["Control law: \"fdsm\", \"lsm\", \"fsm\" or \"pd\"."],
                 unset_example: None,
             },
             Key {
                 name: "force_limit_n",
+                rule: Rule::Positive,
                 doc: &["Per-axis saturation of the applied wrench (Table 3)."],
                 unset_example: None,
             },
             Key {
                 name: "torque_limit_nm",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
@@ -238,16 +291,19 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "mass_kg",
+                rule: Rule::Positive,
                 doc: &["The controller's own model of the vehicle, for robustness studies.", "Unset keys take the [vehicle] values."],
                 unset_example: Some("=vehicle.mass_kg"),
             },
             Key {
                 name: "inertia_kg_m2",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: Some("=vehicle.inertia_kg_m2"),
             },
             Key {
                 name: "gravity_mps2",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: Some("=vehicle.gravity_mps2"),
             },
@@ -258,46 +314,55 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "k1",
+                rule: Rule::Positive,
                 doc: &["Finite-time double-hyperbolic sliding mode (eqs. 28, 31, 33; D7-D11).", "s = V + surface_gain*k1*e; reach = -k2|s|^alpha tanh(a s) - k3|s|^alpha cosh(b s) sgn(s)."],
                 unset_example: None,
             },
             Key {
                 name: "k2",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "k3",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "a",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "b",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "alpha",
+                rule: Rule::Open01,
                 doc: &["Exponent of |s|^alpha, in (0, 1); Table 3 gives none (D9)."],
                 unset_example: None,
             },
             Key {
                 name: "surface_gain",
+                rule: Rule::Positive,
                 doc: &["4 makes k1 the convergence rate and matches Table 4; 1 is eq. 28 as printed (D8)."],
                 unset_example: None,
             },
             Key {
                 name: "cosh",
+                rule: Rule::Any,
                 doc: &["\"odd\" (times sgn(s), a true reaching term) or \"literal\" (as printed, D10)."],
                 unset_example: None,
             },
             Key {
                 name: "pow_mode",
+                rule: Rule::Any,
                 doc: &["\"elementwise\" (each of the six components) or \"norm\" (one norm per part, D11)."],
                 unset_example: None,
             },
@@ -308,21 +373,25 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "k1",
+                rule: Rule::Positive,
                 doc: &["Linear sliding mode with a boundary layer (eqs. 28-29, D12)."],
                 unset_example: None,
             },
             Key {
                 name: "k2",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "sigma",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "surface_gain",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
@@ -333,31 +402,37 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "k1",
+                rule: Rule::Positive,
                 doc: &["Fuzzy sliding mode (eq. 48, Table 2, D13): LSM with k2 scaled by kappa in [0.5, 1.5]."],
                 unset_example: None,
             },
             Key {
                 name: "k2",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "sigma",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "surface_gain",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "error_scale",
+                rule: Rule::Positive,
                 doc: &["Fuzzy inputs: e_i / error_scale and V_i / velocity_scale, clipped to [-1, 1]."],
                 unset_example: None,
             },
             Key {
                 name: "velocity_scale",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
@@ -368,21 +443,25 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "kp",
+                rule: Rule::NonNegative,
                 doc: &["PD with model compensation, gains at acceleration level (D14)."],
                 unset_example: None,
             },
             Key {
                 name: "kd",
+                rule: Rule::NonNegative,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "surface_gain",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "pd_error",
+                rule: Rule::Any,
                 doc: &["\"vector\" (surface_gain * e) or \"twistor\" (the twistor itself)."],
                 unset_example: None,
             },
@@ -393,21 +472,25 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "arm_length_m",
+                rule: Rule::Positive,
                 doc: &["Output-only rotor model (D15, D21): reported, never fed back."],
                 unset_example: None,
             },
             Key {
                 name: "thrust_coefficient",
+                rule: Rule::Positive,
                 doc: &["k_f in T = k_f * Omega^2 per rotor."],
                 unset_example: None,
             },
             Key {
                 name: "moment_coefficient_m",
+                rule: Rule::Positive,
                 doc: &["C_M: yaw moment per newton of rotor thrust (Table 3)."],
                 unset_example: None,
             },
             Key {
                 name: "max_speed_radps",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
@@ -418,76 +501,91 @@ pub const SECTIONS: &[Section] = &[
         keys: &[
             Key {
                 name: "policy",
+                rule: Rule::Any,
                 doc: &["The real-time loop of `octohil run` (plant and controller as separate processes).", "A late, missing, non-finite or out-of-limit wrench triggers the policy:", "\"hold\" (last good wrench), \"safe\" (gravity compensation, or safe_wrench),", "\"wait\" (strict lockstep up to supervision_timeout_s, then hold)."],
                 unset_example: None,
             },
             Key {
                 name: "stop_after",
+                rule: Rule::Any,
                 doc: &["Stop after this many consecutive misses; 0 never stops."],
                 unset_example: None,
             },
             Key {
                 name: "respawn",
+                rule: Rule::Any,
                 doc: &["Restart a controller process that exits, and resume control."],
                 unset_example: None,
             },
             Key {
                 name: "deadline_fraction",
+                rule: Rule::Positive,
                 doc: &["The controller's deadline, a fraction of the period after the actual release."],
                 unset_example: None,
             },
             Key {
                 name: "supervision_timeout_s",
+                rule: Rule::Positive,
                 doc: &["Longest wait for a role before it counts as hung, and for a role to start."],
                 unset_example: None,
             },
             Key {
                 name: "startup_timeout_s",
+                rule: Rule::Positive,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "priority",
+                rule: Rule::Any,
                 doc: &["SCHED_FIFO priority of every cycle thread (0: normal scheduling)."],
                 unset_example: None,
             },
             Key {
                 name: "cpu",
+                rule: Rule::Any,
                 doc: &["CPU for the cycle threads; unset means the last CPU."],
                 unset_example: Some("1"),
             },
             Key {
                 name: "lock_memory",
+                rule: Rule::Any,
                 doc: &[],
                 unset_example: None,
             },
             Key {
                 name: "dma_latency",
+                rule: Rule::Any,
                 doc: &["Hold /dev/cpu_dma_latency at 0 while running (needs root)."],
                 unset_example: None,
             },
             Key {
                 name: "safe_wrench",
+                rule: Rule::Finite,
                 doc: &["The safe wrench [fx, fy, fz, tx, ty, tz]; unset means gravity compensation."],
                 unset_example: Some("[0.0, 0.0, 12.57642, 0.0, 0.0, 0.0]"),
             },
             Key {
                 name: "controller_link",
+                rule: Rule::Any,
                 doc: &["The controller is a flight board on this link (as --controller-link):"],
                 unset_example: Some("\"serial:/dev/ttyACM0@921600\""),
             },
             Key {
                 name: "plant_link",
+                rule: Rule::Any,
                 doc: &["The plant is a flight board on this link (as --plant-link):"],
                 unset_example: Some("\"serial:/dev/ttyACM1@921600\""),
             },
             Key {
                 name: "link_precision",
+                rule: Rule::Any,
                 doc: &["Numbers on the board link: \"f64\" (bit-exact) or \"f32\" (half the bytes)."],
                 unset_example: None,
             },
             Key {
                 name: "link_pace",
+                rule: Rule::Any,
                 doc: &["Hold the board link to its nominal baud (for a pseudo-terminal)."],
                 unset_example: None,
             },

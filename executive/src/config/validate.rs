@@ -1,8 +1,9 @@
 //! Validation: every value of a [`Config`] checked, with an error that
 //! names the file, the dotted key and the reason, and the checked values
-//! turned into the pure cores' types (a [`Scenario`]). One function per
-//! section, in the order of the file, so the first error reported is the
-//! first in the file.
+//! turned into the pure cores' types (a [`Scenario`]). First every key's
+//! own rule, read from the keys table (`keys.rs`) in the order of the file;
+//! then what spans keys or is not a range (the run's length, a rigid body,
+//! |p| <= 1, a link's grammar), one function per section.
 
 use std::path::Path;
 
@@ -16,6 +17,7 @@ use plant::rotors::{RotorModel, RotorParams};
 use plant::{DualVector, MassProperties, NoiseLevels, PlantParams, PlantState};
 
 use super::error::ConfigError;
+use super::keys::{Rule, SECTIONS};
 use super::scenario::Scenario;
 use super::schema::{
     Config, CoshReading, DisturbanceKind, LawName, LsmSection, PdErrorReading, PowReading,
@@ -39,46 +41,41 @@ impl Checker<'_> {
         }
     }
 
-    fn finite(&self, key: &str, x: f64) -> Result<f64, ConfigError> {
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(self.fail(key, format!("must be a finite number, got {x}")))
-        }
-    }
-
-    fn positive(&self, key: &str, x: f64) -> Result<f64, ConfigError> {
-        if x.is_finite() && x > 0.0 {
-            Ok(x)
-        } else {
-            Err(self.fail(key, format!("must be a finite number > 0, got {x}")))
-        }
-    }
-
-    fn non_negative(&self, key: &str, x: f64) -> Result<f64, ConfigError> {
-        if x.is_finite() && x >= 0.0 {
-            Ok(x)
-        } else {
-            Err(self.fail(key, format!("must be a finite number >= 0, got {x}")))
-        }
-    }
-
-    fn all_finite(&self, key: &str, a: &[f64]) -> Result<(), ConfigError> {
-        for (i, x) in a.iter().enumerate() {
-            if !x.is_finite() {
-                return Err(self.fail(key, format!("element {i} must be finite, got {x}")));
+    /// `value` (a number, or an array of them) against `rule`.
+    fn rule(&self, key: &str, rule: Rule, value: &toml::Value) -> Result<(), ConfigError> {
+        let number = |v: &toml::Value| match v {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        match value {
+            toml::Value::Array(items) => {
+                for (i, x) in items.iter().filter_map(number).enumerate() {
+                    if let Some(why) = refusal(rule, x) {
+                        return Err(self.fail(key, format!("element {i} {why}, got {x}")));
+                    }
+                }
+            }
+            v => {
+                if let Some(why) = number(v).and_then(|x| refusal(rule, x).map(|w| (w, x))) {
+                    let (why, x) = why;
+                    return Err(self.fail(key, format!("{why}, got {x}")));
+                }
             }
         }
         Ok(())
     }
+}
 
-    fn all_positive(&self, key: &str, a: &[f64]) -> Result<(), ConfigError> {
-        for (i, x) in a.iter().enumerate() {
-            if !(x.is_finite() && *x > 0.0) {
-                return Err(self.fail(key, format!("element {i} must be finite and > 0, got {x}")));
-            }
-        }
-        Ok(())
+/// Why `x` breaks `rule`, if it does.
+fn refusal(rule: Rule, x: f64) -> Option<&'static str> {
+    match rule {
+        Rule::Any => None,
+        _ if !x.is_finite() => Some("must be a finite number"),
+        Rule::Positive if x <= 0.0 => Some("must be a finite number > 0"),
+        Rule::NonNegative if x < 0.0 => Some("must be a finite number >= 0"),
+        Rule::Open01 if !(x > 0.0 && x < 1.0) => Some("must be in (0, 1)"),
+        _ => None,
     }
 }
 
@@ -108,14 +105,15 @@ impl Config {
     /// Checks every value and builds the run's [`Scenario`].
     pub fn scenario(&self, file: &str) -> Result<Scenario, ConfigError> {
         let c = Checker { file };
+        self.rules(&c)?;
         let (rate_hz, cycles) = self.timing(&c)?;
-        let noise = self.noise_levels(&c)?;
+        let noise = self.noise_levels();
         let (body, gravity) = self.vehicle(&c)?;
-        let disturbance = self.disturbance(&c)?;
+        let disturbance = self.disturbance();
         let initial = self.initial(&c)?;
-        let trajectory = self.trajectory(&c)?;
+        let trajectory = self.trajectory();
         let (limits, model) = self.control_model(&c)?;
-        let law = self.law(&c)?;
+        let law = self.law();
         let rotors = self.rotors(&c)?;
         self.executive(&c)?;
         let s = &self.scenario;
@@ -140,17 +138,36 @@ impl Config {
         })
     }
 
+    /// Every key's rule (`keys.rs`), in the order of the file, on the values
+    /// as parsed; an unset optional key has nothing to check.
+    fn rules(&self, c: &Checker<'_>) -> Result<(), ConfigError> {
+        let values = toml::Value::try_from(self)
+            .map_err(|e| c.fail("<configuration>", format!("cannot be read back: {e}")))?;
+        for section in SECTIONS {
+            let table = section
+                .name
+                .split('.')
+                .try_fold(&values, |v, part| v.get(part));
+            for key in section.keys {
+                if let Some(value) = table.and_then(|t| t.get(key.name)) {
+                    c.rule(&format!("{}.{}", section.name, key.name), key.rule, value)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// `[scenario]`: the rate and the number of cycles.
     fn timing(&self, c: &Checker<'_>) -> Result<(f64, u64), ConfigError> {
         let s = &self.scenario;
-        let rate_hz = c.positive("scenario.rate_hz", s.rate_hz)?;
+        let rate_hz = s.rate_hz;
         if rate_hz > 1e6 {
             return Err(c.fail(
                 "scenario.rate_hz",
                 format!("must be at most 1e6 Hz, got {rate_hz}"),
             ));
         }
-        let duration = c.positive("scenario.duration_s", s.duration_s)?;
+        let duration = s.duration_s;
         let cycles_f = (duration * rate_hz).round();
         if !(1.0..=MAX_CYCLES).contains(&cycles_f) {
             return Err(c.fail(
@@ -169,25 +186,22 @@ impl Config {
     }
 
     /// `[noise]`, scaled by the preset.
-    fn noise_levels(&self, c: &Checker<'_>) -> Result<NoiseLevels, ConfigError> {
+    fn noise_levels(&self) -> NoiseLevels {
         let s = &self.scenario;
         let n = &self.noise;
-        Ok(NoiseLevels {
-            position_m: c.non_negative("noise.position_m", n.position_m)?,
-            attitude_rad: c.non_negative("noise.attitude_rad", n.attitude_rad)?,
-            velocity_mps: c.non_negative("noise.velocity_mps", n.velocity_mps)?,
-            angular_velocity_radps: c
-                .non_negative("noise.angular_velocity_radps", n.angular_velocity_radps)?,
+        NoiseLevels {
+            position_m: n.position_m,
+            attitude_rad: n.attitude_rad,
+            velocity_mps: n.velocity_mps,
+            angular_velocity_radps: n.angular_velocity_radps,
         }
-        .scaled(s.noise.scale()))
+        .scaled(s.noise.scale())
     }
 
     /// `[vehicle]`: the rigid body and gravity.
     fn vehicle(&self, c: &Checker<'_>) -> Result<(MassProperties, f64), ConfigError> {
         let v = &self.vehicle;
-        c.positive("vehicle.mass_kg", v.mass_kg)?;
-        c.all_positive("vehicle.inertia_kg_m2", &v.inertia_kg_m2)?;
-        let gravity = c.non_negative("vehicle.gravity_mps2", v.gravity_mps2)?;
+        let gravity = v.gravity_mps2;
         let body =
             MassProperties::try_diagonal(v.mass_kg, v3(v.inertia_kg_m2)).ok_or_else(|| {
                 c.fail(
@@ -200,16 +214,10 @@ impl Config {
     }
 
     /// `[disturbance]`.
-    fn disturbance(&self, c: &Checker<'_>) -> Result<Disturbance, ConfigError> {
+    fn disturbance(&self) -> Disturbance {
         let d = &self.disturbance;
-        c.all_finite("disturbance.force_n", &d.force_n)?;
-        c.all_finite("disturbance.torque_nm", &d.torque_nm)?;
-        c.all_finite("disturbance.amplitude_force_n", &d.amplitude_force_n)?;
-        c.all_finite("disturbance.amplitude_torque_nm", &d.amplitude_torque_nm)?;
-        c.non_negative("disturbance.frequency_hz", d.frequency_hz)?;
-        c.finite("disturbance.phase_rad", d.phase_rad)?;
         let offset = DualVector::new(v3(d.force_n), v3(d.torque_nm));
-        Ok(match d.kind {
+        match d.kind {
             DisturbanceKind::None => Disturbance::None,
             DisturbanceKind::Constant => Disturbance::Constant(offset),
             DisturbanceKind::Sinusoidal => Disturbance::Sinusoidal {
@@ -218,16 +226,12 @@ impl Config {
                 frequency_hz: d.frequency_hz,
                 phase_rad: d.phase_rad,
             },
-        })
+        }
     }
 
     /// `[initial]`: the state at t = 0.
     fn initial(&self, c: &Checker<'_>) -> Result<PlantState, ConfigError> {
         let i = &self.initial;
-        c.all_finite("initial.position_m", &i.position_m)?;
-        c.all_finite("initial.attitude_mrp", &i.attitude_mrp)?;
-        c.all_finite("initial.velocity_mps", &i.velocity_mps)?;
-        c.all_finite("initial.angular_velocity_radps", &i.angular_velocity_radps)?;
         let p0 = v3(i.attitude_mrp);
         if p0.norm() > 1.0 {
             return Err(c.fail(
@@ -245,17 +249,16 @@ impl Config {
     }
 
     /// `[trajectory]`: the desired pose.
-    fn trajectory(&self, c: &Checker<'_>) -> Result<HelixTrajectory, ConfigError> {
+    fn trajectory(&self) -> HelixTrajectory {
         let t = &self.trajectory;
-        c.all_finite("trajectory.center_m", &t.center_m)?;
-        Ok(HelixTrajectory {
+        HelixTrajectory {
             center_m: t.center_m,
-            radius_m: c.non_negative("trajectory.radius_m", t.radius_m)?,
-            circle_rate_radps: c.finite("trajectory.circle_rate_radps", t.circle_rate_radps)?,
-            start_height_m: c.finite("trajectory.start_height_m", t.start_height_m)?,
-            climb_rate_mps: c.finite("trajectory.climb_rate_mps", t.climb_rate_mps)?,
-            roll_rate_radps: c.finite("trajectory.roll_rate_radps", t.roll_rate_radps)?,
-        })
+            radius_m: t.radius_m,
+            circle_rate_radps: t.circle_rate_radps,
+            start_height_m: t.start_height_m,
+            climb_rate_mps: t.climb_rate_mps,
+            roll_rate_radps: t.roll_rate_radps,
+        }
     }
 
     /// `[controller]` and `[controller.model]`: the limits and the
@@ -264,13 +267,12 @@ impl Config {
         let v = &self.vehicle;
         let ctl = &self.controller;
         let limits = Limits {
-            force_n: c.positive("controller.force_limit_n", ctl.force_limit_n)?,
-            torque_nm: c.positive("controller.torque_limit_nm", ctl.torque_limit_nm)?,
+            force_n: ctl.force_limit_n,
+            torque_nm: ctl.torque_limit_nm,
         };
         let m = &ctl.model;
-        let model_mass = c.positive("controller.model.mass_kg", m.mass_kg.unwrap_or(v.mass_kg))?;
+        let model_mass = m.mass_kg.unwrap_or(v.mass_kg);
         let model_inertia = m.inertia_kg_m2.unwrap_or(v.inertia_kg_m2);
-        c.all_positive("controller.model.inertia_kg_m2", &model_inertia)?;
         let model = ControlModel {
             body: MassProperties::try_diagonal(model_mass, v3(model_inertia)).ok_or_else(|| {
                 c.fail(
@@ -278,21 +280,18 @@ impl Config {
                     "mass and inertia do not form a rigid body".into(),
                 )
             })?,
-            gravity: c.non_negative(
-                "controller.model.gravity_mps2",
-                m.gravity_mps2.unwrap_or(v.gravity_mps2),
-            )?,
+            gravity: m.gravity_mps2.unwrap_or(v.gravity_mps2),
         };
         Ok((limits, model))
     }
 
     /// The laws' sections and the law in use.
-    fn law(&self, c: &Checker<'_>) -> Result<Law, ConfigError> {
+    fn law(&self) -> Law {
         let ctl = &self.controller;
         // Every law's section is checked, not only the one in use, so a typo
         // in a gain never waits for the day that law is selected.
-        let fdsm = self.fdsm(c)?;
-        let lsm_gains = lsm(c, "controller.lsm", &ctl.lsm)?;
+        let fdsm = self.fdsm();
+        let lsm_gains = lsm(&ctl.lsm);
         let f = &ctl.fsm;
         let sliding = LsmSection {
             k1: f.k1,
@@ -301,37 +300,36 @@ impl Config {
             surface_gain: f.surface_gain,
         };
         let fsm = Fsm {
-            lsm: lsm(c, "controller.fsm", &sliding)?,
-            error_scale: c.positive("controller.fsm.error_scale", f.error_scale)?,
-            velocity_scale: c.positive("controller.fsm.velocity_scale", f.velocity_scale)?,
+            lsm: lsm(&sliding),
+            error_scale: f.error_scale,
+            velocity_scale: f.velocity_scale,
         };
         let p = &ctl.pd;
         let pd = Pd {
-            kp: c.non_negative("controller.pd.kp", p.kp)?,
-            kd: c.non_negative("controller.pd.kd", p.kd)?,
-            surface_gain: c.positive("controller.pd.surface_gain", p.surface_gain)?,
+            kp: p.kp,
+            kd: p.kd,
+            surface_gain: p.surface_gain,
             error: match p.pd_error {
                 PdErrorReading::Vector => PdError::Vector,
                 PdErrorReading::Twistor => PdError::Twistor,
             },
         };
-        Ok(match ctl.law {
+        match ctl.law {
             LawName::Fdsm => Law::Fdsm(fdsm),
             LawName::Lsm => Law::Lsm(lsm_gains),
             LawName::Fsm => Law::Fsm(fsm),
             LawName::Pd => Law::Pd(pd),
-        })
+        }
     }
 
     /// `[rotors]`.
     fn rotors(&self, c: &Checker<'_>) -> Result<RotorModel, ConfigError> {
         let r = &self.rotors;
         let rotor_params = RotorParams {
-            arm_length_m: c.positive("rotors.arm_length_m", r.arm_length_m)?,
-            thrust_coefficient: c.positive("rotors.thrust_coefficient", r.thrust_coefficient)?,
-            moment_coefficient_m: c
-                .positive("rotors.moment_coefficient_m", r.moment_coefficient_m)?,
-            max_speed_radps: c.positive("rotors.max_speed_radps", r.max_speed_radps)?,
+            arm_length_m: r.arm_length_m,
+            thrust_coefficient: r.thrust_coefficient,
+            moment_coefficient_m: r.moment_coefficient_m,
+            max_speed_radps: r.max_speed_radps,
         };
         RotorModel::try_new(rotor_params)
             .ok_or_else(|| c.fail("rotors", "the allocation matrix is singular".into()))
@@ -340,23 +338,18 @@ impl Config {
     /// `[executive]`.
     fn executive(&self, c: &Checker<'_>) -> Result<(), ConfigError> {
         let e = &self.executive;
-        let fraction = c.positive("executive.deadline_fraction", e.deadline_fraction)?;
+        let fraction = e.deadline_fraction;
         if fraction > 1.0 {
             return Err(c.fail(
                 "executive.deadline_fraction",
                 format!("must be in (0, 1], got {fraction}"),
             ));
         }
-        c.positive("executive.supervision_timeout_s", e.supervision_timeout_s)?;
-        c.positive("executive.startup_timeout_s", e.startup_timeout_s)?;
         if e.priority > 99 {
             return Err(c.fail(
                 "executive.priority",
                 format!("must be 0 to 99, got {}", e.priority),
             ));
-        }
-        if let Some(w) = &e.safe_wrench {
-            c.all_finite("executive.safe_wrench", w)?;
         }
         for (key, link) in [
             ("executive.controller_link", &e.controller_link),
@@ -370,23 +363,16 @@ impl Config {
         Ok(())
     }
 
-    fn fdsm(&self, c: &Checker<'_>) -> Result<Fdsm, ConfigError> {
+    fn fdsm(&self) -> Fdsm {
         let f = &self.controller.fdsm;
-        let alpha = c.finite("controller.fdsm.alpha", f.alpha)?;
-        if !(alpha > 0.0 && alpha < 1.0) {
-            return Err(c.fail(
-                "controller.fdsm.alpha",
-                format!("must be in (0, 1), got {alpha}"),
-            ));
-        }
-        Ok(Fdsm {
-            k1: c.positive("controller.fdsm.k1", f.k1)?,
-            k2: c.positive("controller.fdsm.k2", f.k2)?,
-            k3: c.non_negative("controller.fdsm.k3", f.k3)?,
-            a: c.positive("controller.fdsm.a", f.a)?,
-            b: c.non_negative("controller.fdsm.b", f.b)?,
-            alpha,
-            surface_gain: c.positive("controller.fdsm.surface_gain", f.surface_gain)?,
+        Fdsm {
+            k1: f.k1,
+            k2: f.k2,
+            k3: f.k3,
+            a: f.a,
+            b: f.b,
+            alpha: f.alpha,
+            surface_gain: f.surface_gain,
             cosh: match f.cosh {
                 CoshReading::Odd => CoshTerm::Odd,
                 CoshReading::Literal => CoshTerm::Literal,
@@ -395,17 +381,17 @@ impl Config {
                 PowReading::Elementwise => PowMode::Elementwise,
                 PowReading::Norm => PowMode::Norm,
             },
-        })
+        }
     }
 }
 
-fn lsm(c: &Checker<'_>, section: &str, l: &LsmSection) -> Result<Lsm, ConfigError> {
-    Ok(Lsm {
-        k1: c.positive(&format!("{section}.k1"), l.k1)?,
-        k2: c.positive(&format!("{section}.k2"), l.k2)?,
-        sigma: c.positive(&format!("{section}.sigma"), l.sigma)?,
-        surface_gain: c.positive(&format!("{section}.surface_gain"), l.surface_gain)?,
-    })
+fn lsm(l: &LsmSection) -> Lsm {
+    Lsm {
+        k1: l.k1,
+        k2: l.k2,
+        sigma: l.sigma,
+        surface_gain: l.surface_gain,
+    }
 }
 
 #[cfg(test)]
@@ -451,5 +437,84 @@ mod tests {
         let err =
             Config::parse("[initial]\nattitude_mrp = [2.0, 0.0, 0.0]\n", "c").expect_err("mrp");
         assert!(err.to_string().contains("initial.attitude_mrp"));
+    }
+
+    /// The default (or, for a key unset by default, its example) of every
+    /// key, as TOML.
+    fn shapes() -> Vec<(String, String, super::Rule, toml::Value)> {
+        let defaults = toml::Value::try_from(Config::default()).expect("serialisable");
+        let mut out = Vec::new();
+        for section in super::SECTIONS {
+            let table = section.name.split('.').try_fold(&defaults, |v, p| v.get(p));
+            for key in section.keys {
+                let value = match (table.and_then(|t| t.get(key.name)), key.unset_example) {
+                    (Some(v), _) => v.clone(),
+                    (None, Some(example)) => match example.strip_prefix('=') {
+                        Some(path) => path
+                            .split('.')
+                            .try_fold(&defaults, |v, p| v.get(p))
+                            .expect("the example's key")
+                            .clone(),
+                        None => toml::from_str::<toml::Table>(&format!("v = {example}"))
+                            .expect("a TOML value")["v"]
+                            .clone(),
+                    },
+                    (None, None) => panic!("{}.{} has no value", section.name, key.name),
+                };
+                out.push((
+                    section.name.to_string(),
+                    key.name.to_string(),
+                    key.rule,
+                    value,
+                ));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn every_number_key_has_a_rule_in_the_table() {
+        // Integers carry their own ranges in code (or need none); every
+        // float must say what it may be.
+        for (section, key, rule, value) in shapes() {
+            let floats = match &value {
+                toml::Value::Float(_) => true,
+                toml::Value::Array(a) => a.iter().all(toml::Value::is_float),
+                _ => false,
+            };
+            if floats {
+                assert_ne!(rule, super::Rule::Any, "{section}.{key} has no rule");
+            }
+        }
+    }
+
+    #[test]
+    fn each_rule_refuses_its_bad_values_and_names_the_key() {
+        for (section, key, rule, value) in shapes() {
+            let bad: &[&str] = match rule {
+                super::Rule::Any => continue,
+                super::Rule::Finite => &["nan", "inf"],
+                super::Rule::Positive => &["nan", "0.0", "-1.0"],
+                super::Rule::NonNegative => &["nan", "-inf", "-1e-9"],
+                super::Rule::Open01 => &["nan", "0.0", "1.0"],
+            };
+            for b in bad {
+                let text = match &value {
+                    toml::Value::Array(a) => {
+                        // The bad value in the last place of the array.
+                        let mut items = vec!["1.0"; a.len() - 1];
+                        items.push(b);
+                        format!("[{section}]\n{key} = [{}]\n", items.join(", "))
+                    }
+                    _ => format!("[{section}]\n{key} = {b}\n"),
+                };
+                match Config::parse(&text, "t.toml") {
+                    Err(ConfigError::Invalid { key: k, .. }) => {
+                        assert_eq!(k, format!("{section}.{key}"), "{text}");
+                    }
+                    other => panic!("{text}: {other:?}"),
+                }
+            }
+        }
     }
 }
