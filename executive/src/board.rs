@@ -30,8 +30,12 @@ use crate::cycle::{ControllerCore, PlantCore};
 use crate::rt::{Clock, MonotonicClock};
 
 /// How long a board in a run waits for the next message before it gives
-/// the session up and waits for a new `HELLO`.
+/// the session up (with `BYE` reason 2) and waits for a new `HELLO`.
 pub const SESSION_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// How long a board in a session may send nothing before it sends a
+/// `HEARTBEAT` (io/PROTOCOL.md, "Sessions").
+pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
 
 fn ns(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
@@ -88,6 +92,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
         link: link.as_mut(),
         session: None,
         runs: 0,
+        last_sent_ns: 0,
     };
     board.serve(&stop)?;
     let runs = board.runs;
@@ -105,11 +110,13 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     Ok(())
 }
 
-/// One session: the side it runs, its precision, when the host last spoke.
+/// One session: the side it runs, its precision, when the host last spoke,
+/// and the last cycle's answer (sent again if the host asks again).
 struct Session {
     side: Side,
     precision: Precision,
     last_heard_ns: u64,
+    answered: Option<(u32, [Option<Message>; 2])>,
 }
 
 /// The board between sessions and in one.
@@ -120,6 +127,7 @@ struct Board<'a, C: Clock> {
     link: &'a mut dyn MessageLink,
     session: Option<Session>,
     runs: u64,
+    last_sent_ns: u64,
 }
 
 impl<C: Clock> Board<'_, C> {
@@ -133,26 +141,51 @@ impl<C: Clock> Board<'_, C> {
     /// Answers messages until `stop` is set.
     fn serve(&mut self, stop: &AtomicBool) -> anyhow::Result<()> {
         while !stop.load(Ordering::Relaxed) {
-            let message = match self.link.receive_until(self.reply_by()) {
-                Ok(m) => m,
-                // The host closed its end between runs: wait for the next one.
-                Err(SerialError::Disconnected { .. }) if self.options.link.is_pty() => {
-                    std::thread::sleep(Duration::from_millis(50));
-                    continue;
-                }
-                Err(e) => return Err(e.into()),
-            };
-            let now = self.clock.now_ns();
-            if self
-                .session
-                .as_ref()
-                .is_some_and(|s| now.saturating_sub(s.last_heard_ns) > ns(SESSION_TIMEOUT))
-            {
-                eprintln!("octohil board: the host went silent; the session is over");
-                self.session = None;
+            self.poll()?;
+        }
+        Ok(())
+    }
+
+    /// Sends `m` and notes when, for the heartbeat.
+    fn send(&mut self, m: &Message) -> anyhow::Result<()> {
+        self.link.send(m, self.reply_by())?;
+        self.last_sent_ns = self.clock.now_ns();
+        Ok(())
+    }
+
+    /// One wait for a message (up to a heartbeat period), its answer, and
+    /// the session's liveness: a heartbeat when the board has sent nothing
+    /// for a period, the end of the session when the host has been silent
+    /// for [`SESSION_TIMEOUT`].
+    fn poll(&mut self) -> anyhow::Result<()> {
+        let wait_until = self.clock.now_ns() + ns(HEARTBEAT_PERIOD);
+        let message = match self.link.receive_until(wait_until) {
+            Ok(m) => m,
+            // The host closed its end between runs: wait for the next one.
+            Err(SerialError::Disconnected { .. }) if self.options.link.is_pty() => {
+                std::thread::sleep(Duration::from_millis(50));
+                return Ok(());
             }
-            let Some(m) = message else { continue };
-            self.answer(&m, now)?;
+            Err(e) => return Err(e.into()),
+        };
+        let now = self.clock.now_ns();
+        if let Some(m) = message {
+            return self.answer(&m, now);
+        }
+        let Some(session) = &self.session else {
+            return Ok(());
+        };
+        if now.saturating_sub(session.last_heard_ns) > ns(SESSION_TIMEOUT) {
+            eprintln!("octohil board: the host went silent; the session is over");
+            self.session = None;
+            return self.send(&Message::outside_cycles(Body::Bye { reason: 2 }));
+        }
+        if now.saturating_sub(self.last_sent_ns) >= ns(HEARTBEAT_PERIOD) {
+            let beat = Body::Heartbeat {
+                clock_ns: now,
+                status: 1,
+            };
+            return self.send(&Message::outside_cycles(beat));
         }
         Ok(())
     }
@@ -172,8 +205,7 @@ impl<C: Clock> Board<'_, C> {
                         t3: self.clock.now_ns(),
                     },
                 };
-                self.link.send(&reply, self.reply_by())?;
-                Ok(())
+                self.send(&reply)
             }
             Body::State(s) => self.state(m, &s, rx_ns),
             Body::Wrench(w) => self.wrench(m, &w, rx_ns),
@@ -204,7 +236,7 @@ impl<C: Clock> Board<'_, C> {
             self.options.role,
             status,
         )));
-        self.link.send(&ack, self.reply_by())?;
+        self.send(&ack)?;
         if status != HelloStatus::Accepted {
             eprintln!("octohil board: refused a run ({status:?}): {h:?}");
             return Ok(());
@@ -225,6 +257,7 @@ impl<C: Clock> Board<'_, C> {
             side,
             precision: h.precision,
             last_heard_ns: rx_ns,
+            answered: None,
         });
         Ok(())
     }
@@ -243,6 +276,12 @@ impl<C: Clock> Board<'_, C> {
             eprintln!("octohil board: a state in the wrong precision, ignored");
             return Ok(());
         }
+        if let Some((cycle, answers)) = session.answered {
+            if cycle == m.cycle {
+                // Asked again (a lost frame): the same answer again.
+                return self.resend(answers);
+            }
+        }
         let measured = from_wire(&vehicle_state(s));
         let command = core.update(u64::from(m.cycle), &measured);
         let answer = Message {
@@ -259,14 +298,21 @@ impl<C: Clock> Board<'_, C> {
                     .then(|| (command.unsaturated.to_array(), command.surface.to_array())),
             }),
         };
-        self.link.send(&answer, self.reply_by())?;
+        session.answered = Some((m.cycle, [Some(answer), None]));
+        self.send(&answer)
+    }
+
+    /// Sends a cycle's cached answers again.
+    fn resend(&mut self, answers: [Option<Message>; 2]) -> anyhow::Result<()> {
+        for a in answers.iter().flatten() {
+            self.send(a)?;
+        }
         Ok(())
     }
 
     /// A `WRENCH` to a plant board: the vehicle brought to this cycle, its
     /// true and measured `STATE` back.
     fn wrench(&mut self, m: &Message, w: &WrenchBody, rx_ns: u64) -> anyhow::Result<()> {
-        let deadline = self.reply_by();
         let Some(session) = self.session.as_mut() else {
             return Ok(());
         };
@@ -274,13 +320,22 @@ impl<C: Clock> Board<'_, C> {
             return Ok(());
         };
         session.last_heard_ns = rx_ns;
+        if let Some((cycle, answers)) = session.answered {
+            if cycle == m.cycle {
+                // Asked again: the same states, not a second integration.
+                return self.resend(answers);
+            }
+        }
         // The wrench of cycle k was applied over [t_{k-1}, t_k].
         let applied = plant::DualVector::from_array(w.wrench);
         core.integrate_to(u64::from(m.cycle), false, &applied);
         let truth = core.truth();
         let measured = core.measure(&truth);
-        for (state, true_state) in [(truth, true), (measured, false)] {
-            let answer = Message {
+        let mut answers = [None; 2];
+        for (slot, (state, true_state)) in
+            answers.iter_mut().zip([(truth, true), (measured, false)])
+        {
+            *slot = Some(Message {
                 cycle: m.cycle,
                 precision: session.precision,
                 fallback: false,
@@ -292,9 +347,207 @@ impl<C: Clock> Board<'_, C> {
                     },
                     true_state,
                 )),
-            };
-            self.link.send(&answer, deadline)?;
+            });
         }
-        Ok(())
+        session.answered = Some((m.cycle, answers));
+        self.resend(answers)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use io::link::message::Hello;
+    use io::link::serial::FrameCounts;
+    use std::collections::VecDeque;
+    use std::sync::atomic::AtomicU64;
+
+    /// Time that moves only when the fake link waits.
+    struct FakeClock(Arc<AtomicU64>);
+
+    impl Clock for FakeClock {
+        fn now_ns(&self) -> u64 {
+            self.0.load(Ordering::Relaxed)
+        }
+        fn sleep_until(&self, t_ns: u64) {
+            self.0.fetch_max(t_ns, Ordering::Relaxed);
+        }
+    }
+
+    /// A link whose host side is a script: what arrives, and what the board
+    /// sent.
+    struct FakeLink {
+        now: Arc<AtomicU64>,
+        inbox: VecDeque<Message>,
+        sent: Vec<Message>,
+    }
+
+    impl MessageLink for FakeLink {
+        fn send(&mut self, m: &Message, _: u64) -> Result<usize, SerialError> {
+            self.sent.push(*m);
+            Ok(1)
+        }
+        fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
+            let m = self.inbox.pop_front();
+            if m.is_none() {
+                self.now.fetch_max(deadline_ns, Ordering::Relaxed);
+            }
+            Ok(m)
+        }
+        fn path(&self) -> &str {
+            "fake"
+        }
+        fn counts(&self) -> FrameCounts {
+            FrameCounts::default()
+        }
+        fn set_pace(&mut self, _: Option<u32>) {}
+    }
+
+    fn hello(role: Role) -> Message {
+        let s = Config::default().scenario("<test>").expect("scenario");
+        Message::outside_cycles(Body::Hello(Hello {
+            version: VERSION,
+            role,
+            precision: Precision::F64,
+            rate_mhz: (s.rate_hz * 1000.0) as u32,
+            planned_cycles: 10,
+            session: 9,
+        }))
+    }
+
+    fn state(cycle: u32) -> Message {
+        Message {
+            cycle,
+            precision: Precision::F64,
+            fallback: cycle == 2,
+            body: Body::State(io::link::StateBody {
+                time: TimeBlock { rx_ns: 0, tx_ns: 5 },
+                position: [0.0, 0.0, 1.0],
+                attitude: [1.0, 0.0, 0.0, 0.0],
+                velocity: [0.0; 3],
+                angular_velocity: [0.0; 3],
+                true_state: false,
+            }),
+        }
+    }
+
+    fn wrench(cycle: u32, fz: f64) -> Message {
+        Message {
+            cycle,
+            precision: Precision::F64,
+            fallback: false,
+            body: Body::Wrench(WrenchBody {
+                time: TimeBlock { rx_ns: 0, tx_ns: 5 },
+                wrench: [0.0, 0.0, fz, 0.0, 0.0, 0.0],
+                extended: None,
+            }),
+        }
+    }
+
+    /// The board's answers to `script`, polled `polls` times.
+    fn run(role: Role, script: Vec<Message>, polls: usize) -> (Vec<Message>, u64) {
+        let scenario = Config::default().scenario("<test>").expect("scenario");
+        let options = BoardOptions {
+            role,
+            link: "serial:/dev/fake".parse().expect("spec"),
+            extended: false,
+            pace: false,
+        };
+        let now = Arc::new(AtomicU64::new(1_000_000_000));
+        let clock = FakeClock(Arc::clone(&now));
+        let mut link = FakeLink {
+            now: Arc::clone(&now),
+            inbox: script.into(),
+            sent: Vec::new(),
+        };
+        let mut board = Board {
+            options: &options,
+            scenario: &scenario,
+            clock: &clock,
+            link: &mut link,
+            session: None,
+            runs: 0,
+            last_sent_ns: 0,
+        };
+        for _ in 0..polls {
+            board.poll().expect("the fake link never fails");
+        }
+        (link.sent, now.load(Ordering::Relaxed))
+    }
+
+    use crate::config::Config;
+
+    #[test]
+    fn a_state_asked_again_gets_the_same_wrench_again() {
+        let script = vec![
+            hello(Role::Controller),
+            state(0),
+            state(1),
+            state(1),
+            state(2),
+        ];
+        let (sent, _) = run(Role::Controller, script, 5);
+        let wrenches: Vec<&Message> = sent
+            .iter()
+            .filter(|m| matches!(m.body, Body::Wrench(_)))
+            .collect();
+        assert_eq!(
+            wrenches.iter().map(|m| m.cycle).collect::<Vec<_>>(),
+            [0, 1, 1, 2]
+        );
+        assert_eq!(wrenches[1], wrenches[2], "the cached answer, to the bit");
+    }
+
+    #[test]
+    fn a_wrench_asked_again_is_not_integrated_twice() {
+        let script = vec![
+            hello(Role::Plant),
+            wrench(0, 0.0),
+            wrench(1, 30.0),
+            wrench(1, 30.0),
+            wrench(2, 30.0),
+        ];
+        let (sent, _) = run(Role::Plant, script, 5);
+        let states: Vec<&Message> = sent
+            .iter()
+            .filter(|m| matches!(m.body, Body::State(_)))
+            .collect();
+        assert_eq!(states.len(), 8, "two states for each of four requests");
+        assert_eq!(
+            states[2], states[4],
+            "cycle 1's truth, sent again unchanged"
+        );
+        assert_eq!(states[3], states[5], "cycle 1's measured state, sent again");
+        let Body::State(s1) = states[2].body else {
+            unreachable!()
+        };
+        let Body::State(s2) = states[6].body else {
+            unreachable!()
+        };
+        assert_ne!(s1.position, s2.position, "cycle 2 is a step further");
+    }
+
+    #[test]
+    fn an_idle_session_beats_every_period_and_a_silent_host_gets_bye_2() {
+        let (sent, end) = run(Role::Controller, vec![hello(Role::Controller)], 40);
+        let beats = sent
+            .iter()
+            .filter(|m| matches!(m.body, Body::Heartbeat { status: 1, .. }))
+            .count();
+        // 2 s of silence at one wait of 100 ms per poll: about 20 beats,
+        // then the BYE, then nothing (no session, no beats).
+        assert!((18..=21).contains(&beats), "{beats} heartbeats");
+        let byes: Vec<usize> = sent
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| matches!(m.body, Body::Bye { reason: 2 }))
+            .map(|(i, _)| i)
+            .collect();
+        assert_eq!(byes.len(), 1, "{sent:?}");
+        assert_eq!(byes[0], sent.len() - 1, "nothing after the BYE");
+        assert!(end >= 1_000_000_000 + 2_000_000_000);
+        // Outside a session a board stays quiet.
+        let (sent, _) = run(Role::Controller, Vec::new(), 30);
+        assert!(sent.is_empty(), "{sent:?}");
     }
 }

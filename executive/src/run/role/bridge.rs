@@ -316,6 +316,17 @@ fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, failed: bo
     );
 }
 
+/// A `HEARTBEAT` in a run, for a link that has had nothing else to carry
+/// for a poll (io/PROTOCOL.md, "Sessions").
+fn heartbeat(link: &mut dyn MessageLink, clock: &impl Clock) -> anyhow::Result<()> {
+    let beat = Body::Heartbeat {
+        clock_ns: clock.now_ns(),
+        status: 1,
+    };
+    link.send(&Message::outside_cycles(beat), clock.now_ns() + ns(POLL))?;
+    Ok(())
+}
+
 fn cycle32(cycle: u64) -> anyhow::Result<u32> {
     u32::try_from(cycle).context("cycle beyond 2^32")
 }
@@ -342,9 +353,11 @@ impl<C: Clock> ControllerBridge<'_, C> {
         let deadline = received_ns + self.answer_within_ns;
         let cycle = cycle32(state.cycle)?;
         let t1 = self.clock.now_ns();
+        // FALLBACK rides on this cycle's STATE: the wrench applied over the
+        // last cycle was the host's, not the board's (io/PROTOCOL.md).
         let out = StateMessage {
             cycle: state.cycle,
-            status: status::OK,
+            status: state.status & status::FALLBACK,
             sent_ns: t1,
             state: state.state,
             ..StateMessage::default()
@@ -419,7 +432,14 @@ pub fn controller(
     let mut allocations = SinceWarmup::default();
     track_this_thread();
     let mut serve = || -> anyhow::Result<()> {
-        while let Some(state) = ports.next_state(stop)? {
+        // While the executive has no state for it (its other processes are
+        // starting), the board hears a HEARTBEAT every POLL (100 ms).
+        loop {
+            let channel = &mut bridge.channel;
+            let mut beat = || heartbeat(channel.link(), clock);
+            let Some(state) = ports.next_state_or_idle(stop, &mut beat)? else {
+                break;
+            };
             allocations.at_cycle(state.cycle);
             if let Some(m) = bridge.cycle(&state, allocations.allocations())? {
                 ports.wrench_out.send(&m)?;
@@ -519,7 +539,11 @@ pub fn plant(
     track_this_thread();
     let mut serve = || -> anyhow::Result<()> {
         let mut next_cycle = 0u64;
-        while let Some(release) = ports.next_release(next_cycle, stop)? {
+        loop {
+            let mut beat = || heartbeat(channel.link(), clock);
+            let Some(release) = ports.next_release_or_idle(next_cycle, stop, &mut beat)? else {
+                break;
+            };
             allocations.at_cycle(release.cycle);
             let (truth, measured, link) = plant_cycle(
                 &mut channel,
@@ -531,7 +555,11 @@ pub fn plant(
             let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
             for (s, out, bits) in [
                 (truth, &mut ports.truth_out, status::TRUTH),
-                (measured, &mut ports.state_out, status::OK),
+                (
+                    measured,
+                    &mut ports.state_out,
+                    release.status & status::FALLBACK,
+                ),
             ] {
                 out.send(&StateMessage {
                     cycle: release.cycle,
@@ -670,5 +698,56 @@ mod tests {
         let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
         assert!(e.contains("damaged frames"), "{e}");
         board.join().expect("board");
+    }
+
+    #[test]
+    fn the_state_after_a_fallback_carries_fallback_to_the_board() {
+        let mut board = SerialLink::open_pty().expect("pty");
+        let host = SerialLink::open(board.path(), 921_600).expect("open the pty");
+        let seen = std::thread::spawn(move || {
+            let mut flags = Vec::new();
+            let give_up = io::clock::after(Duration::from_secs(5));
+            while flags.len() < 2 {
+                let Ok(Some(m)) = board.receive_until(give_up) else {
+                    break;
+                };
+                let Body::State(_) = m.body else { continue };
+                flags.push(m.fallback);
+                let answer = Message {
+                    cycle: m.cycle,
+                    precision: Precision::F64,
+                    fallback: false,
+                    body: Body::Wrench(io::link::WrenchBody {
+                        time: io::link::TimeBlock { rx_ns: 1, tx_ns: 2 },
+                        wrench: [0.0, 0.0, 12.0, 0.0, 0.0, 0.0],
+                        extended: None,
+                    }),
+                };
+                let _ = board.send(&answer, io::clock::after(POLL));
+            }
+            // Keep the line up while the host reads the last answer.
+            std::thread::sleep(Duration::from_millis(300));
+            flags
+        });
+        let mut bridge = ControllerBridge {
+            channel: LinkChannel::new(Box::new(host), Precision::F64, POLL),
+            clock: &crate::rt::MonotonicClock,
+            lockstep: Lockstep::new(),
+            answer_within_ns: ns(Duration::from_secs(2)),
+            late_sends: 0,
+        };
+        for (cycle, bits) in [(3, status::FALLBACK), (4, status::OK)] {
+            let state = StateMessage {
+                cycle,
+                status: bits,
+                ..StateMessage::default()
+            };
+            let w = bridge
+                .cycle(&state, 0)
+                .expect("no link error")
+                .expect("answered");
+            assert_eq!((w.cycle, w.wrench[2]), (cycle, 12.0));
+        }
+        assert_eq!(seen.join().expect("board"), [true, false]);
     }
 }

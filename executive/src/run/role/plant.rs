@@ -45,9 +45,11 @@ pub fn serve(
             state: to_wire(&truth),
             ..StateMessage::default()
         })?;
+        // FALLBACK travels on to the controller with the measured state: the
+        // wrench applied over the last cycle was the executive's fallback.
         ports.state_out.send(&StateMessage {
             cycle: release.cycle,
-            status: status::OK,
+            status: status::OK | (release.status & status::FALLBACK),
             allocations: allocated,
             sent_ns: clock.now_ns(),
             state: to_wire(&measured),

@@ -70,8 +70,20 @@ impl PlantPorts {
         next_cycle: u64,
         stop: &AtomicBool,
     ) -> anyhow::Result<Option<Release>> {
+        self.next_release_or_idle(next_cycle, stop, &mut || Ok(()))
+    }
+
+    /// [`Self::next_release`], calling `idle` after every [`POLL`] without
+    /// one (a board bridge's heartbeat).
+    pub fn next_release_or_idle(
+        &mut self,
+        next_cycle: u64,
+        stop: &AtomicBool,
+        idle: &mut dyn FnMut() -> anyhow::Result<()>,
+    ) -> anyhow::Result<Option<Release>> {
         while !stop.load(Ordering::Relaxed) {
             let Some(release) = self.releases.receive_until(io::clock::after(POLL))? else {
+                idle()?;
                 continue;
             };
             if release.status & status::FINAL != 0 {
@@ -121,8 +133,19 @@ impl ControllerPorts {
     /// The newest state; `None` once `stop` is set. After a stall only the
     /// newest is answered: the older ones are past their deadlines already.
     pub fn next_state(&mut self, stop: &AtomicBool) -> anyhow::Result<Option<StateMessage>> {
+        self.next_state_or_idle(stop, &mut || Ok(()))
+    }
+
+    /// [`Self::next_state`], calling `idle` after every [`POLL`] without one
+    /// (a board bridge's heartbeat).
+    pub fn next_state_or_idle(
+        &mut self,
+        stop: &AtomicBool,
+        idle: &mut dyn FnMut() -> anyhow::Result<()>,
+    ) -> anyhow::Result<Option<StateMessage>> {
         while !stop.load(Ordering::Relaxed) {
             let Some(mut state) = self.states.receive_until(io::clock::after(POLL))? else {
+                idle()?;
                 continue;
             };
             while let Some(newer) = self.states.try_receive()? {
