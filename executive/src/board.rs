@@ -170,6 +170,10 @@ impl<C: Clock> Board<'_, C> {
         };
         let now = self.clock.now_ns();
         if let Some(m) = message {
+            // Any message is a sign of life, a HEARTBEAT too.
+            if let Some(s) = self.session.as_mut() {
+                s.last_heard_ns = now;
+            }
             return self.answer(&m, now);
         }
         let Some(session) = &self.session else {
@@ -378,7 +382,8 @@ mod tests {
     /// sent.
     struct FakeLink {
         now: Arc<AtomicU64>,
-        inbox: VecDeque<Message>,
+        /// Each message with the time it arrives.
+        inbox: VecDeque<(u64, Message)>,
         sent: Vec<Message>,
     }
 
@@ -388,11 +393,17 @@ mod tests {
             Ok(1)
         }
         fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
-            let m = self.inbox.pop_front();
-            if m.is_none() {
-                self.now.fetch_max(deadline_ns, Ordering::Relaxed);
+            match self.inbox.front() {
+                Some(&(at, m)) if at <= deadline_ns => {
+                    self.inbox.pop_front();
+                    self.now.fetch_max(at, Ordering::Relaxed);
+                    Ok(Some(m))
+                }
+                _ => {
+                    self.now.fetch_max(deadline_ns, Ordering::Relaxed);
+                    Ok(None)
+                }
             }
-            Ok(m)
         }
         fn path(&self) -> &str {
             "fake"
@@ -444,8 +455,15 @@ mod tests {
         }
     }
 
-    /// The board's answers to `script`, polled `polls` times.
+    /// The board's answers to `script` (all arriving at once), polled
+    /// `polls` times.
     fn run(role: Role, script: Vec<Message>, polls: usize) -> (Vec<Message>, u64) {
+        let timed = script.into_iter().map(|m| (0, m)).collect();
+        run_timed(role, timed, polls)
+    }
+
+    /// The board's answers to `script`, each message arriving at its time.
+    fn run_timed(role: Role, script: Vec<(u64, Message)>, polls: usize) -> (Vec<Message>, u64) {
         let scenario = Config::default().scenario("<test>").expect("scenario");
         let options = BoardOptions {
             role,
@@ -549,5 +567,33 @@ mod tests {
         // Outside a session a board stays quiet.
         let (sent, _) = run(Role::Controller, Vec::new(), 30);
         assert!(sent.is_empty(), "{sent:?}");
+    }
+
+    #[test]
+    fn host_heartbeats_keep_a_session_alive_past_the_timeout() {
+        // The host beats every 150 ms for 5 s (its other processes are
+        // starting), then sends cycle 0: the session is still there, and
+        // cycle 0 is answered before any BYE.
+        let start = 1_000_000_000;
+        let mut script = vec![(start, hello(Role::Controller))];
+        for i in 1..=34 {
+            let beat = Body::Heartbeat {
+                clock_ns: 0,
+                status: 1,
+            };
+            script.push((start + i * 150_000_000, Message::outside_cycles(beat)));
+        }
+        script.push((start + 35 * 150_000_000, state(0)));
+        let (sent, _) = run_timed(Role::Controller, script, 80);
+        let answered = sent
+            .iter()
+            .position(|m| m.cycle == 0 && matches!(m.body, Body::Wrench(_)))
+            .unwrap_or_else(|| panic!("cycle 0 never answered: {sent:?}"));
+        assert!(
+            !sent[..answered]
+                .iter()
+                .any(|m| matches!(m.body, Body::Bye { .. })),
+            "the board gave the session up"
+        );
     }
 }
