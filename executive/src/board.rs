@@ -1,16 +1,14 @@
 //! `octohil board`: a flight board, emulated. It runs one side of the loop
-//! behind octolink exactly as firmware would, with the `no_std` codec
-//! (`io::link`), and serves runs one after another until it is stopped.
+//! behind octolink on `io::link::board::BoardSession`, the same `no_std`
+//! session a firmware would use, and serves runs one after another until
+//! it is stopped.
 //!
-//! Owns the board's side of the protocol: the handshake, answering each
-//! cycle's message, time-sync replies, the end of a session. The host side
-//! (the link bridge in the controller or plant process) is
+//! Owns only what is the emulator's: the link it opens, the paper's
+//! controller or the simulated vehicle as the session's [`BoardSide`], and
+//! what it prints. The protocol's rules (handshake, time sync, one answer
+//! per cycle, heartbeats, the end of a session) are the session's. The host
+//! side (the link bridge in the controller or plant process) is
 //! `run::role::bridge`'s. Time comes through the [`Clock`] it is given.
-//!
-//! As the controller it answers each `STATE` with the paper's controller's
-//! `WRENCH`; as the plant it answers each `WRENCH` (the wrench applied over
-//! the last cycle) by integrating the model and sending its true and its
-//! measured `STATE`.
 
 use std::io::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,9 +16,12 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context as _;
-use io::link::message::{HelloAck, HelloStatus, VERSION};
-use io::link::{Body, Message, Precision, Role, TimeBlock, WrenchBody};
-use io::over_link::{state_body, vehicle_state};
+use io::link::board::{
+    BoardSession, BoardSide, Happened, StateAnswer, WrenchAnswer, HEARTBEAT_PERIOD_NS,
+};
+use io::link::message::{Hello, HelloStatus};
+use io::link::{Message, Role, StateBody, WrenchBody};
+use io::over_link::vehicle_state;
 use io::serial::{End, MessageLink, SerialError};
 use io::spec::LinkSpec;
 
@@ -28,18 +29,6 @@ use crate::config::Scenario;
 use crate::cycle::convert::{from_wire, to_wire};
 use crate::cycle::{ControllerCore, PlantCore};
 use crate::rt::{Clock, MonotonicClock};
-
-/// How long a board in a run waits for the next message before it gives
-/// the session up (with `BYE` reason 2) and waits for a new `HELLO`.
-pub const SESSION_TIMEOUT: Duration = Duration::from_secs(2);
-
-/// How long a board in a session may send nothing before it sends a
-/// `HEARTBEAT` (io/PROTOCOL.md, "Sessions").
-pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
-
-fn ns(d: Duration) -> u64 {
-    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
-}
 
 /// The side of the loop a session runs (one per session: its size does not
 /// matter).
@@ -60,6 +49,71 @@ pub struct BoardOptions {
     pub extended: bool,
     /// Hold writes to the link's nominal baud.
     pub pace: bool,
+}
+
+/// The emulator's part of the session: the paper's controller, or the
+/// simulated vehicle, new for each run.
+struct Emulated<'a> {
+    scenario: &'a Scenario,
+    role: Role,
+    extended: bool,
+    side: Option<Side>,
+}
+
+impl BoardSide for Emulated<'_> {
+    fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus> {
+        let rate_mhz = (self.scenario.rate_hz * 1000.0).round() as u32;
+        if hello.rate_mhz != rate_mhz {
+            return Err(HelloStatus::Rate);
+        }
+        self.side = Some(match self.role {
+            Role::Controller => Side::Controller(ControllerCore::new(self.scenario)),
+            Role::Plant => Side::Plant(PlantCore::new(self.scenario)),
+        });
+        Ok(())
+    }
+
+    fn control(&mut self, cycle: u32, state: &StateBody, _fallback: bool) -> WrenchAnswer {
+        let Some(Side::Controller(core)) = self.side.as_mut() else {
+            return WrenchAnswer::default();
+        };
+        let command = core.update(u64::from(cycle), &from_wire(&vehicle_state(state)));
+        WrenchAnswer {
+            wrench: command.wrench.to_array(),
+            extended: self
+                .extended
+                .then(|| (command.unsaturated.to_array(), command.surface.to_array())),
+        }
+    }
+
+    fn advance(
+        &mut self,
+        cycle: u32,
+        w: &WrenchBody,
+        _fallback: bool,
+    ) -> (StateAnswer, StateAnswer) {
+        let Some(Side::Plant(core)) = self.side.as_mut() else {
+            return (StateAnswer::default(), StateAnswer::default());
+        };
+        // The wrench of cycle k was applied over [t_{k-1}, t_k].
+        core.integrate_to(
+            u64::from(cycle),
+            false,
+            &plant::DualVector::from_array(w.wrench),
+        );
+        let truth = core.truth();
+        let measured = core.measure(&truth);
+        let answer = |m: &plant::Measurement| {
+            let v = to_wire(m);
+            StateAnswer {
+                position: v.position_m,
+                attitude: v.attitude_wxyz,
+                velocity: v.velocity_mps,
+                angular_velocity: v.angular_velocity_radps,
+            }
+        };
+        (answer(&truth), answer(&measured))
+    }
 }
 
 /// Serves runs until SIGINT or SIGTERM. Prints the link's path as the first
@@ -85,57 +139,54 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
         },
         link.path()
     );
-    let mut board = Board {
-        options,
-        scenario,
-        clock: &MonotonicClock,
-        link: link.as_mut(),
-        session: None,
-        runs: 0,
-        last_sent_ns: 0,
-    };
+    let mut board = Board::new(options, scenario, &MonotonicClock, link.as_mut());
     board.serve(&stop)?;
-    let runs = board.runs;
+    let (runs, r) = (board.session.runs(), board.session.refused());
     let c = link.counts();
     eprintln!(
-        "octohil board: stopped after {} runs; frames ok {}, rejected {} (crc {}, framing {}, oversize {}, malformed {})",
-        runs,
+        "octohil board: stopped after {runs} runs; frames ok {}, rejected {} (crc {}, framing {}, oversize {}, malformed {}); requests refused: {} outside a session, {} in the wrong precision, {} of the wrong kind, {} stale",
         c.ok,
         c.rejected(),
         c.crc,
         c.framing,
         c.oversize,
-        c.malformed
+        c.malformed,
+        r.outside_session,
+        r.precision,
+        r.kind,
+        r.stale
     );
     Ok(())
 }
 
-/// One session: the side it runs, its precision, when the host last spoke,
-/// and the last cycle's answer (sent again if the host asks again).
-struct Session {
-    side: Side,
-    precision: Precision,
-    last_heard_ns: u64,
-    answered: Option<(u32, [Option<Message>; 2])>,
-}
-
-/// The board between sessions and in one.
+/// The emulator: a link, the session, and its side.
 struct Board<'a, C: Clock> {
     options: &'a BoardOptions,
-    scenario: &'a Scenario,
     clock: &'a C,
     link: &'a mut dyn MessageLink,
-    session: Option<Session>,
-    runs: u64,
-    last_sent_ns: u64,
+    session: BoardSession,
+    side: Emulated<'a>,
 }
 
-impl<C: Clock> Board<'_, C> {
-    /// How long a reply may take to go out.
-    const REPLY_WITHIN: Duration = Duration::from_millis(100);
-
-    fn reply_by(&self) -> u64 {
-        self.clock.now_ns() + ns(Self::REPLY_WITHIN)
+impl<'a, C: Clock> Board<'a, C> {
+    fn new(
+        options: &'a BoardOptions,
+        scenario: &'a Scenario,
+        clock: &'a C,
+        link: &'a mut dyn MessageLink,
+    ) -> Self {
+        Self {
+            options,
+            clock,
+            link,
+            session: BoardSession::new(options.role),
+            side: Emulated {
+                scenario,
+                role: options.role,
+                extended: options.extended,
+                side: None,
+            },
+        }
     }
 
     /// Answers messages until `stop` is set.
@@ -146,19 +197,10 @@ impl<C: Clock> Board<'_, C> {
         Ok(())
     }
 
-    /// Sends `m` and notes when, for the heartbeat.
-    fn send(&mut self, m: &Message) -> anyhow::Result<()> {
-        self.link.send(m, self.reply_by())?;
-        self.last_sent_ns = self.clock.now_ns();
-        Ok(())
-    }
-
-    /// One wait for a message (up to a heartbeat period), its answer, and
-    /// the session's liveness: a heartbeat when the board has sent nothing
-    /// for a period, the end of the session when the host has been silent
-    /// for [`SESSION_TIMEOUT`].
+    /// One wait for a message (up to a heartbeat period) and what the
+    /// session makes of it, or of the silence.
     fn poll(&mut self) -> anyhow::Result<()> {
-        let wait_until = self.clock.now_ns() + ns(HEARTBEAT_PERIOD);
+        let wait_until = self.clock.now_ns() + HEARTBEAT_PERIOD_NS;
         let message = match self.link.receive_until(wait_until) {
             Ok(m) => m,
             // The host closed its end between runs: wait for the next one.
@@ -169,200 +211,53 @@ impl<C: Clock> Board<'_, C> {
             Err(e) => return Err(e.into()),
         };
         let now = self.clock.now_ns();
-        if let Some(m) = message {
-            // Any message is a sign of life, a HEARTBEAT too.
-            if let Some(s) = self.session.as_mut() {
-                s.last_heard_ns = now;
+        let clock = self.clock;
+        let now_fn = || clock.now_ns();
+        let (link, mut failed) = (&mut *self.link, None);
+        let mut send = |m: &Message| {
+            if failed.is_none() {
+                failed = link.send(m, clock.now_ns() + HEARTBEAT_PERIOD_NS).err();
             }
-            return self.answer(&m, now);
-        }
-        let Some(session) = &self.session else {
-            return Ok(());
         };
-        if now.saturating_sub(session.last_heard_ns) > ns(SESSION_TIMEOUT) {
-            eprintln!("octohil board: the host went silent; the session is over");
-            self.session = None;
-            return self.send(&Message::outside_cycles(Body::Bye { reason: 2 }));
+        let happened = match message {
+            Some(m) => self
+                .session
+                .receive(&m, now, &mut self.side, &now_fn, &mut send),
+            None => self.session.idle(now, &now_fn, &mut send),
+        };
+        if let Some(e) = failed {
+            return Err(e.into());
         }
-        if now.saturating_sub(self.last_sent_ns) >= ns(HEARTBEAT_PERIOD) {
-            let beat = Body::Heartbeat {
-                clock_ns: now,
-                status: 1,
-            };
-            return self.send(&Message::outside_cycles(beat));
-        }
+        self.say(happened);
         Ok(())
     }
 
-    /// Answers one message received at `rx_ns`.
-    fn answer(&mut self, m: &Message, rx_ns: u64) -> anyhow::Result<()> {
-        match m.body {
-            Body::Hello(h) => self.hello(&h, rx_ns),
-            Body::TimeSync { t1 } => {
-                let reply = Message {
-                    cycle: m.cycle,
-                    precision: Precision::F64,
-                    fallback: false,
-                    body: Body::TimeSyncReply {
-                        t1,
-                        t2: rx_ns,
-                        t3: self.clock.now_ns(),
-                    },
-                };
-                self.send(&reply)
+    /// What the session did that a person watching wants to know.
+    fn say(&self, happened: Happened) {
+        let runs = self.session.runs();
+        match happened {
+            Happened::Started(h) => eprintln!(
+                "octohil board: run {runs}: {} cycles at {} Hz, {:?} numbers",
+                h.planned_cycles,
+                f64::from(h.rate_mhz) / 1000.0,
+                h.precision
+            ),
+            Happened::Refused(status) => eprintln!("octohil board: refused a run ({status:?})"),
+            Happened::Ended(_) => eprintln!("octohil board: run {runs} over"),
+            Happened::HostLost => {
+                eprintln!("octohil board: the host went silent; the session is over");
             }
-            Body::State(s) => self.state(m, &s, rx_ns),
-            Body::Wrench(w) => self.wrench(m, &w, rx_ns),
-            Body::Bye { .. } => {
-                if self.session.take().is_some() {
-                    eprintln!("octohil board: run {} over", self.runs);
-                }
-                Ok(())
-            }
-            Body::Heartbeat { .. } | Body::HelloAck(_) | Body::TimeSyncReply { .. } => Ok(()),
+            Happened::Nothing => {}
         }
-    }
-
-    /// A `HELLO`: accept the run or say why not.
-    fn hello(&mut self, h: &io::link::message::Hello, rx_ns: u64) -> anyhow::Result<()> {
-        let rate_mhz = (self.scenario.rate_hz * 1000.0).round() as u32;
-        let status = if h.version != VERSION {
-            HelloStatus::Version
-        } else if h.role != self.options.role {
-            HelloStatus::Role
-        } else if h.rate_mhz != rate_mhz {
-            HelloStatus::Rate
-        } else {
-            HelloStatus::Accepted
-        };
-        let ack = Message::outside_cycles(Body::HelloAck(HelloAck::answering(
-            h,
-            self.options.role,
-            status,
-        )));
-        self.send(&ack)?;
-        if status != HelloStatus::Accepted {
-            eprintln!("octohil board: refused a run ({status:?}): {h:?}");
-            return Ok(());
-        }
-        self.runs += 1;
-        eprintln!(
-            "octohil board: run {}: {} cycles at {} Hz, {:?} numbers",
-            self.runs,
-            h.planned_cycles,
-            f64::from(h.rate_mhz) / 1000.0,
-            h.precision
-        );
-        let side = match self.options.role {
-            Role::Controller => Side::Controller(ControllerCore::new(self.scenario)),
-            Role::Plant => Side::Plant(PlantCore::new(self.scenario)),
-        };
-        self.session = Some(Session {
-            side,
-            precision: h.precision,
-            last_heard_ns: rx_ns,
-            answered: None,
-        });
-        Ok(())
-    }
-
-    /// A `STATE` to a controller board: the law's `WRENCH` back.
-    fn state(&mut self, m: &Message, s: &io::link::StateBody, rx_ns: u64) -> anyhow::Result<()> {
-        let extended = self.options.extended;
-        let Some(session) = self.session.as_mut() else {
-            return Ok(());
-        };
-        let Side::Controller(core) = &mut session.side else {
-            return Ok(());
-        };
-        session.last_heard_ns = rx_ns;
-        if m.precision != session.precision {
-            eprintln!("octohil board: a state in the wrong precision, ignored");
-            return Ok(());
-        }
-        if let Some((cycle, answers)) = session.answered {
-            if cycle == m.cycle {
-                // Asked again (a lost frame): the same answer again.
-                return self.resend(answers);
-            }
-        }
-        let measured = from_wire(&vehicle_state(s));
-        let command = core.update(u64::from(m.cycle), &measured);
-        let answer = Message {
-            cycle: m.cycle,
-            precision: session.precision,
-            fallback: false,
-            body: Body::Wrench(WrenchBody {
-                time: TimeBlock {
-                    rx_ns,
-                    tx_ns: self.clock.now_ns(),
-                },
-                wrench: command.wrench.to_array(),
-                extended: extended
-                    .then(|| (command.unsaturated.to_array(), command.surface.to_array())),
-            }),
-        };
-        session.answered = Some((m.cycle, [Some(answer), None]));
-        self.send(&answer)
-    }
-
-    /// Sends a cycle's cached answers again.
-    fn resend(&mut self, answers: [Option<Message>; 2]) -> anyhow::Result<()> {
-        for a in answers.iter().flatten() {
-            self.send(a)?;
-        }
-        Ok(())
-    }
-
-    /// A `WRENCH` to a plant board: the vehicle brought to this cycle, its
-    /// true and measured `STATE` back.
-    fn wrench(&mut self, m: &Message, w: &WrenchBody, rx_ns: u64) -> anyhow::Result<()> {
-        let Some(session) = self.session.as_mut() else {
-            return Ok(());
-        };
-        let Side::Plant(core) = &mut session.side else {
-            return Ok(());
-        };
-        session.last_heard_ns = rx_ns;
-        if let Some((cycle, answers)) = session.answered {
-            if cycle == m.cycle {
-                // Asked again: the same states, not a second integration.
-                return self.resend(answers);
-            }
-        }
-        // The wrench of cycle k was applied over [t_{k-1}, t_k].
-        let applied = plant::DualVector::from_array(w.wrench);
-        core.integrate_to(u64::from(m.cycle), false, &applied);
-        let truth = core.truth();
-        let measured = core.measure(&truth);
-        let mut answers = [None; 2];
-        for (slot, (state, true_state)) in
-            answers.iter_mut().zip([(truth, true), (measured, false)])
-        {
-            *slot = Some(Message {
-                cycle: m.cycle,
-                precision: session.precision,
-                fallback: false,
-                body: Body::State(state_body(
-                    &to_wire(&state),
-                    TimeBlock {
-                        rx_ns,
-                        tx_ns: self.clock.now_ns(),
-                    },
-                    true_state,
-                )),
-            });
-        }
-        session.answered = Some((m.cycle, answers));
-        self.resend(answers)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use io::link::message::Hello;
+    use io::link::message::VERSION;
     use io::link::serial::FrameCounts;
+    use io::link::{Body, Precision, TimeBlock};
     use std::collections::VecDeque;
     use std::sync::atomic::AtomicU64;
 
@@ -478,15 +373,7 @@ mod tests {
             inbox: script.into(),
             sent: Vec::new(),
         };
-        let mut board = Board {
-            options: &options,
-            scenario: &scenario,
-            clock: &clock,
-            link: &mut link,
-            session: None,
-            runs: 0,
-            last_sent_ns: 0,
-        };
+        let mut board = Board::new(&options, &scenario, &clock, &mut link);
         for _ in 0..polls {
             board.poll().expect("the fake link never fails");
         }

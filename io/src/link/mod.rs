@@ -10,11 +10,15 @@
 //!   frames, and their reassembly;
 //! - [`slcan`]: CAN frames as Lawicel ASCII lines over a serial port;
 //! - [`session`]: the lockstep's arithmetic: current, lost, duplicated,
-//!   stale and early answers, and each exchange's round trip and offset.
+//!   stale and early answers, and each exchange's round trip and offset;
+//! - [`board`]: the board's side of a session (handshake, time sync, one
+//!   answer per cycle, liveness), for firmware and for `octohil board`.
 //!
-//! It owns bytes only: no clock, no port, no policy. Deciding what a late,
-//! stale or missing message means is the executive's.
+//! It owns bytes and the protocol's rules only: no clock (times come in as
+//! arguments), no port. Deciding what a late, stale or missing message means
+//! to the loop is the executive's.
 
+pub mod board;
 pub mod can;
 pub mod cobs;
 pub mod crc;

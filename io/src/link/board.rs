@@ -1,0 +1,688 @@
+//! The board's side of octolink (`io/PROTOCOL.md`, "Sessions" and
+//! "Cycles"), as a pure, `no_std`, allocation-free session a firmware
+//! drives: it feeds in each message it receives with the time it came,
+//! calls [`BoardSession::idle`] when a wait ends with nothing, and sends
+//! whatever the session hands to its `send` callback. The firmware's own
+//! part, the controller or the plant, is a [`BoardSide`].
+//!
+//! Owns: accepting or refusing a `HELLO` (with the reason), answering
+//! `TIME_SYNC` at once, one answer per cycle (the same answer again when a
+//! cycle is asked twice, so a plant never integrates twice), the liveness
+//! rules (a `HEARTBEAT` after [`HEARTBEAT_PERIOD_NS`] of having sent
+//! nothing, `BYE` reason 2 after [`SESSION_TIMEOUT_NS`] of hearing
+//! nothing), and the count of what it refused, by cause. It reads no
+//! clock itself (times come in as arguments, and [`Now`] gives a send
+//! time), touches no port and never allocates.
+//!
+//! [`SerialBoard`] adds serial framing: bytes in, frames out.
+
+use super::message::{Body, Hello, HelloAck, HelloStatus, Message, Precision, Role, VERSION};
+use super::message::{StateBody, TimeBlock, WrenchBody};
+use super::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
+
+/// A board in a session sends a `HEARTBEAT` after this long without
+/// sending anything [ns].
+pub const HEARTBEAT_PERIOD_NS: u64 = 100_000_000;
+/// A board that hears nothing from the host for this long ends the session
+/// with `BYE` reason 2 [ns].
+pub const SESSION_TIMEOUT_NS: u64 = 2_000_000_000;
+
+/// The board's clock, for the send times of its answers [ns].
+pub trait Now {
+    /// The board's clock now [ns].
+    fn now_ns(&self) -> u64;
+}
+
+impl<F: Fn() -> u64> Now for F {
+    fn now_ns(&self) -> u64 {
+        self()
+    }
+}
+
+/// What a state answer carries: the state without its time block.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateAnswer {
+    /// Position, inertial [m].
+    pub position: [f64; 3],
+    /// Attitude `q_{B/I}` `[w, x, y, z]`.
+    pub attitude: [f64; 4],
+    /// Body velocity [m/s].
+    pub velocity: [f64; 3],
+    /// Body angular velocity [rad/s].
+    pub angular_velocity: [f64; 3],
+}
+
+/// What a wrench answer carries: the wrench, and the unsaturated wrench
+/// and sliding variable when the board sends them (`EXTENDED`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WrenchAnswer {
+    /// `[f [N], τ [N·m]]`, body frame.
+    pub wrench: [f64; 6],
+    /// The unsaturated wrench and the sliding variable.
+    pub extended: Option<([f64; 6], [f64; 6])>,
+}
+
+/// The firmware's part: the control law or the vehicle.
+pub trait BoardSide {
+    /// A host asks for a run: accept it (`Ok`) after resetting for a new
+    /// run, or say why not (the rate, say). Version and role are the
+    /// session's to check.
+    fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus>;
+    /// Controller role: the measured state of `cycle` (with `fallback`:
+    /// the last cycle's wrench was the host's, not this board's) in, the
+    /// wrench of `cycle` out.
+    fn control(&mut self, cycle: u32, state: &StateBody, fallback: bool) -> WrenchAnswer;
+    /// Plant role: the wrench applied over the cycle before `cycle` in (with
+    /// `fallback`: it was the host's fallback), the true and the measured
+    /// state at `t_cycle` out.
+    fn advance(
+        &mut self,
+        cycle: u32,
+        wrench: &WrenchBody,
+        fallback: bool,
+    ) -> (StateAnswer, StateAnswer);
+}
+
+/// What the session refused, by cause.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Refused {
+    /// A `HELLO` refused (version, role, precision or rate).
+    pub hello: u64,
+    /// A cycle's request outside a session.
+    pub outside_session: u64,
+    /// A request in the other precision than the session's.
+    pub precision: u64,
+    /// A request for the other role (a `STATE` to a plant board, a `WRENCH`
+    /// to a controller board), or a message a board never receives.
+    pub kind: u64,
+    /// A request for a cycle before the last one answered.
+    pub stale: u64,
+}
+
+/// Something the firmware may want to log or act on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Happened {
+    /// Nothing worth saying.
+    Nothing,
+    /// A run began.
+    Started(Hello),
+    /// A `HELLO` was refused.
+    Refused(HelloStatus),
+    /// The host ended the session (`BYE`, its reason).
+    Ended(u8),
+    /// The host went silent; the session is over (`BYE` 2 was sent).
+    HostLost,
+}
+
+/// A session's state while a run is on.
+#[derive(Clone, Copy, Debug)]
+struct Active {
+    precision: Precision,
+    last_heard_ns: u64,
+    /// The last cycle answered and what was sent for it.
+    answered: Option<(u32, [Option<Message>; 2])>,
+}
+
+/// The board's side of octolink for one role, across runs.
+#[derive(Clone, Copy, Debug)]
+pub struct BoardSession {
+    role: Role,
+    active: Option<Active>,
+    last_sent_ns: u64,
+    refused: Refused,
+    runs: u64,
+}
+
+impl BoardSession {
+    /// A board playing `role`, waiting for a `HELLO`.
+    #[must_use]
+    pub const fn new(role: Role) -> Self {
+        Self {
+            role,
+            active: None,
+            last_sent_ns: 0,
+            refused: Refused {
+                hello: 0,
+                outside_session: 0,
+                precision: 0,
+                kind: 0,
+                stale: 0,
+            },
+            runs: 0,
+        }
+    }
+
+    /// True while a run is on.
+    #[must_use]
+    pub fn in_session(&self) -> bool {
+        self.active.is_some()
+    }
+
+    /// Runs accepted so far.
+    #[must_use]
+    pub fn runs(&self) -> u64 {
+        self.runs
+    }
+
+    /// What was refused so far.
+    #[must_use]
+    pub fn refused(&self) -> Refused {
+        self.refused
+    }
+
+    fn emit(&mut self, m: &Message, clock: &impl Now, send: &mut impl FnMut(&Message)) {
+        send(m);
+        self.last_sent_ns = clock.now_ns();
+    }
+
+    /// Takes one message that arrived at `rx_ns` and answers it through
+    /// `send`.
+    pub fn receive(
+        &mut self,
+        m: &Message,
+        rx_ns: u64,
+        side: &mut impl BoardSide,
+        clock: &impl Now,
+        send: &mut impl FnMut(&Message),
+    ) -> Happened {
+        // Any message is a sign of life, a HEARTBEAT too.
+        if let Some(a) = self.active.as_mut() {
+            a.last_heard_ns = rx_ns;
+        }
+        match m.body {
+            Body::Hello(h) => self.hello(&h, rx_ns, side, clock, send),
+            Body::TimeSync { t1 } => {
+                let reply = Message {
+                    cycle: m.cycle,
+                    ..Message::outside_cycles(Body::TimeSyncReply {
+                        t1,
+                        t2: rx_ns,
+                        t3: clock.now_ns(),
+                    })
+                };
+                self.emit(&reply, clock, send);
+                Happened::Nothing
+            }
+            Body::State(_) | Body::Wrench(_) => {
+                self.cycle(m, rx_ns, side, clock, send);
+                Happened::Nothing
+            }
+            Body::Bye { reason } => match self.active.take() {
+                Some(_) => Happened::Ended(reason),
+                None => Happened::Nothing,
+            },
+            Body::Heartbeat { .. } => Happened::Nothing,
+            Body::HelloAck(_) | Body::TimeSyncReply { .. } => {
+                self.refused.kind += 1;
+                Happened::Nothing
+            }
+        }
+    }
+
+    fn hello(
+        &mut self,
+        h: &Hello,
+        rx_ns: u64,
+        side: &mut impl BoardSide,
+        clock: &impl Now,
+        send: &mut impl FnMut(&Message),
+    ) -> Happened {
+        let status = if h.version != VERSION {
+            HelloStatus::Version
+        } else if h.role != self.role {
+            HelloStatus::Role
+        } else {
+            match side.start(h) {
+                Ok(()) => HelloStatus::Accepted,
+                Err(why) => why,
+            }
+        };
+        let ack = HelloAck::answering(h, self.role, status);
+        self.emit(&Message::outside_cycles(Body::HelloAck(ack)), clock, send);
+        if status != HelloStatus::Accepted {
+            self.refused.hello += 1;
+            return Happened::Refused(status);
+        }
+        self.runs += 1;
+        self.active = Some(Active {
+            precision: h.precision,
+            last_heard_ns: rx_ns,
+            answered: None,
+        });
+        Happened::Started(*h)
+    }
+
+    /// A cycle's request: the cached answer again, or a new one.
+    fn cycle(
+        &mut self,
+        m: &Message,
+        rx_ns: u64,
+        side: &mut impl BoardSide,
+        clock: &impl Now,
+        send: &mut impl FnMut(&Message),
+    ) {
+        let Some(active) = self.active else {
+            self.refused.outside_session += 1;
+            return;
+        };
+        if m.precision != active.precision {
+            self.refused.precision += 1;
+            return;
+        }
+        match active.answered {
+            Some((cycle, answers)) if cycle == m.cycle => {
+                // Asked again (a lost frame): the same answer again.
+                for a in answers.iter().flatten() {
+                    self.emit(a, clock, send);
+                }
+                return;
+            }
+            Some((cycle, _)) if m.cycle < cycle => {
+                self.refused.stale += 1;
+                return;
+            }
+            _ => {}
+        }
+        let answers = match (self.role, &m.body) {
+            (Role::Controller, Body::State(s)) => {
+                let w = side.control(m.cycle, s, m.fallback);
+                let body = Body::Wrench(WrenchBody {
+                    time: TimeBlock {
+                        rx_ns,
+                        tx_ns: clock.now_ns(),
+                    },
+                    wrench: w.wrench,
+                    extended: w.extended,
+                });
+                [Some(answer(m, active.precision, body)), None]
+            }
+            (Role::Plant, Body::Wrench(w)) => {
+                let (truth, measured) = side.advance(m.cycle, w, m.fallback);
+                let state = |s: &StateAnswer, true_state| {
+                    let body = Body::State(StateBody {
+                        time: TimeBlock {
+                            rx_ns,
+                            tx_ns: clock.now_ns(),
+                        },
+                        position: s.position,
+                        attitude: s.attitude,
+                        velocity: s.velocity,
+                        angular_velocity: s.angular_velocity,
+                        true_state,
+                    });
+                    Some(answer(m, active.precision, body))
+                };
+                [state(&truth, true), state(&measured, false)]
+            }
+            _ => {
+                self.refused.kind += 1;
+                return;
+            }
+        };
+        if let Some(a) = self.active.as_mut() {
+            a.answered = Some((m.cycle, answers));
+        }
+        for a in answers.iter().flatten() {
+            self.emit(a, clock, send);
+        }
+    }
+
+    /// A wait that ended with nothing, at `now_ns`: in a session, a
+    /// `HEARTBEAT` when the board has sent nothing for a period, or `BYE` 2
+    /// and the end of the session when the host has been silent too long.
+    pub fn idle(
+        &mut self,
+        now_ns: u64,
+        clock: &impl Now,
+        send: &mut impl FnMut(&Message),
+    ) -> Happened {
+        let Some(active) = self.active else {
+            return Happened::Nothing;
+        };
+        if now_ns.saturating_sub(active.last_heard_ns) > SESSION_TIMEOUT_NS {
+            self.active = None;
+            self.emit(
+                &Message::outside_cycles(Body::Bye { reason: 2 }),
+                clock,
+                send,
+            );
+            return Happened::HostLost;
+        }
+        if now_ns.saturating_sub(self.last_sent_ns) >= HEARTBEAT_PERIOD_NS {
+            let beat = Body::Heartbeat {
+                clock_ns: now_ns,
+                status: 1,
+            };
+            self.emit(&Message::outside_cycles(beat), clock, send);
+        }
+        Happened::Nothing
+    }
+}
+
+/// An answer to `request` in the session's precision.
+fn answer(request: &Message, precision: Precision, body: Body) -> Message {
+    Message {
+        cycle: request.cycle,
+        precision,
+        fallback: false,
+        body,
+    }
+}
+
+/// A [`BoardSession`] over a serial line: bytes in, frames out.
+pub struct SerialBoard {
+    /// The session.
+    pub session: BoardSession,
+    decoder: FrameDecoder,
+}
+
+impl SerialBoard {
+    /// A board playing `role` on a serial line.
+    #[must_use]
+    pub fn new(role: Role) -> Self {
+        Self {
+            session: BoardSession::new(role),
+            decoder: FrameDecoder::new(),
+        }
+    }
+
+    /// Takes one received byte (at `rx_ns`); a frame that completes is
+    /// answered through `write`, one whole frame per call.
+    pub fn feed(
+        &mut self,
+        byte: u8,
+        rx_ns: u64,
+        side: &mut impl BoardSide,
+        clock: &impl Now,
+        write: &mut impl FnMut(&[u8]),
+    ) -> Happened {
+        match self.decoder.push(byte) {
+            Some(Ok(m)) => self
+                .session
+                .receive(&m, rx_ns, side, clock, &mut |a| frame(a, write)),
+            _ => Happened::Nothing,
+        }
+    }
+
+    /// [`BoardSession::idle`], with its frames through `write`.
+    pub fn idle(
+        &mut self,
+        now_ns: u64,
+        clock: &impl Now,
+        write: &mut impl FnMut(&[u8]),
+    ) -> Happened {
+        self.session.idle(now_ns, clock, &mut |a| frame(a, write))
+    }
+
+    /// The frames thrown away, by cause.
+    #[must_use]
+    pub fn frame_counts(&self) -> FrameCounts {
+        self.decoder.counts()
+    }
+}
+
+fn frame(m: &Message, write: &mut impl FnMut(&[u8])) {
+    let mut out = [0u8; MAX_ENCODED_FRAME];
+    if let Ok(n) = encode_frame(m, &mut out) {
+        write(&out[..n]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::cell::Cell;
+
+    /// A controller that answers fz = cycle, and a plant whose position
+    /// moves one metre a cycle.
+    struct Toy {
+        starts: u32,
+        steps: u32,
+        refuse_rate: bool,
+    }
+
+    impl BoardSide for Toy {
+        fn start(&mut self, _: &Hello) -> Result<(), HelloStatus> {
+            self.starts += 1;
+            if self.refuse_rate {
+                Err(HelloStatus::Rate)
+            } else {
+                Ok(())
+            }
+        }
+        fn control(&mut self, cycle: u32, _: &StateBody, _: bool) -> WrenchAnswer {
+            WrenchAnswer {
+                wrench: [0.0, 0.0, f64::from(cycle), 0.0, 0.0, 0.0],
+                extended: None,
+            }
+        }
+        fn advance(&mut self, _: u32, _: &WrenchBody, _: bool) -> (StateAnswer, StateAnswer) {
+            self.steps += 1;
+            let s = StateAnswer {
+                position: [f64::from(self.steps), 0.0, 0.0],
+                attitude: [1.0, 0.0, 0.0, 0.0],
+                ..StateAnswer::default()
+            };
+            (s, s)
+        }
+    }
+
+    fn hello(role: Role, precision: Precision) -> Message {
+        Message::outside_cycles(Body::Hello(Hello {
+            version: VERSION,
+            role,
+            precision,
+            rate_mhz: 1_000_000,
+            planned_cycles: 10,
+            session: 5,
+        }))
+    }
+
+    fn state(cycle: u32, precision: Precision) -> Message {
+        Message {
+            cycle,
+            precision,
+            fallback: false,
+            body: Body::State(StateBody::default()),
+        }
+    }
+
+    fn toy() -> Toy {
+        Toy {
+            starts: 0,
+            steps: 0,
+            refuse_rate: false,
+        }
+    }
+
+    /// Feeds `script` (message, arrival time) and returns what was sent.
+    fn run(
+        session: &mut BoardSession,
+        side: &mut Toy,
+        script: &[(Message, u64)],
+        sent: &mut [Option<Message>; 16],
+    ) -> usize {
+        let now = Cell::new(0u64);
+        let clock = || now.get();
+        let mut n = 0;
+        for (m, at) in script {
+            now.set(*at);
+            session.receive(m, *at, side, &clock, &mut |a| {
+                if n < sent.len() {
+                    sent[n] = Some(*a);
+                }
+                n += 1;
+            });
+        }
+        n
+    }
+
+    #[test]
+    fn a_hello_is_accepted_or_refused_with_its_reason() {
+        let mut s = BoardSession::new(Role::Controller);
+        let mut sent = [None; 16];
+        let mut side = toy();
+        run(
+            &mut s,
+            &mut side,
+            &[(hello(Role::Plant, Precision::F64), 1)],
+            &mut sent,
+        );
+        let Some(Message {
+            body: Body::HelloAck(a),
+            ..
+        }) = sent[0]
+        else {
+            panic!("{sent:?}")
+        };
+        assert_eq!(a.status, HelloStatus::Role);
+        assert!(!s.in_session());
+        side.refuse_rate = true;
+        run(
+            &mut s,
+            &mut side,
+            &[(hello(Role::Controller, Precision::F32), 2)],
+            &mut sent,
+        );
+        let Some(Message {
+            body: Body::HelloAck(a),
+            ..
+        }) = sent[0]
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (a.status, a.precision, a.session),
+            (HelloStatus::Rate, Precision::F32, 5)
+        );
+        assert_eq!(s.refused().hello, 2);
+        side.refuse_rate = false;
+        run(
+            &mut s,
+            &mut side,
+            &[(hello(Role::Controller, Precision::F32), 3)],
+            &mut sent,
+        );
+        let Some(Message {
+            body: Body::HelloAck(a),
+            ..
+        }) = sent[0]
+        else {
+            panic!()
+        };
+        assert_eq!(a.status, HelloStatus::Accepted);
+        assert!(s.in_session());
+        assert_eq!(s.runs(), 1);
+    }
+
+    #[test]
+    fn each_cycle_is_answered_once_asked_again_the_same_and_strays_are_counted() {
+        let mut s = BoardSession::new(Role::Controller);
+        let mut side = toy();
+        let mut sent = [None; 16];
+        let p = Precision::F64;
+        let n = run(
+            &mut s,
+            &mut side,
+            &[
+                (state(0, p), 1),
+                (hello(Role::Controller, p), 2),
+                (state(0, p), 3),
+                (state(1, p), 4),
+                (state(1, p), 5),
+                (state(0, p), 6),
+                (state(2, Precision::F32), 7),
+            ],
+            &mut sent,
+        );
+        // The ack, then cycles 0, 1 and 1 again.
+        assert_eq!(n, 4);
+        let cycles: [u32; 3] = core::array::from_fn(|i| sent[i + 1].map_or(99, |m| m.cycle));
+        assert_eq!(cycles, [0, 1, 1]);
+        assert_eq!(sent[2], sent[3], "the same answer, time block and all");
+        let r = s.refused();
+        assert_eq!((r.outside_session, r.stale, r.precision), (1, 1, 1));
+    }
+
+    #[test]
+    fn a_plant_asked_twice_for_a_cycle_integrates_once() {
+        let mut s = BoardSession::new(Role::Plant);
+        let mut side = toy();
+        let mut sent = [None; 16];
+        let p = Precision::F64;
+        let w = |cycle| Message {
+            cycle,
+            precision: p,
+            fallback: false,
+            body: Body::Wrench(WrenchBody::default()),
+        };
+        let n = run(
+            &mut s,
+            &mut side,
+            &[(hello(Role::Plant, p), 1), (w(0), 2), (w(1), 3), (w(1), 4)],
+            &mut sent,
+        );
+        assert_eq!(n, 1 + 2 + 2 + 2);
+        assert_eq!(side.steps, 2, "cycle 1 integrated once");
+        assert_eq!(sent[3], sent[5]);
+        assert_eq!(sent[4], sent[6]);
+    }
+
+    #[test]
+    fn idle_beats_every_period_then_says_bye_when_the_host_is_lost() {
+        let mut s = BoardSession::new(Role::Controller);
+        let mut side = toy();
+        let mut sent = [None; 16];
+        run(
+            &mut s,
+            &mut side,
+            &[(hello(Role::Controller, Precision::F64), 0)],
+            &mut sent,
+        );
+        let now = Cell::new(0u64);
+        let clock = || now.get();
+        let (mut beats, mut byes, mut lost_at) = (0, 0, 0);
+        for i in 1..=25u64 {
+            now.set(i * HEARTBEAT_PERIOD_NS);
+            let h = s.idle(now.get(), &clock, &mut |m| match m.body {
+                Body::Heartbeat { .. } => beats += 1,
+                Body::Bye { reason: 2 } => byes += 1,
+                _ => {}
+            });
+            if h == Happened::HostLost {
+                lost_at = i;
+            }
+        }
+        assert_eq!(lost_at, 21, "just past 2 s of silence");
+        assert_eq!((beats, byes), (20, 1));
+        assert!(!s.in_session());
+    }
+
+    #[test]
+    fn a_serial_board_answers_a_frame_with_a_frame() {
+        let mut board = SerialBoard::new(Role::Controller);
+        let mut side = toy();
+        let mut bytes = [0u8; MAX_ENCODED_FRAME];
+        let n = encode_frame(&hello(Role::Controller, Precision::F64), &mut bytes).expect("frame");
+        let clock = || 7u64;
+        let mut decoder = FrameDecoder::new();
+        let mut got = None;
+        for &b in &bytes[..n] {
+            board.feed(b, 7, &mut side, &clock, &mut |frame| {
+                for &x in frame {
+                    if let Some(Ok(m)) = decoder.push(x) {
+                        got = Some(m);
+                    }
+                }
+            });
+        }
+        let Some(Message {
+            body: Body::HelloAck(a),
+            ..
+        }) = got
+        else {
+            panic!("{got:?}")
+        };
+        assert_eq!(a.status, HelloStatus::Accepted);
+    }
+}
