@@ -1,0 +1,78 @@
+//! A minimal controller board, the shape of a firmware's main loop: the
+//! `no_std` octolink session (`io::link::board::SerialBoard`) over a serial
+//! port, answering each state with a constant hover thrust. On a
+//! microcontroller, `Port` becomes the UART driver and `monotonic_ns` a
+//! hardware timer; nothing else here uses `std`.
+//!
+//! ```sh
+//! cargo run -p io --example minimal_board -- pty        # prints /dev/pts/N
+//! octohil run --controller-link serial:/dev/pts/N --duration 1
+//! ```
+//!
+//! (Hovering with a fixed thrust does not track the paper's target, so the
+//! run's metrics are poor; the point is the protocol.)
+
+use io::clock::monotonic_ns;
+use io::link::board::{BoardSide, SerialBoard, StateAnswer, WrenchAnswer};
+use io::link::message::{Hello, HelloStatus};
+use io::link::{Role, StateBody, WrenchBody};
+use io::serial::Port;
+
+/// The firmware's own part: here, a constant thrust along body z.
+struct Hover {
+    thrust_n: f64,
+}
+
+impl BoardSide for Hover {
+    fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus> {
+        // This board runs at 1 kHz only.
+        if hello.rate_mhz == 1_000_000 {
+            Ok(())
+        } else {
+            Err(HelloStatus::Rate)
+        }
+    }
+
+    fn control(&mut self, _cycle: u32, _state: &StateBody, _fallback: bool) -> WrenchAnswer {
+        WrenchAnswer {
+            wrench: [0.0, 0.0, self.thrust_n, 0.0, 0.0, 0.0],
+            extended: None,
+        }
+    }
+
+    fn advance(&mut self, _: u32, _: &WrenchBody, _: bool) -> (StateAnswer, StateAnswer) {
+        // A controller board is never asked to be the plant.
+        (StateAnswer::default(), StateAnswer::default())
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let path = std::env::args().nth(1).unwrap_or_else(|| "pty".to_string());
+    let mut port = if path == "pty" {
+        Port::open_pty()?
+    } else {
+        Port::open(&path, 921_600)?
+    };
+    println!("{}", port.path());
+    let mut board = SerialBoard::new(Role::Controller);
+    let mut side = Hover { thrust_n: 12.58 };
+    let clock = monotonic_ns;
+    // The firmware's main loop: a byte in (or a timeout), answers out, no
+    // allocation.
+    loop {
+        let byte = port.next_byte(monotonic_ns() + 100_000_000)?;
+        let mut failed = None;
+        let mut write = |frame: &[u8]| {
+            if failed.is_none() {
+                failed = port.write_all(frame, monotonic_ns() + 100_000_000).err();
+            }
+        };
+        match byte {
+            Some(b) => board.feed(b, monotonic_ns(), &mut side, &clock, &mut write),
+            None => board.idle(monotonic_ns(), &clock, &mut write),
+        };
+        if let Some(e) = failed {
+            return Err(e.into());
+        }
+    }
+}
