@@ -307,6 +307,7 @@ mod tests {
             FrameCounts::default()
         }
         fn set_pace(&mut self, _: Option<u32>) {}
+        fn damage_next(&mut self) {}
     }
 
     fn hello(role: Role) -> Message {

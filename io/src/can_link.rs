@@ -25,6 +25,7 @@ pub struct CanLink {
     end: End,
     transfers: [Reassembler; 9],
     counts: FrameCounts,
+    damage_next: bool,
 }
 
 impl CanLink {
@@ -43,6 +44,7 @@ impl CanLink {
             end,
             transfers: core::array::from_fn(|_| Reassembler::new()),
             counts: FrameCounts::default(),
+            damage_next: false,
         })
     }
 
@@ -74,6 +76,10 @@ impl MessageLink for CanLink {
             }
         })
         .map_err(|e| self.io_error(std::io::Error::other(format!("encoding: {e:?}"))))?;
+        if std::mem::take(&mut self.damage_next) && n > 0 {
+            let len = frames[0].2;
+            crate::link::can::damage_first_frame(&mut frames[0].1[..len]);
+        }
         let mut bytes = 0;
         for (id, data, len) in &frames[..n] {
             let id =
@@ -159,5 +165,9 @@ impl MessageLink for CanLink {
 
     fn set_pace(&mut self, _baud: Option<u32>) {
         // A CAN interface runs at its own bit rate.
+    }
+
+    fn damage_next(&mut self) {
+        self.damage_next = true;
     }
 }

@@ -290,12 +290,17 @@ pub trait MessageLink: Send {
     fn counts(&self) -> FrameCounts;
     /// Holds writes to the nominal byte rate of `baud`.
     fn set_pace(&mut self, baud: Option<u32>);
+    /// Sends the next message with its integrity check broken (a CRC bit
+    /// flipped on serial, the first CAN frame's toggle bit cleared on
+    /// SLCAN and SocketCAN): for testing that a peer refuses it.
+    fn damage_next(&mut self);
 }
 
 /// octolink's serial framing over a port.
 pub struct SerialLink {
     port: Port,
     decoder: FrameDecoder,
+    damage_next: bool,
 }
 
 impl SerialLink {
@@ -315,6 +320,7 @@ impl SerialLink {
         Self {
             port,
             decoder: FrameDecoder::new(),
+            damage_next: false,
         }
     }
 }
@@ -322,7 +328,12 @@ impl SerialLink {
 impl MessageLink for SerialLink {
     fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
         let mut frame = [0u8; MAX_ENCODED_FRAME];
-        let n = encode_frame(message, &mut frame).map_err(|e| SerialError::Io {
+        let encode = if std::mem::take(&mut self.damage_next) {
+            crate::link::serial::encode_damaged_frame
+        } else {
+            encode_frame
+        };
+        let n = encode(message, &mut frame).map_err(|e| SerialError::Io {
             path: self.port.path.clone(),
             source: std::io::Error::other(format!("encoding: {e:?}")),
         })?;
@@ -349,6 +360,10 @@ impl MessageLink for SerialLink {
 
     fn set_pace(&mut self, baud: Option<u32>) {
         self.port.set_pace(baud);
+    }
+
+    fn damage_next(&mut self) {
+        self.damage_next = true;
     }
 }
 
@@ -380,6 +395,7 @@ pub struct SlcanLink {
     /// different kinds may interleave on a bus.
     transfers: [Reassembler; 9],
     counts: FrameCounts,
+    damage_next: bool,
 }
 
 impl SlcanLink {
@@ -393,6 +409,7 @@ impl SlcanLink {
             lines: LineDecoder::new(),
             transfers: core::array::from_fn(|_| Reassembler::new()),
             counts: FrameCounts::default(),
+            damage_next: false,
         };
         if end == End::Host {
             let speed = slcan::bitrate_command(bitrate).ok_or_else(|| SerialError::Open {
@@ -425,14 +442,22 @@ impl MessageLink for SlcanLink {
         let mut len = 0;
         let (source, destination) = nodes(self.end);
         let mut overflow = false;
+        let mut damage = std::mem::take(&mut self.damage_next);
         split_message(
             message,
             CanKind::Classic,
             source,
             destination,
-            |id, data| match slcan::encode_frame(id, data, &mut text[len..]) {
-                Some(n) => len += n,
-                None => overflow = true,
+            |id, data| {
+                let mut frame = [0u8; 8];
+                frame[..data.len()].copy_from_slice(data);
+                if std::mem::take(&mut damage) {
+                    crate::link::can::damage_first_frame(&mut frame[..data.len()]);
+                }
+                match slcan::encode_frame(id, &frame[..data.len()], &mut text[len..]) {
+                    Some(n) => len += n,
+                    None => overflow = true,
+                }
             },
         )
         .map_err(|e| SerialError::Io {
@@ -502,5 +527,9 @@ impl MessageLink for SlcanLink {
 
     fn set_pace(&mut self, baud: Option<u32>) {
         self.port.set_pace(baud);
+    }
+
+    fn damage_next(&mut self) {
+        self.damage_next = true;
     }
 }

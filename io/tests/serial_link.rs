@@ -147,3 +147,27 @@ fn slcan_lines_carry_messages_and_garbage_lines_are_counted() {
         Some(13)
     );
 }
+
+#[test]
+fn a_damaged_message_is_refused_and_the_next_one_reads() {
+    for scheme in ["serial", "slcan"] {
+        let board_spec: io::spec::LinkSpec = format!("{scheme}:pty").parse().expect("spec");
+        let mut board = board_spec.open(io::serial::End::Board).expect("pty");
+        let host_spec: io::spec::LinkSpec =
+            format!("{scheme}:{}", board.path()).parse().expect("spec");
+        let mut host = host_spec.open(io::serial::End::Host).expect("open");
+        host.damage_next();
+        host.send(&wrench(1), soon(100)).expect("send");
+        host.send(&wrench(2), soon(100)).expect("send");
+        let got = board.receive_until(soon(500)).expect("receive");
+        assert_eq!(
+            got.map(|m| m.cycle),
+            Some(2),
+            "{scheme}: the damaged one is dropped"
+        );
+        // Counted: one frame on serial; on SLCAN the first frame and the
+        // rest of its transfer, which then continue nothing.
+        let c = board.counts();
+        assert!(c.rejected() >= 1, "{scheme}: and counted: {c:?}");
+    }
+}

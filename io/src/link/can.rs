@@ -15,6 +15,14 @@ pub const BOARD_NODE: u8 = 16;
 const START: u8 = 0x80;
 const END: u8 = 0x40;
 const TOGGLE: u8 = 0x20;
+
+/// Breaks a transfer on purpose (a conformance test of a peer): the first
+/// frame's toggle bit cleared, which every receiver must refuse.
+pub fn damage_first_frame(data: &mut [u8]) {
+    if let Some(tail) = data.last_mut() {
+        *tail &= !TOGGLE;
+    }
+}
 const TID_MASK: u8 = 0x1F;
 
 /// Classic CAN or CAN FD.

@@ -18,6 +18,18 @@ pub fn encode_frame(msg: &Message, out: &mut [u8]) -> Result<usize, CodecError> 
     frame_bytes(&raw[..n], out)
 }
 
+/// [`encode_frame`] with one bit of the CRC flipped: a frame every receiver
+/// must refuse (`crc`), for testing a peer.
+pub fn encode_damaged_frame(msg: &Message, out: &mut [u8]) -> Result<usize, CodecError> {
+    let mut raw = [0u8; MAX_MESSAGE_LEN + 4];
+    let n = msg.encode(&mut raw)?;
+    let crc = crc32c(&raw[..n]) ^ 1;
+    raw[n..n + 4].copy_from_slice(&crc.to_le_bytes());
+    let m = cobs::encode(&raw[..n + 4], out).map_err(|_| CodecError::BufferTooSmall)?;
+    *out.get_mut(m).ok_or(CodecError::BufferTooSmall)? = 0;
+    Ok(m + 1)
+}
+
 /// Writes the encoded message `message` as one frame (its CRC-32C, COBS,
 /// the delimiter); returns its length. For peers and tests that build a
 /// message's bytes themselves.
