@@ -20,7 +20,7 @@ use io::link::board::{
     BoardSession, BoardSide, Happened, StateAnswer, WrenchAnswer, HEARTBEAT_PERIOD_NS,
 };
 use io::link::message::{Hello, HelloStatus};
-use io::link::{Message, Role, StateBody, WrenchBody};
+use io::link::{Body, Message, Role, StateBody, WrenchBody};
 use io::over_link::vehicle_state;
 use io::serial::{End, MessageLink, SerialError};
 use io::spec::LinkSpec;
@@ -49,7 +49,29 @@ pub struct BoardOptions {
     pub extended: bool,
     /// Hold writes to the link's nominal baud.
     pub pace: bool,
+    /// A fault to show on purpose (testing `octohil conform`).
+    pub fault: Option<BoardFault>,
 }
+
+/// A board broken on purpose, to prove that `octohil conform` catches
+/// each fault with the check named for it, and only that one. The answer
+/// faults hit one cycle, 50, which only the lockstep check reaches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BoardFault {
+    /// The answer to cycle 50 goes out with a wrong CRC.
+    Crc,
+    /// The answer to cycle 50 says it answers cycle 51.
+    Cycle,
+    /// The answer to cycle 50 is in the other precision.
+    Precision,
+    /// No TIME_SYNC is ever answered.
+    NoTimeSync,
+    /// A silent host is never noticed: no heartbeat, no BYE.
+    IgnoreSilence,
+}
+
+/// The cycle whose answer the answer faults break.
+const FAULTY_CYCLE: u32 = 50;
 
 /// The emulator's part of the session: the paper's controller, or the
 /// simulated vehicle, new for each run.
@@ -159,6 +181,23 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     Ok(())
 }
 
+/// `m` as a board with `fault` sends it.
+fn broken(fault: Option<BoardFault>, mut m: Message, link: &mut dyn MessageLink) -> Message {
+    let answer = matches!(m.body, Body::State(_) | Body::Wrench(_)) && m.cycle == FAULTY_CYCLE;
+    match fault {
+        Some(BoardFault::Crc) if answer => link.damage_next(),
+        Some(BoardFault::Cycle) if answer => m.cycle += 1,
+        Some(BoardFault::Precision) if answer => {
+            m.precision = match m.precision {
+                io::link::Precision::F64 => io::link::Precision::F32,
+                io::link::Precision::F32 => io::link::Precision::F64,
+            };
+        }
+        _ => {}
+    }
+    m
+}
+
 /// The emulator: a link, the session, and its side.
 struct Board<'a, C: Clock> {
     options: &'a BoardOptions,
@@ -213,16 +252,21 @@ impl<'a, C: Clock> Board<'a, C> {
         let now = self.clock.now_ns();
         let clock = self.clock;
         let now_fn = || clock.now_ns();
+        let fault = self.options.fault;
         let (link, mut failed) = (&mut *self.link, None);
         let mut send = |m: &Message| {
+            let m = broken(fault, *m, link);
             if failed.is_none() {
-                failed = link.send(m, clock.now_ns() + HEARTBEAT_PERIOD_NS).err();
+                failed = link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS).err();
             }
         };
+        let no_sync = fault == Some(BoardFault::NoTimeSync);
         let happened = match message {
+            Some(m) if no_sync && matches!(m.body, Body::TimeSync { .. }) => Happened::Nothing,
             Some(m) => self
                 .session
                 .receive(&m, now, &mut self.side, &now_fn, &mut send),
+            None if fault == Some(BoardFault::IgnoreSilence) => Happened::Nothing,
             None => self.session.idle(now, &now_fn, &mut send),
         };
         if let Some(e) = failed {
@@ -257,7 +301,7 @@ mod tests {
     use super::*;
     use io::link::message::VERSION;
     use io::link::serial::FrameCounts;
-    use io::link::{Body, Precision, TimeBlock};
+    use io::link::{Precision, TimeBlock};
     use std::collections::VecDeque;
     use std::sync::atomic::AtomicU64;
 
@@ -366,6 +410,7 @@ mod tests {
             link: "serial:/dev/fake".parse().expect("spec"),
             extended: false,
             pace: false,
+            fault: None,
         };
         let now = Arc::new(AtomicU64::new(1_000_000_000));
         let clock = FakeClock(Arc::clone(&now));

@@ -29,6 +29,7 @@ pub mod batch;
 pub mod bench;
 pub mod board;
 pub mod config;
+pub mod conform;
 pub mod cycle;
 pub mod logging;
 pub mod observe;

@@ -55,6 +55,10 @@ enum Command {
     /// Read MCAP logs back: the tracking metrics, timing and misses of the
     /// runs that wrote them, and the paper's figures as PNGs.
     Report(cli::report::ReportArgs),
+    /// Test a board someone else wrote against io/PROTOCOL.md: play the
+    /// host over LINK and run every named check (exit 0 all pass, 1 one
+    /// fails, 2 no board to talk to).
+    Conform(cli::conform::ConformArgs),
     /// Work with configuration files.
     Config(cli::config::ConfigArgs),
     /// Measure this host: the executive next to cyclictest and a raw
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => cli::batch::batch_command(a, false),
         Command::Report(a) => cli::report::report_command(a),
         Command::Config(a) => cli::config::config_command(a),
+        Command::Conform(a) => cli::conform::conform_command(a),
         Command::Bench(a) => cli::bench::bench_command(a),
         Command::BenchEcho(a) => cli::bench::bench_echo_command(a),
     };

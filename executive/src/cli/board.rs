@@ -15,6 +15,16 @@ pub(crate) enum BoardRole {
     Plant,
 }
 
+impl BoardRole {
+    /// The protocol's role.
+    pub(crate) fn role(self) -> io::link::Role {
+        match self {
+            Self::Controller => io::link::Role::Controller,
+            Self::Plant => io::link::Role::Plant,
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 pub(crate) struct BoardArgs {
     #[command(flatten)]
@@ -28,6 +38,9 @@ pub(crate) struct BoardArgs {
     /// Also send the unsaturated wrench and the sliding variable (more bytes).
     #[arg(long)]
     extended: bool,
+    /// Testing: be a broken board, to see `octohil conform` catch it.
+    #[arg(long, value_enum)]
+    fault: Option<executive::board::BoardFault>,
     /// Hold writes to the byte rate of the link's nominal baud.
     #[arg(long)]
     link_pace: bool,
@@ -36,13 +49,11 @@ pub(crate) struct BoardArgs {
 pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
     let scenario = args.run.scenario().map_err(UsageError)?;
     let options = executive::board::BoardOptions {
-        role: match args.role {
-            BoardRole::Controller => io::link::Role::Controller,
-            BoardRole::Plant => io::link::Role::Plant,
-        },
+        role: args.role.role(),
         link: args.link.clone(),
         extended: args.extended,
         pace: args.link_pace,
+        fault: args.fault,
     };
     match executive::board::board_main(&options, &scenario) {
         Ok(()) => Ok(ExitCode::SUCCESS),

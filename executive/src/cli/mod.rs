@@ -12,6 +12,7 @@ pub(crate) mod batch;
 pub(crate) mod bench;
 pub(crate) mod board;
 pub(crate) mod config;
+pub(crate) mod conform;
 pub(crate) mod report;
 pub(crate) mod role;
 pub(crate) mod run;
