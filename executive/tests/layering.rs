@@ -89,7 +89,8 @@ fn paths(code: &str) -> Vec<(Vec<String>, Vec<String>)> {
             }
             if matches!(word.as_str(), "crate" | "super" | "self") {
                 let scope: Vec<String> = inline.iter().map(|(n, _)| n.clone()).collect();
-                for p in expand(&chars, start) {
+                // A bare keyword is no path: `pub(super)`, `self.field`.
+                for p in expand(&chars, start).into_iter().filter(|p| p.len() > 1) {
                     found.push((scope.clone(), p));
                 }
             }

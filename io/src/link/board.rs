@@ -14,8 +14,10 @@
 //! clock itself (times come in as arguments, and [`Now`] gives a send
 //! time), touches no port and never allocates.
 //!
-//! [`SerialBoard`] adds serial framing: bytes in, frames out.
+//! [`SerialBoard`] adds serial framing (bytes in, frames out) and
+//! [`CanBoard`] the CAN mapping (frames in, frames out), classic or FD.
 
+use super::can::{split_message, CanId, CanKind, Reassembler, BOARD_NODE, HOST_NODE};
 use super::message::{Body, Hello, HelloAck, HelloStatus, Message, Precision, Role, VERSION};
 use super::message::{StateBody, TimeBlock, WrenchBody};
 use super::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
@@ -428,6 +430,81 @@ fn frame(m: &Message, write: &mut impl FnMut(&[u8])) {
     }
 }
 
+/// A [`BoardSession`] on a CAN bus (classic or FD): frames in, frames out.
+/// The board is node 16 and answers node 1, the host.
+pub struct CanBoard {
+    /// The session.
+    pub session: BoardSession,
+    kind: CanKind,
+    /// One reassembler per message kind, as transfers may interleave.
+    transfers: [Reassembler; 9],
+    /// Frames that continued no transfer or broke one.
+    pub dropped_frames: u64,
+}
+
+impl CanBoard {
+    /// A board playing `role` on a bus of `kind` frames.
+    #[must_use]
+    pub fn new(role: Role, kind: CanKind) -> Self {
+        Self {
+            session: BoardSession::new(role),
+            kind,
+            transfers: core::array::from_fn(|_| Reassembler::new()),
+            dropped_frames: 0,
+        }
+    }
+
+    /// Takes one received frame (29-bit `id`, `data`, at `rx_ns`); frames
+    /// for other nodes are ignored. A transfer that completes is answered
+    /// through `send`, a frame per call.
+    pub fn feed(
+        &mut self,
+        id: u32,
+        data: &[u8],
+        rx_ns: u64,
+        side: &mut impl BoardSide,
+        clock: &impl Now,
+        send: &mut impl FnMut(u32, &[u8]),
+    ) -> Happened {
+        let cid = CanId::unpack(id);
+        if cid.destination != BOARD_NODE {
+            return Happened::Nothing;
+        }
+        let Some(r) = self.transfers.get_mut(usize::from(cid.kind)) else {
+            self.dropped_frames += 1;
+            return Happened::Nothing;
+        };
+        match r.push(data) {
+            Some(Ok(m)) => {
+                let kind = self.kind;
+                self.session
+                    .receive(&m, rx_ns, side, clock, &mut |a| frames(a, kind, send))
+            }
+            Some(Err(_)) => {
+                self.dropped_frames += 1;
+                Happened::Nothing
+            }
+            None => Happened::Nothing,
+        }
+    }
+
+    /// [`BoardSession::idle`], with its frames through `send`.
+    pub fn idle(
+        &mut self,
+        now_ns: u64,
+        clock: &impl Now,
+        send: &mut impl FnMut(u32, &[u8]),
+    ) -> Happened {
+        let kind = self.kind;
+        self.session
+            .idle(now_ns, clock, &mut |a| frames(a, kind, send))
+    }
+}
+
+fn frames(m: &Message, kind: CanKind, send: &mut impl FnMut(u32, &[u8])) {
+    let _ = split_message(m, kind, BOARD_NODE, HOST_NODE, |id, data| send(id, data));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -684,5 +761,72 @@ mod tests {
             panic!("{got:?}")
         };
         assert_eq!(a.status, HelloStatus::Accepted);
+    }
+
+    #[test]
+    fn a_can_board_answers_a_transfer_with_a_transfer_in_both_kinds() {
+        for kind in [CanKind::Classic, CanKind::Fd] {
+            let mut board = CanBoard::new(Role::Controller, kind);
+            let mut side = toy();
+            let clock = || 7u64;
+            let mut host_frames = [[0u8; 64]; 32];
+            let mut lens = [0usize; 32];
+            let mut ids = [0u32; 32];
+            let mut n = 0;
+            for m in [
+                hello(Role::Controller, Precision::F64),
+                state(0, Precision::F64),
+            ] {
+                split_message(&m, kind, HOST_NODE, BOARD_NODE, |id, data| {
+                    ids[n] = id;
+                    host_frames[n][..data.len()].copy_from_slice(data);
+                    lens[n] = data.len();
+                    n += 1;
+                })
+                .expect("split");
+            }
+            let mut back = Reassembler::new();
+            let mut wrench_back = Reassembler::new();
+            let mut got = [None; 2];
+            for i in 0..n {
+                board.feed(
+                    ids[i],
+                    &host_frames[i][..lens[i]],
+                    7,
+                    &mut side,
+                    &clock,
+                    &mut |id, data| {
+                        let cid = CanId::unpack(id);
+                        assert_eq!((cid.source, cid.destination), (BOARD_NODE, HOST_NODE));
+                        let r = if cid.kind == 2 {
+                            &mut back
+                        } else {
+                            &mut wrench_back
+                        };
+                        if let Some(Ok(m)) = r.push(data) {
+                            got[usize::from(cid.kind != 2)] = Some(m);
+                        }
+                    },
+                );
+            }
+            let Some(Message {
+                body: Body::HelloAck(a),
+                ..
+            }) = got[0]
+            else {
+                panic!("{kind:?}: {got:?}")
+            };
+            assert_eq!(a.status, HelloStatus::Accepted);
+            let Some(Message {
+                cycle: 0,
+                body: Body::Wrench(w),
+                ..
+            }) = got[1]
+            else {
+                panic!("{kind:?}: {got:?}")
+            };
+            assert_eq!(w.wrench[2], 0.0, "the toy's fz is the cycle");
+            assert_eq!(board.dropped_frames, 0);
+        }
     }
 }
