@@ -4,12 +4,11 @@
 
 mod common;
 
-use std::io::{BufRead as _, BufReader};
-use std::process::{Child, Stdio};
+use std::process::Stdio;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use common::{json, octohil, succeeded, temp};
+use common::{json, octohil, succeeded, temp, Board};
 
 /// Real-time runs share two CPUs: one at a time.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -18,58 +17,6 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// A board emulator on a new pty, and the path it printed first.
-struct Board {
-    child: Child,
-    path: String,
-    scheme: &'static str,
-}
-
-impl Board {
-    fn start(extra: &[&str]) -> Self {
-        Self::start_on("serial", extra)
-    }
-
-    /// `scheme` is `serial` or `slcan`.
-    fn start_on(scheme: &'static str, extra: &[&str]) -> Self {
-        Self::start_as("controller", scheme, extra)
-    }
-
-    /// A board playing `role` (`controller` or `plant`).
-    fn start_as(role: &str, scheme: &'static str, extra: &[&str]) -> Self {
-        let mut child = common::command()
-            .args(["board", "--role", role, "--link", &format!("{scheme}:pty")])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("octohil board starts");
-        let stdout = child.stdout.take().expect("stdout");
-        let mut first = String::new();
-        BufReader::new(stdout)
-            .read_line(&mut first)
-            .expect("the board prints its path");
-        let path = first.trim().to_string();
-        assert!(path.starts_with("/dev/pts/"), "first line: {path:?}");
-        Self {
-            child,
-            path,
-            scheme,
-        }
-    }
-
-    fn link(&self) -> String {
-        format!("{}:{}", self.scheme, self.path)
-    }
-}
-
-impl Drop for Board {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
 }
 
 #[test]

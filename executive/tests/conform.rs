@@ -6,49 +6,15 @@
 
 mod common;
 
-use std::io::{BufRead as _, BufReader};
-use std::process::{Child, Stdio};
+use std::process::Stdio;
 
-use common::{command, json};
+use common::{command, json, Board};
 use serde_json::Value;
-
-/// `octohil board` on a new pty, with its path.
-struct Board {
-    child: Child,
-    path: String,
-}
-
-impl Board {
-    fn start(scheme: &str, role: &str, extra: &[&str]) -> Self {
-        let mut child = command()
-            .args(["board", "--role", role, "--link", &format!("{scheme}:pty")])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("octohil board starts");
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().expect("stdout"))
-            .read_line(&mut line)
-            .expect("the board prints its path");
-        Self {
-            child,
-            path: format!("{scheme}:{}", line.trim()),
-        }
-    }
-}
-
-impl Drop for Board {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 /// `conform --json` against `board`: its exit code and its object.
 fn conform(board: &Board, role: &str, precision: &str) -> (Option<i32>, Value) {
     let out = command()
-        .args(["conform", "--json", "--link", &board.path])
+        .args(["conform", "--json", "--link", &board.link()])
         .args(["--role", role, "--precision", precision])
         .output()
         .expect("octohil conform runs");
@@ -86,7 +52,7 @@ fn the_emulator_passes_every_check_in_every_link_role_and_precision() {
         for role in ["controller", "plant"] {
             for precision in ["f64", "f32"] {
                 runs.push(std::thread::spawn(move || {
-                    let board = Board::start(scheme, role, &[]);
+                    let board = Board::start_as(role, scheme, &[]);
                     let (code, v) = conform(&board, role, precision);
                     (format!("{scheme} {role} {precision}"), code, v)
                 }));
@@ -127,7 +93,7 @@ fn a_broken_board_fails_the_check_named_for_its_fault_and_only_that_one() {
         .into_iter()
         .map(|(fault, check)| {
             std::thread::spawn(move || {
-                let board = Board::start("serial", "controller", &["--fault", fault]);
+                let board = Board::start_as("controller", "serial", &["--fault", fault]);
                 let (code, v) = conform(&board, "controller", "f64");
                 (fault, check, code, v)
             })

@@ -65,3 +65,60 @@ pub fn assert_same(run: &serde_json::Value, report: &serde_json::Value, keys: &[
         assert_eq!(run[*key], report[*key], "{key}");
     }
 }
+
+/// A board emulator on a new pty, and the path it printed first.
+pub struct Board {
+    /// The board process.
+    pub child: std::process::Child,
+    /// The pty path it printed.
+    pub path: String,
+    /// `serial` or `slcan`.
+    pub scheme: &'static str,
+}
+
+impl Board {
+    pub fn start(extra: &[&str]) -> Self {
+        Self::start_on("serial", extra)
+    }
+
+    /// `scheme` is `serial` or `slcan`.
+    pub fn start_on(scheme: &'static str, extra: &[&str]) -> Self {
+        Self::start_as("controller", scheme, extra)
+    }
+
+    /// A board playing `role` (`controller` or `plant`).
+    pub fn start_as(role: &str, scheme: &'static str, extra: &[&str]) -> Self {
+        let mut child = command()
+            .args(["board", "--role", role, "--link", &format!("{scheme}:pty")])
+            .args(extra)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("octohil board starts");
+        let stdout = child.stdout.take().expect("stdout");
+        use std::io::BufRead as _;
+        let mut first = String::new();
+        std::io::BufReader::new(stdout)
+            .read_line(&mut first)
+            .expect("the board prints its path");
+        let path = first.trim().to_string();
+        assert!(path.starts_with("/dev/pts/"), "first line: {path:?}");
+        Self {
+            child,
+            path,
+            scheme,
+        }
+    }
+
+    /// The link to give `run --controller-link`.
+    pub fn link(&self) -> String {
+        format!("{}:{}", self.scheme, self.path)
+    }
+}
+
+impl Drop for Board {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
