@@ -242,15 +242,21 @@ pub fn bye<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
 }
 
 /// `host_silence`: after a cycle the host says nothing, and the board says
-/// `BYE` 2 within its timeout (heartbeats before it are fine).
+/// `BYE` 2 within its timeout (heartbeats before it are fine), or stops
+/// cleanly by closing the link.
 pub fn silence<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
     host.fresh_session()?;
     host.exchange(0, false).map_err(link_error)?;
     let start = host.clock.now_ns();
     let margin = Duration::from_millis(1500);
-    let heard = host
-        .listen(Duration::from_nanos(SESSION_TIMEOUT_NS) + margin)
-        .map_err(link_error)?;
+    let heard = match host.listen(Duration::from_nanos(SESSION_TIMEOUT_NS) + margin) {
+        Ok(h) => h,
+        // A board that closes the line has stopped cleanly.
+        Err(io::serial::SerialError::Disconnected { .. }) => {
+            return Ok("the board closed the link".to_string())
+        }
+        Err(e) => return Err(link_error(e)),
+    };
     match heard
         .iter()
         .find(|(_, m)| matches!(m.body, Body::Bye { reason: 2 }))
