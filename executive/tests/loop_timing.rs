@@ -30,6 +30,8 @@ struct FakeClock {
     now: Cell<u64>,
     sleeps: Cell<u64>,
     oversleep: Vec<(u64, u64)>,
+    /// Every sleep's and every spin's target, in order.
+    targets: std::cell::RefCell<Vec<(char, u64)>>,
 }
 
 impl FakeClock {
@@ -38,6 +40,7 @@ impl FakeClock {
             now: Cell::new(1_000_000_000),
             sleeps: Cell::new(0),
             oversleep,
+            targets: std::cell::RefCell::new(Vec::new()),
         })
     }
 
@@ -59,7 +62,13 @@ impl Clock for FakeClock {
             .iter()
             .find(|(i, _)| *i == n)
             .map_or(0, |(_, e)| *e);
+        self.targets.borrow_mut().push(('s', t_ns));
         self.advance_to(t_ns + extra);
+    }
+
+    fn spin_until(&self, t_ns: u64) {
+        self.targets.borrow_mut().push(('p', t_ns));
+        self.advance_to(t_ns);
     }
 }
 
@@ -243,6 +252,7 @@ fn settings(s: &Scenario) -> LoopSettings {
         plant_link: false,
         unix_minus_clock_ns: 0,
         safe_wrench: None,
+        spin_ns: 0,
     }
 }
 
@@ -424,4 +434,39 @@ fn with_both_links_each_cycle_counts_both_links_rejections() {
     }
     assert_eq!(out.misses.link_rejected, 60);
     assert_eq!((out.plant_link_counts.crc, out.link_counts.crc), (20, 40));
+}
+
+#[test]
+fn a_spin_window_sleeps_to_its_start_spins_to_the_release_and_counts_an_overslept_sleep() {
+    let s = scenario(20);
+    // The sixth sleep wakes 150 us late: past the 100-us window.
+    let clock = FakeClock::new(vec![(5, 150_000)]);
+    let mut ports = FakePorts::new(&clock, &s);
+    let mut spinning = settings(&s);
+    spinning.spin_ns = 100_000;
+    let (out, seen) = run(&clock, &mut ports, &s, spinning, 0);
+    let t0 = 1_000_000_000 + 2 * T;
+    let targets = clock.targets.borrow().clone();
+    // Each cycle: a sleep to 100 us before its release, then a spin to the
+    // release; the overslept cycle has no spin.
+    let mut expected = Vec::new();
+    for k in 0..20 {
+        let release = t0 + k * T;
+        expected.push(('s', release - 100_000));
+        if k != 5 {
+            expected.push(('p', release));
+        }
+    }
+    assert_eq!(targets, expected);
+    assert_eq!(out.spin.overslept, 1);
+    assert_eq!(out.spin.spun_ns, 19 * 100_000, "the whole window, 19 times");
+    for (r, t, _) in &seen.cycles {
+        let lag = if r.k == 5 { 50_000 } else { 0 };
+        assert_eq!(t.wakeup_ns, Some(lag), "cycle {}", r.k);
+    }
+    assert_eq!(
+        wrenches(&seen),
+        sim_wrenches(&s),
+        "spinning changes when, not what"
+    );
 }

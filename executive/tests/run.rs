@@ -635,3 +635,30 @@ fn the_text_summary_names_priority_and_cpu_in_words() {
     assert!(!line.contains("Some(") && !line.contains("None"), "{line}");
     assert!(line.contains("on CPU 0"), "{line}");
 }
+
+#[test]
+fn a_spinning_release_reports_its_window_allocates_nothing_and_refuses_half_a_period() {
+    let _one = serial();
+    let v = succeeded(&["run", "--json", "--duration", "0.5", "--spin-us", "100"]);
+    assert_eq!(v["outcome"], "completed");
+    assert_eq!(v["spin"]["window_us"], 100);
+    let share = v["spin"]["spin_share"].as_f64().expect("share");
+    assert!(
+        share > 0.0 && share <= 0.11,
+        "at most the window's share: {share}"
+    );
+    for role in ["executive", "plant", "controller"] {
+        assert_eq!(v["allocations"][role], 0, "{role}");
+    }
+    // Without the flag nothing spins.
+    let v = succeeded(&["run", "--json", "--duration", "0.2"]);
+    assert_eq!(v["spin"]["window_us"], 0);
+    assert_eq!(v["spin"]["spin_share"], 0.0);
+    let out = octohil(&["run", "--duration", "0.2", "--spin-us", "500"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("executive.spin_us") && stderr.contains("half the period"),
+        "{stderr}"
+    );
+}

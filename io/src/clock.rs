@@ -20,6 +20,14 @@ pub trait Clock {
     fn now_ns(&self) -> u64;
     /// Returns at `t_ns` or later; at once when `t_ns` has passed.
     fn sleep_until(&self, t_ns: u64);
+    /// Returns at `t_ns` or later by reading the clock in a loop, without
+    /// sleeping: on time to the clock's resolution, at the price of a CPU
+    /// kept busy until then.
+    fn spin_until(&self, t_ns: u64) {
+        while self.now_ns() < t_ns {
+            core::hint::spin_loop();
+        }
+    }
 }
 
 /// CLOCK_MONOTONIC, with `clock_nanosleep(TIMER_ABSTIME)` sleeps: a late
@@ -83,6 +91,14 @@ mod tests {
         clock.sleep_until(before - 1_000_000);
         // Returned at once: far less than the millisecond it was in the past.
         assert!(clock.now_ns() - before < 1_000_000_000);
+    }
+
+    #[test]
+    fn a_spin_returns_at_its_time_and_not_before() {
+        let clock = MonotonicClock;
+        let target = clock.now_ns() + 200_000;
+        clock.spin_until(target);
+        assert!(clock.now_ns() >= target);
     }
 
     #[test]

@@ -83,6 +83,11 @@ pub(crate) struct RunArgs {
     /// Emulated link: lose each answer with probability P (seeded).
     #[arg(long, value_name = "P")]
     link_loss: Option<f64>,
+    /// Spin on the clock for the last US microseconds before each release
+    /// instead of sleeping: on time to the clock, for that much CPU a cycle
+    /// [default: 0, sleep].
+    #[arg(long, value_name = "US")]
+    spin_us: Option<u64>,
 }
 
 /// The `run --json` object: the `sim` keys and the executive's.
@@ -163,6 +168,7 @@ fn overrides(args: &RunArgs) -> Overrides {
         plant_link: args.plant_link.as_ref().map(ToString::to_string),
         link_precision: args.link_precision,
         link_pace: args.link_pace,
+        spin_us: args.spin_us,
         ..args.run.overrides()
     }
 }

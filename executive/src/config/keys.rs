@@ -589,6 +589,16 @@ pub const SECTIONS: &[Section] = &[
                 doc: &["Hold the board link to its nominal baud (for a pseudo-terminal)."],
                 unset_example: None,
             },
+            Key {
+                name: "spin_us",
+                rule: Rule::Any,
+                doc: &[
+                    "Spin on the clock for the last spin_us before each release instead of",
+                    "sleeping all the way: releases on time to the clock, for a CPU kept busy",
+                    "that long each cycle at real-time priority (0: sleep; under half the period).",
+                ],
+                unset_example: None,
+            },
         ],
     },
 ];

@@ -39,6 +39,8 @@ pub struct Overrides {
     pub link_precision: Option<LinkPrecision>,
     /// `--link-pace` (only ever turns it on).
     pub link_pace: bool,
+    /// `--spin-us`.
+    pub spin_us: Option<u64>,
 }
 
 impl Overrides {
@@ -68,6 +70,7 @@ impl Overrides {
         }
         set(&mut e.link_precision, self.link_precision);
         e.link_pace |= self.link_pace;
+        set(&mut e.spin_us, self.spin_us);
     }
 }
 
@@ -103,6 +106,7 @@ mod tests {
             plant_link: Some("slcan:/dev/b".to_string()),
             link_precision: Some(LinkPrecision::F32),
             link_pace: true,
+            spin_us: Some(100),
         };
         o.apply(&mut c);
         let (s, e) = (&c.scenario, &c.executive);
@@ -117,6 +121,7 @@ mod tests {
         assert_eq!(e.controller_link.as_deref(), Some("serial:/dev/a"));
         assert_eq!(e.plant_link.as_deref(), Some("slcan:/dev/b"));
         assert_eq!((e.link_precision, e.link_pace), (LinkPrecision::F32, true));
+        assert_eq!(e.spin_us, 100);
         // A file's own values stay where no flag is given.
         let mut f = Config::default();
         f.executive.respawn = true;

@@ -441,6 +441,9 @@ pub struct ExecutiveSection {
     pub link_precision: LinkPrecision,
     /// Hold the board link to its nominal baud.
     pub link_pace: bool,
+    /// Spin on the clock for the last this-many µs before each release
+    /// instead of sleeping; 0 sleeps all the way.
+    pub spin_us: u64,
 }
 
 impl Default for ExecutiveSection {
@@ -461,6 +464,7 @@ impl Default for ExecutiveSection {
             plant_link: None,
             link_precision: LinkPrecision::F64,
             link_pace: false,
+            spin_us: 0,
         }
     }
 }

@@ -351,6 +351,17 @@ impl Config {
                 format!("must be 0 to 99, got {}", e.priority),
             ));
         }
+        let period_us = 1e6 / self.scenario.rate_hz;
+        if e.spin_us as f64 >= period_us / 2.0 {
+            return Err(c.fail(
+                "executive.spin_us",
+                format!(
+                    "must be under half the period ({:.0} us), got {}",
+                    period_us / 2.0,
+                    e.spin_us
+                ),
+            ));
+        }
         for (key, link) in [
             ("executive.controller_link", &e.controller_link),
             ("executive.plant_link", &e.plant_link),

@@ -73,6 +73,18 @@ pub struct LoopSettings {
     pub unix_minus_clock_ns: i128,
     /// A fixed safe wrench; `None`: gravity compensation.
     pub safe_wrench: Option<DualVector>,
+    /// Spin on the clock for this long before each release instead of
+    /// sleeping to it [ns]; 0 sleeps all the way.
+    pub spin_ns: u64,
+}
+
+/// What the spinning release did over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SpinCounts {
+    /// Time spent spinning [ns].
+    pub spun_ns: u64,
+    /// Sleeps that woke after the release itself: no spin was left.
+    pub overslept: u64,
 }
 
 /// What the loop leaves for the run's report.
@@ -101,6 +113,8 @@ pub struct LoopOutput {
     pub wall_time_s: f64,
     /// Cycle 0's scheduled release [ns since the Unix epoch].
     pub start_unix_ns: u64,
+    /// What the spinning release did.
+    pub spin: SpinCounts,
 }
 
 /// One cycle's release.
@@ -146,6 +160,7 @@ struct CycleLoop<'a, C: Clock, P: LoopPorts, O: Observer> {
     link_tally: LinkTally,
     plant_link_tally: LinkTally,
     allocations: AllocationsJson,
+    spin: SpinCounts,
 }
 
 /// Runs the loop to its last cycle or its stop. `events` may already hold
@@ -193,6 +208,7 @@ pub fn run_loop<C: Clock, P: LoopPorts, O: Observer>(
         link_tally: LinkTally::default(),
         plant_link_tally: LinkTally::default(),
         allocations: AllocationsJson::default(),
+        spin: SpinCounts::default(),
     };
     lp.observer.started(start_unix_ns, realtime);
     lp.events.push(
@@ -287,7 +303,7 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         if self.settings.sleep {
             let slept = self.clock.now_ns() < scheduled;
             if slept {
-                self.clock.sleep_until(scheduled);
+                self.sleep_to(scheduled);
             } else {
                 status.catch_up = true;
             }
@@ -317,6 +333,25 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             timing,
             status,
         })
+    }
+
+    /// Sleeps until `scheduled`: with a spin window, until that much before
+    /// it and then on the clock for the rest, counting a sleep that
+    /// overslept the window and the time spent spinning.
+    fn sleep_to(&mut self, scheduled: u64) {
+        let window = self.settings.spin_ns;
+        if window == 0 {
+            self.clock.sleep_until(scheduled);
+            return;
+        }
+        self.clock.sleep_until(scheduled.saturating_sub(window));
+        let woke = self.clock.now_ns();
+        if woke >= scheduled {
+            self.spin.overslept += 1;
+            return;
+        }
+        self.clock.spin_until(scheduled);
+        self.spin.spun_ns += self.clock.now_ns().saturating_sub(woke);
     }
 
     /// The controller's answers by the deadline, then the plant's states;
@@ -483,6 +518,7 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             allocations: self.allocations,
             wall_time_s,
             start_unix_ns: self.start_unix_ns,
+            spin: self.spin,
         }
     }
 }

@@ -147,7 +147,8 @@ pub fn run(
     )?;
     drop(dma);
     let processes = stop_roles(started, scenario.cycles);
-    Ok(report(out, mode, policy, realtime, processes))
+    let spin_us = if mode.afap { 0 } else { exec.spin_us };
+    Ok(report(out, spin_us, mode, policy, realtime, processes))
 }
 
 /// The loop's settings for this run.
@@ -176,6 +177,11 @@ fn loop_settings(
         plant_link: mode.plant_link.is_some(),
         unix_minus_clock_ns: wall - i128::from(monotonic_ns()),
         safe_wrench: exec.safe_wrench.map(DualVector::from_array),
+        spin_ns: if mode.afap {
+            0
+        } else {
+            exec.spin_us.saturating_mul(1000)
+        },
     }
 }
 
@@ -238,12 +244,19 @@ fn stop_roles(mut started: setup::Started, cycles: u64) -> Vec<ProcessJson> {
 /// The run's output from what the loop left.
 fn report(
     out: LoopOutput,
+    spin_us: u64,
     mode: &RunMode,
     policy: Policy,
     realtime: RealtimeJson,
     processes: Vec<ProcessJson>,
 ) -> RunOutput {
     let result = out.recorder.finish(out.outcome);
+    let planned_ns = (out.wall_time_s * 1e9).max(1.0);
+    let spin = summary::SpinJson {
+        window_us: spin_us,
+        overslept: out.spin.overslept,
+        spin_share: out.spin.spun_ns as f64 / planned_ns,
+    };
     let events = out
         .events
         .list()
@@ -280,6 +293,7 @@ fn report(
                 .as_ref()
                 .map(|spec| LinkJson::new(spec, mode.link_precision, &out.plant_link_counts)),
             error: None,
+            spin,
         },
     }
 }
@@ -312,13 +326,14 @@ fn failed_start(
         allocations: summary::AllocationsJson::default(),
         wall_time_s: 0.0,
         start_unix_ns: crate::rt::host::unix_now_ns(),
+        spin: cycle_loop::SpinCounts::default(),
     };
     let realtime = RealtimeJson::none();
     let executive = ProcessJson {
         role: "executive",
         pid: std::process::id(),
     };
-    let mut output = report(out, mode, policy, realtime, vec![executive]);
+    let mut output = report(out, 0, mode, policy, realtime, vec![executive]);
     output.extras.error = Some(format!("{e:#}"));
     output
 }

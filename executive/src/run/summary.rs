@@ -101,9 +101,24 @@ pub struct RunExtras {
     /// The flight-board link, when the plant is behind one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plant_link: Option<LinkJson>,
+    /// The spinning release (`--spin-us`).
+    pub spin: SpinJson,
     /// Why the run could not start (with `stop_reason` `startup_failed`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// The `spin` object of `run --json`: the spinning release's window, the
+/// sleeps that overslept it, and the share of the loop's time spent
+/// spinning (the CPU it costs).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct SpinJson {
+    /// The window [µs]; 0 when the release sleeps all the way.
+    pub window_us: u64,
+    /// Cycles whose sleep woke after the release, with nothing left to spin.
+    pub overslept: u64,
+    /// Time spinning over the loop's wall time.
+    pub spin_share: f64,
 }
 
 impl RunExtras {
