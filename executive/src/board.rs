@@ -155,10 +155,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     }
     eprintln!(
         "octohil board: {} on {}, waiting for a run",
-        match options.role {
-            Role::Controller => "controller",
-            Role::Plant => "plant",
-        },
+        options.role.as_str(),
         link.path()
     );
     let mut board = Board::new(options, scenario, &MonotonicClock, link.as_mut());

@@ -21,10 +21,6 @@
 //! The command line itself (`src/main.rs`, `src/cli/`) only parses,
 //! dispatches and prints.
 
-// No function over 100 lines (clippy's default threshold): a longer one
-// is doing two things.
-#![warn(clippy::too_many_lines)]
-
 pub mod batch;
 pub mod bench;
 pub mod board;

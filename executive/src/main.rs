@@ -2,10 +2,6 @@
 //! parses and dispatches: each subcommand's arguments and handler are in
 //! `cli/`, and what they do is the library's.
 
-// No function over 100 lines (clippy's default threshold): a longer one
-// is doing two things.
-#![warn(clippy::too_many_lines)]
-
 mod cli;
 
 use std::process::ExitCode;

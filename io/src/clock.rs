@@ -62,11 +62,18 @@ pub fn monotonic_ns() -> u64 {
     }
 }
 
+/// `d` in nanoseconds, saturating at `u64::MAX` (584 years).
+#[must_use]
+#[inline]
+pub fn nanos(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
+
 /// The CLOCK_MONOTONIC deadline `d` from now [ns].
 #[must_use]
 #[inline]
 pub fn after(d: Duration) -> u64 {
-    monotonic_ns().saturating_add(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+    monotonic_ns().saturating_add(nanos(d))
 }
 
 /// What is left of the CLOCK_MONOTONIC deadline `deadline_ns`, zero once

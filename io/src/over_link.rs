@@ -1,6 +1,6 @@
 //! The executive's wire messages ([`crate::wire`]) carried as octolink
 //! messages ([`crate::link`]): the one mapping between the two, used by
-//! the link transport ([`crate::link_channel`]), the host's bridges and the
+//! the link transport (`link_channel`), the host's bridges and the
 //! board emulator alike. `no_std`, no allocation.
 //!
 //! Carried: the cycle, the time block, the state and the wrench (with the

@@ -1,7 +1,7 @@
 //! The transport contract: how a role sends a message and waits for one.
 //!
 //! One contract for every backend (iceoryx2 shared memory; serial, SLCAN
-//! and SocketCAN links through [`crate::link_channel`]), true of each of
+//! and SocketCAN links through the link channel, `link_channel`), true of each of
 //! them, so the executive never needs to know which it talks to:
 //!
 //! - `send` never blocks for long: a backend with no room overwrites what

@@ -36,9 +36,8 @@ enum Direction {
     ToHost,
 }
 
-/// Every vector: a name, its direction and the message.
-fn messages() -> Vec<(String, Direction, Message)> {
-    let state = |precision, true_state, fallback| Message {
+fn state(precision: Precision, true_state: bool, fallback: bool) -> Message {
+    Message {
         cycle: 7,
         precision,
         fallback,
@@ -53,8 +52,11 @@ fn messages() -> Vec<(String, Direction, Message)> {
             angular_velocity: [0.0, 0.25, -0.125],
             true_state,
         }),
-    };
-    let wrench = |precision, extended: bool| Message {
+    }
+}
+
+fn wrench(precision: Precision, extended: bool) -> Message {
+    Message {
         cycle: 7,
         precision,
         fallback: false,
@@ -69,15 +71,22 @@ fn messages() -> Vec<(String, Direction, Message)> {
                 [0.125, 0.0, -1.0, 0.0, 0.0, 3.0],
             )),
         }),
-    };
-    let hello = |precision| Hello {
+    }
+}
+
+fn hello(precision: Precision) -> Hello {
+    Hello {
         version: VERSION,
         role: Role::Controller,
         precision,
         rate_mhz: 1_000_000,
         planned_cycles: 20_000,
         session: 0x1234_5678,
-    };
+    }
+}
+
+/// Every vector: a name, its direction and the message.
+fn messages() -> Vec<(String, Direction, Message)> {
     let mut v = vec![
         (
             "hello_f64".to_string(),

@@ -14,9 +14,7 @@ use crate::rt::Clock;
 /// How long the board has to answer a request.
 pub const ANSWER_WITHIN: Duration = Duration::from_secs(1);
 
-pub(super) fn ns(d: Duration) -> u64 {
-    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
-}
+pub(super) use io::clock::nanos as ns;
 
 /// The host side of the conformance run.
 pub struct Host<'a, C: Clock> {

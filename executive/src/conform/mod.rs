@@ -90,13 +90,6 @@ pub enum ConformError {
     Link(String, SerialError),
 }
 
-fn role_name(r: Role) -> &'static str {
-    match r {
-        Role::Controller => "controller",
-        Role::Plant => "plant",
-    }
-}
-
 /// Runs every check against the board on `options.link`.
 pub fn conform(
     options: &ConformOptions,
@@ -125,7 +118,7 @@ pub fn conform(
         .ok_or(ConformError::NoBoard(path))?;
     let board = BoardJson {
         version: ack.version,
-        role: role_name(ack.role),
+        role: ack.role.as_str(),
         precision: ack.precision.as_str(),
         session: ack.session,
         status: format!("{:?}", ack.status),

@@ -157,6 +157,17 @@ pub struct WrenchBody {
     pub extended: Option<([f64; 6], [f64; 6])>,
 }
 
+impl Role {
+    /// `controller` or `plant`.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Controller => "controller",
+            Self::Plant => "plant",
+        }
+    }
+}
+
 /// `HELLO`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Hello {

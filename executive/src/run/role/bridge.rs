@@ -31,16 +31,7 @@ use crate::config::{Config, Scenario};
 use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::Clock;
 
-fn ns(d: Duration) -> u64 {
-    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
-}
-
-fn who(role: Role) -> &'static str {
-    match role {
-        Role::Controller => "controller",
-        Role::Plant => "plant",
-    }
-}
+use io::clock::nanos as ns;
 
 /// What the handshake threw away while it waited for its answer.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -255,14 +246,14 @@ fn connect(
     match first_offset(link.as_mut(), clock)? {
         Some(e) => eprintln!(
             "octohil {}: board on {} ready: round trip {:.1} us, clock offset {} ns",
-            who(role),
+            role.as_str(),
             link.path(),
             e.round_trip_ns as f64 / 1e3,
             e.offset_ns
         ),
         None => eprintln!(
             "octohil {}: board on {} ready (no time-sync reply)",
-            who(role),
+            role.as_str(),
             link.path()
         ),
     }
@@ -301,7 +292,7 @@ fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, failed: bo
     let f = link.counts();
     eprintln!(
         "octohil {}: link {}: answers {} lost {} duplicated {} stale {} ahead {}; frames rejected {} (crc {}, framing {}, oversize {}, malformed {})",
-        who(role),
+        role.as_str(),
         link.path(),
         c.current,
         c.lost,
