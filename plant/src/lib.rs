@@ -14,7 +14,9 @@
 //!   three formulations (twistor, dual quaternion, Newton-Euler);
 //! - [`disturbance`], [`measurement`]: the disturbance wrench, what a sensor
 //!   reports and its seeded noise;
-//! - [`rotors`]: the output-only rotor allocation.
+//! - [`rotors`]: the rotor geometry, the wrench of eight thrusts and the
+//!   allocation of a wrench to them;
+//! - [`motors`]: motor commands to rotor speeds, thrusts and the wrench.
 //!
 //! The `std` feature (default) only selects the platform's float functions
 //! instead of libm's ([`math`]).
@@ -27,6 +29,7 @@ pub mod dynamics;
 pub mod mass;
 pub mod math;
 pub mod measurement;
+pub mod motors;
 pub mod rotors;
 pub mod twistor;
 
