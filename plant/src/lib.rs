@@ -16,7 +16,9 @@
 //!   reports and its seeded noise;
 //! - [`rotors`]: the rotor geometry, the wrench of eight thrusts and the
 //!   allocation of a wrench to them;
-//! - [`motors`]: motor commands to rotor speeds, thrusts and the wrench.
+//! - [`motors`]: motor commands to rotor speeds, thrusts and the wrench;
+//! - [`ned`]: the model's frames (ENU, FLU) against MAVLink's (NED, FRD);
+//! - [`sensors`]: IMU, barometer, GPS and ground truth from the true state.
 //!
 //! The `std` feature (default) only selects the platform's float functions
 //! instead of libm's ([`math`]).
@@ -30,7 +32,9 @@ pub mod mass;
 pub mod math;
 pub mod measurement;
 pub mod motors;
+pub mod ned;
 pub mod rotors;
+pub mod sensors;
 pub mod twistor;
 
 pub use dual::{Dual, DualVector};

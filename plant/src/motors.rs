@@ -63,7 +63,13 @@ impl Motors {
     /// The command as applied: finite and within `[0, 1]`.
     #[must_use]
     pub fn admitted(u: &MotorCommand) -> MotorCommand {
-        u.map(|x| if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 })
+        u.map(|x| {
+            if x.is_finite() {
+                x.clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Follows command `u` for `h` seconds.
@@ -126,7 +132,10 @@ mod tests {
             assert!((t - 0.25 * full).abs() < 1e-12, "{t}");
         }
         assert!((m.wrench().re.z - 2.0 * full).abs() < 1e-9);
-        assert!(m.wrench().du.norm() < 1e-12, "equal commands make no torque");
+        assert!(
+            m.wrench().du.norm() < 1e-12,
+            "equal commands make no torque"
+        );
     }
 
     #[test]
@@ -142,7 +151,10 @@ mod tests {
     #[test]
     fn bad_commands_never_make_bad_thrust() {
         let mut m = Motors::new(rotors(), None).expect("no lag");
-        m.follow(&[f64::NAN, -1.0, 2.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0], 0.001);
+        m.follow(
+            &[f64::NAN, -1.0, 2.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0],
+            0.001,
+        );
         assert_eq!(m.speeds()[..4], [0.0, 0.0, 1100.0, 0.0]);
         assert!(m.wrench().re.z.is_finite());
     }

@@ -218,7 +218,10 @@ mod tests {
         for (axis, (x, y)) in expected.into_iter().enumerate() {
             for j in [2 * axis, 2 * axis + 1] {
                 let r = p.rotor_position(j);
-                assert!((r.x - x).abs() < 1e-15 && (r.y - y).abs() < 1e-15, "{j}: {r}");
+                assert!(
+                    (r.x - x).abs() < 1e-15 && (r.y - y).abs() < 1e-15,
+                    "{j}: {r}"
+                );
                 assert!((r.norm() - 0.225).abs() < 1e-15);
             }
         }
