@@ -18,7 +18,8 @@
 //!   allocation of a wrench to them;
 //! - [`motors`]: motor commands to rotor speeds, thrusts and the wrench;
 //! - [`ned`]: the model's frames (ENU, FLU) against MAVLink's (NED, FRD);
-//! - [`sensors`]: IMU, barometer, GPS and ground truth from the true state.
+//! - [`sensors`]: IMU, barometer, GPS and ground truth from the true state;
+//! - [`ground`]: a ground plane to stand on, take off from and land on.
 //!
 //! The `std` feature (default) only selects the platform's float functions
 //! instead of libm's ([`math`]).
@@ -28,6 +29,7 @@ pub mod disturbance;
 pub mod dual;
 pub mod dual_quaternion;
 pub mod dynamics;
+pub mod ground;
 pub mod mass;
 pub mod math;
 pub mod measurement;

@@ -351,6 +351,24 @@ impl Sensors {
     }
 }
 
+/// The specific force over the step that ended at `after` [m/s²], body
+/// frame (FLU): the mean inertial acceleration `(v_I(t_k) − v_I(t_{k−1})) / h`
+/// less gravity, in the body axes at `t_k`. It holds every force but
+/// gravity: the rotors', the disturbance, and the ground's normal force and
+/// friction.
+#[must_use]
+pub fn specific_force(
+    velocity_before: &Vector3<f64>,
+    after: &Measurement,
+    gravity: f64,
+    h: f64,
+) -> Vector3<f64> {
+    let velocity_after = rotate(&after.attitude, &after.velocity);
+    let mut acceleration = (velocity_after - velocity_before) / h;
+    acceleration.z += gravity;
+    crate::dual_quaternion::rotate_inverse(&after.attitude, &acceleration)
+}
+
 /// The altitude whose ISA pressure is `pressure_pa` [m].
 #[must_use]
 pub fn pressure_altitude_m(pressure_pa: f64) -> f64 {

@@ -29,6 +29,7 @@ use nalgebra::{Quaternion, Vector3};
 use crate::disturbance::{weight, Disturbance};
 use crate::dual::DualVector;
 use crate::dual_quaternion::rotate_inverse;
+use crate::ground::Ground;
 use crate::mass::MassProperties;
 use crate::measurement::Measurement;
 
@@ -205,6 +206,26 @@ impl Vehicle {
             Self::DualQuaternion(x) => *x = x.step(params, u, t, h),
             Self::NewtonEuler(x) => *x = x.step(params, u, t, h),
         }
+    }
+
+    /// Lets `ground` act after a step ([`crate::ground`]); true when the
+    /// vehicle touched it. The state is rebuilt from its measurement only
+    /// then, so a flight clear of the ground is integrated exactly as
+    /// without one.
+    pub fn rest_on(&mut self, ground: &Ground) -> bool {
+        let Some(m) = ground.resolve(&self.measure()) else {
+            return false;
+        };
+        *self = match self {
+            Self::Twistor(_) => Self::Twistor(RigidBody::from_measurement(&m)),
+            Self::DualQuaternion(_) => {
+                Self::DualQuaternion(dual_quaternion::DualQuaternionState::from_measurement(&m))
+            }
+            Self::NewtonEuler(_) => {
+                Self::NewtonEuler(newton_euler::NewtonEulerState::from_measurement(&m))
+            }
+        };
+        true
     }
 
     /// The noise-free measurement.
