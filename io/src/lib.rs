@@ -30,6 +30,8 @@ pub mod ipc;
 pub mod link;
 #[cfg(feature = "serial")]
 pub mod link_channel;
+#[cfg(feature = "mavlink")]
+pub mod mavlink;
 pub mod over_link;
 #[cfg(feature = "serial")]
 pub mod serial;
