@@ -33,7 +33,7 @@ fn state(k: u64) -> StateMessage {
     let x = k as f64;
     StateMessage {
         cycle: k,
-        status: if k % 2 == 0 {
+        status: if k.is_multiple_of(2) {
             status::TRUTH
         } else {
             status::OK

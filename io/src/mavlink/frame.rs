@@ -271,8 +271,10 @@ mod tests {
     }
 
     fn controls(value: f32) -> MavMessage {
-        let mut c = HIL_ACTUATOR_CONTROLS_DATA::default();
-        c.time_usec = 4000;
+        let mut c = HIL_ACTUATOR_CONTROLS_DATA {
+            time_usec: 4000,
+            ..Default::default()
+        };
         c.controls[..8].fill(value);
         MavMessage::HIL_ACTUATOR_CONTROLS(c)
     }
