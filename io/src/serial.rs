@@ -210,6 +210,27 @@ impl Port {
         wait_fd(self.port.as_raw_fd(), nix::poll::PollFlags::POLLIN, timeout)
     }
 
+    /// Whatever bytes are there, into `buf`: those already read first, else
+    /// one read once the port is readable; 0 when nothing came by
+    /// `deadline_ns` (CLOCK_MONOTONIC).
+    pub fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, SerialError> {
+        let mut n = 0;
+        while n < buf.len() {
+            let waited = if n == 0 { deadline_ns } else { 0 };
+            match self.next_byte(waited)? {
+                Some(b) => {
+                    buf[n] = b;
+                    n += 1;
+                }
+                None => break,
+            }
+            if self.rx_at == self.rx_len {
+                break;
+            }
+        }
+        Ok(n)
+    }
+
     /// The next byte, waiting no later than `deadline_ns` (CLOCK_MONOTONIC).
     pub fn next_byte(&mut self, deadline_ns: u64) -> Result<Option<u8>, SerialError> {
         loop {

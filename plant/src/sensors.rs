@@ -80,14 +80,16 @@ pub struct EarthField {
 }
 
 impl Default for EarthField {
-    /// The World Magnetic Model's field at the default home (about 48 000 nT,
-    /// 3.2° east, 63.4° down), within the tolerances of PX4's preflight
-    /// checks against its own WMM table.
+    /// The field PX4's own World Magnetic Model table (WMM-2020, in
+    /// `geo_magnetic_tables.hpp`) gives at the default home: 0.482 G, 3.33°
+    /// east, 63.15° down. PX4's EKF2 checks a measured field against that
+    /// table to 0.2 G and 20° by default, so this passes its preflight
+    /// checks with room.
     fn default() -> Self {
         Self {
             strength_gauss: 0.482,
-            declination_deg: 3.2,
-            inclination_deg: 63.4,
+            declination_deg: 3.33,
+            inclination_deg: 63.15,
         }
     }
 }
