@@ -4,7 +4,9 @@
 //! - `slcan:PATH[@BAUD][:CAN_BITRATE]` (CAN at 1 Mbit/s by default);
 //! - `can:IFACE[:fd]` (SocketCAN; `fd` for CAN FD);
 //! - `pty`, short for `serial:pty`: a PATH of `pty` asks the board emulator
-//!   to open a new pseudo-terminal.
+//!   to open a new pseudo-terminal;
+//! - `mavlink+serial:...`, `mavlink+tcp:...`, `mavlink+udp:...`: a PX4
+//!   board over MAVLink instead of octolink (see `crate::mavlink::spec`).
 
 use std::fmt;
 use std::str::FromStr;
@@ -40,6 +42,9 @@ pub enum LinkSpec {
         /// CAN FD frames.
         fd: bool,
     },
+    /// MAVLink to a PX4 board, not octolink.
+    #[cfg(feature = "mavlink")]
+    Mavlink(crate::mavlink::MavlinkSpec),
 }
 
 impl LinkSpec {
@@ -63,6 +68,13 @@ impl LinkSpec {
             }
         };
         Ok(match self {
+            #[cfg(feature = "mavlink")]
+            Self::Mavlink(m) => {
+                return Err(SerialError::Open {
+                    path: m.to_string(),
+                    reason: "a MAVLink link does not carry octolink".to_string(),
+                })
+            }
             Self::Serial { path, baud } => Box::new(SerialLink::on(port(path, *baud)?)),
             Self::Slcan {
                 path,
@@ -87,13 +99,29 @@ impl LinkSpec {
         match self {
             Self::Serial { baud, .. } | Self::Slcan { baud, .. } => Some(*baud),
             Self::Can { .. } => None,
+            #[cfg(feature = "mavlink")]
+            Self::Mavlink(m) => m.baud(),
         }
     }
 
     /// True when the path asks for a new pseudo-terminal.
     #[must_use]
     pub fn is_pty(&self) -> bool {
+        #[cfg(feature = "mavlink")]
+        if let Self::Mavlink(crate::mavlink::MavlinkSpec::Serial { path, .. }) = self {
+            return path == "pty";
+        }
         matches!(self, Self::Serial { path, .. } | Self::Slcan { path, .. } if path == "pty")
+    }
+
+    /// The MAVLink link this names, if it is one.
+    #[cfg(feature = "mavlink")]
+    #[must_use]
+    pub fn mavlink(&self) -> Option<&crate::mavlink::MavlinkSpec> {
+        match self {
+            Self::Mavlink(m) => Some(m),
+            _ => None,
+        }
     }
 }
 
@@ -120,6 +148,13 @@ impl FromStr for LinkSpec {
     type Err = String;
 
     fn from_str(spec: &str) -> Result<Self, String> {
+        #[cfg(feature = "mavlink")]
+        if spec.starts_with("mavlink+") {
+            return spec
+                .parse()
+                .map(Self::Mavlink)
+                .map_err(|e: crate::mavlink::spec::BadMavlinkSpec| e.to_string());
+        }
         if spec == "pty" {
             return Ok(Self::Serial {
                 path: "pty".to_string(),
@@ -188,6 +223,8 @@ impl fmt::Display for LinkSpec {
                 bitrate,
             } => write!(f, "slcan:{path}@{baud}:{bitrate}"),
             Self::Can { iface, fd } => write!(f, "can:{iface}{}", if *fd { ":fd" } else { "" }),
+            #[cfg(feature = "mavlink")]
+            Self::Mavlink(m) => m.fmt(f),
         }
     }
 }
@@ -382,6 +419,9 @@ impl LinkSpec {
                 })
             }
             Self::Can { .. } => None,
+            // MAVLink's budget depends on the sensor rates: the executive's.
+            #[cfg(feature = "mavlink")]
+            Self::Mavlink(_) => None,
         }
     }
 }

@@ -40,6 +40,9 @@ pub mod status {
     /// The wrench message's unsaturated wrench and sliding variable are
     /// the controller's (on a link: sent with the `EXTENDED` flag).
     pub const EXTENDED: u32 = 1 << 7;
+    /// On a wrench message: the command is motor-level (`motors`), not a
+    /// wrench; on a release: `motors` is what was applied.
+    pub const MOTORS: u32 = 1 << 8;
 }
 
 /// A vehicle state: pose in the inertial frame, velocities in body axes.
@@ -111,6 +114,10 @@ pub struct StateMessage {
     pub state: VehicleState,
     /// Over a flight-board link (the plant is a board): the exchange.
     pub link: LinkFigures,
+    /// The non-gravitational force per unit mass over the cycle that ended
+    /// at this state, body axes: what an accelerometer reads [m/s²]. Zero
+    /// from a plant behind a link, which does not report it.
+    pub specific_force_mps2: [f64; 3],
 }
 
 /// What a flight-board link's bridge measured of one exchange, and its
@@ -212,6 +219,42 @@ pub struct WrenchMessage {
     pub surface: [f64; 6],
     /// Over a flight-board link (the controller is a board): the exchange.
     pub link: LinkFigures,
+    /// With [`status::MOTORS`]: normalised motor commands `u ∈ [0, 1]`, in
+    /// the model's rotor order.
+    pub motors: [f64; 8],
+    /// Over MAVLink: what the bridge sent, received and forwarded so far.
+    pub mavlink: MavlinkFigures,
+}
+
+/// What a MAVLink bridge counted so far, and the age of the command it
+/// answers this cycle with; all zero for any other controller.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+pub struct MavlinkFigures {
+    /// How long before this message the command was received [ns].
+    pub command_age_ns: u64,
+    /// `HIL_SENSOR` sent.
+    pub sensor_sent: u32,
+    /// `HIL_GPS` sent.
+    pub gps_sent: u32,
+    /// `HIL_STATE_QUATERNION` sent.
+    pub state_quaternion_sent: u32,
+    /// `HIL_ACTUATOR_CONTROLS` received.
+    pub actuator_controls: u32,
+    /// `HEARTBEAT`s received.
+    pub heartbeats: u32,
+    /// `COMMAND_LONG`s received (and answered).
+    pub command_longs: u32,
+    /// Other messages received, counted and not used.
+    pub ignored: u32,
+    /// Frames forwarded to the ground station.
+    pub to_ground_station: u32,
+    /// Frames forwarded from the ground station to the board.
+    pub from_ground_station: u32,
+    /// Frames and bytes thrown away: bad checksums, unknown flags, noise
+    /// (each run of noise counts once), undecodable payloads.
+    pub garbled: u32,
 }
 
 /// The names of [`LinkCounts`]' fields, in order: cycles never answered,
@@ -262,10 +305,14 @@ mod tests {
         // that a link would have to carry.
         assert_eq!(core::mem::size_of::<VehicleState>(), 13 * 8);
         assert_eq!(core::mem::size_of::<Release>(), 8 + 4 + 4 + 8 + 8 + 48);
-        assert_eq!(core::mem::size_of::<StateMessage>(), 8 + 8 + 8 + 104 + 48);
+        assert_eq!(
+            core::mem::size_of::<StateMessage>(),
+            8 + 8 + 8 + 104 + 48 + 24
+        );
+        assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 10 * 4);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
-            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4
+            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 48
         );
     }
 

@@ -2,10 +2,29 @@
 //! built from a checked configuration (`Config::scenario`).
 
 use controller::{Controller, HelixTrajectory};
+use plant::ground::Ground;
 use plant::rotors::RotorModel;
+use plant::sensors::SensorParams;
 use plant::{Formulation, NoiseLevels, PlantParams, PlantState};
 
-use super::schema::{LawName, NoisePreset};
+use super::schema::{LawName, NoisePreset, ScenarioKind};
+
+/// How a PX4 board over MAVLink is fed and read (`[mavlink]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MavlinkSettings {
+    /// The model rotor (0-based) that PX4's output i drives.
+    pub motor_map: [usize; 8],
+    /// HIL_GPS rate [Hz]; 0: none.
+    pub gps_hz: f64,
+    /// HIL_STATE_QUATERNION rate [Hz] until the board asks; 0: none.
+    pub state_quaternion_hz: f64,
+    /// Where the board's other messages are forwarded; `None`: nowhere.
+    pub ground_station: Option<std::net::SocketAddr>,
+    /// In real time, the oldest command that still applies [cycles].
+    pub max_command_age_cycles: u64,
+    /// What the synthesized sensors need.
+    pub sensors: SensorParams,
+}
 
 /// Everything a run needs, in the pure cores' types, checked.
 #[derive(Clone, Debug)]
@@ -36,6 +55,15 @@ pub struct Scenario {
     pub law: LawName,
     /// The rotor model.
     pub rotors: RotorModel,
+    /// The paper's scenario or free flight.
+    pub kind: ScenarioKind,
+    /// The ground plane (free flight); `None`: the vehicle flies in free
+    /// space, as in the paper.
+    pub ground: Option<Ground>,
+    /// Each motor's time constant under a motor-level board [s].
+    pub motor_time_constant_s: Option<f64>,
+    /// A PX4 board over MAVLink.
+    pub mavlink: MavlinkSettings,
 }
 
 impl Scenario {

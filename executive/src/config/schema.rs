@@ -110,6 +110,29 @@ pub enum DisturbanceKind {
     Sinusoidal,
 }
 
+/// What the run flies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ScenarioKind {
+    /// The paper's scenario: a desired pose to track from Table 3's start.
+    #[default]
+    Paper,
+    /// Free flight: landed at the home point on a ground plane, no desired
+    /// trajectory; the board decides everything.
+    Free,
+}
+
+impl ScenarioKind {
+    /// The name used in the TOML and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Free => "free",
+        }
+    }
+}
+
 /// `[scenario]`: timing, seed and noise preset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -126,6 +149,8 @@ pub struct ScenarioSection {
     pub plant_substeps: u32,
     /// How the plant and the controller carry the pose.
     pub formulation: FormulationName,
+    /// The paper's scenario or free flight.
+    pub kind: ScenarioKind,
 }
 
 /// `[noise]`: the 1σ levels the `default` preset uses (D17).
@@ -152,6 +177,8 @@ pub struct VehicleSection {
     pub inertia_kg_m2: [f64; 3],
     /// Gravity along -z inertial [m/s²].
     pub gravity_mps2: f64,
+    /// Coulomb friction of the landing gear on the ground (free flight).
+    pub ground_friction: f64,
 }
 
 /// `[initial]`: the vehicle's state at t = 0.
@@ -353,6 +380,81 @@ pub struct RotorsSection {
     pub moment_coefficient_m: f64,
     /// Rotor speed limit [rad/s].
     pub max_speed_radps: f64,
+    /// First-order time constant of each motor under a motor-level board;
+    /// unset: the speed follows the command at once [s].
+    pub motor_time_constant_s: Option<f64>,
+}
+
+/// `[mavlink]`: a PX4 board over MAVLink (`--controller-link mavlink+...`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MavlinkSection {
+    /// Model rotor (1-8) driven by PX4's output 1, 2, ..., 8.
+    pub motor_map: [u8; 8],
+    /// HIL_GPS rate [Hz]; 0 sends none.
+    pub gps_hz: f64,
+    /// HIL_STATE_QUATERNION rate [Hz] until the board asks for another
+    /// (PX4 SITL asks for 200 Hz); 0 sends none.
+    pub state_quaternion_hz: f64,
+    /// Ground station: the board's other messages go to this UDP address and
+    /// what comes back from it goes to the board; "" forwards nothing.
+    pub ground_station: String,
+    /// In real time, how many cycles old the newest command may be and
+    /// still apply.
+    pub max_command_age_cycles: u64,
+    /// Home point: latitude [deg].
+    pub home_latitude_deg: f64,
+    /// Home point: longitude [deg].
+    pub home_longitude_deg: f64,
+    /// Home point: altitude above mean sea level [m].
+    pub home_altitude_m: f64,
+    /// Earth field at home: total intensity [gauss].
+    pub mag_strength_gauss: f64,
+    /// Earth field: declination, east positive [deg].
+    pub mag_declination_deg: f64,
+    /// Earth field: inclination, down positive [deg].
+    pub mag_inclination_deg: f64,
+    /// Air temperature; unset: ISA at the altitude [°C].
+    pub temperature_c: Option<f64>,
+    /// Accelerometer white noise, 1σ [m/s²].
+    pub accel_noise_mps2: f64,
+    /// Accelerometer bias, FRD [m/s²].
+    pub accel_bias_mps2: [f64; 3],
+    /// Gyroscope white noise, 1σ [rad/s].
+    pub gyro_noise_radps: f64,
+    /// Gyroscope bias, FRD [rad/s].
+    pub gyro_bias_radps: [f64; 3],
+    /// Magnetometer white noise, 1σ [gauss].
+    pub mag_noise_gauss: f64,
+    /// Barometer white noise, 1σ [hPa].
+    pub baro_noise_hpa: f64,
+}
+
+impl Default for MavlinkSection {
+    fn default() -> Self {
+        let home = plant::sensors::Home::default();
+        let field = plant::sensors::EarthField::default();
+        Self {
+            motor_map: [1, 2, 3, 4, 5, 6, 7, 8],
+            gps_hz: 10.0,
+            state_quaternion_hz: 0.0,
+            ground_station: "127.0.0.1:14550".to_string(),
+            max_command_age_cycles: 3,
+            home_latitude_deg: home.latitude_deg,
+            home_longitude_deg: home.longitude_deg,
+            home_altitude_m: home.altitude_m,
+            mag_strength_gauss: field.strength_gauss,
+            mag_declination_deg: field.declination_deg,
+            mag_inclination_deg: field.inclination_deg,
+            temperature_c: None,
+            accel_noise_mps2: 0.0,
+            accel_bias_mps2: [0.0; 3],
+            gyro_noise_radps: 0.0,
+            gyro_bias_radps: [0.0; 3],
+            mag_noise_gauss: 0.0,
+            baro_noise_hpa: 0.0,
+        }
+    }
 }
 
 /// What the executive does when the controller's wrench for a cycle is
@@ -491,6 +593,8 @@ pub struct Config {
     pub rotors: RotorsSection,
     /// The real-time executive.
     pub executive: ExecutiveSection,
+    /// A PX4 board over MAVLink.
+    pub mavlink: MavlinkSection,
 }
 
 impl Default for ScenarioSection {
@@ -502,6 +606,7 @@ impl Default for ScenarioSection {
             noise: NoisePreset::Default,
             plant_substeps: 1,
             formulation: FormulationName::Twistor,
+            kind: ScenarioKind::Paper,
         }
     }
 }
@@ -524,6 +629,7 @@ impl Default for VehicleSection {
             mass_kg: 1.282,
             inertia_kg_m2: [4.586e-3, 4.856e-3, 8.801e-3],
             gravity_mps2: 9.81,
+            ground_friction: plant::ground::Ground::default().friction,
         }
     }
 }
@@ -646,6 +752,7 @@ impl Default for RotorsSection {
             thrust_coefficient: r.thrust_coefficient,
             moment_coefficient_m: r.moment_coefficient_m,
             max_speed_radps: r.max_speed_radps,
+            motor_time_constant_s: None,
         }
     }
 }

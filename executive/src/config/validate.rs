@@ -18,10 +18,21 @@ use plant::{DualVector, MassProperties, NoiseLevels, PlantParams, PlantState};
 
 use super::error::ConfigError;
 use super::keys::{Rule, SECTIONS};
-use super::scenario::Scenario;
+use super::scenario::{MavlinkSettings, Scenario};
 use super::schema::{
     Config, CoshReading, DisturbanceKind, LawName, LsmSection, PdErrorReading, PowReading,
+    ScenarioKind,
 };
+use plant::ground::Ground;
+use plant::sensors::{EarthField, Home, SensorNoise, SensorParams};
+
+/// Free flight's start: on the ground at the home point, level, at rest,
+/// nose north (a quarter turn about up from the model's east-pointing x:
+/// PX4 reads yaw 0).
+fn landed_at_home() -> PlantState {
+    let quarter_turn = (core::f64::consts::FRAC_PI_2 / 4.0).tan();
+    PlantState::at_rest(&Vector3::new(0.0, 0.0, quarter_turn), &Vector3::zeros())
+}
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
@@ -116,7 +127,9 @@ impl Config {
         let law = self.law();
         let rotors = self.rotors(&c)?;
         self.executive(&c)?;
+        let mavlink = self.mavlink(&c)?;
         let s = &self.scenario;
+        let free = s.kind == ScenarioKind::Free;
         Ok(Scenario {
             rate_hz,
             cycles,
@@ -130,11 +143,72 @@ impl Config {
                 gravity,
                 disturbance,
             },
-            initial,
+            initial: if free { landed_at_home() } else { initial },
             trajectory,
             controller: Controller { law, model, limits },
             law: self.controller.law,
             rotors,
+            kind: s.kind,
+            ground: free.then_some(Ground {
+                friction: self.vehicle.ground_friction,
+            }),
+            motor_time_constant_s: self.rotors.motor_time_constant_s,
+            mavlink,
+        })
+    }
+
+    /// `[mavlink]`.
+    fn mavlink(&self, c: &Checker<'_>) -> Result<MavlinkSettings, ConfigError> {
+        let m = &self.mavlink;
+        let mut seen = [false; 8];
+        let mut motor_map = [0usize; 8];
+        for (i, &rotor) in m.motor_map.iter().enumerate() {
+            let j = usize::from(rotor).wrapping_sub(1);
+            if j >= 8 || seen[j] {
+                return Err(c.fail(
+                    "mavlink.motor_map",
+                    format!("must name each rotor 1 to 8 once, got {:?}", m.motor_map),
+                ));
+            }
+            seen[j] = true;
+            motor_map[i] = j;
+        }
+        let ground_station = match m.ground_station.as_str() {
+            "" => None,
+            a => Some(a.parse().map_err(|e| {
+                c.fail(
+                    "mavlink.ground_station",
+                    format!("expected HOST:PORT with a numeric host or \"\", got {a:?} ({e})"),
+                )
+            })?),
+        };
+        Ok(MavlinkSettings {
+            motor_map,
+            gps_hz: m.gps_hz,
+            state_quaternion_hz: m.state_quaternion_hz,
+            ground_station,
+            max_command_age_cycles: m.max_command_age_cycles,
+            sensors: SensorParams {
+                home: Home {
+                    latitude_deg: m.home_latitude_deg,
+                    longitude_deg: m.home_longitude_deg,
+                    altitude_m: m.home_altitude_m,
+                },
+                field: EarthField {
+                    strength_gauss: m.mag_strength_gauss,
+                    declination_deg: m.mag_declination_deg,
+                    inclination_deg: m.mag_inclination_deg,
+                },
+                temperature_c: m.temperature_c,
+                noise: SensorNoise {
+                    accel_mps2: m.accel_noise_mps2,
+                    accel_bias_mps2: m.accel_bias_mps2,
+                    gyro_radps: m.gyro_noise_radps,
+                    gyro_bias_radps: m.gyro_bias_radps,
+                    mag_gauss: m.mag_noise_gauss,
+                    baro_hpa: m.baro_noise_hpa,
+                },
+            },
         })
     }
 

@@ -14,6 +14,7 @@
 
 use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
 use logs::MetricsAccumulator;
+use plant::ground::Ground;
 use plant::rotors::RotorModel;
 use plant::twistor::mrp_from_quaternion;
 use plant::{DualVector, Formulation, Measurement, MeasurementNoise, PlantParams, Vehicle};
@@ -32,6 +33,7 @@ pub struct PlantCore {
     noise: MeasurementNoise,
     rate_hz: f64,
     substeps: u32,
+    ground: Option<Ground>,
 }
 
 impl PlantCore {
@@ -44,24 +46,38 @@ impl PlantCore {
             noise: MeasurementNoise::new(s.noise, s.seed),
             rate_hz: s.rate_hz,
             substeps: s.plant_substeps.max(1),
+            ground: s.ground,
         }
     }
 
-    /// Integrates `[t_k, t_{k+1}]` with `applied` held, in `substeps` RK4 steps.
+    /// Integrates `[t_k, t_{k+1}]` with `applied` held, in `substeps` RK4
+    /// steps, the ground (if any) acting after each.
     pub fn advance(&mut self, k: u64, applied: &DualVector) {
         let h = 1.0 / self.rate_hz;
         if self.substeps == 1 {
-            self.state
-                .step(&self.params, applied, k as f64 / self.rate_hz, h);
-            return;
+            self.step(applied, k as f64 / self.rate_hz, h);
+        } else {
+            let n = f64::from(self.substeps);
+            let sub = h / n;
+            let t0 = k as f64 / self.rate_hz;
+            for j in 0..self.substeps {
+                self.step(applied, t0 + f64::from(j) * sub, sub);
+            }
         }
-        let n = f64::from(self.substeps);
-        let sub = h / n;
-        let t0 = k as f64 / self.rate_hz;
-        for j in 0..self.substeps {
-            self.state
-                .step(&self.params, applied, t0 + f64::from(j) * sub, sub);
+    }
+
+    fn step(&mut self, applied: &DualVector, t: f64, h: f64) {
+        self.state.step(&self.params, applied, t, h);
+        if let Some(ground) = &self.ground {
+            self.state.rest_on(ground);
         }
+    }
+
+    /// Gravity [m/s²], for the specific force of consecutive states
+    /// (`plant::sensors::specific_force`).
+    #[must_use]
+    pub fn gravity(&self) -> f64 {
+        self.params.gravity
     }
 
     /// Brings the vehicle to `t_cycle`: integrates the cycle before it with

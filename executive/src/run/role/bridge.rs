@@ -383,6 +383,7 @@ impl<C: Clock> ControllerBridge<'_, C> {
             unsaturated: w.unsaturated,
             surface: w.surface,
             link: figures(exchange, &self.lockstep, self.channel.link_ref()),
+            ..WrenchMessage::default()
         };
         if message.wrench != message.unsaturated {
             message.status |= status::SATURATED;
@@ -559,6 +560,7 @@ pub fn plant(
                     sent_ns: clock.now_ns(),
                     state: s.state,
                     link,
+                    ..StateMessage::default()
                 })?;
             }
             next_cycle = release.cycle + 1;

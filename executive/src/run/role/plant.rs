@@ -15,6 +15,10 @@ use crate::cycle::convert::to_wire;
 use crate::cycle::PlantCore;
 use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::Clock;
+use plant::dual_quaternion::{rotate, rotate_inverse};
+use plant::nalgebra::Vector3;
+use plant::sensors::specific_force;
+use plant::Measurement;
 
 /// Answers releases until the run is over.
 pub fn serve(
@@ -28,6 +32,7 @@ pub fn serve(
     announce("plant", options)?;
 
     let mut next_cycle = 0u64;
+    let mut accelerometer = Accelerometer::new(&core.truth(), core.gravity(), scenario.step_s());
     let mut allocations = SinceWarmup::default();
     track_this_thread();
     while let Some(release) = ports.next_release(next_cycle, stop)? {
@@ -37,12 +42,15 @@ pub fn serve(
         let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
         let truth = core.truth();
         let measured = core.measure(&truth);
+        let stepped = release.status & status::FIRST == 0 && release.cycle > 0;
+        let specific_force_mps2 = accelerometer.read(&truth, stepped).into();
         ports.truth_out.send(&StateMessage {
             cycle: release.cycle,
             status: status::TRUTH,
             allocations: allocated,
             sent_ns: clock.now_ns(),
             state: to_wire(&truth),
+            specific_force_mps2,
             ..StateMessage::default()
         })?;
         // FALLBACK travels on to the controller with the measured state: the
@@ -53,9 +61,43 @@ pub fn serve(
             allocations: allocated,
             sent_ns: clock.now_ns(),
             state: to_wire(&measured),
+            specific_force_mps2,
             ..StateMessage::default()
         })?;
         next_cycle = release.cycle + 1;
     }
     Ok(())
+}
+
+/// The specific force of each cycle from consecutive true states
+/// (`plant::sensors::specific_force`), for a board that reads an
+/// accelerometer.
+struct Accelerometer {
+    velocity: Vector3<f64>,
+    reading: Vector3<f64>,
+    gravity: f64,
+    h: f64,
+}
+
+impl Accelerometer {
+    /// Before cycle 0: a vehicle held against gravity (on the ground, or at
+    /// the paper's start in free space).
+    fn new(truth: &Measurement, gravity: f64, h: f64) -> Self {
+        Self {
+            velocity: rotate(&truth.attitude, &truth.velocity),
+            reading: rotate_inverse(&truth.attitude, &Vector3::new(0.0, 0.0, gravity)),
+            gravity,
+            h,
+        }
+    }
+
+    /// The reading at `truth`: over the cycle just integrated when
+    /// `stepped`, else the last reading (nothing moved).
+    fn read(&mut self, truth: &Measurement, stepped: bool) -> Vector3<f64> {
+        if stepped {
+            self.reading = specific_force(&self.velocity, truth, self.gravity, self.h);
+        }
+        self.velocity = rotate(&truth.attitude, &truth.velocity);
+        self.reading
+    }
 }
