@@ -86,6 +86,16 @@ impl Motors {
         }
     }
 
+    /// Follows command `u` over a step of `h` seconds and returns the wrench
+    /// to hold over it: the rotors' wrench at the step's midpoint (exact
+    /// without a lag, second-order with one).
+    pub fn step(&mut self, u: &MotorCommand, h: f64) -> DualVector {
+        self.follow(u, 0.5 * h);
+        let w = self.wrench();
+        self.follow(u, 0.5 * h);
+        w
+    }
+
     /// Rotor speeds `Ω_j` [rad/s].
     #[must_use]
     pub fn speeds(&self) -> &[f64; ROTORS] {
@@ -146,6 +156,20 @@ mod tests {
         }
         let expected = 1100.0 * (1.0 - (-1.0f64).exp());
         assert!((m.speeds()[0] - expected).abs() < 1e-9, "{}", m.speeds()[0]);
+    }
+
+    #[test]
+    fn a_step_holds_the_midpoint_wrench_and_ends_at_the_step_end() {
+        let mut lagging = Motors::new(rotors(), Some(0.02)).expect("valid lag");
+        let w = lagging.step(&[1.0; ROTORS], 0.002);
+        let mut half = Motors::new(rotors(), Some(0.02)).expect("valid lag");
+        half.follow(&[1.0; ROTORS], 0.001);
+        assert_eq!(w, half.wrench());
+        half.follow(&[1.0; ROTORS], 0.001);
+        assert_eq!(lagging.speeds(), half.speeds());
+        let mut instant = Motors::new(rotors(), None).expect("no lag");
+        let w = instant.step(&[0.5; ROTORS], 0.002);
+        assert_eq!(w, instant.wrench(), "without a lag the wrench is the command's");
     }
 
     #[test]

@@ -15,7 +15,7 @@
 use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
 use logs::MetricsAccumulator;
 use plant::ground::Ground;
-use plant::rotors::RotorModel;
+use plant::rotors::{RotorModel, RotorReport};
 use plant::twistor::mrp_from_quaternion;
 use plant::{DualVector, Formulation, Measurement, MeasurementNoise, PlantParams, Vehicle};
 
@@ -196,7 +196,24 @@ impl Recorder {
         measured: &Measurement,
         command: &Command,
     ) -> CycleRecord {
-        let report = self.rotors.allocate(&command.wrench);
+        self.record_actuation(k, errors, measured, command, None)
+    }
+
+    /// Records cycle `k`; under a motor-level board `motors` holds the motor
+    /// commands applied and the rotor speeds they gave, which the record
+    /// reports instead of an allocation of the wrench.
+    pub fn record_actuation(
+        &mut self,
+        k: u64,
+        errors: &TrueErrors,
+        measured: &Measurement,
+        command: &Command,
+        motors: Option<(&[f64; 8], &[f64; 8])>,
+    ) -> CycleRecord {
+        let report = match motors {
+            None => self.rotors.allocate(&command.wrench),
+            Some((_, speeds)) => self.turning(speeds),
+        };
         if !report.feasible {
             self.rotor_summary.infeasible_cycles += 1;
         }
@@ -220,6 +237,22 @@ impl Recorder {
             measured: *measured,
             command: *command,
             rotors: report,
+            motors: motors.map(|(u, _)| *u),
+        }
+    }
+
+    /// The report of rotors turning at `speeds`.
+    fn turning(&self, speeds: &[f64; 8]) -> RotorReport {
+        let k = self.rotors.params().thrust_coefficient;
+        let mut axis_thrust = [0.0; 4];
+        for (j, s) in speeds.iter().enumerate() {
+            axis_thrust[j / 2] += k * s * s;
+        }
+        RotorReport {
+            axis_thrust,
+            rotor_speed: *speeds,
+            unrealised_force: plant::nalgebra::Vector3::zeros(),
+            feasible: true,
         }
     }
 

@@ -5,6 +5,8 @@
 //! - [`cores`]: the plant, the controller and the executive's record, each
 //!   a thin core over the pure crates, so every runner does the same
 //!   arithmetic in the same order;
+//! - [`actuation`]: a command at either level (wrench or motors) and the
+//!   actuator stage that makes a wrench of it;
 //! - [`arbiter`]: the decision of each cycle (which command is applied and
 //!   why), generic over the command;
 //! - [`outcome`]: what a cycle and a run come to (`CycleRecord`,
@@ -15,6 +17,7 @@
 //!
 //! Must not: touch a process, a port, a file or the clock.
 
+pub mod actuation;
 pub mod arbiter;
 pub mod convert;
 pub mod cores;
@@ -22,6 +25,7 @@ pub mod emulation;
 pub mod events;
 pub mod outcome;
 
+pub use actuation::{Actuation, ActuationRules, Actuator};
 pub use arbiter::{Arbiter, ArbiterSettings, Arrival, CommandRules, Decision, WrenchRules};
 pub use cores::{ControllerCore, PlantCore, Recorder};
 pub use outcome::{

@@ -30,8 +30,11 @@ pub struct CycleRecord {
     pub measured: Measurement,
     /// The controller's output; `command.wrench` is applied over `[t_k, t_k+T]`.
     pub command: Command,
-    /// What the rotors would do to make the applied wrench.
+    /// What the rotors would do to make the applied wrench; under a
+    /// motor-level board, what they did.
     pub rotors: RotorReport,
+    /// Under a motor-level board: the motor commands applied.
+    pub motors: Option<[f64; 8]>,
 }
 
 /// Why a run stopped early.

@@ -31,7 +31,10 @@ use crate::config::Scenario;
 use crate::cycle::arbiter::{CycleAnswers, LinkTally, Notice, Rejection};
 use crate::cycle::convert::{command, from_wire};
 use crate::cycle::events::{Event, EventKind, Events, Misses, Timings};
-use crate::cycle::{Arbiter, Arrival, CycleRecord, Outcome, Recorder, WrenchRules};
+use crate::cycle::actuation::hover;
+use crate::cycle::{
+    Actuation, ActuationRules, Actuator, Arbiter, Arrival, CycleRecord, Outcome, Recorder,
+};
 use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::{Clock, RealtimeJson};
 
@@ -76,6 +79,9 @@ pub struct LoopSettings {
     /// Spin on the clock for this long before each release instead of
     /// sleeping to it [ns]; 0 sleeps all the way.
     pub spin_ns: u64,
+    /// The controller commands motors (a PX4 board): its safe fallback is
+    /// the hover command rather than a gravity-compensating wrench.
+    pub motor_level: bool,
 }
 
 /// What the spinning release did over a run.
@@ -126,7 +132,7 @@ struct Released {
 
 /// What came back in one cycle.
 struct Exchange {
-    answers: CycleAnswers<controller::Command>,
+    answers: CycleAnswers<Actuation>,
     /// The message that answered this cycle, whether or not it is applied.
     wrench: Option<WrenchMessage>,
     wrench_received_ns: u64,
@@ -142,7 +148,8 @@ struct CycleLoop<'a, C: Clock, P: LoopPorts, O: Observer> {
     observer: &'a mut O,
     settings: LoopSettings,
     scenario: &'a Scenario,
-    arbiter: Arbiter<WrenchRules>,
+    arbiter: Arbiter<ActuationRules>,
+    actuator: Actuator,
     recorder: Recorder,
     timings: Timings,
     misses: Misses,
@@ -186,10 +193,15 @@ pub fn run_loop<C: Clock, P: LoopPorts, O: Observer>(
         settings,
         scenario,
         arbiter: Arbiter::new(
-            WrenchRules {
+            ActuationRules {
                 limits: scenario.controller.limits,
             },
             arbiter,
+        ),
+        actuator: Actuator::new(
+            plant::motors::Motors::new(scenario.rotors, scenario.motor_time_constant_s)
+                .map_err(|e| anyhow::anyhow!("motor time constant {} s", e.0))?,
+            scenario.step_s(),
         ),
         recorder: Recorder::new(scenario),
         timings: Timings::new(),
@@ -374,7 +386,11 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
                 // An emulated link's lost answer: a late controller, at once.
                 break;
             }
-            let c = command(w.wrench, w.unsaturated, w.surface);
+            let c = if w.status & status::MOTORS != 0 {
+                Actuation::Motors(w.motors)
+            } else {
+                Actuation::Wrench(command(w.wrench, w.unsaturated, w.surface))
+            };
             if answers.offer(w.cycle, generation, c) == Arrival::Current {
                 wrench = Some(w);
                 break;
@@ -410,14 +426,19 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         self.link_figures(x, &mut timing, &mut status);
         let measured = from_wire(&x.measured.state);
         let (scenario, safe_fixed) = (self.scenario, self.settings.safe_wrench);
+        let motor_level = self.settings.motor_level;
         let safe = || {
+            if motor_level {
+                let body = &scenario.plant.body;
+                return Actuation::Motors(hover(&scenario.rotors, body.mass, scenario.plant.gravity));
+            }
             let w =
                 safe_fixed.unwrap_or_else(|| gravity_compensation(scenario, &measured.attitude));
-            controller::Command {
+            Actuation::Wrench(controller::Command {
                 wrench: w,
                 unsaturated: w,
                 surface: DualVector::zero(),
-            }
+            })
         };
         let decision = self.arbiter.decide(&x.answers, safe, &mut status);
         for notice in decision.notices() {
@@ -436,14 +457,19 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         // gets, so `octohil report` reproduces them.
         self.timings.record(&timing);
         self.misses.add(&status);
+        let applied = self.actuator.apply(&decision.applied);
+        let motors = decision
+            .applied
+            .motors()
+            .map(|u| (u, self.actuator.rotor_speeds()));
         let record = self
             .recorder
-            .record(k, &errors, &measured, &decision.applied);
+            .record_actuation(k, &errors, &measured, &applied, motors);
         if !self.observer.cycle(&record, &timing, &status) {
             self.trace_dropped += 1;
         }
         self.tell_events();
-        self.applied_prev = decision.applied.wrench;
+        self.applied_prev = applied.wrench;
         self.applied_prev_fallback = decision.fallback;
         if decision.stop {
             return CycleEnd::Stop(Outcome::Completed, StopReason::TooManyMisses);

@@ -182,6 +182,10 @@ fn loop_settings(
         } else {
             exec.spin_us.saturating_mul(1000)
         },
+        motor_level: mode
+            .controller_link
+            .as_ref()
+            .is_some_and(|l| l.mavlink().is_some()),
     }
 }
 
