@@ -5,6 +5,8 @@
 //!   line's overrides;
 //! - [`cycle`]: the pure pieces of one cycle (cores, arbiter, outcome,
 //!   events), shared by every way of running it;
+//! - [`px4`]: what PX4's MAVLink HIL messages say, both ways, and which
+//!   command answers a cycle (pure);
 //! - [`rt`]: the clock, real-time set-up, host facts, the allocation
 //!   counter;
 //! - [`sim`]: the closed loop in one process, as fast as possible;
@@ -30,6 +32,7 @@ pub mod cycle;
 pub mod logging;
 pub mod observe;
 pub mod paper;
+pub mod px4;
 pub mod report;
 pub mod rt;
 pub mod run;

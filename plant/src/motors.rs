@@ -169,7 +169,11 @@ mod tests {
         assert_eq!(lagging.speeds(), half.speeds());
         let mut instant = Motors::new(rotors(), None).expect("no lag");
         let w = instant.step(&[0.5; ROTORS], 0.002);
-        assert_eq!(w, instant.wrench(), "without a lag the wrench is the command's");
+        assert_eq!(
+            w,
+            instant.wrench(),
+            "without a lag the wrench is the command's"
+        );
     }
 
     #[test]

@@ -162,7 +162,11 @@ mod tests {
         let u = hover(&model, 1.282, 9.81);
         let mut a = Actuator::new(Motors::new(model, None).expect("no lag"), 0.001);
         let c = a.apply(&Actuation::Motors(u));
-        assert!((c.wrench.re.z - 1.282 * 9.81).abs() < 1e-9, "{:?}", c.wrench);
+        assert!(
+            (c.wrench.re.z - 1.282 * 9.81).abs() < 1e-9,
+            "{:?}",
+            c.wrench
+        );
         assert!(c.wrench.du.norm() < 1e-12);
         assert!((a.rotor_speeds()[0] - 396.5).abs() < 0.5);
     }

@@ -28,10 +28,10 @@ use super::ports::{Health, LoopPorts};
 use super::summary::{AllocationsJson, StopReason};
 use crate::config::Policy;
 use crate::config::Scenario;
+use crate::cycle::actuation::hover;
 use crate::cycle::arbiter::{CycleAnswers, LinkTally, Notice, Rejection};
 use crate::cycle::convert::{command, from_wire};
 use crate::cycle::events::{Event, EventKind, Events, Misses, Timings};
-use crate::cycle::actuation::hover;
 use crate::cycle::{
     Actuation, ActuationRules, Actuator, Arbiter, Arrival, CycleRecord, Outcome, Recorder,
 };
@@ -430,7 +430,11 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         let safe = || {
             if motor_level {
                 let body = &scenario.plant.body;
-                return Actuation::Motors(hover(&scenario.rotors, body.mass, scenario.plant.gravity));
+                return Actuation::Motors(hover(
+                    &scenario.rotors,
+                    body.mass,
+                    scenario.plant.gravity,
+                ));
             }
             let w =
                 safe_fixed.unwrap_or_else(|| gravity_compensation(scenario, &measured.attitude));

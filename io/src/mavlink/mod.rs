@@ -20,5 +20,5 @@ pub mod stream;
 pub use link::{MavCounts, MavLink, Received};
 pub use mavlink::dialects::common;
 pub use mavlink::dialects::common::MavMessage;
-pub use mavlink::MavHeader;
+pub use mavlink::{MavHeader, MessageData};
 pub use spec::MavlinkSpec;
