@@ -13,6 +13,8 @@
 //! - [`run`]: the real-time executive, with plant and controller as
 //!   separate processes over iceoryx2, and the role processes;
 //! - [`board`]: `octohil board`, the flight-board emulator;
+//! - [`autopilot`]: `octohil board --role autopilot`, a PX4 stand-in on
+//!   MAVLink;
 //! - [`logging`], [`observe`]: a run's cycles into its MCAP log and trace;
 //! - [`report`]: the JSON object and the table a run prints, the trace
 //!   file;
@@ -23,6 +25,7 @@
 //! The command line itself (`src/main.rs`, `src/cli/`) only parses,
 //! dispatches and prints.
 
+pub mod autopilot;
 pub mod batch;
 pub mod bench;
 pub mod board;

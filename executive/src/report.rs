@@ -364,23 +364,34 @@ impl RunReport {
 /// The CSV columns of `--trace`, in order.
 pub const TRACE_HEADER: &str = "t,rx,ry,rz,px,py,pz,fx,fy,fz,tx,ty,tz";
 
+/// The columns a free-flight trace adds: the vehicle's true position in the
+/// inertial frame (x east, y north, z up) and the motor commands applied.
+pub const FREE_FLIGHT_COLUMNS: &str = "x,y,z,u1,u2,u3,u4,u5,u6,u7,u8";
+
 /// Writes the per-cycle CSV trace; remembers the first I/O error so the loop
 /// never has to handle one.
 pub struct TraceWriter {
     out: BufWriter<File>,
     line: String,
     error: Option<std::io::Error>,
+    free_flight: bool,
 }
 
 impl TraceWriter {
-    /// Creates the file and writes the header.
-    pub fn create(path: &Path) -> std::io::Result<Self> {
+    /// Creates the file and writes the header: [`TRACE_HEADER`], and for
+    /// `free_flight` [`FREE_FLIGHT_COLUMNS`] after it.
+    pub fn create(path: &Path, free_flight: bool) -> std::io::Result<Self> {
         let mut out = BufWriter::with_capacity(1 << 20, File::create(path)?);
-        writeln!(out, "{TRACE_HEADER}")?;
+        if free_flight {
+            writeln!(out, "{TRACE_HEADER},{FREE_FLIGHT_COLUMNS}")?;
+        } else {
+            writeln!(out, "{TRACE_HEADER}")?;
+        }
         Ok(Self {
             out,
             line: String::with_capacity(512),
             error: None,
+            free_flight,
         })
     }
 
@@ -411,6 +422,13 @@ impl TraceWriter {
                 self.line.push(',');
             }
             let _ = write!(self.line, "{v:.16e}");
+        }
+        if self.free_flight {
+            let p = c.vehicle.position;
+            let u = c.motors.unwrap_or([0.0; 8]);
+            for v in [p.x, p.y, p.z].iter().chain(u.iter()) {
+                let _ = write!(self.line, ",{v:.16e}");
+            }
         }
         self.line.push('\n');
         if let Err(e) = self.out.write_all(self.line.as_bytes()) {

@@ -13,14 +13,18 @@ pub(crate) enum BoardRole {
     Controller,
     /// The board stands for the vehicle.
     Plant,
+    /// A PX4 stand-in on a MAVLink link (mavlink+tcp:, mavlink+serial:):
+    /// arms, takes off, flies 3 m east, hovers, lands.
+    Autopilot,
 }
 
 impl BoardRole {
-    /// The protocol's role.
-    pub(crate) fn role(self) -> io::link::Role {
+    /// The protocol's role, for an octolink board.
+    pub(crate) fn role(self) -> Option<io::link::Role> {
         match self {
-            Self::Controller => io::link::Role::Controller,
-            Self::Plant => io::link::Role::Plant,
+            Self::Controller => Some(io::link::Role::Controller),
+            Self::Plant => Some(io::link::Role::Plant),
+            Self::Autopilot => None,
         }
     }
 }
@@ -32,9 +36,14 @@ pub(crate) struct BoardArgs {
     /// The side of the loop the board plays.
     #[arg(long, value_enum)]
     role: BoardRole,
-    /// serial:PATH[@BAUD] or pty (a new pseudo-terminal).
+    /// serial:PATH[@BAUD] or pty (a new pseudo-terminal); for the
+    /// autopilot, mavlink+tcp:HOST:PORT (it connects) or
+    /// mavlink+serial:PATH|pty.
     #[arg(long, value_name = "LINK")]
     link: io::spec::LinkSpec,
+    /// The autopilot: how long to keep trying to reach the simulator [s].
+    #[arg(long, default_value_t = 30.0)]
+    connect_timeout: f64,
     /// Also send the unsaturated wrench and the sliding variable (more bytes).
     #[arg(long)]
     extended: bool,
@@ -48,14 +57,48 @@ pub(crate) struct BoardArgs {
 
 pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
     let scenario = args.run.scenario().map_err(UsageError)?;
+    let Some(role) = args.role.role() else {
+        return autopilot(args, &scenario);
+    };
+    if args.link.mavlink().is_some() {
+        return Err(UsageError(anyhow::anyhow!(
+            "a MAVLink link is for --role autopilot; the controller and plant roles speak octolink"
+        )));
+    }
     let options = executive::board::BoardOptions {
-        role: args.role.role(),
+        role,
         link: args.link.clone(),
         extended: args.extended,
         pace: args.link_pace,
         fault: args.fault,
     };
     match executive::board::board_main(&options, &scenario) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) => {
+            eprintln!("octohil board: {e:#}");
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
+/// `--role autopilot`: the PX4 stand-in.
+fn autopilot(
+    args: &BoardArgs,
+    scenario: &executive::config::Scenario,
+) -> Result<ExitCode, UsageError> {
+    let Some(spec) = args.link.mavlink() else {
+        return Err(UsageError(anyhow::anyhow!(
+            "--role autopilot needs a MAVLink link (mavlink+tcp:HOST:PORT or mavlink+serial:PATH), got {}",
+            args.link
+        )));
+    };
+    if !(args.connect_timeout.is_finite() && args.connect_timeout > 0.0) {
+        return Err(UsageError(anyhow::anyhow!(
+            "--connect-timeout must be a positive number of seconds"
+        )));
+    }
+    let within = std::time::Duration::from_secs_f64(args.connect_timeout);
+    match executive::autopilot::run(spec, scenario, within) {
         Ok(()) => Ok(ExitCode::SUCCESS),
         Err(e) => {
             eprintln!("octohil board: {e:#}");

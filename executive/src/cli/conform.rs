@@ -40,9 +40,19 @@ pub(crate) struct ConformArgs {
 /// Exit 0 when every check passes, 1 when one fails, 2 when the board
 /// cannot be talked to at all (or the arguments are wrong).
 pub(crate) fn conform_command(args: &ConformArgs) -> Result<ExitCode, UsageError> {
+    let Some(role) = args.role.role() else {
+        return Err(UsageError(anyhow::anyhow!(
+            "conform tests octolink boards (--role controller or plant)"
+        )));
+    };
+    if args.link.mavlink().is_some() {
+        return Err(UsageError(anyhow::anyhow!(
+            "conform tests octolink boards; a MAVLink link is not one"
+        )));
+    }
     let options = ConformOptions {
         link: args.link.clone(),
-        role: args.role.role(),
+        role,
         precision: args.precision.precision(),
         cycles: args.cycles.max(1),
         rate_hz: args.rate,

@@ -99,9 +99,10 @@ impl RunOptions {
 /// Creates the `--trace` file, if one was asked for.
 pub(crate) fn open_trace(
     path: Option<&std::path::Path>,
+    free_flight: bool,
 ) -> Result<Option<TraceWriter>, UsageError> {
     path.map(|p| {
-        TraceWriter::create(p)
+        TraceWriter::create(p, free_flight)
             .with_context(|| format!("cannot create trace file {}", p.display()))
             .map_err(UsageError)
     })

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::Args;
 
-use executive::config::{Config, LinkPrecision, Overrides, Policy, Scenario};
+use executive::config::{Config, LinkPrecision, NoisePreset, Overrides, Policy, Scenario};
 use executive::report::RunReport;
 use executive::run::role::options::Fault;
 use executive::{logging, observe, run};
@@ -103,7 +103,8 @@ pub(crate) struct RunJson {
 
 pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     let (config, scenario, mode) = resolve(args)?;
-    let mut trace = open_trace(args.trace.as_deref())?;
+    let free_flight = scenario.kind == executive::config::ScenarioKind::Free;
+    let mut trace = open_trace(args.trace.as_deref(), free_flight)?;
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
     let log = logging::open(
         &log_path,
@@ -179,9 +180,25 @@ fn overrides(args: &RunArgs) -> Overrides {
 fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageError> {
     let (mut config, source) = args.run.load().map_err(UsageError)?;
     overrides(args).apply(&mut config);
+    let mavlink_board = config
+        .executive
+        .controller_link
+        .as_deref()
+        .is_some_and(|l| l.starts_with("mavlink+"));
+    if mavlink_board && config.scenario.noise != NoisePreset::Off {
+        // A PX4 board reads synthesized sensors with noise of their own
+        // ([mavlink] *_noise); the pose noise of the paper's scenario would
+        // only corrupt the state they are made from.
+        config.scenario.noise = NoisePreset::Off;
+    }
     let scenario = config
         .scenario(&format!("{source} (with command-line flags)"))
         .map_err(|e| UsageError(e.into()))?;
+    if scenario.kind == executive::config::ScenarioKind::Free && !mavlink_board {
+        return Err(UsageError(anyhow::anyhow!(
+            "[scenario] kind = \"free\" has no desired pose to track: it needs a board that flies itself (--controller-link mavlink+...)"
+        )));
+    }
     let e = &config.executive;
     // Both links were checked with the rest of the configuration above.
     let link = |spec: &Option<String>| {

@@ -31,7 +31,12 @@ pub(crate) struct SimArgs {
 
 pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let scenario = args.run.scenario().map_err(UsageError)?;
-    let mut trace = open_trace(args.trace.as_deref())?;
+    if scenario.kind == executive::config::ScenarioKind::Free {
+        return Err(UsageError(anyhow::anyhow!(
+            "[scenario] kind = \"free\" needs a board that flies itself: octohil run --controller-link mavlink+..."
+        )));
+    }
+    let mut trace = open_trace(args.trace.as_deref(), false)?;
     let (config, _) = args.run.config().map_err(UsageError)?;
     let log = match &args.log {
         Some(p) => {

@@ -15,6 +15,7 @@
 use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
 use logs::MetricsAccumulator;
 use plant::ground::Ground;
+use plant::nalgebra::Vector3;
 use plant::rotors::{RotorModel, RotorReport};
 use plant::twistor::mrp_from_quaternion;
 use plant::{DualVector, Formulation, Measurement, MeasurementNoise, PlantParams, Vehicle};
@@ -144,6 +145,9 @@ impl ControllerCore {
 #[derive(Clone, Debug)]
 pub struct Recorder {
     trajectory: HelixTrajectory,
+    /// Free flight: the errors are taken from this fixed pose (home, as the
+    /// vehicle starts) instead of the trajectory.
+    home: Option<controller::DesiredState>,
     rotors: RotorModel,
     rate_hz: f64,
     metrics: MetricsAccumulator,
@@ -154,8 +158,19 @@ impl Recorder {
     /// An empty record for the scenario.
     #[must_use]
     pub fn new(s: &Scenario) -> Self {
+        let start = s.initial.measure();
+        let home =
+            (s.kind == crate::config::ScenarioKind::Free).then(|| controller::DesiredState {
+                attitude: start.attitude,
+                position: start.position,
+                velocity: Vector3::zeros(),
+                acceleration: Vector3::zeros(),
+                angular_velocity: Vector3::zeros(),
+                angular_acceleration: Vector3::zeros(),
+            });
         Self {
             trajectory: s.trajectory,
+            home,
             rotors: s.rotors,
             rate_hz: s.rate_hz,
             metrics: MetricsAccumulator::new(s.rate_hz, s.cycles),
@@ -163,12 +178,16 @@ impl Recorder {
         }
     }
 
-    /// The true errors of cycle `k`, or why the run cannot go on.
+    /// The true errors of cycle `k`, or why the run cannot go on: a state
+    /// that is not finite, or one farther than [`DIVERGENCE_DISTANCE_M`]
+    /// from the desired pose (in free flight, from home).
     pub fn check(&self, k: u64, truth: &Measurement) -> Result<TrueErrors, Divergence> {
         if !truth.is_finite() {
             return Err(Divergence::NonFiniteState);
         }
-        let desired = self.trajectory.at(k as f64 / self.rate_hz);
+        let desired = self
+            .home
+            .unwrap_or_else(|| self.trajectory.at(k as f64 / self.rate_hz));
         let (q_bd, r_bd) = relative_pose(truth, &desired);
         let distance = r_bd.norm();
         if distance > DIVERGENCE_DISTANCE_M {
@@ -251,7 +270,7 @@ impl Recorder {
         RotorReport {
             axis_thrust,
             rotor_speed: *speeds,
-            unrealised_force: plant::nalgebra::Vector3::zeros(),
+            unrealised_force: Vector3::zeros(),
             feasible: true,
         }
     }

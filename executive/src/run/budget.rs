@@ -22,6 +22,9 @@ pub fn check(
     deadline_fraction: f64,
     enforce: bool,
 ) -> anyhow::Result<()> {
+    if let Some(m) = link.mavlink() {
+        return check_mavlink(m, scenario, enforce && !pace_free(link, pace));
+    }
     let Some(b) = link.budget(precision, role) else {
         eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
         return Ok(());
@@ -54,6 +57,45 @@ pub fn check(
         scenario.rate_hz,
         hint(link, role, precision, scenario, deadline_fraction, max_hz)
     )
+}
+
+/// True for a line that is not held to its nominal baud: an unpaced
+/// pseudo-terminal.
+fn pace_free(link: &LinkSpec, pace: bool) -> bool {
+    !pace && link.to_string().contains("/dev/pts/")
+}
+
+/// The MAVLink budget of a PX4 board: printed for a serial line, refused
+/// when the line cannot carry a cycle's messages each way at the rate. TCP
+/// and UDP have no line to budget; a USB CDC port (`ttyACM`) is not held
+/// to its nominal baud, so its budget is printed and not enforced.
+fn check_mavlink(
+    link: &io::mavlink::MavlinkSpec,
+    scenario: &Scenario,
+    enforce: bool,
+) -> anyhow::Result<()> {
+    let Some(baud) = link.baud() else {
+        eprintln!("octohil: link {link}: no line budget over a network socket");
+        return Ok(());
+    };
+    let m = &scenario.mavlink;
+    let b = crate::px4::budget::budget(baud, scenario.rate_hz, m.gps_hz, m.state_quaternion_hz);
+    eprintln!(
+        "octohil: link {link}: up to {} bytes/cycle to the board (HIL_SENSOR, and the shares of HIL_GPS at {} Hz, HIL_STATE_QUATERNION at {} Hz and a HEARTBEAT a second), {} back (HIL_ACTUATOR_CONTROLS); the line carries {:.0} bytes/s each way: up to {:.0} Hz",
+        b.to_board, m.gps_hz, m.state_quaternion_hz, b.from_board, b.line_bytes_per_s, b.max_rate_hz
+    );
+    if link.is_usb_cdc() {
+        eprintln!("octohil: {link} is a USB CDC port, which is not held to its nominal baud: the budget is not enforced");
+        return Ok(());
+    }
+    if enforce && scenario.rate_hz > b.max_rate_hz {
+        anyhow::bail!(
+            "link {link} cannot carry {} Hz of MAVLink HIL: at most {:.0} Hz. Lower --rate or HIL_STATE_QUATERNION's rate, or raise the baud",
+            scenario.rate_hz,
+            b.max_rate_hz
+        );
+    }
+    Ok(())
 }
 
 /// What would fit: f32 numbers where they help, or a lower rate with the

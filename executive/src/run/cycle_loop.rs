@@ -121,6 +121,34 @@ pub struct LoopOutput {
     pub start_unix_ns: u64,
     /// What the spinning release did.
     pub spin: SpinCounts,
+    /// The bridge to a PX4 board: its last figures and the command ages.
+    pub mavlink: Option<MavlinkTally>,
+}
+
+/// What the loop keeps of a MAVLink bridge's figures.
+pub struct MavlinkTally {
+    /// The bridge's counts, as last reported.
+    pub last: io::wire::MavlinkFigures,
+    /// The age of each cycle's applied command [ns].
+    pub ages: hdrhistogram::Histogram<u64>,
+}
+
+impl MavlinkTally {
+    /// Empty; the histogram is made here, before the cycles, so recording
+    /// never allocates (ages up to a minute, 3 significant digits).
+    fn new() -> anyhow::Result<Self> {
+        Ok(Self {
+            last: io::wire::MavlinkFigures::default(),
+            ages: hdrhistogram::Histogram::new_with_bounds(1, 60_000_000_000, 3)
+                .map_err(|e| anyhow::anyhow!("command age histogram: {e}"))?,
+        })
+    }
+
+    fn add(&mut self, w: &WrenchMessage) {
+        self.last = w.mavlink;
+        // Saturates at the top of the range rather than growing.
+        self.ages.saturating_record(w.mavlink.command_age_ns.max(1));
+    }
 }
 
 /// One cycle's release.
@@ -168,6 +196,7 @@ struct CycleLoop<'a, C: Clock, P: LoopPorts, O: Observer> {
     plant_link_tally: LinkTally,
     allocations: AllocationsJson,
     spin: SpinCounts,
+    mavlink: Option<MavlinkTally>,
 }
 
 /// Runs the loop to its last cycle or its stop. `events` may already hold
@@ -221,6 +250,11 @@ pub fn run_loop<C: Clock, P: LoopPorts, O: Observer>(
         plant_link_tally: LinkTally::default(),
         allocations: AllocationsJson::default(),
         spin: SpinCounts::default(),
+        mavlink: if settings.motor_level {
+            Some(MavlinkTally::new()?)
+        } else {
+            None
+        },
     };
     lp.observer.started(start_unix_ns, realtime);
     lp.events.push(
@@ -500,6 +534,9 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
                 Some(w.state_received_ns.saturating_sub(x.truth.sent_ns));
             timing.controller_compute_ns = Some(w.sent_ns.saturating_sub(w.state_received_ns));
             timing.wrench_to_apply_ns = Some(x.decided_ns.saturating_sub(w.sent_ns));
+            if let Some(t) = &mut self.mavlink {
+                t.add(w);
+            }
             if self.settings.controller_link {
                 timing.link_round_trip_ns = Some(w.link.round_trip_ns);
                 timing.link_offset_ns = Some(w.link.offset_ns);
@@ -549,6 +586,7 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             wall_time_s,
             start_unix_ns: self.start_unix_ns,
             spin: self.spin,
+            mavlink: self.mavlink,
         }
     }
 }

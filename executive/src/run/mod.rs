@@ -130,9 +130,16 @@ pub fn run(
         );
     }
     let settings = loop_settings(config, scenario, mode, policy);
+    // A PX4 board in real time answers when it answers: its newest command
+    // applies while it is young enough. Everything else is lockstep.
+    let max_age_cycles = if settings.motor_level && !mode.afap {
+        scenario.mavlink.max_command_age_cycles
+    } else {
+        0
+    };
     let arbiter = ArbiterSettings {
         policy,
-        max_age_cycles: 0,
+        max_age_cycles,
         stop_after: exec.stop_after,
     };
     let out = run_loop(
@@ -298,6 +305,10 @@ fn report(
                 .map(|spec| LinkJson::new(spec, mode.link_precision, &out.plant_link_counts)),
             error: None,
             spin,
+            mavlink: out
+                .mavlink
+                .as_ref()
+                .map(|t| summary::MavlinkJson::new(&t.last, &t.ages)),
         },
     }
 }
@@ -331,6 +342,7 @@ fn failed_start(
         wall_time_s: 0.0,
         start_unix_ns: crate::rt::host::unix_now_ns(),
         spin: cycle_loop::SpinCounts::default(),
+        mavlink: None,
     };
     let realtime = RealtimeJson::none();
     let executive = ProcessJson {

@@ -103,9 +103,97 @@ pub struct RunExtras {
     pub plant_link: Option<LinkJson>,
     /// The spinning release (`--spin-us`).
     pub spin: SpinJson,
+    /// The bridge to a PX4 board, when the controller is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mavlink: Option<MavlinkJson>,
     /// Why the run could not start (with `stop_reason` `startup_failed`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// The `mavlink` object of `run --json`: what the bridge to a PX4 board
+/// sent and received by kind, what it ignored and forwarded, and how old
+/// the applied commands were when applied (since the bridge received them).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct MavlinkJson {
+    /// Messages by kind.
+    pub messages: MavlinkMessagesJson,
+    /// Messages received that were neither used nor forwarded (with no
+    /// ground station, everything PX4 says besides its commands), and
+    /// lockstep commands that answered an older sample.
+    pub ignored: u32,
+    /// Frames passed between the board and the ground station.
+    pub forwarded: ForwardedJson,
+    /// Damaged frames and runs of noise thrown away.
+    pub garbled: u32,
+    /// Age of the command each cycle applied, since its receipt [µs].
+    pub command_age_us: AgeJson,
+}
+
+/// Messages by kind (`mavlink.messages`).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct MavlinkMessagesJson {
+    /// Sent.
+    pub hil_sensor: u32,
+    /// Sent.
+    pub hil_gps: u32,
+    /// Sent.
+    pub hil_state_quaternion: u32,
+    /// Received.
+    pub hil_actuator_controls: u32,
+    /// Received.
+    pub heartbeat: u32,
+    /// Received (and answered when they ask a HIL message's rate).
+    pub command_long: u32,
+}
+
+/// `mavlink.forwarded`.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ForwardedJson {
+    /// Board to ground station.
+    pub to_ground_station: u32,
+    /// Ground station to board.
+    pub from_ground_station: u32,
+}
+
+/// Percentiles of an age [µs]; null without samples.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct AgeJson {
+    /// Median.
+    pub p50: Option<f64>,
+    /// 99th percentile.
+    pub p99: Option<f64>,
+    /// Largest.
+    pub max: Option<f64>,
+}
+
+impl MavlinkJson {
+    /// From the bridge's last figures and the ages the loop recorded.
+    #[must_use]
+    pub fn new(f: &io::wire::MavlinkFigures, ages: &hdrhistogram::Histogram<u64>) -> Self {
+        let us = |q: f64| (!ages.is_empty()).then(|| ages.value_at_quantile(q) as f64 / 1e3);
+        Self {
+            messages: MavlinkMessagesJson {
+                hil_sensor: f.sensor_sent,
+                hil_gps: f.gps_sent,
+                hil_state_quaternion: f.state_quaternion_sent,
+                hil_actuator_controls: f.actuator_controls,
+                heartbeat: f.heartbeats,
+                command_long: f.command_longs,
+            },
+            ignored: f.ignored,
+            forwarded: ForwardedJson {
+                to_ground_station: f.to_ground_station,
+                from_ground_station: f.from_ground_station,
+            },
+            garbled: f.garbled,
+            command_age_us: AgeJson {
+                p50: us(0.5),
+                p99: us(0.99),
+                max: (!ages.is_empty()).then(|| ages.max() as f64 / 1e3),
+            },
+        }
+    }
 }
 
 /// The `spin` object of `run --json`: the spinning release's window, the

@@ -12,7 +12,7 @@ use super::frame::{write_v2, Scanned, Scanner, MAX_FRAME};
 use super::stream::ByteStream;
 use crate::serial::SerialError;
 use mavlink::dialects::common::MavMessage;
-use mavlink::{MavHeader, Message as _};
+use mavlink::MavHeader;
 
 /// What a link threw away, by cause, since it opened.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -21,6 +21,8 @@ pub struct MavCounts {
     pub frames: u64,
     /// Bytes that were not part of any frame.
     pub skipped_bytes: u64,
+    /// Runs of such bytes (each stretch of noise between frames once).
+    pub noise_runs: u32,
     /// Frames of a known message with a wrong checksum.
     pub crc: u32,
     /// MAVLink 2 frames with unknown incompatibility flags (signing aside).
@@ -142,7 +144,10 @@ impl MavLink {
         let c = &mut self.counts;
         while let Some(s) = self.scanner.next_frame() {
             match s {
-                Scanned::Skipped(n) => c.skipped_bytes += n as u64,
+                Scanned::Skipped(n) => {
+                    c.skipped_bytes += n as u64;
+                    c.noise_runs = c.noise_runs.saturating_add(1);
+                }
                 Scanned::BadCrc { .. } => c.crc += 1,
                 Scanned::Incompatible => c.incompatible += 1,
                 Scanned::Frame(f) => {
@@ -169,8 +174,13 @@ impl MavLink {
     }
 }
 
-/// The message's name, for counts and events.
-#[must_use]
-pub fn name(message: &MavMessage) -> &'static str {
-    message.message_name()
+impl MavCounts {
+    /// Everything thrown away, each frame and each run of noise once.
+    #[must_use]
+    pub fn garbled(&self) -> u32 {
+        self.noise_runs
+            .saturating_add(self.crc)
+            .saturating_add(self.incompatible)
+            .saturating_add(self.undecodable)
+    }
 }

@@ -10,7 +10,8 @@
 //! Neither role allocates per message.
 //!
 //! This module only dispatches: to the simulated [`plant`] or
-//! [`controller`], or to the [`bridge`] when a board stands behind a link.
+//! [`controller`], or to the [`bridge`] when a board stands behind an
+//! octolink link, or to the [`px4_bridge`] for a PX4 board over MAVLink.
 //! [`options`] is what a role is told, [`ports`] its channels.
 
 pub mod bridge;
@@ -18,6 +19,7 @@ pub mod controller;
 pub mod options;
 pub mod plant;
 pub mod ports;
+pub mod px4_bridge;
 
 use std::io::Read as _;
 use std::sync::atomic::AtomicBool;
@@ -82,6 +84,9 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
 pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     let (stop, config, scenario) = prologue(options)?;
     match &options.link {
+        Some(io::spec::LinkSpec::Mavlink(spec)) => {
+            px4_bridge::controller(options, spec, &config, &scenario, &stop, &MonotonicClock)
+        }
         Some(spec) => bridge::controller(options, spec, &config, &scenario, &stop, &MonotonicClock),
         None => controller::serve(options, &scenario, &stop, &MonotonicClock),
     }

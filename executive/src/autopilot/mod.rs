@@ -1,0 +1,177 @@
+//! `octohil board --role autopilot`: a stand-in for PX4 on a MAVLink link,
+//! for the tests and for trying the MAVLink path without a board. It
+//! connects as PX4 does (TCP client, or the board's end of a serial line or
+//! pseudo-terminal), says `HEARTBEAT`, asks for `HIL_STATE_QUATERNION` on
+//! every sample with `SET_MESSAGE_INTERVAL`, and answers each `HIL_SENSOR`
+//! with a `HIL_ACTUATOR_CONTROLS` stamped with that sample's time, as PX4
+//! SITL does in lockstep. What it commands is [`flight`]'s; this is the
+//! adapter.
+//!
+//! It flies on the ground truth only: a stand-in, not an estimator.
+
+pub mod flight;
+
+use std::time::Duration;
+
+use anyhow::Context as _;
+use io::mavlink::common::{
+    HilActuatorControlsFlags, MavAutopilot, MavCmd, MavModeFlag, MavState, MavType,
+    COMMAND_LONG_DATA, HEARTBEAT_DATA, HIL_ACTUATOR_CONTROLS_DATA, HIL_STATE_QUATERNION_DATA,
+};
+use io::mavlink::{MavLink, MavMessage, MavlinkSpec};
+use io::serial::{End, SerialError};
+use plant::nalgebra::{Quaternion, Vector3};
+
+use self::flight::{Flight, Output, Phase, Truth};
+use crate::config::Scenario;
+use crate::px4::session::HIL_STATE_QUATERNION_ID;
+
+/// The WGS-84 equatorial radius the simulator's tangent plane uses [m].
+const EARTH_RADIUS_M: f64 = 6_378_137.0;
+
+/// The home point, from the first ground truth.
+#[derive(Clone, Copy, Debug)]
+struct Home {
+    lat_e7: i32,
+    lon_e7: i32,
+    alt_mm: i32,
+}
+
+impl Home {
+    /// The NED position of a ground-truth fix relative to home [m].
+    fn ned(&self, lat_e7: i32, lon_e7: i32, alt_mm: i32) -> Vector3<f64> {
+        let rad = |e7: i32| (f64::from(e7) * 1e-7).to_radians();
+        let lat0 = rad(self.lat_e7);
+        Vector3::new(
+            (rad(lat_e7) - lat0) * EARTH_RADIUS_M,
+            (rad(lon_e7) - rad(self.lon_e7)) * EARTH_RADIUS_M * lat0.cos(),
+            -f64::from(alt_mm - self.alt_mm) / 1000.0,
+        )
+    }
+}
+
+fn truth(home: &Home, s: &HIL_STATE_QUATERNION_DATA) -> Truth {
+    let q = s.attitude_quaternion.map(f64::from);
+    let cm = |v: i16| f64::from(v) / 100.0;
+    Truth {
+        position: home.ned(s.lat, s.lon, s.alt),
+        velocity: Vector3::new(cm(s.vx), cm(s.vy), cm(s.vz)),
+        attitude: Quaternion::new(q[0], q[1], q[2], q[3]),
+        rates: Vector3::new(s.rollspeed, s.pitchspeed, s.yawspeed).map(f64::from),
+    }
+}
+
+/// The autopilot's `HEARTBEAT`.
+fn heartbeat(armed: bool) -> MavMessage {
+    let mut mode = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    if armed {
+        mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_OCTOROTOR,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        base_mode: mode,
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}
+
+/// PX4's request for ground truth on every sample.
+fn ask_for_ground_truth() -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        command: MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        param1: HIL_STATE_QUATERNION_ID as f32,
+        param2: 1000.0,
+        ..Default::default()
+    })
+}
+
+/// The controls of one answer: PX4's output i is the model rotor `map[i]`.
+fn controls(time_usec: u64, o: &Output, map: &[usize; 8]) -> MavMessage {
+    let mut c = HIL_ACTUATOR_CONTROLS_DATA {
+        time_usec,
+        flags: HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP,
+        mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+        ..Default::default()
+    };
+    if o.armed {
+        c.mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+        for (i, &rotor) in map.iter().enumerate() {
+            c.controls[i] = o.motors[rotor] as f32;
+        }
+    }
+    MavMessage::HIL_ACTUATOR_CONTROLS(c)
+}
+
+/// Flies the mission on `spec` until the simulator closes the link.
+pub fn run(
+    spec: &MavlinkSpec,
+    scenario: &Scenario,
+    connect_within: Duration,
+) -> anyhow::Result<()> {
+    let mut link = spec
+        .open(End::Board, io::clock::after(connect_within))
+        .with_context(|| format!("connecting to the simulator on {spec}"))?;
+    // A script waits for this line to find a pseudo-terminal's path.
+    println!("autopilot on {}", link.describe());
+    let body = &scenario.plant.body;
+    let inertia = Vector3::new(
+        body.inertia[(0, 0)],
+        body.inertia[(1, 1)],
+        body.inertia[(2, 2)],
+    );
+    let mut flight = Flight::new(scenario.rotors, body.mass, inertia, scenario.plant.gravity);
+    let map = scenario.mavlink.motor_map;
+    let send = |link: &mut MavLink, m: &MavMessage| -> anyhow::Result<()> {
+        link.send(m, io::clock::after(Duration::from_secs(1)))?;
+        Ok(())
+    };
+    send(&mut link, &heartbeat(false))?;
+    send(&mut link, &ask_for_ground_truth())?;
+    let (mut home, mut latest, mut last_t, mut phase) = (None, None, None::<f64>, Phase::Waiting);
+    loop {
+        let r = match link.receive_until(io::clock::after(Duration::from_millis(200))) {
+            Ok(Some(r)) => r,
+            Ok(None) => continue,
+            Err(SerialError::Disconnected { .. }) => break,
+            Err(e) => return Err(e).context("the simulator's link"),
+        };
+        match r.message {
+            Some(MavMessage::HIL_STATE_QUATERNION(s)) => {
+                let h = *home.get_or_insert(Home {
+                    lat_e7: s.lat,
+                    lon_e7: s.lon,
+                    alt_mm: s.alt,
+                });
+                latest = Some(truth(&h, &s));
+            }
+            Some(MavMessage::HIL_SENSOR(s)) if s.id == 0 => {
+                let t = s.time_usec as f64 / 1e6;
+                let dt = last_t.map_or(0.0, |l| (t - l).max(0.0));
+                last_t = Some(t);
+                let out = match &latest {
+                    Some(truth) => flight.step(t, dt, truth),
+                    None => Output {
+                        armed: false,
+                        motors: [0.0; 8],
+                    },
+                };
+                if flight.phase() != phase {
+                    phase = flight.phase();
+                    eprintln!("octohil autopilot: t = {t:.3} s: {}", phase.as_str());
+                }
+                send(&mut link, &controls(s.time_usec, &out, &map))?;
+                if s.time_usec % 1_000_000 < (dt * 1e6) as u64 + 1 {
+                    send(&mut link, &heartbeat(out.armed))?;
+                }
+            }
+            _ => {}
+        }
+    }
+    eprintln!(
+        "octohil autopilot: the simulator closed the link ({})",
+        phase.as_str()
+    );
+    Ok(())
+}
