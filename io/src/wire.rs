@@ -255,6 +255,11 @@ pub struct MavlinkFigures {
     /// Frames and bytes thrown away: bad checksums, unknown flags, noise
     /// (each run of noise counts once), undecodable payloads.
     pub garbled: u32,
+    /// Messages to the board that missed their write deadline (it stopped
+    /// reading).
+    pub late_sends: u32,
+    /// Zero; keeps the layout free of padding.
+    pub reserved: u32,
 }
 
 /// The names of [`LinkCounts`]' fields, in order: cycles never answered,
@@ -309,10 +314,10 @@ mod tests {
             core::mem::size_of::<StateMessage>(),
             8 + 8 + 8 + 104 + 48 + 24
         );
-        assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 10 * 4);
+        assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 12 * 4);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
-            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 48
+            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 56
         );
     }
 

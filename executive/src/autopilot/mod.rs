@@ -104,11 +104,94 @@ fn controls(time_usec: u64, o: &Output, map: &[usize; 8]) -> MavMessage {
     MavMessage::HIL_ACTUATOR_CONTROLS(c)
 }
 
+/// How the stand-in misbehaves, for the tests of the bridge.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Misbehaviour {
+    /// Say nothing until this sensor time, as PX4 does while it boots [s].
+    pub boot_s: f64,
+    /// Fall silent from this sensor time on [s].
+    pub silent_after_s: Option<f64>,
+    /// Before every n-th answer, send noise and a damaged copy of it.
+    pub garble_every: u32,
+}
+
+/// Sends `m` damaged (a payload bit flipped, so its checksum fails) after a
+/// few bytes of noise.
+fn send_garbled(link: &mut MavLink, m: &MavMessage) -> anyhow::Result<()> {
+    use io::mavlink::frame::{write_v2, MAX_FRAME};
+    let mut frame = [0u8; MAX_FRAME];
+    let header = io::mavlink::MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    let n = write_v2(&mut frame, header, m);
+    frame[12] ^= 0x10;
+    let deadline = io::clock::after(Duration::from_secs(1));
+    link.send_frame(&[0x55, 0x00, 0xFD], deadline)?;
+    link.send_frame(&frame[..n], deadline)?;
+    Ok(())
+}
+
+fn send(link: &mut MavLink, m: &MavMessage) -> anyhow::Result<()> {
+    link.send(m, io::clock::after(Duration::from_secs(1)))?;
+    Ok(())
+}
+
+/// The stand-in between messages.
+struct StandIn {
+    link: MavLink,
+    flight: Flight,
+    map: [usize; 8],
+    misbehaviour: Misbehaviour,
+    home: Option<Home>,
+    latest: Option<Truth>,
+    last_t: Option<f64>,
+    phase: Phase,
+    answers: u32,
+}
+
+impl StandIn {
+    /// Answers one `HIL_SENSOR` stamped `time_usec`.
+    fn sample(&mut self, time_usec: u64) -> anyhow::Result<()> {
+        let t = time_usec as f64 / 1e6;
+        let m = self.misbehaviour;
+        if t < m.boot_s || m.silent_after_s.is_some_and(|after| t >= after) {
+            return Ok(());
+        }
+        let dt = self.last_t.map_or(0.0, |l| (t - l).max(0.0));
+        self.last_t = Some(t);
+        let out = match &self.latest {
+            Some(truth) => self.flight.step(t, dt, truth),
+            None => Output {
+                armed: false,
+                motors: [0.0; 8],
+            },
+        };
+        if self.flight.phase() != self.phase {
+            self.phase = self.flight.phase();
+            eprintln!("octohil autopilot: t = {t:.3} s: {}", self.phase.as_str());
+        }
+        let answer = controls(time_usec, &out, &self.map);
+        self.answers += 1;
+        if m.garble_every > 0 && self.answers.is_multiple_of(m.garble_every) {
+            send_garbled(&mut self.link, &answer)?;
+        }
+        send(&mut self.link, &answer)?;
+        // A heartbeat a second of sensor time.
+        if time_usec % 1_000_000 <= (dt * 1e6) as u64 {
+            send(&mut self.link, &heartbeat(out.armed))?;
+        }
+        Ok(())
+    }
+}
+
 /// Flies the mission on `spec` until the simulator closes the link.
 pub fn run(
     spec: &MavlinkSpec,
     scenario: &Scenario,
     connect_within: Duration,
+    misbehaviour: Misbehaviour,
 ) -> anyhow::Result<()> {
     let mut link = spec
         .open(End::Board, io::clock::after(connect_within))
@@ -116,62 +199,40 @@ pub fn run(
     // A script waits for this line to find a pseudo-terminal's path.
     println!("autopilot on {}", link.describe());
     let body = &scenario.plant.body;
-    let inertia = Vector3::new(
-        body.inertia[(0, 0)],
-        body.inertia[(1, 1)],
-        body.inertia[(2, 2)],
-    );
-    let mut flight = Flight::new(scenario.rotors, body.mass, inertia, scenario.plant.gravity);
-    let map = scenario.mavlink.motor_map;
-    let send = |link: &mut MavLink, m: &MavMessage| -> anyhow::Result<()> {
-        link.send(m, io::clock::after(Duration::from_secs(1)))?;
-        Ok(())
-    };
+    let inertia = Vector3::new(body.inertia[(0, 0)], body.inertia[(1, 1)], body.inertia[(2, 2)]);
     send(&mut link, &heartbeat(false))?;
     send(&mut link, &ask_for_ground_truth())?;
-    let (mut home, mut latest, mut last_t, mut phase) = (None, None, None::<f64>, Phase::Waiting);
+    let mut s = StandIn {
+        link,
+        flight: Flight::new(scenario.rotors, body.mass, inertia, scenario.plant.gravity),
+        map: scenario.mavlink.motor_map,
+        misbehaviour,
+        home: None,
+        latest: None,
+        last_t: None,
+        phase: Phase::Waiting,
+        answers: 0,
+    };
     loop {
-        let r = match link.receive_until(io::clock::after(Duration::from_millis(200))) {
+        let r = match s.link.receive_until(io::clock::after(Duration::from_millis(200))) {
             Ok(Some(r)) => r,
             Ok(None) => continue,
             Err(SerialError::Disconnected { .. }) => break,
             Err(e) => return Err(e).context("the simulator's link"),
         };
         match r.message {
-            Some(MavMessage::HIL_STATE_QUATERNION(s)) => {
-                let h = *home.get_or_insert(Home {
-                    lat_e7: s.lat,
-                    lon_e7: s.lon,
-                    alt_mm: s.alt,
+            Some(MavMessage::HIL_STATE_QUATERNION(q)) => {
+                let h = *s.home.get_or_insert(Home {
+                    lat_e7: q.lat,
+                    lon_e7: q.lon,
+                    alt_mm: q.alt,
                 });
-                latest = Some(truth(&h, &s));
+                s.latest = Some(truth(&h, &q));
             }
-            Some(MavMessage::HIL_SENSOR(s)) if s.id == 0 => {
-                let t = s.time_usec as f64 / 1e6;
-                let dt = last_t.map_or(0.0, |l| (t - l).max(0.0));
-                last_t = Some(t);
-                let out = match &latest {
-                    Some(truth) => flight.step(t, dt, truth),
-                    None => Output {
-                        armed: false,
-                        motors: [0.0; 8],
-                    },
-                };
-                if flight.phase() != phase {
-                    phase = flight.phase();
-                    eprintln!("octohil autopilot: t = {t:.3} s: {}", phase.as_str());
-                }
-                send(&mut link, &controls(s.time_usec, &out, &map))?;
-                if s.time_usec % 1_000_000 < (dt * 1e6) as u64 + 1 {
-                    send(&mut link, &heartbeat(out.armed))?;
-                }
-            }
+            Some(MavMessage::HIL_SENSOR(m)) if m.id == 0 => s.sample(m.time_usec)?,
             _ => {}
         }
     }
-    eprintln!(
-        "octohil autopilot: the simulator closed the link ({})",
-        phase.as_str()
-    );
+    eprintln!("octohil autopilot: the simulator closed the link ({})", s.phase.as_str());
     Ok(())
 }

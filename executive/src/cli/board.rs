@@ -44,6 +44,17 @@ pub(crate) struct BoardArgs {
     /// The autopilot: how long to keep trying to reach the simulator [s].
     #[arg(long, default_value_t = 30.0)]
     connect_timeout: f64,
+    /// Testing, autopilot: say nothing until this sensor time, as PX4 does
+    /// while it boots [s].
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    boot_silence: f64,
+    /// Testing, autopilot: fall silent from this sensor time on [s].
+    #[arg(long, value_name = "S")]
+    silent_after: Option<f64>,
+    /// Testing, autopilot: before every N-th answer, send noise and a
+    /// damaged copy of it.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    garble_every: u32,
     /// Also send the unsaturated wrench and the sliding variable (more bytes).
     #[arg(long)]
     extended: bool,
@@ -98,7 +109,12 @@ fn autopilot(
         )));
     }
     let within = std::time::Duration::from_secs_f64(args.connect_timeout);
-    match executive::autopilot::run(spec, scenario, within) {
+    let misbehaviour = executive::autopilot::Misbehaviour {
+        boot_s: args.boot_silence,
+        silent_after_s: args.silent_after,
+        garble_every: args.garble_every,
+    };
+    match executive::autopilot::run(spec, scenario, within, misbehaviour) {
         Ok(()) => Ok(ExitCode::SUCCESS),
         Err(e) => {
             eprintln!("octohil board: {e:#}");

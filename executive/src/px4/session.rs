@@ -20,9 +20,9 @@
 //!   the deadline the cycle has none, and the executive's fallback policy
 //!   acts;
 //! - *newest* (real time, HITL): the newest command applies, stamped with
-//!   the cycle and the time it was received; the arbiter refuses it once it
-//!   is older than its age limit, so a board that falls silent gets the
-//!   fallback.
+//!   the cycle and the time it was received (the cycle's wait ends at the
+//!   first command received in it); the arbiter refuses it once it is older
+//!   than its age limit, so a board that falls silent gets the fallback.
 
 use plant::motors::MotorCommand;
 
@@ -194,11 +194,12 @@ impl CommandTracker {
         Taken::Answers
     }
 
-    /// In lockstep, true once cycle `k` has its answer; in newest mode
-    /// never (the bridge waits out its window).
+    /// True once cycle `k` has its answer: in lockstep the command for its
+    /// sample, in newest mode the first command received during the cycle
+    /// (a board that answers promptly is not made to wait out the window).
     #[must_use]
     pub fn answered(&self, k: u64) -> bool {
-        self.mode == Mode::Lockstep && self.newest.is_some_and(|h| h.cycle == k)
+        self.newest.is_some_and(|h| h.cycle == k)
     }
 
     /// The answer to cycle `k`.
@@ -276,7 +277,7 @@ mod tests {
             panic!("a command")
         };
         assert_eq!((h.cycle, h.received_ns, h.motors), (7, 150, [0.4; 8]));
-        assert!(!t.answered(7), "newest mode waits out its window");
+        assert!(t.answered(7) && !t.answered(8), "the wait ends at the cycle's first command");
     }
 
     #[test]

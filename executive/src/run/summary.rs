@@ -126,6 +126,8 @@ pub struct MavlinkJson {
     pub forwarded: ForwardedJson,
     /// Damaged frames and runs of noise thrown away.
     pub garbled: u32,
+    /// Messages to the board that missed their write deadline.
+    pub late_sends: u32,
     /// Age of the command each cycle applied, since its receipt [µs].
     pub command_age_us: AgeJson,
 }
@@ -187,6 +189,7 @@ impl MavlinkJson {
                 from_ground_station: f.from_ground_station,
             },
             garbled: f.garbled,
+            late_sends: f.late_sends,
             command_age_us: AgeJson {
                 p50: us(0.5),
                 p99: us(0.99),

@@ -103,11 +103,19 @@ impl<C: Clock> Px4Bridge<'_, C> {
         Ok(self.answer(k, received_ns))
     }
 
+    /// Sends `m` by `deadline`. A board that stops reading (a full
+    /// pseudo-terminal or UART buffer) makes the write miss its deadline:
+    /// that is counted (`late_sends`) and the cycle goes on, for the
+    /// arbiter to judge what comes back; any other failure ends the bridge.
     fn send(&mut self, m: &MavMessage, deadline: u64) -> anyhow::Result<()> {
-        self.link
-            .send(m, deadline)
-            .with_context(|| format!("sending to the board on {}", self.link.describe()))?;
-        Ok(())
+        match self.link.send(m, deadline) {
+            Ok(_) => Ok(()),
+            Err(io::serial::SerialError::WriteTimeout { .. }) => {
+                self.figures.late_sends = self.figures.late_sends.saturating_add(1);
+                Ok(())
+            }
+            Err(e) => Err(e).with_context(|| format!("sending to the board on {}", self.link.describe())),
+        }
     }
 
     /// One message from the board.
