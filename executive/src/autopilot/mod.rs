@@ -199,7 +199,11 @@ pub fn run(
     // A script waits for this line to find a pseudo-terminal's path.
     println!("autopilot on {}", link.describe());
     let body = &scenario.plant.body;
-    let inertia = Vector3::new(body.inertia[(0, 0)], body.inertia[(1, 1)], body.inertia[(2, 2)]);
+    let inertia = Vector3::new(
+        body.inertia[(0, 0)],
+        body.inertia[(1, 1)],
+        body.inertia[(2, 2)],
+    );
     send(&mut link, &heartbeat(false))?;
     send(&mut link, &ask_for_ground_truth())?;
     let mut s = StandIn {
@@ -214,7 +218,10 @@ pub fn run(
         answers: 0,
     };
     loop {
-        let r = match s.link.receive_until(io::clock::after(Duration::from_millis(200))) {
+        let r = match s
+            .link
+            .receive_until(io::clock::after(Duration::from_millis(200)))
+        {
             Ok(Some(r)) => r,
             Ok(None) => continue,
             Err(SerialError::Disconnected { .. }) => break,
@@ -233,6 +240,9 @@ pub fn run(
             _ => {}
         }
     }
-    eprintln!("octohil autopilot: the simulator closed the link ({})", s.phase.as_str());
+    eprintln!(
+        "octohil autopilot: the simulator closed the link ({})",
+        s.phase.as_str()
+    );
     Ok(())
 }

@@ -277,7 +277,10 @@ mod tests {
             panic!("a command")
         };
         assert_eq!((h.cycle, h.received_ns, h.motors), (7, 150, [0.4; 8]));
-        assert!(t.answered(7) && !t.answered(8), "the wait ends at the cycle's first command");
+        assert!(
+            t.answered(7) && !t.answered(8),
+            "the wait ends at the cycle's first command"
+        );
     }
 
     #[test]

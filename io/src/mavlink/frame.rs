@@ -9,9 +9,14 @@
 //! flags it does not know (`Incompatible`). A frame whose message is not in
 //! the common dialect cannot have its checksum checked (its CRC_EXTRA is
 //! unknown); it comes out as a frame with `known` false, to be forwarded or
-//! ignored but never decoded. A bad checksum costs only its start byte: the
-//! scan resumes one byte later, so a frame hidden behind a false start is
-//! still found.
+//! ignored but never decoded, and only when no checked frame starts inside
+//! it and a checked frame follows it: otherwise a start byte inside noise or
+//! a damaged frame, read as an unknown message, would swallow the real
+//! frames after it. (Such a frame therefore waits for the next known one,
+//! and one followed by another unknown frame is taken as noise: a price
+//! paid only by messages outside the dialect, which are never decoded.) A bad checksum costs only its start
+//! byte: the scan resumes one byte later, so a frame hidden behind a false
+//! start is still found.
 
 use mavlink::dialects::common::MavMessage;
 use mavlink::{calculate_crc, MavHeader, MavlinkVersion, Message as _};
@@ -140,14 +145,37 @@ impl Scanner {
             self.start += at;
             return Some(Scanned::Skipped(at));
         }
-        let (len, version) = match frame_length(data)? {
-            Ok(found) => found,
-            Err(()) => {
+        let (len, version) = match frame_length(data) {
+            Some(Ok(found)) => found,
+            Some(Err(())) => {
                 self.start += 1;
                 return Some(Scanned::Incompatible);
             }
+            // Not all here yet. If what is here already holds a whole,
+            // checked frame further on, the start byte was a false one:
+            // skip to that frame rather than wait behind it.
+            None => {
+                let later = (1..data.len()).find(|&p| checked_frame_at(&data[p..]))?;
+                self.start += later;
+                return Some(Scanned::Skipped(later));
+            }
         };
         let checked = check(&data[..len], version);
+        if matches!(checked, Check::Good { known: false }) {
+            // Unverifiable: take it only when a checked frame follows it
+            // (wait while nothing does yet) and none starts inside it.
+            if let Some(p) = (1..len).find(|&p| checked_frame_at(&data[p..])) {
+                self.start += p;
+                return Some(Scanned::Skipped(p));
+            }
+            if data.len() == len {
+                return None;
+            }
+            if !checked_frame_at(&data[len..]) {
+                self.start += 1;
+                return Some(Scanned::Skipped(1));
+            }
+        }
         match checked {
             Check::Good { known } => {
                 let begin = self.start;
@@ -181,6 +209,20 @@ fn frame_length(data: &[u8]) -> Option<Result<(usize, MavlinkVersion), ()>> {
     let signature = if flags & IFLAG_SIGNED != 0 { 13 } else { 0 };
     let len = 10 + payload + 2 + signature;
     (data.len() >= len).then_some(Ok((len, MavlinkVersion::V2)))
+}
+
+/// True when `data` starts with a whole frame of a known message whose
+/// checksum is right.
+fn checked_frame_at(data: &[u8]) -> bool {
+    if !matches!(data.first(), Some(&(STX_V2 | STX_V1))) {
+        return false;
+    }
+    match frame_length(data) {
+        Some(Ok((len, version))) => {
+            matches!(check(&data[..len], version), Check::Good { known: true })
+        }
+        _ => false,
+    }
 }
 
 enum Check {
@@ -361,10 +403,39 @@ mod tests {
         f[12..14].copy_from_slice(&crc.to_le_bytes());
         let mut s = Scanner::new();
         s.push(&f);
+        assert!(s.next_frame().is_none(), "it waits for what follows");
+        let mut out = [0; MAX_FRAME];
+        let n = write_v2(&mut out, header(2), &controls(0.5));
+        s.push(&out[..n]);
         let Some(Scanned::Frame(frame)) = s.next_frame() else {
             panic!("no frame");
         };
         assert!(!frame.known && frame.decode().is_none());
         assert_eq!(frame.bytes.len(), f.len());
+    }
+
+    #[test]
+    fn a_false_start_claiming_more_bytes_than_came_does_not_hold_up_a_frame() {
+        let mut stream = vec![STX_V2, 250, 0, 0, 0, 1, 1, 93, 0, 0];
+        let mut out = [0; MAX_FRAME];
+        let n = write_v2(&mut out, header(1), &controls(0.5));
+        stream.extend_from_slice(&out[..n]);
+        let mut s = Scanner::new();
+        s.push(&stream);
+        assert_eq!(frames(&mut s).0, vec![controls(0.5)]);
+    }
+
+    #[test]
+    fn a_false_start_read_as_an_unknown_message_swallows_nothing() {
+        // A start byte with a length and an id no dialect has, then the real
+        // frame right inside the span that length claims.
+        let mut stream = vec![STX_V2, 40, 0, 0, 0, 1, 1, 0x77, 0x77, 0x77];
+        let mut out = [0; MAX_FRAME];
+        let n = write_v2(&mut out, header(1), &controls(0.25));
+        stream.extend_from_slice(&out[..n]);
+        stream.extend_from_slice(&[0; 20]);
+        let mut s = Scanner::new();
+        s.push(&stream);
+        assert_eq!(frames(&mut s).0, vec![controls(0.25)]);
     }
 }

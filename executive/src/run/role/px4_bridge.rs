@@ -114,7 +114,9 @@ impl<C: Clock> Px4Bridge<'_, C> {
                 self.figures.late_sends = self.figures.late_sends.saturating_add(1);
                 Ok(())
             }
-            Err(e) => Err(e).with_context(|| format!("sending to the board on {}", self.link.describe())),
+            Err(e) => {
+                Err(e).with_context(|| format!("sending to the board on {}", self.link.describe()))
+            }
         }
     }
 
