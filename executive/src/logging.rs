@@ -32,6 +32,7 @@ pub fn run_info(s: &Scenario, mode: &str) -> RunInfo {
         planned_cycles: s.cycles,
         mode: mode.to_string(),
         arm_length_m: s.rotors.params().arm_length_m,
+        motor_level: false,
     }
 }
 
@@ -91,6 +92,11 @@ pub fn cycle_log(
         desired: pose(&c.desired),
         timing: *timing,
         status: *status,
+        actuators: c.motors.map(|motors| logs::Actuators {
+            motors,
+            rotor_speed: c.rotors.rotor_speed,
+            sensors: logs::SensorSample::from_array(c.sensors.unwrap_or([0.0; 12])),
+        }),
     }
 }
 
@@ -145,12 +151,13 @@ pub fn open(
         env!("CARGO_PKG_VERSION").to_string(),
     );
     metadata.insert("mode".to_string(), mode.to_string());
-    LogSink::create(
-        path,
-        &run_info(scenario, mode),
-        metadata,
-        &LogOptions::default(),
-    )
+    let mut info = run_info(scenario, mode);
+    info.motor_level = config
+        .executive
+        .controller_link
+        .as_deref()
+        .is_some_and(|l| l.starts_with("mavlink+"));
+    LogSink::create(path, &info, metadata, &LogOptions::default())
 }
 
 /// The end-of-run attachments: the summary JSON and, for runs that measured

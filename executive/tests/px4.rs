@@ -166,7 +166,9 @@ fn assert_mission(trace: &str, rate_hz: f64) {
 #[test]
 fn over_tcp_in_lockstep_the_mission_flies_twice_alike_and_garbling_changes_nothing() {
     let config = config("lockstep.toml", 250.0, "");
-    let (first, trace) = lockstep_over_tcp(&config, "first", &[], &[]);
+    let log = temp("first.mcap");
+    let log_arg = log.display().to_string();
+    let (first, trace) = lockstep_over_tcp(&config, "first", &[], &["--log", &log_arg]);
     assert_eq!(first["outcome"], "completed", "{first}");
     assert_mission(&trace, 250.0);
     let m = &first["mavlink"];
@@ -175,6 +177,7 @@ fn over_tcp_in_lockstep_the_mission_flies_twice_alike_and_garbling_changes_nothi
     assert_eq!(m["garbled"], 0, "{m}");
     assert_eq!(first["allocations"]["controller"], 0);
     assert_eq!(first["allocations"]["executive"], 0);
+    assert_log_has_the_actuators(&log);
     let (_, again) = lockstep_over_tcp(&config, "again", &[], &[]);
     assert!(trace == again, "two lockstep runs give the same trace");
     let (garbled, through_noise) =
@@ -257,5 +260,32 @@ fn a_board_that_falls_silent_gets_the_fallback_and_the_run_says_so() {
     assert_eq!(
         cycle, 1499,
         "the first cycle without an answer (6 s at 250 Hz is cycle 1499's sample)"
+    );
+}
+
+/// The log's `/octohil/actuators`: on the ground before arming the board
+/// read about -9.81 m/s² on FRD z with the motors off; climbing at 2 s, it
+/// commanded the rotors.
+fn assert_log_has_the_actuators(path: &std::path::Path) {
+    let log = logs::RunLog::read(path).expect("the log reads");
+    assert!(log.info.motor_level);
+    let on_ground = log.cycles[100].actuators.expect("cycle 100 has actuators");
+    assert_eq!(on_ground.motors, [0.0; 8]);
+    let a = on_ground.sensors.accel;
+    assert!(
+        a[0].abs() < 1e-9 && a[1].abs() < 1e-9 && (a[2] + 9.81).abs() < 1e-6,
+        "{a:?}"
+    );
+    assert!((on_ground.sensors.pressure_alt_m - 488.0).abs() < 1e-3);
+    let climbing = log.cycles[500].actuators.expect("cycle 500 has actuators");
+    assert!(
+        climbing.motors.iter().all(|&u| u > 0.2),
+        "{:?}",
+        climbing.motors
+    );
+    assert!(
+        climbing.rotor_speed.iter().all(|&w| w > 200.0),
+        "{:?}",
+        climbing.rotor_speed
     );
 }

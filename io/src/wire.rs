@@ -224,6 +224,10 @@ pub struct WrenchMessage {
     pub motors: [f64; 8],
     /// Over MAVLink: what the bridge sent, received and forwarded so far.
     pub mavlink: MavlinkFigures,
+    /// Over MAVLink: the synthesized sample sent for the state this message
+    /// answers (accelerometer, gyroscope, magnetometer in FRD, then static
+    /// pressure [hPa], pressure altitude [m], temperature [°C]).
+    pub sample: [f64; 12],
 }
 
 /// What a MAVLink bridge counted so far, and the age of the command it
@@ -317,7 +321,7 @@ mod tests {
         assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 12 * 4);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
-            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 56
+            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 56 + 96
         );
     }
 

@@ -415,6 +415,8 @@ pub mod schemas {
     pub const CYCLE: &str = include_str!("../schemas/octohil.Cycle.json");
     /// The per-cycle timing and status.
     pub const TIMING: &str = include_str!("../schemas/octohil.Timing.json");
+    /// A motor-level board's commands, rotor speeds and sensor samples.
+    pub const ACTUATORS: &str = include_str!("../schemas/octohil.Actuators.json");
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@ pub mod writer;
 
 pub use metrics::{AttitudeMetrics, Metrics, MetricsAccumulator, PositionMetrics};
 pub use reader::RunLog;
-pub use record::{CycleLog, EventLog, EventRecord, Level, Pose, RunInfo};
+pub use record::{Actuators, CycleLog, EventLog, EventRecord, Level, Pose, RunInfo, SensorSample};
 pub use timing::{
     CycleStatus, CycleTiming, Latency, LatencySummary, Misses, TimingSummary, Timings,
 };

@@ -66,6 +66,14 @@ struct TimingRead {
     status: CycleStatus,
 }
 
+/// `/octohil/actuators` as read back.
+#[derive(Deserialize)]
+struct ActuatorsRead {
+    cycle: u64,
+    #[serde(flatten)]
+    actuators: crate::record::Actuators,
+}
+
 impl RunLog {
     /// Reads a log.
     pub fn read(path: &Path) -> Result<Self, ReadError> {
@@ -378,6 +386,10 @@ impl Parts {
                 let c = part_of(&mut self.cycles, t.cycle, topic)?;
                 c.timing = t.timing;
                 c.status = t.status;
+            }
+            topics::ACTUATORS => {
+                let a: ActuatorsRead = serde_json::from_slice(data).map_err(bad)?;
+                part_of(&mut self.cycles, a.cycle, topic)?.actuators = Some(a.actuators);
             }
             topics::TF_BODY | topics::TF_DESIRED => {
                 let t: FrameTransform = serde_json::from_slice(data).map_err(bad)?;

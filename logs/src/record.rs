@@ -74,6 +74,54 @@ pub struct CycleLog {
     /// What went wrong (own channel: `/octohil/timing`).
     #[serde(skip)]
     pub status: CycleStatus,
+    /// Under a motor-level board (PX4 over MAVLink): the motor commands and
+    /// the sensor sample it was sent (own channel: `/octohil/actuators`).
+    #[serde(skip)]
+    pub actuators: Option<Actuators>,
+}
+
+/// A motor-level board's side of one cycle: what it commanded, how the
+/// rotors turned, and the synthesized sensor sample it read.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Actuators {
+    /// Motor commands applied, `u ∈ [0, 1]`, model rotor order.
+    pub motors: [f64; 8],
+    /// Rotor speeds after the cycle [rad/s].
+    pub rotor_speed: [f64; 8],
+    /// The sample sent for the state the command answers.
+    pub sensors: SensorSample,
+}
+
+/// One synthesized sensor sample, in MAVLink's frames (FRD).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct SensorSample {
+    /// Specific force [m/s²].
+    pub accel: [f64; 3],
+    /// Body rates [rad/s].
+    pub gyro: [f64; 3],
+    /// Magnetic field [gauss].
+    pub mag: [f64; 3],
+    /// Static pressure [hPa].
+    pub abs_pressure_hpa: f64,
+    /// Pressure altitude [m].
+    pub pressure_alt_m: f64,
+    /// Temperature [°C].
+    pub temperature_c: f64,
+}
+
+impl SensorSample {
+    /// From the twelve numbers a wrench message carries, in this order.
+    #[must_use]
+    pub fn from_array(a: [f64; 12]) -> Self {
+        Self {
+            accel: [a[0], a[1], a[2]],
+            gyro: [a[3], a[4], a[5]],
+            mag: [a[6], a[7], a[8]],
+            abs_pressure_hpa: a[9],
+            pressure_alt_m: a[10],
+            temperature_c: a[11],
+        }
+    }
 }
 
 /// How serious an event is (the levels of `foxglove.Log`).
@@ -161,6 +209,10 @@ pub struct RunInfo {
     /// Centre to each coaxial pair [m] (MATH.md D21), for the 3D drawing.
     #[serde(default = "RunInfo::default_arm_length")]
     pub arm_length_m: f64,
+    /// A motor-level board commanded the rotors: the log has
+    /// `/octohil/actuators`.
+    #[serde(default)]
+    pub motor_level: bool,
 }
 
 impl RunInfo {

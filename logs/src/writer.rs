@@ -89,6 +89,9 @@ pub mod topics {
     pub const CYCLE: &str = "/octohil/cycle";
     /// Per-cycle timing and miss causes (`octohil run` only).
     pub const TIMING: &str = "/octohil/timing";
+    /// Motor commands, rotor speeds and sensor samples of a motor-level
+    /// board (a PX4 board over MAVLink).
+    pub const ACTUATORS: &str = "/octohil/actuators";
     /// `world -> body`, the vehicle's true pose.
     pub const TF_BODY: &str = "/tf/body";
     /// `world -> desired`, the target pose.
@@ -210,6 +213,7 @@ pub struct LogSink {
 struct Channels {
     cycle: u16,
     timing: Option<u16>,
+    actuators: Option<u16>,
     tf_body: u16,
     tf_desired: u16,
     pose_body: u16,
@@ -224,6 +228,14 @@ struct TimingMessage<'a> {
     #[serde(flatten)]
     timing: &'a CycleTiming,
     status: &'a CycleStatus,
+}
+
+/// The per-cycle `/octohil/actuators` message.
+#[derive(Serialize)]
+struct ActuatorsMessage<'a> {
+    cycle: u64,
+    #[serde(flatten)]
+    actuators: &'a crate::record::Actuators,
 }
 
 /// The writer thread's state.
@@ -288,6 +300,13 @@ impl FileWriter {
                 cycle: k,
                 timing: &rec.timing,
                 status: &rec.status,
+            };
+            self.write(id, k, t, p, &m)?;
+        }
+        if let (Some(id), Some(a)) = (self.channels.actuators, &rec.actuators) {
+            let m = ActuatorsMessage {
+                cycle: k,
+                actuators: a,
             };
             self.write(id, k, t, p, &m)?;
         }
@@ -390,6 +409,14 @@ impl LogSink {
             cycle: channel(topics::CYCLE, "octohil.Cycle", schemas::CYCLE).map_err(mcap_err)?,
             timing: if info.has_timing() {
                 Some(channel(topics::TIMING, "octohil.Timing", schemas::TIMING).map_err(mcap_err)?)
+            } else {
+                None
+            },
+            actuators: if info.motor_level {
+                Some(
+                    channel(topics::ACTUATORS, "octohil.Actuators", schemas::ACTUATORS)
+                        .map_err(mcap_err)?,
+                )
             } else {
                 None
             },

@@ -16,8 +16,12 @@ use logs::{
 };
 use serde_json::Value;
 
+/// A motor-level run, so the actuators' channel is written and read too.
 fn info(mode: &str, cycles: u64) -> RunInfo {
-    common::run_info("fdsm", "default", mode, cycles)
+    RunInfo {
+        motor_level: true,
+        ..common::run_info("fdsm", "default", mode, cycles)
+    }
 }
 
 /// A deterministic stream of awkward f64s: tiny, huge, negative, subnormal.
@@ -93,6 +97,12 @@ fn record(k: u64, v: &mut Values) -> CycleLog {
             fallback: k.is_multiple_of(5),
             link_rejected: (k.is_multiple_of(31)).into(),
         },
+        // Every other cycle, as when a board's commands come and go.
+        actuators: (k % 2 == 1).then(|| logs::Actuators {
+            motors: v.array().map(|x: f64| x.abs().fract()),
+            rotor_speed: v.array().map(f64::abs),
+            sensors: logs::SensorSample::from_array(v.array()),
+        }),
     }
 }
 
@@ -355,7 +365,7 @@ fn every_message_matches_its_channels_schema() {
         }
         seen.insert(name.clone());
     }
-    assert_eq!(seen.len(), 7, "every schema was checked: {seen:?}");
+    assert_eq!(seen.len(), 8, "every schema was checked: {seen:?}");
 }
 
 #[test]

@@ -257,6 +257,7 @@ impl Recorder {
             command: *command,
             rotors: report,
             motors: motors.map(|(u, _)| *u),
+            sensors: None,
         }
     }
 

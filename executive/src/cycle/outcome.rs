@@ -35,6 +35,9 @@ pub struct CycleRecord {
     pub rotors: RotorReport,
     /// Under a motor-level board: the motor commands applied.
     pub motors: Option<[f64; 8]>,
+    /// Under a MAVLink board: the sensor sample it was sent (see
+    /// `io::wire::WrenchMessage::sample`).
+    pub sensors: Option<[f64; 12]>,
 }
 
 /// Why a run stopped early.

@@ -500,9 +500,12 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             .applied
             .motors()
             .map(|u| (u, self.actuator.rotor_speeds()));
-        let record = self
+        let mut record = self
             .recorder
             .record_actuation(k, &errors, &measured, &applied, motors);
+        if self.settings.motor_level {
+            record.sensors = x.wrench.map(|w| w.sample);
+        }
         if !self.observer.cycle(&record, &timing, &status) {
             self.trace_dropped += 1;
         }

@@ -24,5 +24,6 @@ pub fn run_info(controller: &str, noise: &str, mode: &str, cycles: u64) -> RunIn
         planned_cycles: cycles,
         mode: mode.to_string(),
         arm_length_m: 0.225,
+        motor_level: false,
     }
 }

@@ -50,6 +50,8 @@ struct Px4Bridge<'a, C: Clock> {
     answer_within_ns: u64,
     unix_start_us: u64,
     figures: MavlinkFigures,
+    /// The sample sent this cycle, for the log.
+    sample: [f64; 12],
     /// Messages neither used nor forwarded (the tracker's stale commands
     /// are added to these in the figures).
     unused: u32,
@@ -86,6 +88,20 @@ impl<C: Clock> Px4Bridge<'_, C> {
             self.send(&messages::heartbeat(), deadline)?;
         }
         let imu = self.sensors.imu(&truth, &force);
+        self.sample = [
+            imu.accel[0],
+            imu.accel[1],
+            imu.accel[2],
+            imu.gyro[0],
+            imu.gyro[1],
+            imu.gyro[2],
+            imu.mag[0],
+            imu.mag[1],
+            imu.mag[2],
+            imu.abs_pressure_hpa,
+            imu.pressure_alt_m,
+            imu.temperature_c,
+        ];
         self.send(&messages::hil_sensor(sensor_usec, &imu), deadline)?;
         self.figures.sensor_sent += 1;
         let wait_until = if self.tracker.locked() {
@@ -197,6 +213,7 @@ impl<C: Clock> Px4Bridge<'_, C> {
             sent_ns: now,
             motors,
             mavlink: self.figures,
+            sample: self.sample,
             ..WrenchMessage::default()
         })
     }
@@ -261,6 +278,7 @@ pub fn controller(
         answer_within_ns: io::clock::nanos(Duration::from_secs_f64(answer_within_s)),
         unix_start_us: crate::rt::host::unix_now_ns() / 1000,
         figures: MavlinkFigures::default(),
+        sample: [0.0; 12],
         unused: 0,
         board_ids: io::mavlink::spec::AUTOPILOT_IDS,
     };
