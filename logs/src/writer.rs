@@ -230,6 +230,61 @@ struct TimingMessage<'a> {
     status: &'a CycleStatus,
 }
 
+/// The file's schemas and channels: the one-off `/octohil/run` and
+/// `/octorotor`, and the per-cycle ones (`/octohil/timing` for a run that
+/// measured timing, `/octohil/actuators` for a motor-level board).
+fn add_channels(
+    mcap: &mut mcap::Writer<BufWriter<File>>,
+    info: &RunInfo,
+) -> Result<(u16, u16, Channels), mcap::McapError> {
+    let no_meta = BTreeMap::new();
+    let mut channel = |topic: &str, schema_name: &str, schema: &str| {
+        let id = mcap.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
+        mcap.add_channel(id, topic, "json", &no_meta)
+    };
+    let run = channel(topics::RUN, "octohil.RunInfo", schemas::RUN_INFO)?;
+    let scene = channel(topics::SCENE, "foxglove.SceneUpdate", schemas::SCENE_UPDATE)?;
+    let channels = Channels {
+        cycle: channel(topics::CYCLE, "octohil.Cycle", schemas::CYCLE)?,
+        timing: if info.has_timing() {
+            Some(channel(topics::TIMING, "octohil.Timing", schemas::TIMING)?)
+        } else {
+            None
+        },
+        actuators: if info.motor_level {
+            Some(channel(
+                topics::ACTUATORS,
+                "octohil.Actuators",
+                schemas::ACTUATORS,
+            )?)
+        } else {
+            None
+        },
+        tf_body: channel(
+            topics::TF_BODY,
+            "foxglove.FrameTransform",
+            schemas::FRAME_TRANSFORM,
+        )?,
+        tf_desired: channel(
+            topics::TF_DESIRED,
+            "foxglove.FrameTransform",
+            schemas::FRAME_TRANSFORM,
+        )?,
+        pose_body: channel(
+            topics::POSE_BODY,
+            "foxglove.PoseInFrame",
+            schemas::POSE_IN_FRAME,
+        )?,
+        pose_desired: channel(
+            topics::POSE_DESIRED,
+            "foxglove.PoseInFrame",
+            schemas::POSE_IN_FRAME,
+        )?,
+        events: channel(topics::EVENTS, "foxglove.Log", schemas::LOG)?,
+    };
+    Ok((run, scene, channels))
+}
+
 /// The per-cycle `/octohil/actuators` message.
 #[derive(Serialize)]
 struct ActuatorsMessage<'a> {
@@ -397,55 +452,7 @@ impl LogSink {
             .library(concat!("octohil-logs ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err)?;
-        let no_meta = BTreeMap::new();
-        let mut channel = |topic: &str, schema_name: &str, schema: &str| {
-            let id = mcap.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
-            mcap.add_channel(id, topic, "json", &no_meta)
-        };
-        let run = channel(topics::RUN, "octohil.RunInfo", schemas::RUN_INFO).map_err(mcap_err)?;
-        let scene = channel(topics::SCENE, "foxglove.SceneUpdate", schemas::SCENE_UPDATE)
-            .map_err(mcap_err)?;
-        let channels = Channels {
-            cycle: channel(topics::CYCLE, "octohil.Cycle", schemas::CYCLE).map_err(mcap_err)?,
-            timing: if info.has_timing() {
-                Some(channel(topics::TIMING, "octohil.Timing", schemas::TIMING).map_err(mcap_err)?)
-            } else {
-                None
-            },
-            actuators: if info.motor_level {
-                Some(
-                    channel(topics::ACTUATORS, "octohil.Actuators", schemas::ACTUATORS)
-                        .map_err(mcap_err)?,
-                )
-            } else {
-                None
-            },
-            tf_body: channel(
-                topics::TF_BODY,
-                "foxglove.FrameTransform",
-                schemas::FRAME_TRANSFORM,
-            )
-            .map_err(mcap_err)?,
-            tf_desired: channel(
-                topics::TF_DESIRED,
-                "foxglove.FrameTransform",
-                schemas::FRAME_TRANSFORM,
-            )
-            .map_err(mcap_err)?,
-            pose_body: channel(
-                topics::POSE_BODY,
-                "foxglove.PoseInFrame",
-                schemas::POSE_IN_FRAME,
-            )
-            .map_err(mcap_err)?,
-            pose_desired: channel(
-                topics::POSE_DESIRED,
-                "foxglove.PoseInFrame",
-                schemas::POSE_IN_FRAME,
-            )
-            .map_err(mcap_err)?,
-            events: channel(topics::EVENTS, "foxglove.Log", schemas::LOG).map_err(mcap_err)?,
-        };
+        let (run, scene, channels) = add_channels(&mut mcap, info).map_err(mcap_err)?;
         mcap.write_metadata(&mcap::records::Metadata {
             name: "octohil".to_string(),
             metadata,
