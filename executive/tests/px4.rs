@@ -289,3 +289,45 @@ fn assert_log_has_the_actuators(path: &std::path::Path) {
         climbing.rotor_speed
     );
 }
+
+#[test]
+fn a_ground_station_hears_the_board_and_is_heard() {
+    use io::mavlink::frame::{write_v2, Scanned, Scanner, MAX_FRAME};
+    use io::mavlink::{MavHeader, MavMessage};
+    let gcs = std::net::UdpSocket::bind("127.0.0.1:0").expect("a UDP port");
+    gcs.set_read_timeout(Some(std::time::Duration::from_millis(200)))
+        .expect("a timeout");
+    let addr = gcs.local_addr().expect("its address");
+    let config = config("gcs.toml", 250.0, "");
+    let text = std::fs::read_to_string(&config)
+        .expect("config")
+        .replace("ground_station = \"\"", &format!("ground_station = \"{addr}\""));
+    std::fs::write(&config, text).expect("config");
+    // The ground station: collects what reaches it, answers each datagram
+    // with a HEARTBEAT of its own (system 255, as QGroundControl).
+    let listener = std::thread::spawn(move || {
+        let mut heard = Vec::new();
+        let mut buf = [0u8; 2048];
+        let mut out = [0u8; MAX_FRAME];
+        let header = MavHeader { system_id: 255, component_id: 190, sequence: 0 };
+        let beat = MavMessage::HEARTBEAT(Default::default());
+        while let Ok((n, from)) = gcs.recv_from(&mut buf) {
+            let mut s = Scanner::new();
+            s.push(&buf[..n]);
+            while let Some(found) = s.next_frame() {
+                if let Scanned::Frame(f) = found {
+                    heard.push((f.header.system_id, f.message_id));
+                }
+            }
+            let len = write_v2(&mut out, header, &beat);
+            let _ = gcs.send_to(&out[..len], from);
+        }
+        heard
+    });
+    let (json, _) = lockstep_over_tcp(&config, "gcs", &[], &["--duration", "3"]);
+    let heard = listener.join().expect("the listener");
+    assert!(heard.contains(&(1, 0)), "the board's HEARTBEAT reached the ground station: {heard:?}");
+    let forwarded = &json["mavlink"]["forwarded"];
+    assert!(forwarded["to_ground_station"].as_u64().is_some_and(|n| n >= 1), "{forwarded}");
+    assert!(forwarded["from_ground_station"].as_u64().is_some_and(|n| n >= 1), "{forwarded}");
+}
