@@ -33,6 +33,7 @@ pub fn run_info(s: &Scenario, mode: &str) -> RunInfo {
         mode: mode.to_string(),
         arm_length_m: s.rotors.params().arm_length_m,
         motor_level: false,
+        scenario: s.kind.as_str().to_string(),
     }
 }
 

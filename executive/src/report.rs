@@ -30,6 +30,9 @@ pub struct RunHeader {
     /// How the plant and the controller carried the pose: `twistor`,
     /// `dual-quaternion` or `newton-euler`.
     pub formulation: String,
+    /// `paper` (the desired pose of eqs. 49-50) or `free` (free flight: a
+    /// board flies, and the tracking figures are null).
+    pub scenario: String,
     /// Cycles recorded (equal to `planned_cycles` when completed).
     pub cycles: u64,
     /// Cycles the run was to have.
@@ -105,7 +108,41 @@ pub struct RunReport {
     pub source: Source,
     /// The metrics: `position`, `attitude`, `force_variance`, `torque_variance`.
     #[serde(flatten)]
+    pub metrics: MetricsView,
+}
+
+/// The metrics as the JSON shows them. Free flight has no desired pose to
+/// track, so its `position` and `attitude` figures are null there (the
+/// wrench variances stay); the figures themselves are kept, as distances
+/// from home, for the table and the plots.
+#[derive(Clone, Debug)]
+pub struct MetricsView {
+    /// The figures.
     pub metrics: Metrics,
+    /// False in free flight.
+    pub tracked: bool,
+}
+
+impl std::ops::Deref for MetricsView {
+    type Target = Metrics;
+    fn deref(&self) -> &Metrics {
+        &self.metrics
+    }
+}
+
+impl Serialize for MetricsView {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap as _;
+        if self.tracked {
+            return self.metrics.serialize(s);
+        }
+        let mut m = s.serialize_map(Some(4))?;
+        m.serialize_entry("position", &None::<()>)?;
+        m.serialize_entry("attitude", &None::<()>)?;
+        m.serialize_entry("force_variance", &self.metrics.force_variance)?;
+        m.serialize_entry("torque_variance", &self.metrics.torque_variance)?;
+        m.end()
+    }
 }
 
 impl RunReport {
@@ -124,6 +161,7 @@ impl RunReport {
                 noise: scenario.noise_preset.as_str().to_string(),
                 seed: scenario.seed,
                 formulation: scenario.formulation.as_str().to_string(),
+                scenario: scenario.kind.as_str().to_string(),
                 cycles: result.cycles_run,
                 planned_cycles: scenario.cycles,
                 rate_hz: scenario.rate_hz,
@@ -143,7 +181,10 @@ impl RunReport {
                 log: None,
                 peak_rss_kib: None,
             }),
-            metrics: result.metrics,
+            metrics: MetricsView {
+                metrics: result.metrics,
+                tracked: scenario.kind != crate::config::ScenarioKind::Free,
+            },
         }
     }
 
@@ -161,6 +202,7 @@ impl RunReport {
                 noise: i.noise.clone(),
                 seed: i.seed,
                 formulation: i.formulation.clone(),
+                scenario: i.scenario.clone(),
                 cycles,
                 planned_cycles: i.planned_cycles,
                 rate_hz: i.rate_hz,
@@ -174,7 +216,10 @@ impl RunReport {
                 events: log.events.clone(),
                 log: path.display().to_string(),
             })),
-            metrics: log.metrics(completed),
+            metrics: MetricsView {
+                metrics: log.metrics(completed),
+                tracked: i.scenario != "free",
+            },
         }
     }
 

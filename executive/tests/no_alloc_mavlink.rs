@@ -33,7 +33,10 @@ fn the_mavlink_cycle_path_allocates_nothing() {
     track_this_thread();
     let before = allocations();
     drop(black_box(Vec::<u64>::with_capacity(16)));
-    assert!(allocations() > before, "the counting allocator is not in use");
+    assert!(
+        allocations() > before,
+        "the counting allocator is not in use"
+    );
 
     let mut config = Config::default();
     config.scenario.kind = ScenarioKind::Free;
@@ -50,7 +53,11 @@ fn the_mavlink_cycle_path_allocates_nothing() {
     let ground = s.ground.unwrap_or(Ground::default());
     let mut scanner = Scanner::new();
     let mut frame = [0u8; MAX_FRAME];
-    let header = MavHeader { system_id: 1, component_id: 1, sequence: 0 };
+    let header = MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
 
     let mut cycle = |k: u64| {
         let truth = vehicle.measure();

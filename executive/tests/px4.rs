@@ -170,6 +170,11 @@ fn over_tcp_in_lockstep_the_mission_flies_twice_alike_and_garbling_changes_nothi
     let log_arg = log.display().to_string();
     let (first, trace) = lockstep_over_tcp(&config, "first", &[], &["--log", &log_arg]);
     assert_eq!(first["outcome"], "completed", "{first}");
+    assert_eq!(first["scenario"], "free");
+    assert!(
+        first["position"].is_null() && first["attitude"].is_null(),
+        "no tracking in free flight"
+    );
     assert_mission(&trace, 250.0);
     let m = &first["mavlink"];
     assert_eq!(m["messages"]["hil_sensor"], 5000, "{m}");
@@ -299,19 +304,29 @@ fn a_ground_station_hears_the_board_and_is_heard() {
         .expect("a timeout");
     let addr = gcs.local_addr().expect("its address");
     let config = config("gcs.toml", 250.0, "");
-    let text = std::fs::read_to_string(&config)
-        .expect("config")
-        .replace("ground_station = \"\"", &format!("ground_station = \"{addr}\""));
+    let text = std::fs::read_to_string(&config).expect("config").replace(
+        "ground_station = \"\"",
+        &format!("ground_station = \"{addr}\""),
+    );
     std::fs::write(&config, text).expect("config");
     // The ground station: collects what reaches it, answers each datagram
     // with a HEARTBEAT of its own (system 255, as QGroundControl).
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let run_over = std::sync::Arc::clone(&done);
     let listener = std::thread::spawn(move || {
         let mut heard = Vec::new();
         let mut buf = [0u8; 2048];
         let mut out = [0u8; MAX_FRAME];
-        let header = MavHeader { system_id: 255, component_id: 190, sequence: 0 };
+        let header = MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        };
         let beat = MavMessage::HEARTBEAT(Default::default());
-        while let Ok((n, from)) = gcs.recv_from(&mut buf) {
+        while !run_over.load(std::sync::atomic::Ordering::Relaxed) {
+            let Ok((n, from)) = gcs.recv_from(&mut buf) else {
+                continue;
+            };
             let mut s = Scanner::new();
             s.push(&buf[..n]);
             while let Some(found) = s.next_frame() {
@@ -325,9 +340,23 @@ fn a_ground_station_hears_the_board_and_is_heard() {
         heard
     });
     let (json, _) = lockstep_over_tcp(&config, "gcs", &[], &["--duration", "3"]);
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
     let heard = listener.join().expect("the listener");
-    assert!(heard.contains(&(1, 0)), "the board's HEARTBEAT reached the ground station: {heard:?}");
+    assert!(
+        heard.contains(&(1, 0)),
+        "the board's HEARTBEAT reached the ground station: {heard:?}"
+    );
     let forwarded = &json["mavlink"]["forwarded"];
-    assert!(forwarded["to_ground_station"].as_u64().is_some_and(|n| n >= 1), "{forwarded}");
-    assert!(forwarded["from_ground_station"].as_u64().is_some_and(|n| n >= 1), "{forwarded}");
+    assert!(
+        forwarded["to_ground_station"]
+            .as_u64()
+            .is_some_and(|n| n >= 1),
+        "{forwarded}"
+    );
+    assert!(
+        forwarded["from_ground_station"]
+            .as_u64()
+            .is_some_and(|n| n >= 1),
+        "{forwarded}"
+    );
 }

@@ -213,11 +213,18 @@ pub struct RunInfo {
     /// `/octohil/actuators`.
     #[serde(default)]
     pub motor_level: bool,
+    /// `paper` or `free` (free flight: no desired pose).
+    #[serde(default = "RunInfo::default_scenario")]
+    pub scenario: String,
 }
 
 impl RunInfo {
     fn default_arm_length() -> f64 {
         0.225
+    }
+
+    fn default_scenario() -> String {
+        "paper".to_string()
     }
 
     fn default_mode() -> String {

@@ -25,5 +25,6 @@ pub fn run_info(controller: &str, noise: &str, mode: &str, cycles: u64) -> RunIn
         mode: mode.to_string(),
         arm_length_m: 0.225,
         motor_level: false,
+        scenario: "paper".to_string(),
     }
 }
