@@ -54,7 +54,7 @@ mod tests {
         // HIL_SENSOR 65 + 12, HIL_ACTUATOR_CONTROLS 81 + 12.
         let b = budget(921_600, 250.0, 10.0, 0.0);
         assert_eq!(b.from_board, 93);
-        // 77 + 0.04 * 48 (GPS) + 21 / 250 (heartbeat), rounded up.
+        // 77 + 0.04 * 51 (GPS) + 21 / 250 (heartbeat), rounded up.
         assert_eq!(b.to_board, 80);
         assert!((b.max_rate_hz - 92_160.0 / 93.0).abs() < 1e-9);
         assert!(b.lockstep_max_hz(0.75) > 250.0);

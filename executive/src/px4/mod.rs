@@ -9,11 +9,13 @@
 //! - [`session`]: the sensor schedule (which message goes out at which
 //!   cycle) and the command tracker (lockstep or newest-within-age, booting
 //!   until the first command);
-//! - [`budget`]: what the messages cost on a UART, and the highest rate.
+//! - [`budget`]: what the messages cost on a UART, and the highest rate;
+//! - [`airframe`]: the rotor geometry as PX4's `CA_ROTORn_*` parameters.
 //!
 //! Must not: open a port, read a clock, or know the model's frames other
 //! than through `plant::ned` and `plant::sensors`.
 
+pub mod airframe;
 pub mod budget;
 pub mod messages;
 pub mod session;
