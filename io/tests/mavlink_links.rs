@@ -94,18 +94,24 @@ fn free_port() -> u16 {
         .expect("a free port")
 }
 
-#[test]
-fn over_tcp_the_board_connects_as_px4_does() {
+/// The host listening on a free port and the board connected to it, as PX4
+/// SITL connects to its simulator.
+fn tcp_pair() -> (MavLink, MavLink) {
     let spec: MavlinkSpec = format!("mavlink+tcp:127.0.0.1:{}", free_port())
         .parse()
         .expect("valid");
     let board_spec = spec.clone();
     let board =
         std::thread::spawn(move || board_spec.open(End::Board, after(Duration::from_secs(5))));
-    let mut host = spec
+    let host = spec
         .open(End::Host, after(Duration::from_secs(5)))
         .expect("accepts");
-    let mut board = board.join().expect("no panic").expect("connects");
+    (host, board.join().expect("no panic").expect("connects"))
+}
+
+#[test]
+fn over_tcp_the_board_connects_as_px4_does() {
+    let (mut host, mut board) = tcp_pair();
     exchange(&mut host, &mut board, true);
 }
 
@@ -146,16 +152,8 @@ fn over_udp_either_end_may_send_first() {
 
 #[test]
 fn a_dead_peer_is_an_error_not_a_hang() {
-    let spec: MavlinkSpec = format!("mavlink+tcp:127.0.0.1:{}", free_port())
-        .parse()
-        .expect("valid");
-    let board_spec = spec.clone();
-    let board =
-        std::thread::spawn(move || board_spec.open(End::Board, after(Duration::from_secs(5))));
-    let mut host = spec
-        .open(End::Host, after(Duration::from_secs(5)))
-        .expect("accepts");
-    drop(board.join().expect("no panic").expect("connects"));
+    let (mut host, board) = tcp_pair();
+    drop(board);
     let e = host.receive_until(after(Duration::from_secs(2)));
     assert!(e.is_err(), "a closed connection is reported");
 }

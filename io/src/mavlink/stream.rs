@@ -75,6 +75,12 @@ fn would_block(e: &std::io::Error) -> bool {
     )
 }
 
+/// Waits until `fd` is readable or `deadline_ns` passes; false once the
+/// deadline has passed with nothing to read.
+fn readable_by(fd: std::os::fd::RawFd, deadline_ns: u64) -> bool {
+    wait_fd(fd, PollFlags::POLLIN, until(deadline_ns)) || monotonic_ns() < deadline_ns
+}
+
 /// One TCP connection, non-blocking underneath, Nagle off.
 pub struct Tcp {
     stream: TcpStream,
@@ -168,10 +174,7 @@ impl ByteStream for Tcp {
                 Err(e) if would_block(&e) => {}
                 Err(e) => return Err(io_error(&self.name, e)),
             }
-            let left = until(deadline_ns);
-            if !wait_fd(self.stream.as_raw_fd(), PollFlags::POLLIN, left)
-                && monotonic_ns() >= deadline_ns
-            {
+            if !readable_by(self.stream.as_raw_fd(), deadline_ns) {
                 return Ok(0);
             }
         }
@@ -265,10 +268,7 @@ impl ByteStream for Udp {
                 Err(e) if would_block(&e) || e.kind() == std::io::ErrorKind::ConnectionRefused => {}
                 Err(e) => return Err(io_error(&self.name, e)),
             }
-            let left = until(deadline_ns);
-            if !wait_fd(self.socket.as_raw_fd(), PollFlags::POLLIN, left)
-                && monotonic_ns() >= deadline_ns
-            {
+            if !readable_by(self.socket.as_raw_fd(), deadline_ns) {
                 return Ok(0);
             }
         }
