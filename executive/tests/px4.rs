@@ -262,6 +262,12 @@ fn a_board_that_falls_silent_gets_the_fallback_and_the_run_says_so() {
         .find(|e| e["kind"] == "fallback_applied")
         .expect("a fallback event");
     let cycle = fallback["cycle"].as_u64().expect("its cycle");
+    assert!(
+        fallback["detail"]
+            .as_str()
+            .is_some_and(|d| d.contains("board is silent")),
+        "{fallback}"
+    );
     assert_eq!(
         cycle, 1499,
         "the first cycle without an answer (6 s at 250 Hz is cycle 1499's sample)"

@@ -219,11 +219,11 @@ pub struct Sensors {
 
 /// Saturating conversion to a MAVLink integer field.
 fn to_i16(x: f64) -> i16 {
-    x.round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16
+    libm::round(x).clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16
 }
 
 fn to_i32(x: f64) -> i32 {
-    x.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+    libm::round(x).clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
 }
 
 impl Sensors {
@@ -316,18 +316,23 @@ impl Sensors {
         let v_ned = ned::inertial_to_ned(&rotate(&truth.attitude, &truth.velocity));
         let (lat_e7, lon_e7) = self.lat_lon_e7(&truth.position);
         let ground_speed = libm::hypot(v_ned.x, v_ned.y);
-        let course = libm::atan2(v_ned.y, v_ned.x).to_degrees().rem_euclid(360.0);
+        let bearing = libm::atan2(v_ned.y, v_ned.x).to_degrees();
+        let course = if bearing < 0.0 {
+            bearing + 360.0
+        } else {
+            bearing
+        };
         GpsFix {
             lat_e7,
             lon_e7,
             alt_mm: to_i32(self.altitude_m(truth) * 1000.0),
-            vel_cms: (ground_speed * 100.0).round().min(f64::from(u16::MAX - 1)) as u16,
+            vel_cms: libm::round(ground_speed * 100.0).min(f64::from(u16::MAX - 1)) as u16,
             vel_ned_cms: [
                 to_i16(v_ned.x * 100.0),
                 to_i16(v_ned.y * 100.0),
                 to_i16(v_ned.z * 100.0),
             ],
-            cog_cdeg: ((course * 100.0).round() as u16) % 36_000,
+            cog_cdeg: (libm::round(course * 100.0) as u16) % 36_000,
             eph: 30,
             epv: 40,
             fix_type: 3,

@@ -459,28 +459,16 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         self.allocations.plant = self.allocations.plant.max(u64::from(x.truth.allocations));
         self.link_figures(x, &mut timing, &mut status);
         let measured = from_wire(&x.measured.state);
-        let (scenario, safe_fixed) = (self.scenario, self.settings.safe_wrench);
         let motor_level = self.settings.motor_level;
-        let safe = || {
-            if motor_level {
-                let body = &scenario.plant.body;
-                return Actuation::Motors(hover(
-                    &scenario.rotors,
-                    body.mass,
-                    scenario.plant.gravity,
-                ));
-            }
-            let w =
-                safe_fixed.unwrap_or_else(|| gravity_compensation(scenario, &measured.attitude));
-            Actuation::Wrench(controller::Command {
-                wrench: w,
-                unsaturated: w,
-                surface: DualVector::zero(),
-            })
-        };
+        let (scenario, settings) = (self.scenario, self.settings);
+        let safe = || safe_command(scenario, &settings, &measured.attitude);
         let decision = self.arbiter.decide(&x.answers, safe, &mut status);
         for notice in decision.notices() {
-            let (kind, detail) = event_of(notice);
+            let (kind, detail) = if motor_level {
+                motor_event_of(notice)
+            } else {
+                event_of(notice)
+            };
             self.events.push(k, kind, detail);
         }
         timing.cycle_ns = Some(x.decided_ns.saturating_sub(released_ns));
@@ -600,6 +588,34 @@ enum CycleEnd {
     Stop(Outcome, StopReason),
 }
 
+/// The event of an arbiter's notice under a motor-level board.
+fn motor_event_of(notice: Notice) -> (EventKind, &'static str) {
+    match notice {
+        Notice::Rejected(Rejection::NonFinite) => {
+            (EventKind::WrenchRejected, "non-finite motor command")
+        }
+        Notice::Rejected(Rejection::OutOfLimit) => {
+            (EventKind::WrenchRejected, "motor command outside [0, 1]")
+        }
+        Notice::Rejected(Rejection::Late) => (
+            EventKind::WrenchRejected,
+            "no motor command from the board by the deadline",
+        ),
+        Notice::FallbackApplied(Policy::Safe) => (
+            EventKind::FallbackApplied,
+            "the board is silent or refused: hover command applied",
+        ),
+        Notice::FallbackApplied(_) => (
+            EventKind::FallbackApplied,
+            "the board is silent or refused: its last good motor command held",
+        ),
+        Notice::ControlResumed => (
+            EventKind::ControlResumed,
+            "the board's motor commands are applied again",
+        ),
+    }
+}
+
 /// The event of an arbiter's notice.
 fn event_of(notice: Notice) -> (EventKind, &'static str) {
     match notice {
@@ -635,6 +651,27 @@ fn receive_for<T: io::wire::CycleMessage>(
         }
     }
     Ok(None)
+}
+
+/// The safe policy's command: the hover command under a motor-level board;
+/// else the configured safe wrench, or gravity compensation.
+fn safe_command(
+    scenario: &Scenario,
+    settings: &LoopSettings,
+    attitude: &plant::nalgebra::Quaternion<f64>,
+) -> Actuation {
+    if settings.motor_level {
+        let body = &scenario.plant.body;
+        return Actuation::Motors(hover(&scenario.rotors, body.mass, scenario.plant.gravity));
+    }
+    let w = settings
+        .safe_wrench
+        .unwrap_or_else(|| gravity_compensation(scenario, attitude));
+    Actuation::Wrench(controller::Command {
+        wrench: w,
+        unsaturated: w,
+        surface: DualVector::zero(),
+    })
 }
 
 /// Gravity compensation `-F_g` in body axes for the measured attitude.
