@@ -6,162 +6,16 @@
 //! hover 5 s, land, disarm) is checked from the run's trace, whose
 //! free-flight columns carry the true position (x east, y north, z up) and
 //! the motor commands: over TCP in lockstep twice with the same trace (and
-//! once more through a garbled stream, which must change nothing), over a
-//! pseudo-terminal in real time at 250 Hz; a board that boots silently
-//! keeps the motors off; a board that falls silent gets the fallback.
+//! once more through a garbled stream, which must change nothing); a board
+//! that boots silently keeps the motors off; a board that falls silent gets
+//! the fallback; a ground station hears the board. The real-time flight over
+//! a pseudo-terminal is `px4_realtime.rs`, a binary of its own, so that no
+//! other run shares the CPUs with it.
 
 mod common;
 
-use std::io::BufRead as _;
-use std::process::{Child, Stdio};
-
-use common::{command, temp};
-
-/// Free flight at `rate_hz` for 20 s, no ground station (a test must not
-/// send to a real QGroundControl), with `extra` lines appended.
-fn config(name: &str, rate_hz: f64, extra: &str) -> String {
-    let path = temp(name);
-    let text = format!(
-        "[scenario]\nkind = \"free\"\nrate_hz = {rate_hz:.1}\nduration_s = 20.0\n[mavlink]\nground_station = \"\"\n{extra}"
-    );
-    std::fs::write(&path, text).expect("config written");
-    path.display().to_string()
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free port")
-}
-
-/// The stand-in on `link`, and the first line it printed.
-struct StandIn {
-    child: Child,
-    first_line: String,
-}
-
-impl StandIn {
-    fn start(link: &str, config: &str, extra: &[&str]) -> Self {
-        let mut child = command()
-            .args([
-                "board",
-                "--role",
-                "autopilot",
-                "--link",
-                link,
-                "--config",
-                config,
-            ])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the stand-in starts");
-        let mut first_line = String::new();
-        std::io::BufReader::new(child.stdout.take().expect("stdout"))
-            .read_line(&mut first_line)
-            .expect("the stand-in says where it is");
-        Self { child, first_line }
-    }
-
-    /// A stand-in on a new pseudo-terminal, and its path.
-    fn on_pty(config: &str, extra: &[&str]) -> (Self, String) {
-        let s = Self::start("mavlink+serial:pty", config, extra);
-        let path = s
-            .first_line
-            .trim()
-            .trim_start_matches("autopilot on ")
-            .to_string();
-        assert!(path.starts_with("/dev/pts/"), "{:?}", s.first_line);
-        (s, path)
-    }
-}
-
-impl Drop for StandIn {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// `octohil run` against a stand-in started on the same TCP port; the
-/// JSON and the trace.
-fn lockstep_over_tcp(
-    config: &str,
-    name: &str,
-    stand_in: &[&str],
-    run: &[&str],
-) -> (serde_json::Value, String) {
-    let link = format!("mavlink+tcp:127.0.0.1:{}", free_port());
-    let trace = temp(&format!("{name}.csv"));
-    // The stand-in keeps trying to connect until octohil listens.
-    let board_link = link.clone();
-    let board_config = config.to_string();
-    let extra: Vec<String> = stand_in.iter().map(|s| (*s).to_string()).collect();
-    let board = std::thread::spawn(move || {
-        let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
-        StandIn::start(&board_link, &board_config, &extra)
-    });
-    let out = command()
-        .args([
-            "run",
-            "--afap",
-            "--json",
-            "--config",
-            config,
-            "--controller-link",
-            &link,
-        ])
-        .args(["--trace", &trace.display().to_string()])
-        .args(run)
-        .output()
-        .expect("octohil run starts");
-    drop(board.join().expect("the stand-in thread"));
-    let json = common::json(&out);
-    (json, std::fs::read_to_string(&trace).expect("the trace"))
-}
-
-/// The trace's rows as (t, position, first motor command).
-fn flight(trace: &str) -> Vec<(f64, [f64; 3], f64)> {
-    let mut lines = trace.lines();
-    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
-    let at = |name: &str| header.iter().position(|h| *h == name).expect(name);
-    let (t, x, y, z, u1) = (at("t"), at("x"), at("y"), at("z"), at("u1"));
-    lines
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|s| s.parse().expect("a number")).collect();
-            (v[t], [v[x], v[y], v[z]], v[u1])
-        })
-        .collect()
-}
-
-/// Checks the mission: up to 2 m, 3 m east, 5 s of hover within 0.1 m of
-/// (3, 0, 2), back on the ground with the motors off.
-fn assert_mission(trace: &str, rate_hz: f64) {
-    let rows = flight(trace);
-    let top = rows.iter().map(|r| r.1[2]).fold(f64::MIN, f64::max);
-    assert!((1.95..2.1).contains(&top), "highest point {top} m");
-    let mut longest = 0usize;
-    let mut run = 0usize;
-    for (_, p, _) in &rows {
-        let d = ((p[0] - 3.0).powi(2) + p[1].powi(2) + (p[2] - 2.0).powi(2)).sqrt();
-        run = if d < 0.1 { run + 1 } else { 0 };
-        longest = longest.max(run);
-    }
-    assert!(
-        longest as f64 / rate_hz >= 5.0,
-        "hovered {} s within 0.1 m",
-        longest as f64 / rate_hz
-    );
-    let (_, end, u) = rows.last().copied().expect("rows");
-    assert!(
-        (end[0] - 3.0).abs() < 0.1 && end[1].abs() < 0.1,
-        "landed at {end:?}"
-    );
-    assert_eq!(end[2], 0.0, "on the ground, not in it");
-    assert_eq!(u, 0.0, "disarmed");
-}
+use common::px4::{assert_mission, config, flight, lockstep_over_tcp};
+use common::temp;
 
 #[test]
 fn over_tcp_in_lockstep_the_mission_flies_twice_alike_and_garbling_changes_nothing() {
@@ -197,28 +51,6 @@ fn over_tcp_in_lockstep_the_mission_flies_twice_alike_and_garbling_changes_nothi
     assert!(
         trace == through_noise,
         "damaged answers are dropped, never applied"
-    );
-}
-
-#[test]
-fn over_a_pseudo_terminal_in_real_time_at_250_hz() {
-    let config = config("realtime.toml", 250.0, "");
-    let (_board, path) = StandIn::on_pty(&config, &[]);
-    let trace = temp("realtime.csv");
-    let out = command()
-        .args(["run", "--json", "--config", &config])
-        .args(["--controller-link", &format!("mavlink+serial:{path}")])
-        .args(["--trace", &trace.display().to_string()])
-        .output()
-        .expect("octohil run starts");
-    let json = common::json(&out);
-    assert_eq!(json["outcome"], "completed", "{json}");
-    assert_eq!(json["mode"], "realtime");
-    assert_mission(&std::fs::read_to_string(&trace).expect("trace"), 250.0);
-    assert!(
-        json["mavlink"]["command_age_us"]["p50"].is_number(),
-        "{}",
-        json["mavlink"]
     );
 }
 

@@ -44,6 +44,14 @@ pub(crate) struct BoardArgs {
     /// The autopilot: how long to keep trying to reach the simulator [s].
     #[arg(long, default_value_t = 30.0)]
     connect_timeout: f64,
+    /// The autopilot: run at this SCHED_FIFO priority (1-99) and pinned to
+    /// --cpu, as a board would run on a processor of its own; without it,
+    /// the normal scheduler.
+    #[arg(long, value_name = "P")]
+    priority: Option<u8>,
+    /// The autopilot's CPU (with --priority) [default: the first].
+    #[arg(long, value_name = "C")]
+    cpu: Option<usize>,
     /// Testing, autopilot: say nothing until this sensor time, as PX4 does
     /// while it boots [s].
     #[arg(long, value_name = "S", default_value_t = 0.0)]
@@ -109,6 +117,19 @@ fn autopilot(
         )));
     }
     let within = std::time::Duration::from_secs_f64(args.connect_timeout);
+    if let Some(priority) = args.priority {
+        if !(1..=99).contains(&priority) {
+            return Err(UsageError(anyhow::anyhow!("--priority must be 1 to 99")));
+        }
+        let got = executive::rt::setup_current_thread(&executive::rt::RealtimeRequest {
+            priority: Some(priority),
+            cpu: Some(args.cpu.unwrap_or(0)),
+            lock_memory: false,
+        });
+        for r in &got.refused {
+            eprintln!("octohil board: real-time request refused: {r}");
+        }
+    }
     let misbehaviour = executive::autopilot::Misbehaviour {
         boot_s: args.boot_silence,
         silent_after_s: args.silent_after,

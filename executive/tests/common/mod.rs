@@ -2,6 +2,8 @@
 //! temporary files, parse the one JSON object a command prints.
 #![allow(dead_code)] // each test binary uses its own subset
 
+pub mod px4;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
