@@ -5,10 +5,12 @@
 //!
 //! In one go, one thing at a time (never two at once on 2 vCPUs):
 //!
-//! 1. cyclictest at 1 kHz, then the executive in real time at 1 kHz, with
-//!    the same priority, CPU and period: wake-up percentiles and the share
-//!    of wake-ups later than T/2, and their ratios; then the same pair at
-//!    10 kHz, for half the time;
+//! 1. in interleaved rounds, cyclictest at 1 kHz, the executive in real
+//!    time at 1 kHz and the executive with the spinning release, with the
+//!    same priority, CPU and period: wake-up percentiles and the share of
+//!    wake-ups later than T/2, and their ratios (medians over the rounds,
+//!    with their spreads); then cyclictest and the executive at 10 kHz, for
+//!    half the time;
 //! 2. a raw iceoryx2 round trip between two processes (`octohil
 //!    bench-echo` as the echo side), in the executive's wake-up mode
 //!    (blocking ppoll, SCHED_FIFO, one CPU) and with one long wait, against
@@ -38,6 +40,7 @@ fn main() {
     let options = match BenchOptions::new(
         PathBuf::from(env!("CARGO_BIN_EXE_octohil")),
         seconds,
+        executive::bench::rounds::DEFAULT_ROUNDS,
         format!("REALTIME_BENCH_SECONDS={seconds} cargo bench -p executive --bench realtime"),
     ) {
         Ok(o) => o,

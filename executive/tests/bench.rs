@@ -8,6 +8,16 @@ mod common;
 use common::{json, octohil};
 use serde_json::Value;
 
+/// The bench measures one thing at a time: its tests take turns.
+static ONE_BENCH_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn bench(args: &[&str]) -> std::process::Output {
+    let _turn = ONE_BENCH_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    octohil(args)
+}
+
 /// True when `v` is null or zero: a denominator that allows a null ratio.
 fn zero_or_missing(v: &Value) -> bool {
     v.is_null() || v.as_f64() == Some(0.0)
@@ -16,7 +26,8 @@ fn zero_or_missing(v: &Value) -> bool {
 #[test]
 fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
     let start = std::time::Instant::now();
-    let out = octohil(&["bench", "--json", "--seconds", "0.5"]);
+    // One round: the ratios are exactly the figures' quotients.
+    let out = bench(&["bench", "--json", "--seconds", "0.5", "--rounds", "1"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let v = json(&out);
@@ -104,6 +115,9 @@ fn bench_refuses_a_duration_that_is_not_positive_and_finite() {
             "{err}"
         );
     }
+    let out = octohil(&["bench", "--json", "--rounds", "0"]);
+    assert_eq!(out.status.code(), Some(2), "--rounds 0");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--rounds must be 1 to 50"));
 }
 
 #[test]
@@ -127,4 +141,49 @@ fn bench_write_refuses_a_file_with_one_marker_before_measuring() {
         "{err}"
     );
     assert_eq!(std::fs::read_to_string(&path).expect("read"), text);
+}
+
+#[test]
+fn bench_rounds_give_medians_within_their_spreads() {
+    let out = bench(&["bench", "--json", "--seconds", "0.6", "--rounds", "3"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let v = json(&out);
+    let rounds = v["rounds"].as_array().expect("rounds");
+    assert_eq!(rounds.len(), 3, "{v}");
+    assert_eq!(v["spin_us"], 100);
+    for (kind, spread) in [
+        ("ratios", "ratios"),
+        ("ratios_spin", "ratios_spin"),
+        ("ratios_10000hz", "ratios_10000hz"),
+    ] {
+        for key in ["wakeup_p50", "wakeup_p90", "wakeup_p99", "late_share"] {
+            let each: Vec<f64> = rounds
+                .iter()
+                .filter_map(|r| r[kind][key].as_f64())
+                .collect();
+            let median = &v[kind][key];
+            if each.is_empty() {
+                assert!(median.is_null(), "{kind}.{key}: {v}");
+                continue;
+            }
+            let mut sorted = each.clone();
+            sorted.sort_by(f64::total_cmp);
+            assert_eq!(
+                median.as_f64(),
+                Some(sorted[sorted.len() / 2]),
+                "{kind}.{key}"
+            );
+            let (lo, hi) = (
+                &v["spread"][spread]["min"][key],
+                &v["spread"][spread]["max"][key],
+            );
+            assert_eq!(lo.as_f64(), sorted.first().copied(), "{kind}.{key} min");
+            assert_eq!(hi.as_f64(), sorted.last().copied(), "{kind}.{key} max");
+        }
+    }
+    assert!(
+        stderr.contains("round 3: executive 1000 Hz, --spin-us 100"),
+        "{stderr}"
+    );
 }

@@ -123,12 +123,14 @@ pub fn from_run_json(v: &Value) -> Result<ExecutiveFigures, MeasureError> {
 }
 
 /// The executive in real time at `rate` Hz for `seconds`, its cycle
-/// threads at the bench's priority on `cpu`.
+/// threads at the bench's priority on `cpu`, spinning the last `spin_us`
+/// before each release (0: sleeping all the way).
 pub fn realtime(
     exe: &Path,
     rate: u32,
     seconds: f64,
     cpu: usize,
+    spin_us: u64,
 ) -> Result<ExecutiveFigures, MeasureError> {
     let args = [
         "--rate".to_string(),
@@ -139,6 +141,8 @@ pub fn realtime(
         PRIORITY.to_string(),
         "--cpu".to_string(),
         cpu.to_string(),
+        "--spin-us".to_string(),
+        spin_us.to_string(),
     ];
     let timeout = Duration::try_from_secs_f64(seconds * 3.0 + 60.0).unwrap_or(Duration::MAX);
     let v = run_json(exe, &args, &format!("{rate}hz"), timeout)?;

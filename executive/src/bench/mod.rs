@@ -4,10 +4,12 @@
 //! In order, never two at once (on a 2-vCPU VM a second load would be the
 //! measurement):
 //!
-//! 1. cyclictest at 1 kHz, then the executive in real time at 1 kHz
-//!    (`octohil run --json`), with the same priority ([`PRIORITY`]), CPU
-//!    (the last) and period; then the same pair at 10 kHz, for half the
-//!    time;
+//! 1. in `--rounds` interleaved rounds ([`rounds`]): cyclictest at 1 kHz,
+//!    the executive in real time at 1 kHz (`octohil run --json`) and the
+//!    executive with the spinning release, with the same priority
+//!    ([`PRIORITY`]), CPU (the last) and period; then cyclictest and the
+//!    executive at 10 kHz for half the time; the ratios are medians over
+//!    the rounds, with their spreads;
 //! 2. a raw iceoryx2 round trip between two processes in the executive's
 //!    wake-up mode (and, for reference, with one long wait), against the
 //!    executive's state -> controller -> wrench round trip of step 1;
@@ -32,6 +34,7 @@ pub mod logger;
 pub mod measure;
 pub mod report;
 pub mod round_trip;
+pub mod rounds;
 pub mod stats;
 
 use std::path::{Path, PathBuf};
@@ -56,6 +59,9 @@ pub enum BenchError {
     /// `--seconds` out of range.
     #[error("--seconds must be a finite number of seconds greater than 0, got {0}")]
     Seconds(f64),
+    /// `--rounds` out of range.
+    #[error("--rounds must be 1 to 50, got {0}")]
+    Rounds(usize),
     /// The `octohil` binary to measure.
     #[error("cannot find the octohil binary to measure: {0}")]
     Exe(std::io::Error),
@@ -76,15 +82,25 @@ pub struct BenchOptions {
     pub seconds: f64,
     /// `run --afap` runs.
     pub afap_runs: usize,
+    /// Interleaved rounds of cyclictest and the executive.
+    pub rounds: usize,
     /// The command line, for the report.
     pub command: String,
 }
 
 impl BenchOptions {
-    /// Checks `seconds` (finite, > 0).
-    pub fn new(exe: PathBuf, seconds: f64, command: String) -> Result<Self, BenchError> {
+    /// Checks `seconds` (finite, > 0) and `rounds` (1 to 50).
+    pub fn new(
+        exe: PathBuf,
+        seconds: f64,
+        rounds: usize,
+        command: String,
+    ) -> Result<Self, BenchError> {
         if !seconds.is_finite() || seconds <= 0.0 {
             return Err(BenchError::Seconds(seconds));
+        }
+        if !(1..=50).contains(&rounds) {
+            return Err(BenchError::Rounds(rounds));
         }
         Ok(Self {
             exe,
@@ -94,6 +110,7 @@ impl BenchOptions {
             } else {
                 AFAP_RUNS
             },
+            rounds,
             command,
         })
     }
@@ -127,6 +144,81 @@ fn keep<T>(errors: &mut Vec<String>, name: &str, r: Result<T, MeasureError>) -> 
     }
 }
 
+/// What one round measures, in its order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    Cyclictest,
+    Executive { spin_us: u64 },
+}
+
+/// Round `i`: at 1 kHz cyclictest, the executive and the spinning executive,
+/// at 10 kHz cyclictest and the executive, each for its share of the
+/// seconds; odd rounds in the reverse order.
+fn measure_round(
+    options: &BenchOptions,
+    i: usize,
+    have_cyclictest: bool,
+    cpu: usize,
+    errors: &mut Vec<String>,
+) -> rounds::Round {
+    let mut round = rounds::Round::default();
+    let n = options.rounds as f64;
+    for rate in [1000u32, 10_000] {
+        let secs = if rate == 1000 {
+            options.seconds
+        } else {
+            options.seconds / 2.0
+        } / n;
+        let period_us = 1_000_000 / u64::from(rate);
+        let mut sides = vec![Side::Cyclictest, Side::Executive { spin_us: 0 }];
+        if rate == 1000 {
+            sides.push(Side::Executive {
+                spin_us: rounds::SPIN_US,
+            });
+        }
+        if i % 2 == 1 {
+            sides.reverse();
+        }
+        for side in sides {
+            let round_no = i + 1;
+            match side {
+                Side::Cyclictest if have_cyclictest => {
+                    let name = format!("round {round_no}: cyclictest {rate} Hz, {secs} s");
+                    eprintln!("octohil bench: {name} ...");
+                    let loops = (secs * f64::from(rate)).round().max(1.0) as u64;
+                    let ct = keep(errors, &name, cyclictest::measure(period_us, loops, cpu));
+                    if rate == 1000 {
+                        round.cyclictest_1000hz = ct;
+                    } else {
+                        round.cyclictest_10000hz = ct;
+                    }
+                }
+                Side::Cyclictest => {}
+                Side::Executive { spin_us } => {
+                    let spin = if spin_us > 0 {
+                        format!(", --spin-us {spin_us}")
+                    } else {
+                        String::new()
+                    };
+                    let name = format!("round {round_no}: executive {rate} Hz{spin}, {secs} s");
+                    eprintln!("octohil bench: {name} ...");
+                    let ex = keep(
+                        errors,
+                        &name,
+                        executive::realtime(&options.exe, rate, secs, cpu, spin_us),
+                    );
+                    match (rate, spin_us) {
+                        (1000, 0) => round.executive_1000hz = ex,
+                        (1000, _) => round.executive_spin_1000hz = ex,
+                        _ => round.executive_10000hz = ex,
+                    }
+                }
+            }
+        }
+    }
+    round
+}
+
 /// Measures everything, one thing at a time, and computes the ratios.
 /// Progress goes to stderr.
 #[must_use]
@@ -152,38 +244,19 @@ pub fn measure(options: &BenchOptions) -> BenchReport {
         }
     };
     let step = |name: &str| eprintln!("octohil bench: {name} ...");
-    for rate in [1000u32, 10_000] {
-        let secs = if rate == 1000 { s } else { s / 2.0 };
-        let period_us = 1_000_000 / u64::from(rate);
-        if have_cyclictest {
-            let name = format!("cyclictest {rate} Hz, {secs} s");
-            step(&name);
-            let loops = (secs * f64::from(rate)).round() as u64;
-            let ct = keep(
-                &mut errors,
-                &name,
-                cyclictest::measure(period_us, loops, cpu),
-            );
-            if rate == 1000 {
-                r.cyclictest_1000hz = ct;
-            } else {
-                r.cyclictest_10000hz = ct;
-            }
-        }
-        let name = format!("executive {rate} Hz, {secs} s");
-        step(&name);
-        let ex = keep(
-            &mut errors,
-            &name,
-            executive::realtime(&options.exe, rate, secs, cpu),
-        );
-        if rate == 1000 {
-            r.executive_round_trip = ex.map(|e| e.round_trip);
-            r.executive_1000hz = ex;
-        } else {
-            r.executive_10000hz = ex;
-        }
+    let mut each = Vec::with_capacity(options.rounds);
+    for i in 0..options.rounds {
+        each.push(measure_round(options, i, have_cyclictest, cpu, &mut errors));
     }
+    let median = rounds::median_round(&each).copied().unwrap_or_default();
+    r.cyclictest_1000hz = median.cyclictest_1000hz;
+    r.executive_1000hz = median.executive_1000hz;
+    r.executive_round_trip = median.executive_1000hz.map(|e| e.round_trip);
+    r.executive_spin_1000hz = median.executive_spin_1000hz;
+    r.cyclictest_10000hz = median.cyclictest_10000hz;
+    r.executive_10000hz = median.executive_10000hz;
+    r.rounds = each.iter().map(rounds::Round::ratios).collect();
+    r.spin_us = rounds::SPIN_US;
     let samples = ((s / 2.0) * 1000.0).round().max(1.0) as u64;
     for (wait, name) in [
         (
@@ -270,14 +343,19 @@ mod tests {
     #[test]
     fn seconds_must_be_finite_and_positive() {
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let e = BenchOptions::new(PathBuf::from("octohil"), bad, String::new())
+            let e = BenchOptions::new(PathBuf::from("octohil"), bad, 5, String::new())
                 .expect_err("refused");
             assert!(e.to_string().contains("--seconds"), "{e}");
         }
-        let ok = BenchOptions::new(PathBuf::from("octohil"), 0.5, String::new()).expect("ok");
+        let ok = BenchOptions::new(PathBuf::from("octohil"), 0.5, 1, String::new()).expect("ok");
         assert_eq!((ok.seconds, ok.afap_runs), (0.5, 1));
-        let ok = BenchOptions::new(PathBuf::from("octohil"), 20.0, String::new()).expect("ok");
+        let ok = BenchOptions::new(PathBuf::from("octohil"), 20.0, 5, String::new()).expect("ok");
         assert_eq!(ok.afap_runs, AFAP_RUNS);
+        for bad in [0, 51] {
+            let e = BenchOptions::new(PathBuf::from("octohil"), 1.0, bad, String::new())
+                .expect_err("refused");
+            assert!(e.to_string().contains("--rounds"), "{e}");
+        }
     }
 
     #[test]

@@ -110,7 +110,9 @@ pub struct WakeupRatios {
 }
 
 impl WakeupRatios {
-    fn new(exec: Option<&ExecutiveFigures>, ct: Option<&Figures>) -> Self {
+    /// The executive's figures over the reference's.
+    #[must_use]
+    pub fn new(exec: Option<&ExecutiveFigures>, ct: Option<&Figures>) -> Self {
         let e = exec.map(|e| e.wakeup);
         let r = |f: fn(&Figures) -> Option<f64>| ratio(e.as_ref().and_then(f), ct.and_then(f));
         Self {
@@ -172,6 +174,30 @@ pub struct BenchReport {
     pub logger: Option<LoggerFigures>,
     /// Why a measurement has no figures, one line each.
     pub errors: Vec<String>,
+    /// The spinning executive (`--spin-us`) over cyclictest at 1 kHz: the
+    /// median over the rounds.
+    pub ratios_spin: WakeupRatios,
+    /// The spin window of that executive [µs].
+    pub spin_us: u64,
+    /// The executive at 1 kHz with the spinning release (the median round).
+    pub executive_spin_1000hz: Option<ExecutiveFigures>,
+    /// Each round's ratios, in order (`ratios`, `ratios_spin` and
+    /// `ratios_10000hz` are their medians).
+    pub rounds: Vec<super::rounds::RoundRatios>,
+    /// The min-max of each ratio over the rounds.
+    pub spread: Spreads,
+}
+
+/// The min-max over the rounds of `ratios`, `ratios_spin` and
+/// `ratios_10000hz`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Spreads {
+    /// Of `ratios`' wake-up keys.
+    pub ratios: super::rounds::Spread,
+    /// Of `ratios_spin`.
+    pub ratios_spin: super::rounds::Spread,
+    /// Of `ratios_10000hz`.
+    pub ratios_10000hz: super::rounds::Spread,
 }
 
 /// One row of figures as printed: p50, p90, p99, max [us] to 0.1, the late
@@ -189,8 +215,40 @@ fn cells(x: &Figures) -> [String; 6] {
 }
 
 impl BenchReport {
-    /// Fills in the ratios from the raw figures.
+    /// Fills in the ratios: the medians over `rounds` when there are any
+    /// (with their spreads), else from the single set of raw figures.
     pub fn compute_ratios(&mut self) {
+        if self.rounds.is_empty() {
+            self.compute_single_ratios();
+            return;
+        }
+        use super::rounds::{round_trip_ratios, summarise};
+        let each = |f: fn(&super::rounds::RoundRatios) -> WakeupRatios| {
+            summarise(&self.rounds.iter().map(f).collect::<Vec<_>>())
+        };
+        let (wakeup, ratios) = each(|r| r.ratios);
+        let (spin, ratios_spin) = each(|r| r.ratios_spin);
+        let (ten, ratios_10000hz) = each(|r| r.ratios_10000hz);
+        let (round_trip, round_trip_p99) =
+            round_trip_ratios(&self.rounds, self.raw_round_trip.as_ref());
+        self.ratios = Ratios {
+            wakeup,
+            round_trip,
+            round_trip_p99,
+            afap_realtime_factor: self.afap.as_ref().map(|a| a.realtime_factor),
+            logger_drops: self.logger.as_ref().map(|l| l.drops),
+        };
+        self.ratios_spin = spin;
+        self.ratios_10000hz = ten;
+        self.spread = Spreads {
+            ratios,
+            ratios_spin,
+            ratios_10000hz,
+        };
+    }
+
+    /// The ratios of one set of raw figures.
+    fn compute_single_ratios(&mut self) {
         let (raw, exec_rt) = (self.raw_round_trip, self.executive_round_trip);
         self.ratios = Ratios {
             wakeup: WakeupRatios::new(
@@ -206,17 +264,29 @@ impl BenchReport {
             self.executive_10000hz.as_ref(),
             self.cyclictest_10000hz.as_ref(),
         );
+        self.ratios_spin = WakeupRatios::new(
+            self.executive_spin_1000hz.as_ref(),
+            self.cyclictest_1000hz.as_ref(),
+        );
     }
 
     /// The rows of the figures table: name and figures.
     fn rows(&self) -> Vec<(String, Option<Figures>)> {
-        let s = self.seconds;
+        // The real-time figures are one round's: its share of the seconds.
+        let s = self.seconds / self.rounds.len().max(1) as f64;
         let half = s / 2.0;
         vec![
             (format!("cyclictest 1 kHz ({s} s)"), self.cyclictest_1000hz),
             (
                 format!("executive wake-up 1 kHz ({s} s)"),
                 self.executive_1000hz.map(|e| e.wakeup),
+            ),
+            (
+                format!(
+                    "executive wake-up 1 kHz, --spin-us {} ({s} s)",
+                    self.spin_us
+                ),
+                self.executive_spin_1000hz.map(|e| e.wakeup),
             ),
             (
                 format!("cyclictest 10 kHz ({half} s)"),
@@ -241,97 +311,129 @@ impl BenchReport {
         ]
     }
 
-    /// The ratio rows: name, value, and the two figures it divides.
-    fn ratio_rows(&self) -> Vec<(&'static str, String, String)> {
-        let f = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.2}"));
+    /// Four wake-up ratio rows (p50, p90, p99, late share) labelled
+    /// `labels`: the median (and with several rounds its min-max), and the
+    /// two figures of the median round it divides.
+    fn wakeup_rows(
+        &self,
+        labels: [&'static str; 4],
+        r: &WakeupRatios,
+        spread: &super::rounds::Spread,
+        e: Option<&ExecutiveFigures>,
+        c: Option<&Figures>,
+    ) -> Vec<(&'static str, String, String)> {
+        let several = self.rounds.len() > 1;
+        let value = |v: Option<f64>, lo: Option<f64>, hi: Option<f64>| match (v, lo, hi) {
+            (Some(v), Some(lo), Some(hi)) if several => format!("{v:.2} ({lo:.2}-{hi:.2})"),
+            (Some(v), _, _) => format!("{v:.2}"),
+            _ => "null".to_string(),
+        };
         let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} us"));
         let share = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
-        let wake = |e: Option<&ExecutiveFigures>,
-                    c: Option<&Figures>,
-                    g: fn(&Figures) -> Option<f64>,
-                    fmt: &dyn Fn(Option<f64>) -> String| {
+        let pair = |g: fn(&Figures) -> Option<f64>, fmt: &dyn Fn(Option<f64>) -> String| {
             format!(
                 "{} / {}",
                 fmt(e.and_then(|e| g(&e.wakeup))),
                 fmt(c.and_then(g))
             )
         };
-        let (e1, c1) = (
-            self.executive_1000hz.as_ref(),
-            self.cyclictest_1000hz.as_ref(),
-        );
-        let (e10, c10) = (
-            self.executive_10000hz.as_ref(),
-            self.cyclictest_10000hz.as_ref(),
-        );
-        let r = &self.ratios;
-        let r10 = &self.ratios_10000hz;
-        let (rt, raw) = (self.executive_round_trip, self.raw_round_trip);
+        let (lo, hi) = (&spread.min, &spread.max);
         vec![
             (
-                "wakeup_p50 (1 kHz, executive / cyclictest)",
-                f(r.wakeup.wakeup_p50),
-                wake(e1, c1, |f| f.p50_us, &us),
+                labels[0],
+                value(r.wakeup_p50, lo.wakeup_p50, hi.wakeup_p50),
+                pair(|f| f.p50_us, &us),
             ),
             (
-                "wakeup_p90 (1 kHz)",
-                f(r.wakeup.wakeup_p90),
-                wake(e1, c1, |f| f.p90_us, &us),
+                labels[1],
+                value(r.wakeup_p90, lo.wakeup_p90, hi.wakeup_p90),
+                pair(|f| f.p90_us, &us),
             ),
             (
-                "wakeup_p99 (1 kHz)",
-                f(r.wakeup.wakeup_p99),
-                wake(e1, c1, |f| f.p99_us, &us),
+                labels[2],
+                value(r.wakeup_p99, lo.wakeup_p99, hi.wakeup_p99),
+                pair(|f| f.p99_us, &us),
             ),
             (
-                "late_share (1 kHz, > T/2)",
-                f(r.wakeup.late_share),
-                wake(e1, c1, |f| f.late_share, &share),
-            ),
-            (
-                "wakeup_p50 (10 kHz)",
-                f(r10.wakeup_p50),
-                wake(e10, c10, |f| f.p50_us, &us),
-            ),
-            (
-                "wakeup_p90 (10 kHz)",
-                f(r10.wakeup_p90),
-                wake(e10, c10, |f| f.p90_us, &us),
-            ),
-            (
-                "wakeup_p99 (10 kHz)",
-                f(r10.wakeup_p99),
-                wake(e10, c10, |f| f.p99_us, &us),
-            ),
-            (
-                "late_share (10 kHz, > T/2)",
-                f(r10.late_share),
-                wake(e10, c10, |f| f.late_share, &share),
-            ),
-            (
-                "round_trip p50 (executive / raw iceoryx2)",
-                f(r.round_trip),
-                format!(
-                    "{} / {}",
-                    us(rt.and_then(|f| f.p50_us)),
-                    us(raw.and_then(|f| f.p50_us))
-                ),
-            ),
-            (
-                "round_trip p99 (executive / raw iceoryx2)",
-                f(r.round_trip_p99),
-                format!(
-                    "{} / {}",
-                    us(rt.and_then(|f| f.p99_us)),
-                    us(raw.and_then(|f| f.p99_us))
-                ),
+                labels[3],
+                value(r.late_share, lo.late_share, hi.late_share),
+                pair(|f| f.late_share, &share),
             ),
         ]
     }
 
-    /// The lines under the tables: afap, logger, the executive's misses.
+    /// The ratio rows: name, value, and the two figures it divides.
+    fn ratio_rows(&self) -> Vec<(&'static str, String, String)> {
+        let f = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.2}"));
+        let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} us"));
+        let c1 = self.cyclictest_1000hz.as_ref();
+        let mut rows = self.wakeup_rows(
+            [
+                "wakeup_p50 (1 kHz, executive / cyclictest)",
+                "wakeup_p90 (1 kHz)",
+                "wakeup_p99 (1 kHz)",
+                "late_share (1 kHz, > T/2)",
+            ],
+            &self.ratios.wakeup,
+            &self.spread.ratios,
+            self.executive_1000hz.as_ref(),
+            c1,
+        );
+        rows.extend(self.wakeup_rows(
+            [
+                "spin wakeup_p50 (1 kHz, --spin-us)",
+                "spin wakeup_p90 (1 kHz)",
+                "spin wakeup_p99 (1 kHz)",
+                "spin late_share (1 kHz)",
+            ],
+            &self.ratios_spin,
+            &self.spread.ratios_spin,
+            self.executive_spin_1000hz.as_ref(),
+            c1,
+        ));
+        rows.extend(self.wakeup_rows(
+            [
+                "wakeup_p50 (10 kHz)",
+                "wakeup_p90 (10 kHz)",
+                "wakeup_p99 (10 kHz)",
+                "late_share (10 kHz, > T/2)",
+            ],
+            &self.ratios_10000hz,
+            &self.spread.ratios_10000hz,
+            self.executive_10000hz.as_ref(),
+            self.cyclictest_10000hz.as_ref(),
+        ));
+        let (rt, raw) = (self.executive_round_trip, self.raw_round_trip);
+        for (label, value, g) in [
+            (
+                "round_trip p50 (executive / raw iceoryx2)",
+                self.ratios.round_trip,
+                (|f: &Figures| f.p50_us) as fn(&Figures) -> Option<f64>,
+            ),
+            (
+                "round_trip p99 (executive / raw iceoryx2)",
+                self.ratios.round_trip_p99,
+                |f: &Figures| f.p99_us,
+            ),
+        ] {
+            let figures = format!(
+                "{} / {}",
+                us(rt.as_ref().and_then(g)),
+                us(raw.as_ref().and_then(g))
+            );
+            rows.push((label, f(value), figures));
+        }
+        rows
+    }
+
     fn notes(&self) -> Vec<String> {
         let mut out = Vec::new();
+        if !self.rounds.is_empty() {
+            out.push(format!(
+                "{} interleaved rounds (odd ones in reverse order); each ratio is the median over them, (min-max) beside it; the figures above are the median round's, each measurement's seconds split over the rounds",
+                self.rounds.len()
+            ));
+        }
         match &self.afap {
             Some(a) => out.push(format!(
                 "run --afap ({} s scenario): {:.0}x real time, {} (all: {})",

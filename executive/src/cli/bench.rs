@@ -19,6 +19,11 @@ pub(crate) struct BenchArgs {
     /// and the logger's run for half of it.
     #[arg(long, value_name = "S", default_value_t = executive::bench::DEFAULT_SECONDS, allow_negative_numbers = true)]
     seconds: f64,
+    /// Interleaved rounds of cyclictest and the executive (each gets
+    /// 1/R of the seconds); every ratio is the median over the rounds, with
+    /// its min-max.
+    #[arg(long, value_name = "R", default_value_t = executive::bench::rounds::DEFAULT_ROUNDS)]
+    rounds: usize,
     /// Also replace the section between the markers in FILE (appended if it
     /// has none), leaving the rest of the file as it is.
     #[arg(long, value_name = "FILE")]
@@ -40,7 +45,8 @@ pub(crate) fn bench_command(a: &BenchArgs) -> Result<ExitCode, UsageError> {
     use executive::bench;
     let fail = |e: bench::BenchError| UsageError(e.into());
     let exe = std::env::current_exe().map_err(|e| fail(bench::BenchError::Exe(e)))?;
-    let options = bench::BenchOptions::new(exe, a.seconds, bench::command_line()).map_err(fail)?;
+    let options =
+        bench::BenchOptions::new(exe, a.seconds, a.rounds, bench::command_line()).map_err(fail)?;
     let format = match (a.json, a.markdown) {
         (true, _) => bench::Format::Json,
         (_, true) => bench::Format::Markdown,
