@@ -23,7 +23,9 @@ pub fn run(scenario: &Scenario, mut observe: impl FnMut(&CycleRecord)) -> RunRes
     for k in 0..scenario.cycles {
         let diverged = |why| Outcome::Diverged { cycle: k, why };
         let truth = plant.truth();
-        let errors = match recorder.check(k, &truth) {
+        // One desired pose a cycle, for the record and the controller alike.
+        let desired = recorder.desired(k);
+        let errors = match recorder.check_against(&truth, &desired) {
             Ok(e) => e,
             Err(why) => {
                 outcome = diverged(why);
@@ -31,7 +33,7 @@ pub fn run(scenario: &Scenario, mut observe: impl FnMut(&CycleRecord)) -> RunRes
             }
         };
         let measured = plant.measure(&truth);
-        let command = control.update(k, &measured);
+        let command = control.update_against(&measured, &desired);
         if !command.wrench.is_finite() {
             outcome = diverged(Divergence::NonFiniteWrench);
             break;

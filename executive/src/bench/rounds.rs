@@ -12,7 +12,6 @@
 use serde::Serialize;
 
 use super::executive::ExecutiveFigures;
-use super::report::WakeupRatios;
 use super::stats::{median, ratio, Figures};
 
 /// The spin window of the spinning executive [µs] (BENCHMARKS.md, "Issue
@@ -22,6 +21,34 @@ pub const SPIN_US: u64 = 100;
 /// The default number of rounds: the spread of five is stated honestly
 /// and the default bench stays near two and a half minutes here.
 pub const DEFAULT_ROUNDS: usize = 5;
+
+/// Executive over reference, wake-up percentiles and late share.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct WakeupRatios {
+    /// Wake-up p50, executive / cyclictest.
+    pub wakeup_p50: Option<f64>,
+    /// Wake-up p90, executive / cyclictest.
+    pub wakeup_p90: Option<f64>,
+    /// Wake-up p99, executive / cyclictest.
+    pub wakeup_p99: Option<f64>,
+    /// Share of wake-ups later than T/2, executive / cyclictest.
+    pub late_share: Option<f64>,
+}
+
+impl WakeupRatios {
+    /// The executive's figures over the reference's.
+    #[must_use]
+    pub fn new(exec: Option<&ExecutiveFigures>, ct: Option<&Figures>) -> Self {
+        let e = exec.map(|e| e.wakeup);
+        let r = |f: fn(&Figures) -> Option<f64>| ratio(e.as_ref().and_then(f), ct.and_then(f));
+        Self {
+            wakeup_p50: r(|f| f.p50_us),
+            wakeup_p90: r(|f| f.p90_us),
+            wakeup_p99: r(|f| f.p99_us),
+            late_share: r(|f| f.late_share),
+        }
+    }
+}
 
 /// What one round measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -12,7 +12,9 @@
 //!
 //! None of them reads a clock or allocates.
 
-use controller::{relative_pose, Command, Controller, HelixTrajectory, RelativeState};
+use controller::{
+    relative_pose, Command, Controller, DesiredState, HelixTrajectory, RelativeState,
+};
 use logs::MetricsAccumulator;
 use plant::ground::Ground;
 use plant::nalgebra::Vector3;
@@ -136,7 +138,13 @@ impl ControllerCore {
     /// The command for cycle `k` from the measured state.
     pub fn update(&mut self, k: u64, measured: &Measurement) -> Command {
         let desired = self.trajectory.at(k as f64 / self.rate_hz);
-        let relative = RelativeState::in_formulation(self.formulation, measured, &desired);
+        self.update_against(measured, &desired)
+    }
+
+    /// The command from the measured state against `desired`, the desired
+    /// pose of the cycle (for a caller that has it already).
+    pub fn update_against(&mut self, measured: &Measurement, desired: &DesiredState) -> Command {
+        let relative = RelativeState::in_formulation(self.formulation, measured, desired);
         self.controller.command(&relative)
     }
 }
@@ -182,13 +190,27 @@ impl Recorder {
     /// that is not finite, or one farther than [`DIVERGENCE_DISTANCE_M`]
     /// from the desired pose (in free flight, from home).
     pub fn check(&self, k: u64, truth: &Measurement) -> Result<TrueErrors, Divergence> {
+        self.check_against(truth, &self.desired(k))
+    }
+
+    /// The pose the errors of cycle `k` are taken from: the trajectory's at
+    /// `t_k`, or home in free flight.
+    #[must_use]
+    pub fn desired(&self, k: u64) -> DesiredState {
+        self.home
+            .unwrap_or_else(|| self.trajectory.at(k as f64 / self.rate_hz))
+    }
+
+    /// [`Self::check`] against `desired`, the pose of [`Self::desired`].
+    pub fn check_against(
+        &self,
+        truth: &Measurement,
+        desired: &DesiredState,
+    ) -> Result<TrueErrors, Divergence> {
         if !truth.is_finite() {
             return Err(Divergence::NonFiniteState);
         }
-        let desired = self
-            .home
-            .unwrap_or_else(|| self.trajectory.at(k as f64 / self.rate_hz));
-        let (q_bd, r_bd) = relative_pose(truth, &desired);
+        let (q_bd, r_bd) = relative_pose(truth, desired);
         let distance = r_bd.norm();
         if distance > DIVERGENCE_DISTANCE_M {
             return Err(Divergence::TooFar(distance));
