@@ -213,7 +213,8 @@ impl DualVector {
     #[inline]
     #[must_use]
     pub fn is_finite(&self) -> bool {
-        self.re.iter().chain(self.du.iter()).all(|x| x.is_finite())
+        let (r, d) = (&self.re, &self.du);
+        [r.x, r.y, r.z, d.x, d.y, d.z].iter().all(|x| x.is_finite())
     }
 }
 

@@ -30,12 +30,20 @@ impl Measurement {
     /// True when every component is finite.
     #[must_use]
     pub fn is_finite(&self) -> bool {
-        self.position
-            .iter()
-            .chain(self.attitude.coords.iter())
-            .chain(self.velocity.iter())
-            .chain(self.angular_velocity.iter())
-            .all(|x| x.is_finite())
+        // The thirteen numbers side by side rather than a chain of four
+        // iterators: this runs every cycle, and the array compiles to
+        // straight-line compares.
+        let (p, q, v, w) = (
+            &self.position,
+            &self.attitude.coords,
+            &self.velocity,
+            &self.angular_velocity,
+        );
+        [
+            p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
     }
 }
 
