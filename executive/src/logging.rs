@@ -153,11 +153,7 @@ pub fn open(
     );
     metadata.insert("mode".to_string(), mode.to_string());
     let mut info = run_info(scenario, mode);
-    info.motor_level = config
-        .executive
-        .controller_link
-        .as_deref()
-        .is_some_and(|l| l.starts_with("mavlink+"));
+    info.motor_level = config.executive.mavlink_controller();
     LogSink::create(path, &info, metadata, &LogOptions::default())
 }
 

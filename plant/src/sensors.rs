@@ -36,7 +36,7 @@ use crate::measurement::{Measurement, Rng, Ziggurat};
 use crate::ned;
 
 /// Equatorial radius of WGS-84 [m], for the local tangent plane.
-const EARTH_RADIUS_M: f64 = 6_378_137.0;
+pub const EARTH_RADIUS_M: f64 = 6_378_137.0;
 /// Standard gravity [m/s²], as ISA and MAVLink's milli-g use it.
 pub const STANDARD_GRAVITY: f64 = 9.806_65;
 

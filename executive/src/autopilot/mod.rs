@@ -25,9 +25,7 @@ use plant::nalgebra::{Quaternion, Vector3};
 use self::flight::{Flight, Output, Phase, Truth};
 use crate::config::Scenario;
 use crate::px4::session::HIL_STATE_QUATERNION_ID;
-
-/// The WGS-84 equatorial radius the simulator's tangent plane uses [m].
-const EARTH_RADIUS_M: f64 = 6_378_137.0;
+use plant::sensors::EARTH_RADIUS_M;
 
 /// The home point, from the first ground truth.
 #[derive(Clone, Copy, Debug)]

@@ -180,11 +180,7 @@ fn overrides(args: &RunArgs) -> Overrides {
 fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageError> {
     let (mut config, source) = args.run.load().map_err(UsageError)?;
     overrides(args).apply(&mut config);
-    let mavlink_board = config
-        .executive
-        .controller_link
-        .as_deref()
-        .is_some_and(|l| l.starts_with("mavlink+"));
+    let mavlink_board = config.executive.mavlink_controller();
     if mavlink_board && config.scenario.noise != NoisePreset::Off {
         // A PX4 board reads synthesized sensors with noise of their own
         // ([mavlink] *_noise); the pose noise of the paper's scenario would

@@ -548,6 +548,18 @@ pub struct ExecutiveSection {
     pub spin_us: u64,
 }
 
+impl ExecutiveSection {
+    /// True when the controller is a PX4 board over MAVLink (a motor-level
+    /// board): the one question the run, its log and its set-up all ask.
+    #[must_use]
+    pub fn mavlink_controller(&self) -> bool {
+        self.controller_link
+            .as_deref()
+            .and_then(|l| l.parse::<io::spec::LinkSpec>().ok())
+            .is_some_and(|l| l.mavlink().is_some())
+    }
+}
+
 impl Default for ExecutiveSection {
     fn default() -> Self {
         Self {

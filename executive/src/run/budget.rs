@@ -23,7 +23,7 @@ pub fn check(
     enforce: bool,
 ) -> anyhow::Result<()> {
     if let Some(m) = link.mavlink() {
-        return check_mavlink(m, scenario, enforce && !pace_free(link, pace));
+        return check_mavlink(m, scenario, enforce && !unpaced_pty(link, pace));
     }
     let Some(b) = link.budget(precision, role) else {
         eprintln!("octohil: link {link}: the CAN bit rate is the interface's; no budget computed");
@@ -44,8 +44,7 @@ pub fn check(
     if !enforce || scenario.rate_hz <= max_hz {
         return Ok(());
     }
-    let pty = matches!(link, LinkSpec::Serial { path, .. } | LinkSpec::Slcan { path, .. } if path.starts_with("/dev/pts/"));
-    if pty && !pace {
+    if unpaced_pty(link, pace) {
         eprintln!(
             "octohil: {} Hz is more than that line would carry, but {link} is a pseudo-terminal, not held to its baud (--link-pace holds it)",
             scenario.rate_hz
@@ -59,10 +58,15 @@ pub fn check(
     )
 }
 
-/// True for a line that is not held to its nominal baud: an unpaced
-/// pseudo-terminal.
-fn pace_free(link: &LinkSpec, pace: bool) -> bool {
-    !pace && link.to_string().contains("/dev/pts/")
+/// True for a line that is not held to its nominal baud: a
+/// pseudo-terminal without `--link-pace`.
+fn unpaced_pty(link: &LinkSpec, pace: bool) -> bool {
+    let path = match link {
+        LinkSpec::Serial { path, .. } | LinkSpec::Slcan { path, .. } => path,
+        LinkSpec::Mavlink(io::mavlink::MavlinkSpec::Serial { path, .. }) => path,
+        _ => return false,
+    };
+    !pace && path.starts_with("/dev/pts/")
 }
 
 /// The MAVLink budget of a PX4 board: printed for a serial line, refused

@@ -464,11 +464,12 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         let safe = || safe_command(scenario, &settings, &measured.attitude);
         let decision = self.arbiter.decide(&x.answers, safe, &mut status);
         for notice in decision.notices() {
-            let (kind, detail) = if motor_level {
-                motor_event_of(notice)
+            let texts = if motor_level {
+                &MOTOR_TEXTS
             } else {
-                event_of(notice)
+                &WRENCH_TEXTS
             };
+            let (kind, detail) = event_of(notice, texts);
             self.events.push(k, kind, detail);
         }
         timing.cycle_ns = Some(x.decided_ns.saturating_sub(released_ns));
@@ -492,7 +493,7 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             .recorder
             .record_actuation(k, &errors, &measured, &applied, motors);
         if self.settings.motor_level {
-            record.sensors = x.wrench.map(|w| w.sample);
+            record.sensors = x.wrench.as_ref().map(|w| w.sample);
         }
         if !self.observer.cycle(&record, &timing, &status) {
             self.trace_dropped += 1;
@@ -588,53 +589,46 @@ enum CycleEnd {
     Stop(Outcome, StopReason),
 }
 
-/// The event of an arbiter's notice under a motor-level board.
-fn motor_event_of(notice: Notice) -> (EventKind, &'static str) {
-    match notice {
-        Notice::Rejected(Rejection::NonFinite) => {
-            (EventKind::WrenchRejected, "non-finite motor command")
-        }
-        Notice::Rejected(Rejection::OutOfLimit) => {
-            (EventKind::WrenchRejected, "motor command outside [0, 1]")
-        }
-        Notice::Rejected(Rejection::Late) => (
-            EventKind::WrenchRejected,
-            "no motor command from the board by the deadline",
-        ),
-        Notice::FallbackApplied(Policy::Safe) => (
-            EventKind::FallbackApplied,
-            "the board is silent or refused: hover command applied",
-        ),
-        Notice::FallbackApplied(_) => (
-            EventKind::FallbackApplied,
-            "the board is silent or refused: its last good motor command held",
-        ),
-        Notice::ControlResumed => (
-            EventKind::ControlResumed,
-            "the board's motor commands are applied again",
-        ),
-    }
+/// What the event list says of each notice, at one command level.
+struct NoticeTexts {
+    non_finite: &'static str,
+    out_of_limit: &'static str,
+    late: &'static str,
+    safe: &'static str,
+    held: &'static str,
+    resumed: &'static str,
 }
 
+/// A wrench-level controller's.
+const WRENCH_TEXTS: NoticeTexts = NoticeTexts {
+    non_finite: "non-finite wrench",
+    out_of_limit: "wrench outside the limits",
+    late: "no wrench by the deadline",
+    safe: "safe wrench applied",
+    held: "last good wrench held",
+    resumed: "the controller's wrench is applied again",
+};
+
+/// A motor-level board's.
+const MOTOR_TEXTS: NoticeTexts = NoticeTexts {
+    non_finite: "non-finite motor command",
+    out_of_limit: "motor command outside [0, 1]",
+    late: "no motor command from the board by the deadline",
+    safe: "the board is silent or refused: hover command applied",
+    held: "the board is silent or refused: its last good motor command held",
+    resumed: "the board's motor commands are applied again",
+};
+
 /// The event of an arbiter's notice.
-fn event_of(notice: Notice) -> (EventKind, &'static str) {
+fn event_of(notice: Notice, t: &NoticeTexts) -> (EventKind, &'static str) {
     match notice {
-        Notice::Rejected(Rejection::NonFinite) => (EventKind::WrenchRejected, "non-finite wrench"),
-        Notice::Rejected(Rejection::OutOfLimit) => {
-            (EventKind::WrenchRejected, "wrench outside the limits")
-        }
+        Notice::Rejected(Rejection::NonFinite) => (EventKind::WrenchRejected, t.non_finite),
+        Notice::Rejected(Rejection::OutOfLimit) => (EventKind::WrenchRejected, t.out_of_limit),
         // The arbiter reports a late answer as a fallback, not a rejection.
-        Notice::Rejected(Rejection::Late) => {
-            (EventKind::WrenchRejected, "no wrench by the deadline")
-        }
-        Notice::FallbackApplied(Policy::Safe) => {
-            (EventKind::FallbackApplied, "safe wrench applied")
-        }
-        Notice::FallbackApplied(_) => (EventKind::FallbackApplied, "last good wrench held"),
-        Notice::ControlResumed => (
-            EventKind::ControlResumed,
-            "the controller's wrench is applied again",
-        ),
+        Notice::Rejected(Rejection::Late) => (EventKind::WrenchRejected, t.late),
+        Notice::FallbackApplied(Policy::Safe) => (EventKind::FallbackApplied, t.safe),
+        Notice::FallbackApplied(_) => (EventKind::FallbackApplied, t.held),
+        Notice::ControlResumed => (EventKind::ControlResumed, t.resumed),
     }
 }
 

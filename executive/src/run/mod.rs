@@ -189,10 +189,7 @@ fn loop_settings(
         } else {
             exec.spin_us.saturating_mul(1000)
         },
-        motor_level: mode
-            .controller_link
-            .as_ref()
-            .is_some_and(|l| l.mavlink().is_some()),
+        motor_level: config.executive.mavlink_controller(),
     }
 }
 

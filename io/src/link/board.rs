@@ -594,6 +594,17 @@ mod tests {
         n
     }
 
+    /// The `HELLO_ACK` in `m`; a test failure naming what came instead.
+    fn ack_in(m: Option<Message>) -> HelloAck {
+        match m {
+            Some(Message {
+                body: Body::HelloAck(a),
+                ..
+            }) => a,
+            other => panic!("expected a HELLO_ACK, got {other:?}"),
+        }
+    }
+
     #[test]
     fn a_hello_is_accepted_or_refused_with_its_reason() {
         let mut s = BoardSession::new(Role::Controller);
@@ -605,13 +616,7 @@ mod tests {
             &[(hello(Role::Plant, Precision::F64), 1)],
             &mut sent,
         );
-        let Some(Message {
-            body: Body::HelloAck(a),
-            ..
-        }) = sent[0]
-        else {
-            panic!("{sent:?}")
-        };
+        let a = ack_in(sent[0]);
         assert_eq!(a.status, HelloStatus::Role);
         assert!(!s.in_session());
         side.refuse_rate = true;
@@ -621,13 +626,7 @@ mod tests {
             &[(hello(Role::Controller, Precision::F32), 2)],
             &mut sent,
         );
-        let Some(Message {
-            body: Body::HelloAck(a),
-            ..
-        }) = sent[0]
-        else {
-            panic!()
-        };
+        let a = ack_in(sent[0]);
         assert_eq!(
             (a.status, a.precision, a.session),
             (HelloStatus::Rate, Precision::F32, 5)
@@ -640,13 +639,7 @@ mod tests {
             &[(hello(Role::Controller, Precision::F32), 3)],
             &mut sent,
         );
-        let Some(Message {
-            body: Body::HelloAck(a),
-            ..
-        }) = sent[0]
-        else {
-            panic!()
-        };
+        let a = ack_in(sent[0]);
         assert_eq!(a.status, HelloStatus::Accepted);
         assert!(s.in_session());
         assert_eq!(s.runs(), 1);
@@ -753,13 +746,7 @@ mod tests {
                 }
             });
         }
-        let Some(Message {
-            body: Body::HelloAck(a),
-            ..
-        }) = got
-        else {
-            panic!("{got:?}")
-        };
+        let a = ack_in(got);
         assert_eq!(a.status, HelloStatus::Accepted);
     }
 
@@ -809,13 +796,7 @@ mod tests {
                     },
                 );
             }
-            let Some(Message {
-                body: Body::HelloAck(a),
-                ..
-            }) = got[0]
-            else {
-                panic!("{kind:?}: {got:?}")
-            };
+            let a = ack_in(got[0]);
             assert_eq!(a.status, HelloStatus::Accepted);
             let Some(Message {
                 cycle: 0,

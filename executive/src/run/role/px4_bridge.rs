@@ -230,15 +230,17 @@ fn open_links(
     let link = spec
         .open(End::Host, io::clock::after(startup))
         .with_context(|| format!("opening the board's link {spec}"))?;
-    let gcs = match scenario.mavlink.ground_station {
-        None => None,
-        Some(addr) => {
-            let udp = io::mavlink::stream::Udp::sending_to(&addr.to_string())
-                .with_context(|| format!("opening the ground station's port {addr}"))?;
-            let (system, component) = io::mavlink::spec::SIMULATOR_IDS;
-            Some(MavLink::on(Box::new(udp), system, component))
-        }
-    };
+    let gcs = scenario
+        .mavlink
+        .ground_station
+        .map(|addr| {
+            let spec = MavlinkSpec::Udp {
+                addr: addr.to_string(),
+            };
+            spec.open(End::Host, io::clock::after(startup))
+                .with_context(|| format!("opening the ground station's port {addr}"))
+        })
+        .transpose()?;
     Ok((link, gcs))
 }
 
