@@ -17,6 +17,8 @@ pub struct MassProperties {
     pub inertia: Matrix3<f64>,
     /// `J⁻¹`, kept beside `J` so no step inverts a matrix.
     inertia_inverse: Matrix3<f64>,
+    /// `1/m`, kept beside `m` so no step divides by it.
+    mass_inverse: f64,
 }
 
 impl MassProperties {
@@ -32,6 +34,7 @@ impl MassProperties {
             mass,
             inertia,
             inertia_inverse,
+            mass_inverse: 1.0 / mass,
         })
     }
 
@@ -47,6 +50,13 @@ impl MassProperties {
     #[must_use]
     pub fn inertia_inverse(&self) -> &Matrix3<f64> {
         &self.inertia_inverse
+    }
+
+    /// `1/m` [1/kg].
+    #[inline]
+    #[must_use]
+    pub fn mass_inverse(&self) -> f64 {
+        self.mass_inverse
     }
 
     /// `M(a_r + ε a_d) = m a_d + ε J a_r`: a dual acceleration (angular,

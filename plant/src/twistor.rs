@@ -168,16 +168,44 @@ impl Twistor {
     ///
     /// `ṗ = ¼ B(p) ω`,
     /// `ḃ = ¼ [B(p) v + 2 b×ω - 2(p·b) ω + 2(p·ω) b + 2(b·ω) p]`.
+    ///
+    /// Evaluated grouped: both `B(p)` products share `¼(1-|p|²)`, and the
+    /// two terms along `p` in `ḃ` (from `B(p) v` and `2(b·ω) p`) and its two
+    /// cross products are summed before scaling, about 100 flops in all
+    /// against 125 for the terms one by one.
     #[inline]
     #[must_use]
     pub fn rate(&self, v: &DualVector) -> Self {
-        let (p, b, w) = (&self.p, &self.b, &v.re);
-        let p_dot = 0.25 * b_times(p, w);
-        let b_dot = 0.25
-            * (b_times(p, &v.du) + 2.0 * b.cross(w) - 2.0 * p.dot(b) * w
-                + 2.0 * p.dot(w) * b
-                + 2.0 * b.dot(w) * p);
+        let (p, b, w, u) = (&self.p, &self.b, &v.re, &v.du);
+        let c = 0.25 * (1.0 - p.norm_squared());
+        let half_pw = 0.5 * p.dot(w);
+        let p_dot = c * w + 0.5 * p.cross(w) + half_pw * p;
+        let b_dot = c * u
+            + 0.5 * (p.cross(u) + b.cross(w))
+            + (0.5 * (p.dot(u) + b.dot(w))) * p
+            + half_pw * b
+            - (0.5 * p.dot(b)) * w;
         Self::new(p_dot, b_dot)
+    }
+
+    /// The reference frame's `-g ẑ` [m/s²] in the moving frame's axes, for
+    /// gravity `g` [m/s²]: `q* (-g ẑ) q` with `q` the attitude, written
+    /// straight from `p` (with `s = 1/(1+|p|²)`, `c = 1-|p|²`, the third row
+    /// of the rotation matrix is `4s²(2 p_x p_z - c p_y, 2 p_y p_z + c p_x)`
+    /// and `1 - 8s²(p_x² + p_y²)`), so no quaternion is built for it.
+    #[inline]
+    #[must_use]
+    pub fn gravity_in_body(&self, g: f64) -> Vector3<f64> {
+        let p = &self.p;
+        let n2 = p.norm_squared();
+        let c = 1.0 - n2;
+        let s = 1.0 / (1.0 + n2);
+        let k = 4.0 * s * s;
+        -g * Vector3::new(
+            k * (2.0 * p.x * p.z - c * p.y),
+            k * (2.0 * p.y * p.z + c * p.x),
+            1.0 - 2.0 * k * (p.x * p.x + p.y * p.y),
+        )
     }
 
     /// The error vector `e = ((1-Γ²)⁻¹ Γ)_v = ½ (qh)_v` (D7):

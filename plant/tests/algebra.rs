@@ -13,6 +13,7 @@
 //!   same pose;
 //! - eq. 14: `Γ = tan(α̂/4) n̂` for a screw motion, in dual-number functions;
 //! - eq. 15 / D5: [`Twistor::rate`] is `¼(1+Γ)V(1−Γ)`;
+//! - gravity in body axes, written out, is the rotated weight;
 //! - D7: [`Twistor::error_vector`] and [`Twistor::error_vector_rate`] equal
 //!   their literal products, the dual-number formula and a finite difference;
 //! - D6: [`transform_to_inner`] is `qh* X qh`;
@@ -29,6 +30,7 @@ use plant::dual_quaternion::{
     from_rotation_vector, rotate, rotate_inverse, rotation_matrix, transform_to_inner,
     DualQuaternion,
 };
+use plant::dynamics::gravity_in_body;
 use plant::nalgebra::{
     self as na, Matrix3, Point3, Quaternion, Rotation3, Translation3, Unit, UnitDualQuaternion,
     UnitQuaternion, Vector3,
@@ -322,6 +324,21 @@ proptest! {
         let s = (1.0 + g.p.norm() + g.b.norm()).powi(2) * (1.0 + v.re.norm() + v.du.norm());
         within("eq15 literal is pure", scalar_parts(&lit), 1e-16 * s)?;
         within("eq15 closed form", tw_dist(&as_twistor(&lit), &g.rate(&v)), 2e-16 * s)?;
+    }
+
+    /// Gravity in body axes, written out for its one direction: from `p`
+    /// ([`Twistor::gravity_in_body`]) it is `q* (−g ẑ) q` of the twistor's
+    /// attitude, and from any quaternion, unit or not (an RK4 stage's),
+    /// [`gravity_in_body`] is the polynomial [`rotate_inverse`] evaluates.
+    #[test]
+    fn gravity_in_body_is_the_rotated_weight(
+        g in any_twistor(),
+        q in (vec3(1.5), -1.5..1.5f64).prop_map(|(v, w)| Quaternion::new(w, v.x, v.y, v.z)),
+    ) {
+        let down = Vector3::new(0.0, 0.0, -9.81);
+        within("gravity from p", v_dist(&g.gravity_in_body(9.81), &rotate_inverse(&g.attitude(), &down)), 1e-14)?;
+        let s = 9.81 * (1.0 + q.norm_squared());
+        within("gravity from q", v_dist(&gravity_in_body(&q, 9.81), &rotate_inverse(&q, &down)), 1e-15 * s)?;
     }
 
     /// D7: `error_vector()` equals the literal `((1−Γ²)⁻¹Γ)_v` (a pure dual

@@ -26,7 +26,7 @@ use core::str::FromStr;
 
 use nalgebra::{Quaternion, Vector3};
 
-use crate::disturbance::{weight, Disturbance};
+use crate::disturbance::Disturbance;
 use crate::dual::DualVector;
 use crate::dual_quaternion::rotate_inverse;
 use crate::ground::Ground;
@@ -58,12 +58,49 @@ impl PlantParams {
         u: &DualVector,
         t: f64,
     ) -> DualVector {
-        let gravity_body = rotate_inverse(q, &weight(self.body.mass, self.gravity));
-        let momentum = self.body.apply(v);
-        let mut wrench = *u + self.disturbance.at(t) - v.cross(&momentum);
-        wrench.re += gravity_body;
-        self.body.apply_inverse(&wrench)
+        self.body_acceleration(&gravity_in_body(q, self.gravity), v, u, t)
     }
+
+    /// Eq. 17's `V̇ = M⁻¹(F_u + F_g + F_d - V × (M V))` written out, given
+    /// gravity's acceleration `g_b` [m/s²] in body axes:
+    /// `ω̇ = J⁻¹(τ_u + τ_d - ω × J ω)`, `v̇ = (f_u + f_d)/m + g_b - ω × v`
+    /// (the division a product with the stored `1/m`).
+    ///
+    /// The dual cross product `V × (M V)` also holds `v × (m v)`, which is
+    /// zero: writing the two parts apart skips it, and takes `ω × (m v)/m`
+    /// as `ω × v`. Every formulation's velocity equation is this one.
+    #[inline]
+    #[must_use]
+    pub fn body_acceleration(
+        &self,
+        gravity_body: &Vector3<f64>,
+        v: &DualVector,
+        u: &DualVector,
+        t: f64,
+    ) -> DualVector {
+        let (w, lin) = (&v.re, &v.du);
+        let d = self.disturbance.at(t);
+        let torque = u.du + d.du - w.cross(&(self.body.inertia * w));
+        DualVector::new(
+            self.body.inertia_inverse() * torque,
+            (u.re + d.re) * self.body.mass_inverse() + gravity_body - w.cross(lin),
+        )
+    }
+}
+
+/// Gravity's acceleration in body axes, `q* (-g ẑ) q` for the attitude
+/// `q_{B/I}`: the algebra of [`rotate_inverse`] for the one direction
+/// gravity has (the same polynomial in `q`, unit or not), in a third of its
+/// flops.
+#[inline]
+#[must_use]
+pub fn gravity_in_body(q: &Quaternion<f64>, g: f64) -> Vector3<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    -g * Vector3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
 }
 
 /// How the plant (and the controller) carries the pose.

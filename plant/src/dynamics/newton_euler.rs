@@ -11,10 +11,9 @@
 
 use nalgebra::{Quaternion, Vector3};
 
-use super::{measurement, rk4, PlantParams, RigidBody};
-use crate::disturbance::weight;
+use super::{gravity_in_body, measurement, rk4, PlantParams, RigidBody};
 use crate::dual::DualVector;
-use crate::dual_quaternion::{pure, rotate, rotate_inverse};
+use crate::dual_quaternion::{pure, rotate};
 use crate::measurement::Measurement;
 
 /// The Newton-Euler plant state.
@@ -48,17 +47,14 @@ impl NewtonEulerState {
     #[inline]
     #[must_use]
     pub fn rate(&self, params: &PlantParams, u: &DualVector, t: f64) -> NewtonEulerRate {
-        let body = &params.body;
-        let (q, v, w) = (&self.attitude, &self.velocity, &self.angular_velocity);
-        let d = params.disturbance.at(t);
-        let gravity_body = rotate_inverse(q, &weight(body.mass, params.gravity));
-        let force = u.re + d.re + gravity_body;
-        let torque = u.du + d.du - w.cross(&(body.inertia * w));
+        let (q, w) = (&self.attitude, &self.angular_velocity);
+        let velocity = DualVector::new(*w, self.velocity);
+        let a = params.body_acceleration(&gravity_in_body(q, params.gravity), &velocity, u, t);
         NewtonEulerRate {
-            position: rotate(q, v),
+            position: rotate(q, &self.velocity),
             attitude: (q * pure(w)) * 0.5,
-            velocity: force / body.mass - w.cross(v),
-            angular_velocity: body.inertia_inverse() * torque,
+            velocity: a.du,
+            angular_velocity: a.re,
         }
     }
 

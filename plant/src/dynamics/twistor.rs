@@ -4,7 +4,7 @@
 //! Owns the twistor plant state (the twistor `Γ_{B/I}` of the body pose and
 //! the body velocity `V^B_{BI} = ω^B + ε v^B`), its time derivative (eq. 15
 //! for the pose, eq. 17 with D = I for the velocity, shared with the other
-//! formulations in [`super::PlantParams::velocity_rate`]) and one RK4 step
+//! formulations in [`super::PlantParams::body_acceleration`]) and one RK4 step
 //! `[t, t+h]` with the control wrench held constant, followed by the shadow
 //! switch. No clock is read here: the caller passes the time of the step's
 //! start in seconds.
@@ -84,7 +84,12 @@ impl PlantParams {
     pub fn rate(&self, x: &PlantState, u: &DualVector, t: f64) -> PlantRate {
         PlantRate {
             pose: x.pose.rate(&x.velocity),
-            velocity: self.velocity_rate(&x.pose.attitude(), &x.velocity, u, t),
+            velocity: self.body_acceleration(
+                &x.pose.gravity_in_body(self.gravity),
+                &x.velocity,
+                u,
+                t,
+            ),
         }
     }
 
