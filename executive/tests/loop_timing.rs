@@ -253,6 +253,7 @@ fn settings(s: &Scenario) -> LoopSettings {
         unix_minus_clock_ns: 0,
         safe_wrench: None,
         spin_ns: 0,
+        poll_ns: 0,
         motor_level: false,
     }
 }

@@ -667,3 +667,117 @@ fn a_spinning_release_reports_its_window_allocates_nothing_and_refuses_half_a_pe
         "{stderr}"
     );
 }
+
+/// Two CPUs or more: polled hops put the executive on a CPU of its own.
+fn cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
+}
+
+#[test]
+fn polled_hops_move_the_executive_apart_allocate_nothing_and_wake_a_respawned_controller() {
+    let _one = serial();
+    let quiet = [
+        "run",
+        "--json",
+        "--duration",
+        "1",
+        "--spin-us",
+        "100",
+        "--poll-us",
+        "50",
+    ];
+    if cpus() < 2 {
+        let out = octohil(&quiet);
+        assert_eq!(out.status.code(), Some(2), "one CPU: refused");
+        return;
+    }
+    let v = succeeded(&quiet);
+    assert_eq!(v["outcome"], "completed");
+    assert_eq!(v["poll"]["window_us"], 50);
+    for role in ["executive", "plant", "controller"] {
+        assert_eq!(v["allocations"][role], 0, "{role}");
+    }
+    // The roles on the last CPU, the executive on the next one round.
+    assert_eq!(v["realtime"]["affinity"].as_u64(), Some(0));
+    // (A respawn makes the plant's notifier allocate as it connects to the
+    // new controller's listener, polled or not: that run is not held to
+    // zero allocations.)
+    let v = succeeded(&[
+        "run",
+        "--json",
+        "--duration",
+        "4",
+        "--spin-us",
+        "100",
+        "--poll-us",
+        "50",
+        "--fault",
+        "kill@1000",
+        "--respawn",
+    ]);
+    assert_eq!(v["outcome"], "completed");
+    // A new controller waits for its first state on its event: the release
+    // after it came up says to wake it, so control resumes at once. Without
+    // that its wait would sit out 100-ms timeouts with every state polled
+    // past it, and the fallback would last to the end of the run.
+    let respawned = events(&v, "controller_respawned");
+    assert_eq!(respawned.len(), 1, "{}", v["events"]);
+    let resumed: Vec<u64> = events(&v, "control_resumed")
+        .into_iter()
+        .filter(|&k| k >= respawned[0])
+        .collect();
+    assert!(
+        resumed.first().is_some_and(|&k| k <= respawned[0] + 50),
+        "control resumed at {resumed:?} after the respawn at {}",
+        respawned[0]
+    );
+    let sse = v["position"]["steady_state_error_m"]
+        .as_f64()
+        .expect("completed run has an SSE");
+    assert!(sse < 1e-3, "steady-state error {sse} m after the respawn");
+}
+
+#[test]
+fn under_polled_hops_a_hung_controller_costs_the_executive_only_its_windows() {
+    let _one = serial();
+    if cpus() < 2 {
+        return;
+    }
+    let cpu_of = |v: &Value, role: &str| -> f64 {
+        v["processes"]
+            .as_array()
+            .expect("processes")
+            .iter()
+            .find(|p| p["role"] == role)
+            .and_then(|p| p["cpu_time_s"].as_f64())
+            .expect("the executive's CPU time")
+    };
+    // The controller stopped (SIGSTOP) for 2.5 s of a 4-s run: the executive
+    // polls 50 us after each release, then waits for the deadline (0.8 ms)
+    // in the kernel. Had its poll run to the deadline, the hang alone would
+    // cost it 2 s of CPU.
+    let (child, pids) = spawn_run(&[
+        "run",
+        "--json",
+        "--duration",
+        "4",
+        "--poll-us",
+        "50",
+        "--policy",
+        "safe",
+    ]);
+    let controller = nix::unistd::Pid::from_raw(i32::try_from(pids[1]).expect("pid"));
+    std::thread::sleep(Duration::from_millis(700));
+    nix::sys::signal::kill(controller, nix::sys::signal::Signal::SIGSTOP).expect("SIGSTOP");
+    std::thread::sleep(Duration::from_millis(2500));
+    nix::sys::signal::kill(controller, nix::sys::signal::Signal::SIGCONT).expect("SIGCONT");
+    let out = child.wait_with_output().expect("the run ends");
+    let v = json(&out);
+    let late = v["misses"]["controller_late"].as_u64().expect("late count");
+    assert!(late >= 2000, "the hang shows as late cycles: {late}");
+    let cpu = cpu_of(&v, "executive");
+    assert!(
+        cpu < 1.5,
+        "the executive used {cpu:.2} s of CPU in a 4-s run with the controller hung for 2.5 s"
+    );
+}

@@ -3,7 +3,9 @@
 //! Owns the mapping of a run's channels onto iceoryx2 services. Each channel
 //! `octohil/<run>/<topic>` is a blackboard holding the newest message, plus an
 //! event service of the same name that wakes the receiver, so every wait
-//! blocks in the kernel (no polling) and is bounded by a deadline. The run id
+//! blocks in the kernel and is bounded by a deadline; a receiver may also
+//! poll for a bounded window first, and its sender then skips the wake-up
+//! ([`IpcReceiver::receive_polling`], [`IpcSender::send_to_poller`]). The run id
 //! in every name keeps two runs on one host apart. It also owns the clean-up
 //! of resources that dead nodes left behind.
 //!
@@ -237,6 +239,40 @@ impl<T: Payload> IpcSender<T> {
     }
 }
 
+impl<T: Payload> IpcSender<T> {
+    /// Sends to a receiver that polls for it until `peer_polls_until_ns`
+    /// (CLOCK_MONOTONIC; see [`IpcReceiver::receive_polling`]), waking it
+    /// only when its window may have closed by now: within
+    /// [`POLL_MARGIN_NS`] of its end, or after. True when it notified.
+    ///
+    /// Why a late notification cannot be lost: the message is written and
+    /// fenced before the clock is read, and the receiver reads the clock and
+    /// fences before its last look. A send that read the clock before the
+    /// window's end was in shared memory before the receiver saw the end, so
+    /// that last look finds it; the margin covers what the two CPUs' clocks
+    /// might disagree by.
+    pub fn send_to_poller(
+        &mut self,
+        message: &T,
+        peer_polls_until_ns: u64,
+    ) -> Result<bool, IpcError> {
+        self.entry.update_with_copy(*message);
+        std::sync::atomic::fence(std::sync::atomic::Ordering::SeqCst);
+        let polling = monotonic_ns().saturating_add(POLL_MARGIN_NS) < peer_polls_until_ns;
+        let notify = self.notify && !polling;
+        if notify {
+            self.notifier
+                .notify()
+                .map_err(|e| IpcError::new(ErrorKind::Other, "notify", e))?;
+        }
+        Ok(notify)
+    }
+}
+
+/// How close to the end of a receiver's poll window a sender wakes it
+/// anyway [ns] (see [`IpcSender::send_to_poller`]).
+pub const POLL_MARGIN_NS: u64 = 5_000;
+
 impl<T: Payload> Sender<T> for IpcSender<T> {
     type Error = IpcError;
 
@@ -270,6 +306,32 @@ impl<T: Payload> IpcReceiver<T> {
     /// would starve everything of lower priority.
     pub fn set_yield_wait(&mut self, on: bool) {
         self.yield_wait = on;
+    }
+}
+
+impl<T: Payload> IpcReceiver<T> {
+    /// The next message, polled for on the CPU until `poll_until_ns`, then
+    /// waited for in the kernel until `deadline_ns` as
+    /// [`Receiver::receive_until`] does (both CLOCK_MONOTONIC). A poll never
+    /// outlasts its window, so a silent sender costs the window and no more.
+    /// The sender must skip its wake-up only through
+    /// [`IpcSender::send_to_poller`] with the same window's end.
+    pub fn receive_polling(
+        &mut self,
+        poll_until_ns: u64,
+        deadline_ns: u64,
+    ) -> Result<Option<T>, IpcError> {
+        let until = poll_until_ns.min(deadline_ns);
+        while monotonic_ns() < until {
+            if let Some(m) = self.try_receive()? {
+                return Ok(Some(m));
+            }
+            core::hint::spin_loop();
+        }
+        // The window is over (seen on the clock): fence before the last look,
+        // which `receive_until` takes before it blocks.
+        std::sync::atomic::fence(std::sync::atomic::Ordering::SeqCst);
+        self.receive_until(deadline_ns)
     }
 }
 

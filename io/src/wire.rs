@@ -43,6 +43,11 @@ pub mod status {
     /// On a wrench message: the command is motor-level (`motors`), not a
     /// wrench; on a release: `motors` is what was applied.
     pub const MOTORS: u32 = 1 << 8;
+    /// On a release with polled hops: the plant wakes the controller for
+    /// this cycle's state instead of assuming it polls (the first cycle, and
+    /// the first after a new controller came up, whose first wait is on its
+    /// event); the controller's next wait is on its event too.
+    pub const WAKE: u32 = 1 << 9;
 }
 
 /// A vehicle state: pose in the inertial frame, velocities in body axes.
@@ -84,10 +89,19 @@ pub struct Release {
     pub cycle: u64,
     /// [`status`] bits (`FIRST`, `FALLBACK` for the applied wrench, `FINAL`).
     pub status: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// The polled hops' window [ns]; 0 when the roles block on events.
+    /// Each receiver polls for its input of cycle k from `due_k - poll_ns`
+    /// (the plant and the controller; the executive from the release)
+    /// until `due_k + poll_ns`, then blocks; a sender skips the wake-up while
+    /// its receiver polls (see `io::ipc`). The plant polls for every release
+    /// but the first; the controller for every state after one without
+    /// [`status::WAKE`].
+    pub poll_ns: u32,
     /// Scheduled release, nanoseconds since the run's t0.
     pub scheduled_ns: u64,
+    /// The same scheduled release on CLOCK_MONOTONIC [ns]: the hops' poll
+    /// windows are placed on it.
+    pub due_ns: u64,
     /// When this message was sent, CLOCK_MONOTONIC [ns].
     pub sent_ns: u64,
     /// Wrench applied over `[t_{k-1}, t_k]`, body frame: `[f_x, f_y, f_z]` [N]
@@ -118,6 +132,16 @@ pub struct StateMessage {
     /// at this state, body axes: what an accelerometer reads [m/s²]. Zero
     /// from a plant behind a link, which does not report it.
     pub specific_force_mps2: [f64; 3],
+    /// The release this state answers, CLOCK_MONOTONIC [ns] (its
+    /// [`Release::due_ns`]), and the poll window [ns] it came with: the
+    /// controller places its own poll window on them.
+    pub due_ns: u64,
+    /// See [`Self::due_ns`]; 0 when the hops block on events, or when the
+    /// release had [`status::WAKE`]: the controller's next wait is then on
+    /// its event.
+    pub poll_ns: u32,
+    /// Zero; keeps the layout free of padding.
+    pub reserved: u32,
 }
 
 /// What a flight-board link's bridge measured of one exchange, and its
@@ -313,10 +337,10 @@ mod tests {
         // 8-byte fields only, so the sizes are the sums: no hidden padding
         // that a link would have to carry.
         assert_eq!(core::mem::size_of::<VehicleState>(), 13 * 8);
-        assert_eq!(core::mem::size_of::<Release>(), 8 + 4 + 4 + 8 + 8 + 48);
+        assert_eq!(core::mem::size_of::<Release>(), 8 + 4 + 4 + 8 + 8 + 8 + 48);
         assert_eq!(
             core::mem::size_of::<StateMessage>(),
-            8 + 8 + 8 + 104 + 48 + 24
+            8 + 8 + 8 + 104 + 48 + 24 + 8 + 4 + 4
         );
         assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 12 * 4);
         assert_eq!(

@@ -88,6 +88,11 @@ pub(crate) struct RunArgs {
     /// [default: 0, sleep].
     #[arg(long, value_name = "US")]
     spin_us: Option<u64>,
+    /// Polled hops: each role polls for its input from US microseconds
+    /// before each release until US after it, then blocks; for CPU time on
+    /// both CPUs [default: 0, block on events].
+    #[arg(long, value_name = "US")]
+    poll_us: Option<u64>,
 }
 
 /// The `run --json` object: the `sim` keys and the executive's.
@@ -170,6 +175,7 @@ fn overrides(args: &RunArgs) -> Overrides {
         link_precision: args.link_precision,
         link_pace: args.link_pace,
         spin_us: args.spin_us,
+        poll_us: args.poll_us,
         ..args.run.overrides()
     }
 }
@@ -208,6 +214,13 @@ fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageErro
     if emulation.is_some() && (controller_link.is_some() || plant_link.is_some()) {
         return Err(UsageError(anyhow::anyhow!(
             "--link-delay, --link-jitter and --link-loss emulate a link on the shared-memory path; they do not go with --controller-link or --plant-link"
+        )));
+    }
+    let cpus = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    if e.poll_us > 0 && !args.afap && cpus < 2 {
+        return Err(UsageError(anyhow::anyhow!(
+            "polled hops (poll_us = {}) need two CPUs, the executive on one and the roles on the other, and this host offers {cpus}: drop --poll-us or set [executive] poll_us = 0",
+            e.poll_us
         )));
     }
     let precision = e.link_precision.precision();

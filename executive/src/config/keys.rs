@@ -617,6 +617,18 @@ pub const SECTIONS: &[Section] = &[
                 ],
                 unset_example: None,
             },
+            Key {
+                name: "poll_us",
+                rule: Rule::Any,
+                doc: &[
+                    "Polled hops: the plant and the controller poll for their input from poll_us",
+                    "before each release until poll_us after it, the executive for the answers",
+                    "until poll_us after it, then each blocks as with 0 (events only). Faster hops",
+                    "for CPU time on both CPUs; needs two CPUs, real time, and no board link",
+                    "(under a quarter of the period).",
+                ],
+                unset_example: None,
+            },
         ],
     },
     Section {

@@ -41,6 +41,8 @@ pub struct Overrides {
     pub link_pace: bool,
     /// `--spin-us`.
     pub spin_us: Option<u64>,
+    /// `--poll-us`.
+    pub poll_us: Option<u64>,
 }
 
 impl Overrides {
@@ -71,6 +73,7 @@ impl Overrides {
         set(&mut e.link_precision, self.link_precision);
         e.link_pace |= self.link_pace;
         set(&mut e.spin_us, self.spin_us);
+        set(&mut e.poll_us, self.poll_us);
     }
 }
 
@@ -107,6 +110,7 @@ mod tests {
             link_precision: Some(LinkPrecision::F32),
             link_pace: true,
             spin_us: Some(100),
+            poll_us: Some(40),
         };
         o.apply(&mut c);
         let (s, e) = (&c.scenario, &c.executive);
@@ -121,7 +125,7 @@ mod tests {
         assert_eq!(e.controller_link.as_deref(), Some("serial:/dev/a"));
         assert_eq!(e.plant_link.as_deref(), Some("slcan:/dev/b"));
         assert_eq!((e.link_precision, e.link_pace), (LinkPrecision::F32, true));
-        assert_eq!(e.spin_us, 100);
+        assert_eq!((e.spin_us, e.poll_us), (100, 40));
         // A file's own values stay where no flag is given.
         let mut f = Config::default();
         f.executive.respawn = true;

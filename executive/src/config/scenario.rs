@@ -73,6 +73,12 @@ impl Scenario {
         1.0 / self.rate_hz
     }
 
+    /// The period T to the nanosecond, as the executive schedules it [ns].
+    #[must_use]
+    pub fn period_ns(&self) -> u64 {
+        (1e9 / self.rate_hz).round() as u64
+    }
+
     /// The nominal duration, cycles / rate [s].
     #[must_use]
     pub fn duration_s(&self) -> f64 {

@@ -546,6 +546,9 @@ pub struct ExecutiveSection {
     /// Spin on the clock for the last this-many µs before each release
     /// instead of sleeping; 0 sleeps all the way.
     pub spin_us: u64,
+    /// Polled hops: each role polls for its input in a window of this
+    /// many µs around when it is due, then blocks; 0 blocks on events.
+    pub poll_us: u64,
 }
 
 impl ExecutiveSection {
@@ -579,6 +582,7 @@ impl Default for ExecutiveSection {
             link_precision: LinkPrecision::F64,
             link_pace: false,
             spin_us: 0,
+            poll_us: 0,
         }
     }
 }

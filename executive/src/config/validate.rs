@@ -436,6 +436,24 @@ impl Config {
                 ),
             ));
         }
+        if e.poll_us as f64 >= period_us / 4.0 {
+            return Err(c.fail(
+                "executive.poll_us",
+                format!(
+                    "must be under a quarter of the period ({:.0} us), got {}",
+                    period_us / 4.0,
+                    e.poll_us
+                ),
+            ));
+        }
+        if e.poll_us > 0 && (e.controller_link.is_some() || e.plant_link.is_some()) {
+            return Err(c.fail(
+                "executive.poll_us",
+                "polled hops are between the simulated roles; a board link blocks on its own \
+                 (set poll_us = 0 with a controller_link or plant_link)"
+                    .to_string(),
+            ));
+        }
         for (key, link) in [
             ("executive.controller_link", &e.controller_link),
             ("executive.plant_link", &e.plant_link),

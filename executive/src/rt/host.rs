@@ -89,6 +89,25 @@ pub fn peak_rss_kib() -> Option<u64> {
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
+/// The CPU time a process has used so far, user and system [s], from
+/// `/proc/PID/stat`; `None` when it cannot be read (the process is gone).
+#[must_use]
+pub fn cpu_time_s(pid: u32) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces:
+    // count the fields after its closing one. utime and stime are fields
+    // 14 and 15, in clock ticks.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let mut fields = rest.split_ascii_whitespace().skip(11);
+    let utime: u64 = fields.next()?.parse().ok()?;
+    let stime: u64 = fields.next()?.parse().ok()?;
+    let ticks = nix::unistd::sysconf(nix::unistd::SysconfVar::CLK_TCK)
+        .ok()
+        .flatten()
+        .filter(|&t| t > 0)?;
+    Some((utime + stime) as f64 / ticks as f64)
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -97,5 +116,14 @@ mod tests {
         let kib = super::peak_rss_kib().expect("VmHWM in /proc/self/status");
         // A test binary is at least a few hundred KiB resident.
         assert!(kib > 100, "{kib} KiB");
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn this_process_has_used_cpu_time_and_a_missing_one_has_none() {
+        let own = super::cpu_time_s(std::process::id()).expect("/proc/self/stat");
+        assert!((0.0..1e6).contains(&own), "{own}");
+        // Pids wrap far below u32::MAX: no process has this one.
+        assert_eq!(super::cpu_time_s(u32::MAX), None);
     }
 }

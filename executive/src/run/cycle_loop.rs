@@ -82,6 +82,8 @@ pub struct LoopSettings {
     /// The controller commands motors (a PX4 board): its safe fallback is
     /// the hover command rather than a gravity-compensating wrench.
     pub motor_level: bool,
+    /// Polled hops' window [ns]; 0: every hop blocks on its event.
+    pub poll_ns: u64,
 }
 
 /// What the spinning release did over a run.
@@ -189,6 +191,8 @@ struct CycleLoop<'a, C: Clock, P: LoopPorts, O: Observer> {
     applied_prev_fallback: bool,
     controller_generation: u32,
     controller_down: bool,
+    /// A new controller process came up: the next release wakes it.
+    new_controller: bool,
     trace_dropped: u64,
     link_counts: LinkCounts,
     plant_link_counts: LinkCounts,
@@ -243,6 +247,7 @@ pub fn run_loop<C: Clock, P: LoopPorts, O: Observer>(
         applied_prev_fallback: false,
         controller_generation: generation,
         controller_down: false,
+        new_controller: false,
         trace_dropped: 0,
         link_counts: LinkCounts::default(),
         plant_link_counts: LinkCounts::default(),
@@ -326,6 +331,7 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         if h.controller_alive && h.controller_generation != self.controller_generation {
             self.controller_generation = h.controller_generation;
             self.controller_down = false;
+            self.new_controller = true;
             self.events.push(
                 k,
                 EventKind::ControllerRespawned,
@@ -366,11 +372,16 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         if self.applied_prev_fallback {
             release_status |= status::FALLBACK;
         }
+        // A controller waits for its first state on its event: wake it.
+        if k == 0 || std::mem::take(&mut self.new_controller) {
+            release_status |= status::WAKE;
+        }
         self.ports.send_release(&Release {
             cycle: k,
             status: release_status,
-            reserved: 0,
+            poll_ns: u32::try_from(self.settings.poll_ns).unwrap_or(u32::MAX),
             scheduled_ns: scheduled - self.t0,
+            due_ns: scheduled,
             sent_ns: at_ns,
             applied: self.applied_prev.to_array(),
         })?;
@@ -411,6 +422,10 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             self.arbiter.generation_started(generation);
         }
         let deadline = released_ns + self.settings.answer_within_ns;
+        if self.settings.poll_ns > 0 {
+            self.ports
+                .poll_until(self.t0 + k * self.settings.period_ns + self.settings.poll_ns);
+        }
         let mut answers = self.arbiter.begin(k);
         let mut wrench = None;
         while let Some(w) = self.ports.receive_wrench(generation, deadline)? {

@@ -108,10 +108,23 @@ pub fn run(
     // three processes hand over to each other on one CPU by a context switch,
     // with no wake-up, no cross-CPU interrupt and no idle state in between.
     // Measured here: 180x real time, against 55x with blocking waits.
+    let roles_cpu = exec.cpu.unwrap_or(cpus - 1);
     let request = RealtimeRequest {
         priority: (!mode.afap && exec.priority > 0).then_some(exec.priority),
-        cpu: Some(exec.cpu.unwrap_or(cpus - 1)),
+        cpu: Some(roles_cpu),
         lock_memory: !mode.afap && exec.lock_memory,
+    };
+    // Polled hops: a poller must never hold the CPU its input comes from,
+    // so the executive moves to a CPU of its own (with the log writer's,
+    // CPU 0 on two CPUs) and the plant and the controller share the other.
+    let polled = !mode.afap && exec.poll_us > 0 && cpus > 1;
+    let own_request = RealtimeRequest {
+        cpu: Some(if polled {
+            (roles_cpu + 1) % cpus
+        } else {
+            roles_cpu
+        }),
+        ..request
     };
     let mut started = match setup::start(config, mode, &request) {
         Ok(s) => s,
@@ -120,7 +133,7 @@ pub fn run(
 
     // The cycle thread is this one: real-time set-up after the children are
     // up, so their start-up is not at real-time priority.
-    let (realtime, dma) = realtime_setup(&request, exec.dma_latency);
+    let (realtime, dma) = realtime_setup(&own_request, exec.dma_latency);
     let mut events = Events::with_capacity(4096);
     if !realtime.refused.is_empty() || (exec.dma_latency && dma.is_none()) {
         events.push(
@@ -154,8 +167,12 @@ pub fn run(
     )?;
     drop(dma);
     let processes = stop_roles(started, scenario.cycles);
-    let spin_us = if mode.afap { 0 } else { exec.spin_us };
-    Ok(report(out, spin_us, mode, policy, realtime, processes))
+    let windows = if mode.afap {
+        (0, 0)
+    } else {
+        (exec.spin_us, exec.poll_us)
+    };
+    Ok(report(out, windows, mode, policy, realtime, processes))
 }
 
 /// The loop's settings for this run.
@@ -166,7 +183,7 @@ fn loop_settings(
     policy: Policy,
 ) -> LoopSettings {
     let exec = &config.executive;
-    let period_ns = (1e9 / scenario.rate_hz).round() as u64;
+    let period_ns = scenario.period_ns();
     let supervision_ns = (exec.supervision_timeout_s * 1e9) as u64;
     let wall = i128::from(crate::rt::host::unix_now_ns());
     LoopSettings {
@@ -188,6 +205,11 @@ fn loop_settings(
             0
         } else {
             exec.spin_us.saturating_mul(1000)
+        },
+        poll_ns: if mode.afap {
+            0
+        } else {
+            exec.poll_us.saturating_mul(1000)
         },
         motor_level: config.executive.mavlink_controller(),
     }
@@ -232,16 +254,22 @@ fn stop_roles(mut started: setup::Started, cycles: u64) -> Vec<ProcessJson> {
         status: status::FINAL,
         ..Release::default()
     });
+    let own = std::process::id();
     let mut processes = vec![ProcessJson {
         role: "executive",
-        pid: std::process::id(),
+        pid: own,
+        cpu_time_s: crate::rt::host::cpu_time_s(own),
     }];
     for (role, s) in [
         ("plant", &started.plant),
         ("controller", &started.controller),
     ] {
         if let Ok(pids) = s.status.pids.lock() {
-            processes.extend(pids.iter().map(|&pid| ProcessJson { role, pid }));
+            processes.extend(pids.iter().map(|&pid| ProcessJson {
+                role,
+                pid,
+                cpu_time_s: crate::rt::host::cpu_time_s(pid),
+            }));
         }
     }
     started.plant.shutdown(Duration::from_secs(1));
@@ -252,7 +280,7 @@ fn stop_roles(mut started: setup::Started, cycles: u64) -> Vec<ProcessJson> {
 /// The run's output from what the loop left.
 fn report(
     out: LoopOutput,
-    spin_us: u64,
+    (spin_us, poll_us): (u64, u64),
     mode: &RunMode,
     policy: Policy,
     realtime: RealtimeJson,
@@ -265,6 +293,7 @@ fn report(
         overslept: out.spin.overslept,
         spin_share: out.spin.spun_ns as f64 / planned_ns,
     };
+    let poll = summary::PollJson { window_us: poll_us };
     let events = out
         .events
         .list()
@@ -302,6 +331,7 @@ fn report(
                 .map(|spec| LinkJson::new(spec, mode.link_precision, &out.plant_link_counts)),
             error: None,
             spin,
+            poll,
             mavlink: out
                 .mavlink
                 .as_ref()
@@ -345,8 +375,9 @@ fn failed_start(
     let executive = ProcessJson {
         role: "executive",
         pid: std::process::id(),
+        cpu_time_s: None,
     };
-    let mut output = report(out, 0, mode, policy, realtime, vec![executive]);
+    let mut output = report(out, (0, 0), mode, policy, realtime, vec![executive]);
     output.extras.error = Some(format!("{e:#}"));
     output
 }

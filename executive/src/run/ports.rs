@@ -11,8 +11,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use io::ipc::{Channel, IpcNode, IpcReceiver, IpcSender};
-use io::transport::{Receiver as _, Sender as _};
-use io::wire::{Release, StateMessage, WrenchMessage};
+use io::transport::Sender as _;
+use io::wire::{status, Release, StateMessage, WrenchMessage};
 
 use super::supervisor::RoleStatus;
 
@@ -52,6 +52,9 @@ pub trait LoopPorts {
     /// Controller generations this run can have (answers from higher ones
     /// are not listened to).
     fn max_generations(&self) -> u32;
+    /// Polled hops: this cycle's receives poll until `until_ns` (the loop's
+    /// clock) before they block. Ports that cannot poll ignore it.
+    fn poll_until(&mut self, _until_ns: u64) {}
 }
 
 /// The run's shared-memory ports, the supervisors' status and the signal
@@ -77,11 +80,21 @@ pub struct IpcPorts {
     pub channels: Vec<Channel>,
     /// The executive's node.
     pub node: IpcNode,
+    /// Polled hops: receives poll until this time (CLOCK_MONOTONIC [ns]),
+    /// and the release is sent to a plant that polls for it until then.
+    pub poll_until_ns: u64,
 }
 
 impl LoopPorts for IpcPorts {
     fn send_release(&mut self, release: &Release) -> anyhow::Result<()> {
-        self.release.send(release)?;
+        // The plant polls for every release but the first (its first wait
+        // has no schedule to place a window on).
+        if release.poll_ns > 0 && release.status & status::FIRST == 0 {
+            let until = release.due_ns + u64::from(release.poll_ns);
+            self.release.send_to_poller(release, until)?;
+        } else {
+            self.release.send(release)?;
+        }
         Ok(())
     }
 
@@ -94,15 +107,19 @@ impl LoopPorts for IpcPorts {
         let Some(rx) = self.wrench.get_mut(index) else {
             return Ok(None);
         };
-        Ok(rx.receive_until(deadline_ns)?)
+        Ok(rx.receive_polling(self.poll_until_ns, deadline_ns)?)
     }
 
     fn receive_truth(&mut self, deadline_ns: u64) -> anyhow::Result<Option<StateMessage>> {
-        Ok(self.truth.receive_until(deadline_ns)?)
+        Ok(self
+            .truth
+            .receive_polling(self.poll_until_ns, deadline_ns)?)
     }
 
     fn receive_state(&mut self, deadline_ns: u64) -> anyhow::Result<Option<StateMessage>> {
-        Ok(self.state.receive_until(deadline_ns)?)
+        Ok(self
+            .state
+            .receive_polling(self.poll_until_ns, deadline_ns)?)
     }
 
     fn health(&self) -> Health {
@@ -117,5 +134,9 @@ impl LoopPorts for IpcPorts {
 
     fn max_generations(&self) -> u32 {
         u32::try_from(self.wrench.len()).unwrap_or(u32::MAX)
+    }
+
+    fn poll_until(&mut self, until_ns: u64) {
+        self.poll_until_ns = until_ns;
     }
 }

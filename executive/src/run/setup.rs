@@ -82,6 +82,7 @@ pub fn start(
             terminated,
             channels,
             node,
+            poll_until_ns: 0,
         },
         plant,
         controller,
@@ -148,17 +149,33 @@ fn spawn(
     let config_json =
         serde_json::to_string(config).context("encoding the configuration for the roles")?;
     let startup = Duration::from_secs_f64(exec.startup_timeout_s);
-    let common = role_args(mode, realtime, run_id);
+    let plant_args = role_args(mode, realtime, run_id);
     let plant = Supervisor::start(SpawnSpec {
         role: "plant",
-        args: with_link(mode, common.clone(), mode.plant_link.as_ref()),
+        args: with_link(mode, plant_args, mode.plant_link.as_ref()),
         first_only_args: Vec::new(),
         config_json: config_json.clone(),
         respawn: false,
         max_generations: 1,
         startup_timeout: startup,
     })?;
-    let mut controller_args = with_link(mode, common, mode.controller_link.as_ref());
+    // Polled hops put the plant and the controller on one CPU, both polling
+    // around the release: the controller a step below the plant, so its
+    // poll gives way to the plant it waits for (a SCHED_FIFO poller at the
+    // same priority would hold the CPU until its window closed).
+    let controller_realtime = if !mode.afap && exec.poll_us > 0 {
+        RealtimeRequest {
+            priority: realtime.priority.map(|p| p.saturating_sub(1).max(1)),
+            ..*realtime
+        }
+    } else {
+        *realtime
+    };
+    let mut controller_args = with_link(
+        mode,
+        role_args(mode, &controller_realtime, run_id),
+        mode.controller_link.as_ref(),
+    );
     if let Some(e) = mode.emulation {
         controller_args.extend([
             "--emulate-delay".to_string(),

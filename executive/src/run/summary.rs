@@ -65,6 +65,10 @@ pub struct ProcessJson {
     pub role: &'static str,
     /// Its pid.
     pub pid: u32,
+    /// The CPU time it had used when the loop ended, user and system [s]
+    /// (`null` when it could not be read): the price of spinning and
+    /// polling is read here.
+    pub cpu_time_s: Option<f64>,
 }
 
 /// Everything `octohil run` reports besides the metrics.
@@ -103,6 +107,8 @@ pub struct RunExtras {
     pub plant_link: Option<LinkJson>,
     /// The spinning release (`--spin-us`).
     pub spin: SpinJson,
+    /// The polled hops (`--poll-us`).
+    pub poll: PollJson,
     /// The bridge to a PX4 board, when the controller is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mavlink: Option<MavlinkJson>,
@@ -210,6 +216,15 @@ pub struct SpinJson {
     pub overslept: u64,
     /// Time spinning over the loop's wall time.
     pub spin_share: f64,
+}
+
+/// The `poll` object of `run --json`: the polled hops' window. What they
+/// cost is each process's `cpu_time_s` under `processes`.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PollJson {
+    /// The window either side of each release [µs]; 0 when every hop
+    /// blocks on its event.
+    pub window_us: u64,
 }
 
 impl RunExtras {

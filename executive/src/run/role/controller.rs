@@ -6,11 +6,10 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use io::transport::Sender as _;
 use io::wire::{status, WrenchMessage};
 
 use super::options::{FaultKind, RoleOptions};
-use super::ports::{announce, ControllerPorts};
+use super::ports::{announce, deliver, ControllerPorts, PollWindow};
 use crate::config::Scenario;
 use crate::cycle::convert::from_wire;
 use crate::cycle::emulation::DelayLine;
@@ -32,6 +31,7 @@ pub fn serve(
     let mut delay_line = options.emulation.map(DelayLine::new);
     let mut allocations = SinceWarmup::default();
     track_this_thread();
+    let period_ns = scenario.period_ns();
     while let Some(state) = ports.next_state(stop)? {
         let received_ns = clock.now_ns();
         allocations.at_cycle(state.cycle);
@@ -65,7 +65,14 @@ pub fn serve(
             inject(f.kind, &mut message)?;
         }
         message.sent_ns = clock.now_ns();
-        ports.wrench_out.send(&message)?;
+        // Polled hops: the executive polls for the answer until the window
+        // after the release closes; the next state is due a period on.
+        let executive_polls_until = PollWindow::answers_until(state.due_ns, state.poll_ns);
+        deliver(&mut ports.wrench_out, &message, executive_polls_until)?;
+        if let Some(w) = PollWindow::after(state.due_ns, state.poll_ns, period_ns) {
+            clock.sleep_until(w.from_ns);
+            ports.poll_next(w.until_ns);
+        }
     }
     Ok(())
 }

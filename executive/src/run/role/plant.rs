@@ -5,11 +5,10 @@
 
 use std::sync::atomic::AtomicBool;
 
-use io::transport::Sender as _;
 use io::wire::{status, StateMessage};
 
 use super::options::RoleOptions;
-use super::ports::{announce, PlantPorts};
+use super::ports::{announce, deliver, PlantPorts, PollWindow};
 use crate::config::Scenario;
 use crate::cycle::convert::to_wire;
 use crate::cycle::PlantCore;
@@ -35,6 +34,8 @@ pub fn serve(
     let mut accelerometer = Accelerometer::new(&core.truth(), core.gravity(), scenario.step_s());
     let mut allocations = SinceWarmup::default();
     track_this_thread();
+    let period_ns = scenario.period_ns();
+    let mut woke_last = true;
     while let Some(release) = ports.next_release(next_cycle, stop)? {
         let applied = plant::DualVector::from_array(release.applied);
         core.integrate_to(release.cycle, release.status & status::FIRST != 0, &applied);
@@ -44,27 +45,42 @@ pub fn serve(
         let measured = core.measure(&truth);
         let stepped = release.status & status::FIRST == 0 && release.cycle > 0;
         let specific_force_mps2 = accelerometer.read(&truth, stepped).into();
-        ports.truth_out.send(&StateMessage {
+        // Polled hops: the executive polls for both states until the window
+        // after the release closes; the controller for the measured one, as
+        // long as neither this release nor the last said to wake it.
+        let executive_polls_until = PollWindow::answers_until(release.due_ns, release.poll_ns);
+        let wake = release.status & status::WAKE != 0;
+        let controller_polls_until = executive_polls_until.filter(|_| !(wake || woke_last));
+        woke_last = wake;
+        let answer = StateMessage {
             cycle: release.cycle,
-            status: status::TRUTH,
             allocations: allocated,
+            specific_force_mps2,
+            due_ns: release.due_ns,
+            poll_ns: if wake { 0 } else { release.poll_ns },
+            ..StateMessage::default()
+        };
+        let truth_message = StateMessage {
+            status: status::TRUTH,
             sent_ns: clock.now_ns(),
             state: to_wire(&truth),
-            specific_force_mps2,
-            ..StateMessage::default()
-        })?;
+            ..answer
+        };
+        deliver(&mut ports.truth_out, &truth_message, executive_polls_until)?;
         // FALLBACK travels on to the controller with the measured state: the
         // wrench applied over the last cycle was the executive's fallback.
-        ports.state_out.send(&StateMessage {
-            cycle: release.cycle,
+        let state_message = StateMessage {
             status: status::OK | (release.status & status::FALLBACK),
-            allocations: allocated,
             sent_ns: clock.now_ns(),
             state: to_wire(&measured),
-            specific_force_mps2,
-            ..StateMessage::default()
-        })?;
+            ..answer
+        };
+        deliver(&mut ports.state_out, &state_message, controller_polls_until)?;
         next_cycle = release.cycle + 1;
+        if let Some(w) = PollWindow::after(release.due_ns, release.poll_ns, period_ns) {
+            clock.sleep_until(w.from_ns);
+            ports.poll_next(w.until_ns);
+        }
     }
     Ok(())
 }

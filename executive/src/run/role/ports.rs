@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context as _};
 use io::ipc::{IpcNode, IpcReceiver, IpcSender};
-use io::transport::Receiver as _;
+use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, Release, StateMessage, WrenchMessage};
 
 use super::options::RoleOptions;
@@ -40,6 +40,8 @@ pub struct PlantPorts {
     pub truth_out: IpcSender<StateMessage>,
     /// The measured state, to the controller and the executive.
     pub state_out: IpcSender<StateMessage>,
+    /// Polled hops: the next release is polled for until then [ns].
+    poll_until_ns: u64,
     /// Declared last: dropped after the ports it made.
     _node: IpcNode,
 }
@@ -58,8 +60,15 @@ impl PlantPorts {
             releases,
             truth_out,
             state_out,
+            poll_until_ns: 0,
             _node: node,
         })
+    }
+
+    /// Polled hops: the next wait for a release polls until `until_ns`
+    /// (CLOCK_MONOTONIC) before it blocks; one wait only.
+    pub fn poll_next(&mut self, until_ns: u64) {
+        self.poll_until_ns = until_ns;
     }
 
     /// The release of cycle `next_cycle`; `None` when the run is over (the
@@ -82,7 +91,12 @@ impl PlantPorts {
         idle: &mut dyn FnMut() -> anyhow::Result<()>,
     ) -> anyhow::Result<Option<Release>> {
         while !stop.load(Ordering::Relaxed) {
-            let Some(release) = self.releases.receive_until(io::clock::after(POLL))? else {
+            // The window is for the first wait only: after it, wait on events.
+            let poll_until = std::mem::take(&mut self.poll_until_ns);
+            let Some(release) = self
+                .releases
+                .receive_polling(poll_until, io::clock::after(POLL))?
+            else {
                 idle()?;
                 continue;
             };
@@ -107,6 +121,8 @@ pub struct ControllerPorts {
     states: IpcReceiver<StateMessage>,
     /// The wrench, to the executive.
     pub wrench_out: IpcSender<WrenchMessage>,
+    /// Polled hops: the next state is polled for until then [ns].
+    poll_until_ns: u64,
     /// Declared last: dropped after the ports it made.
     _node: IpcNode,
 }
@@ -126,8 +142,15 @@ impl ControllerPorts {
         Ok(Self {
             states,
             wrench_out,
+            poll_until_ns: 0,
             _node: node,
         })
+    }
+
+    /// Polled hops: the next wait for a state polls until `until_ns`
+    /// (CLOCK_MONOTONIC) before it blocks; one wait only.
+    pub fn poll_next(&mut self, until_ns: u64) {
+        self.poll_until_ns = until_ns;
     }
 
     /// The newest state; `None` once `stop` is set. After a stall only the
@@ -144,7 +167,11 @@ impl ControllerPorts {
         idle: &mut dyn FnMut() -> anyhow::Result<()>,
     ) -> anyhow::Result<Option<StateMessage>> {
         while !stop.load(Ordering::Relaxed) {
-            let Some(mut state) = self.states.receive_until(io::clock::after(POLL))? else {
+            let poll_until = std::mem::take(&mut self.poll_until_ns);
+            let Some(mut state) = self
+                .states
+                .receive_polling(poll_until, io::clock::after(POLL))?
+            else {
                 idle()?;
                 continue;
             };
@@ -155,4 +182,50 @@ impl ControllerPorts {
         }
         Ok(None)
     }
+}
+
+/// A polled role's wait for its next input: it sleeps until `from_ns`, then
+/// polls until `until_ns`, then blocks (CLOCK_MONOTONIC [ns]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PollWindow {
+    /// When the poll starts.
+    pub from_ns: u64,
+    /// When the poll gives way to a blocking wait.
+    pub until_ns: u64,
+}
+
+impl PollWindow {
+    /// The window around the release after the one due at `due_ns`, for
+    /// a window of `poll_ns` either side; `None` when the hops do not poll.
+    #[must_use]
+    pub fn after(due_ns: u64, poll_ns: u32, period_ns: u64) -> Option<Self> {
+        let (w, next) = (u64::from(poll_ns), due_ns.checked_add(period_ns)?);
+        (w > 0).then(|| Self {
+            from_ns: next.saturating_sub(w),
+            until_ns: next.saturating_add(w),
+        })
+    }
+
+    /// When the receivers of what answers the release due at `due_ns` stop
+    /// polling for it; `None` when the hops do not poll.
+    #[must_use]
+    pub fn answers_until(due_ns: u64, poll_ns: u32) -> Option<u64> {
+        (poll_ns > 0).then(|| due_ns.saturating_add(u64::from(poll_ns)))
+    }
+}
+
+/// Sends `message` on `tx`: with `peer_polls_until`, to receivers that poll
+/// for it until then, skipping their wake-up while they do.
+pub fn deliver<T: io::ipc::Payload>(
+    tx: &mut IpcSender<T>,
+    message: &T,
+    peer_polls_until: Option<u64>,
+) -> anyhow::Result<()> {
+    match peer_polls_until {
+        Some(until) => {
+            tx.send_to_poller(message, until)?;
+        }
+        None => tx.send(message)?,
+    }
+    Ok(())
 }
