@@ -96,11 +96,45 @@ fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
     assert!(ratios["logger_drops"].is_u64(), "logger: {v}\n{stderr}");
     assert_eq!(ratios["logger_drops"], v["logger"]["drops"]);
     assert!(v["machine"]["nproc"].as_u64().is_some_and(|n| n >= 1));
+    check_polled(&v, &stderr);
     assert!(
         start.elapsed().as_secs() < 60,
         "a 0.5-s bench took {:?}",
         start.elapsed()
     );
+}
+
+/// The polled executive in a bench's JSON: its stages as run --json names
+/// them, what each process spent, and its round trip over the raw polled one.
+fn check_polled(v: &serde_json::Value, stderr: &str) {
+    let polled = &v["executive_polled"];
+    if v["machine"]["nproc"].as_u64().is_some_and(|n| n >= 2) {
+        for stage in ["cycle", "round_trip", "wakeup", "state_to_controller"] {
+            assert!(
+                polled["timing"][stage]["count"]
+                    .as_u64()
+                    .is_some_and(|n| n > 0),
+                "executive_polled.timing.{stage}: {v}\n{stderr}"
+            );
+        }
+        for role in ["executive", "plant", "controller"] {
+            assert!(
+                polled["cpu_time_s"][role].as_f64().is_some(),
+                "{role}: {polled}"
+            );
+        }
+        assert_eq!(v["poll_us"], 50);
+        let (e, raw) = (
+            polled["timing"]["round_trip"]["p50_us"].as_f64(),
+            v["raw_round_trip_polled"]["p50_us"].as_f64(),
+        );
+        match (e, raw, v["ratios_polled"]["round_trip"].as_f64()) {
+            (Some(e), Some(raw), Some(r)) if raw > 0.0 => {
+                assert!((r - e / raw).abs() <= 1e-9 * r.abs().max(1.0), "{v}");
+            }
+            _ => panic!("ratios_polled.round_trip: {v}\n{stderr}"),
+        }
+    }
 }
 
 #[test]

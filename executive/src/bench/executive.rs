@@ -29,6 +29,60 @@ pub struct ExecutiveFigures {
     pub controller_late: u64,
     /// Records the logger dropped.
     pub logger_dropped: u64,
+    /// Every stage's latency, as `run --json`'s `timing` has them.
+    pub timing: StageFigures,
+    /// The CPU time each process used over the run [s]: what a mode costs.
+    pub cpu_time_s: ProcessCpu,
+}
+
+/// The latency of each stage of the cycle [µs], under `run --json`'s names.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StageFigures {
+    /// Sleep to release.
+    pub wakeup: Figures,
+    /// Schedule to release.
+    pub release_lag: Figures,
+    /// Plant's send of the state to the controller's receipt.
+    pub state_to_controller: Figures,
+    /// The controller's computation.
+    pub controller_compute: Figures,
+    /// The controller's send to the executive's receipt.
+    pub wrench_to_apply: Figures,
+    /// Release to the applied wrench, the executive's whole cycle.
+    pub cycle: Figures,
+    /// State -> controller -> wrench.
+    pub round_trip: Figures,
+}
+
+/// CPU time per process of one run [s] (`null` when not read).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ProcessCpu {
+    /// The executive (its cycle thread, the log writer, the supervisors).
+    pub executive: Option<f64>,
+    /// The plant.
+    pub plant: Option<f64>,
+    /// The controller (every generation's summed).
+    pub controller: Option<f64>,
+}
+
+impl ProcessCpu {
+    /// From `run --json`'s `processes`.
+    fn of_run(v: &Value) -> Self {
+        let sum = |role: &str| {
+            let times: Option<Vec<f64>> = v["processes"]
+                .as_array()?
+                .iter()
+                .filter(|p| p["role"] == role)
+                .map(|p| p["cpu_time_s"].as_f64())
+                .collect();
+            times.filter(|t| !t.is_empty()).map(|t| t.iter().sum())
+        };
+        Self {
+            executive: sum("executive"),
+            plant: sum("plant"),
+            controller: sum("controller"),
+        }
+    }
 }
 
 /// `octohil run --afap`: the real-time factor (simulated / wall seconds).
@@ -119,18 +173,37 @@ pub fn from_run_json(v: &Value) -> Result<ExecutiveFigures, MeasureError> {
         catch_up: count("catch_up"),
         controller_late: count("controller_late"),
         logger_dropped: v["logger_dropped"].as_u64().unwrap_or(0),
+        timing: StageFigures {
+            wakeup: figures(&t["wakeup"]),
+            release_lag: figures(&t["release_lag"]),
+            state_to_controller: figures(&t["state_to_controller"]),
+            controller_compute: figures(&t["controller_compute"]),
+            wrench_to_apply: figures(&t["wrench_to_apply"]),
+            cycle: figures(&t["cycle"]),
+            round_trip: figures(&t["round_trip"]),
+        },
+        cpu_time_s: ProcessCpu::of_run(v),
     })
 }
 
+/// How the executive runs in one measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mode {
+    /// `--spin-us` (0: sleep to each release).
+    pub spin_us: u64,
+    /// `--poll-us` (0: every hop on its event).
+    pub poll_us: u64,
+}
+
 /// The executive in real time at `rate` Hz for `seconds`, its cycle
-/// threads at the bench's priority on `cpu`, spinning the last `spin_us`
-/// before each release (0: sleeping all the way).
+/// threads at the bench's priority on `cpu` (with polled hops the roles'
+/// CPU: the executive takes the next), in `mode`.
 pub fn realtime(
     exe: &Path,
     rate: u32,
     seconds: f64,
     cpu: usize,
-    spin_us: u64,
+    mode: Mode,
 ) -> Result<ExecutiveFigures, MeasureError> {
     let args = [
         "--rate".to_string(),
@@ -142,7 +215,9 @@ pub fn realtime(
         "--cpu".to_string(),
         cpu.to_string(),
         "--spin-us".to_string(),
-        spin_us.to_string(),
+        mode.spin_us.to_string(),
+        "--poll-us".to_string(),
+        mode.poll_us.to_string(),
     ];
     let timeout = Duration::try_from_secs_f64(seconds * 3.0 + 60.0).unwrap_or(Duration::MAX);
     let v = run_json(exe, &args, &format!("{rate}hz"), timeout)?;

@@ -37,6 +37,7 @@ pub mod round_trip;
 pub mod rounds;
 pub mod stats;
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 pub use self::measure::{cpu, MeasureError, PRIORITY};
@@ -148,7 +149,7 @@ fn keep<T>(errors: &mut Vec<String>, name: &str, r: Result<T, MeasureError>) -> 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Side {
     Cyclictest,
-    Executive { spin_us: u64 },
+    Executive(executive::Mode),
 }
 
 /// Round `i`: at 1 kHz cyclictest, the executive and the spinning executive,
@@ -170,11 +171,21 @@ fn measure_round(
             options.seconds / 2.0
         } / n;
         let period_us = 1_000_000 / u64::from(rate);
-        let mut sides = vec![Side::Cyclictest, Side::Executive { spin_us: 0 }];
+        let plain = executive::Mode {
+            spin_us: 0,
+            poll_us: 0,
+        };
+        let mut sides = vec![Side::Cyclictest, Side::Executive(plain)];
         if rate == 1000 {
-            sides.push(Side::Executive {
+            let spin = executive::Mode {
                 spin_us: rounds::SPIN_US,
-            });
+                ..plain
+            };
+            sides.push(Side::Executive(spin));
+            sides.push(Side::Executive(executive::Mode {
+                poll_us: rounds::POLL_US,
+                ..spin
+            }));
         }
         if i % 2 == 1 {
             sides.reverse();
@@ -194,22 +205,25 @@ fn measure_round(
                     }
                 }
                 Side::Cyclictest => {}
-                Side::Executive { spin_us } => {
-                    let spin = if spin_us > 0 {
-                        format!(", --spin-us {spin_us}")
-                    } else {
-                        String::new()
-                    };
-                    let name = format!("round {round_no}: executive {rate} Hz{spin}, {secs} s");
+                Side::Executive(mode) => {
+                    let mut flags = String::new();
+                    if mode.spin_us > 0 {
+                        let _ = write!(flags, ", --spin-us {}", mode.spin_us);
+                    }
+                    if mode.poll_us > 0 {
+                        let _ = write!(flags, ", --poll-us {}", mode.poll_us);
+                    }
+                    let name = format!("round {round_no}: executive {rate} Hz{flags}, {secs} s");
                     eprintln!("octohil bench: {name} ...");
                     let ex = keep(
                         errors,
                         &name,
-                        executive::realtime(&options.exe, rate, secs, cpu, spin_us),
+                        executive::realtime(&options.exe, rate, secs, cpu, mode),
                     );
-                    match (rate, spin_us) {
-                        (1000, 0) => round.executive_1000hz = ex,
-                        (1000, _) => round.executive_spin_1000hz = ex,
+                    match (rate, mode.spin_us, mode.poll_us) {
+                        (1000, 0, _) => round.executive_1000hz = ex,
+                        (1000, _, 0) => round.executive_spin_1000hz = ex,
+                        (1000, _, _) => round.executive_polled_1000hz = ex,
                         _ => round.executive_10000hz = ex,
                     }
                 }
@@ -253,6 +267,8 @@ pub fn measure(options: &BenchOptions) -> BenchReport {
     r.executive_1000hz = median.executive_1000hz;
     r.executive_round_trip = median.executive_1000hz.map(|e| e.round_trip);
     r.executive_spin_1000hz = median.executive_spin_1000hz;
+    r.executive_polled = median.executive_polled_1000hz;
+    r.poll_us = rounds::POLL_US;
     r.cyclictest_10000hz = median.cyclictest_10000hz;
     r.executive_10000hz = median.executive_10000hz;
     r.rounds = each.iter().map(rounds::Round::ratios).collect();
@@ -267,6 +283,10 @@ pub fn measure(options: &BenchOptions) -> BenchReport {
             round_trip::Wait::Long,
             "raw iceoryx2 round trip, one long wait",
         ),
+        (
+            round_trip::Wait::Polled,
+            "raw iceoryx2 round trip, polled hops on two CPUs",
+        ),
     ] {
         step(name);
         let f = keep(
@@ -277,6 +297,7 @@ pub fn measure(options: &BenchOptions) -> BenchReport {
         match wait {
             round_trip::Wait::Deadline => r.raw_round_trip = f,
             round_trip::Wait::Long => r.raw_round_trip_long_wait = f,
+            round_trip::Wait::Polled => r.raw_round_trip_polled = f,
         }
     }
     let name = format!("run --afap, {} runs", options.afap_runs);

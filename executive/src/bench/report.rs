@@ -160,6 +160,25 @@ pub struct BenchReport {
     pub rounds: Vec<super::rounds::RoundRatios>,
     /// The min-max of each ratio over the rounds.
     pub spread: Spreads,
+    /// The executive at 1 kHz with the spinning release and polled hops
+    /// (`--spin-us` [`Self::spin_us`], `--poll-us` [`Self::poll_us`]; the
+    /// median round), its `timing` as `run --json` has it.
+    pub executive_polled: Option<ExecutiveFigures>,
+    /// The polled hops' window of that executive [µs].
+    pub poll_us: u64,
+    /// Raw iceoryx2 round trip at 1 kHz with polled hops on two CPUs.
+    pub raw_round_trip_polled: Option<Figures>,
+    /// The polled executive's round trip over the raw polled one.
+    pub ratios_polled: PolledRatios,
+}
+
+/// The polled executive against the raw polled round trip.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct PolledRatios {
+    /// Round trip p50, polled executive / raw polled iceoryx2.
+    pub round_trip: Option<f64>,
+    /// Round trip p99, polled executive / raw polled iceoryx2.
+    pub round_trip_p99: Option<f64>,
 }
 
 /// The min-max over the rounds of `ratios`, `ratios_spin` and
@@ -192,6 +211,14 @@ impl BenchReport {
     /// Fills in the ratios: the medians over `rounds` when there are any
     /// (with their spreads), else from the single set of raw figures.
     pub fn compute_ratios(&mut self) {
+        let (polled, raw) = (
+            self.executive_polled.map(|e| e.round_trip),
+            self.raw_round_trip_polled,
+        );
+        self.ratios_polled = PolledRatios {
+            round_trip: ratio(polled.and_then(|f| f.p50_us), raw.and_then(|f| f.p50_us)),
+            round_trip_p99: ratio(polled.and_then(|f| f.p99_us), raw.and_then(|f| f.p99_us)),
+        };
         if self.rounds.is_empty() {
             self.compute_single_ratios();
             return;
@@ -281,6 +308,25 @@ impl BenchReport {
             (
                 "executive round trip state -> controller -> wrench (1 kHz)".to_string(),
                 self.executive_round_trip,
+            ),
+            (
+                "raw iceoryx2 round trip, polled hops on two CPUs (1 kHz)".to_string(),
+                self.raw_round_trip_polled,
+            ),
+            (
+                format!(
+                    "polled executive round trip (--spin-us {} --poll-us {})",
+                    self.spin_us, self.poll_us
+                ),
+                self.executive_polled.map(|e| e.round_trip),
+            ),
+            (
+                "polled executive cycle, release -> applied wrench".to_string(),
+                self.executive_polled.map(|e| e.timing.cycle),
+            ),
+            (
+                "executive cycle, release -> applied wrench (1 kHz)".to_string(),
+                self.executive_1000hz.map(|e| e.timing.cycle),
             ),
         ]
     }
@@ -397,6 +443,29 @@ impl BenchReport {
             );
             rows.push((label, f(value), figures));
         }
+        let (rt, raw) = (
+            self.executive_polled.map(|e| e.round_trip),
+            self.raw_round_trip_polled,
+        );
+        for (label, value, g) in [
+            (
+                "polled round_trip p50 (executive / raw polled)",
+                self.ratios_polled.round_trip,
+                (|f: &Figures| f.p50_us) as fn(&Figures) -> Option<f64>,
+            ),
+            (
+                "polled round_trip p99 (executive / raw polled)",
+                self.ratios_polled.round_trip_p99,
+                |f: &Figures| f.p99_us,
+            ),
+        ] {
+            let figures = format!(
+                "{} / {}",
+                us(rt.as_ref().and_then(g)),
+                us(raw.as_ref().and_then(g))
+            );
+            rows.push((label, f(value), figures));
+        }
         rows
     }
 
@@ -444,9 +513,27 @@ impl BenchReport {
             }
             None => out.push("logger: no figures".to_string()),
         }
+        let cpu = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2} s"));
+        for (mode, e) in [
+            ("plain", &self.executive_1000hz),
+            ("--spin-us", &self.executive_spin_1000hz),
+            ("--spin-us --poll-us", &self.executive_polled),
+        ] {
+            if let Some(e) = e {
+                let c = &e.cpu_time_s;
+                out.push(format!(
+                    "CPU time at 1 kHz, {mode} ({} cycles): executive {}, plant {}, controller {}",
+                    e.cycles,
+                    cpu(c.executive),
+                    cpu(c.plant),
+                    cpu(c.controller)
+                ));
+            }
+        }
         for (rate, e) in [
             ("1 kHz", &self.executive_1000hz),
             ("10 kHz", &self.executive_10000hz),
+            ("1 kHz polled", &self.executive_polled),
         ] {
             if let Some(e) = e {
                 out.push(format!(

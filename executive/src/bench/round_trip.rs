@@ -6,7 +6,9 @@
 //! absolute schedule and waits for its echo; the echo side (`octohil
 //! bench-echo`, [`echo_main`]) answers each at once. Both run SCHED_FIFO on
 //! the same CPU as the executive's cycle threads, and both wait in the
-//! kernel (ppoll), as the executive and its roles do.
+//! kernel (ppoll), as the executive and its roles do; or, as with polled
+//! hops ([`Wait::Polled`]), on two CPUs, each polling in a window around
+//! when its message is due and skipping the wake-ups inside it.
 
 use std::io::BufRead as _;
 use std::path::Path;
@@ -14,7 +16,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use io::ipc::IpcNode;
-use io::transport::{Receiver as _, Sender as _};
+use io::transport::Sender as _;
 use io::wire::StateMessage;
 use logs::Latency;
 
@@ -37,6 +39,21 @@ pub enum Wait {
     Deadline,
     /// One long wait (no short timer armed).
     Long,
+    /// Polled hops: the echo side on `cpu` polls from [`POLL_US`] before
+    /// each ping until as long after it, the pinging side on the next CPU
+    /// polls for the echo until then; wake-ups only outside the windows.
+    Polled,
+}
+
+/// The window of [`Wait::Polled`] [µs], the polled executive's
+/// ([`super::rounds::POLL_US`]).
+pub const POLL_US: u64 = super::rounds::POLL_US;
+
+/// The echo side's polling: where its windows go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EchoPolling {
+    /// The pinging side's period [ns].
+    pub period_ns: u64,
 }
 
 /// The calling thread at the bench's priority on `cpu`, memory locked; what
@@ -54,20 +71,35 @@ fn realtime(who: &str, cpu: usize) {
 
 /// The echo side: answers every message on `ping` on `pong`, until told to
 /// stop or idle for [`ECHO_IDLE`]. Prints `ready` once subscribed.
-pub fn echo_main(run_id: &str, cpu: usize) -> Result<(), MeasureError> {
+pub fn echo_main(
+    run_id: &str,
+    cpu: usize,
+    polling: Option<EchoPolling>,
+) -> Result<(), MeasureError> {
     realtime("octohil bench-echo", cpu);
     let node = IpcNode::new(run_id, "echo")?;
     let mut rx = node.receiver::<StateMessage>("ping")?;
     let mut tx = node.sender::<StateMessage>("pong")?;
     println!("ready");
     let mut last = Instant::now();
+    let mut poll_until = 0;
     while last.elapsed() < ECHO_IDLE {
         // The controller's wait: long, only to notice the end.
-        if let Some(m) = rx.receive_until(io::clock::after(Duration::from_millis(100)))? {
+        let deadline = io::clock::after(Duration::from_millis(100));
+        if let Some(m) = rx.receive_polling(std::mem::take(&mut poll_until), deadline)? {
             if m.status == STOP {
                 return Ok(());
             }
-            tx.send(&m)?;
+            let window = u64::from(m.poll_ns);
+            match polling.filter(|_| window > 0) {
+                Some(p) => {
+                    tx.send_to_poller(&m, m.due_ns + window)?;
+                    let next = m.due_ns + p.period_ns;
+                    sleep_until(next.saturating_sub(window));
+                    poll_until = next + window;
+                }
+                None => tx.send(&m)?,
+            }
             last = Instant::now();
         }
     }
@@ -130,8 +162,11 @@ fn measure_here(
     let mut tx = node.sender::<StateMessage>("ping")?;
     let mut rx = node.receiver::<StateMessage>("pong")?;
     let what = format!("{} bench-echo", exe.display());
+    let poll_us = if wait == Wait::Polled { POLL_US } else { 0 };
     let mut child = Command::new(exe)
         .args(["bench-echo", "--run-id", &run_id, "--cpu", &cpu.to_string()])
+        .args(["--poll-us", &poll_us.to_string()])
+        .args(["--period-ns", &period_ns.to_string()])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .spawn()
@@ -151,7 +186,14 @@ fn measure_here(
             detail: "the echo side did not start (no `ready`)".to_string(),
         });
     }
-    realtime("octohil bench: raw round trip", cpu);
+    // Polled hops put the pinging side (the executive's) on a CPU of its own.
+    let cpus = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let own_cpu = if wait == Wait::Polled {
+        (cpu + 1) % cpus
+    } else {
+        cpu
+    };
+    realtime("octohil bench: raw round trip", own_cpu);
     let result = ping(&mut tx, &mut rx, period_ns, samples, wait);
     let _ = tx.send(&StateMessage {
         status: STOP,
@@ -179,22 +221,38 @@ fn ping(
     let mut ns = Latency::new();
     let t0 = monotonic_ns() + 10 * period_ns;
     let slice = match wait {
-        Wait::Deadline => Duration::from_nanos(period_ns * 4 / 5),
+        Wait::Deadline | Wait::Polled => Duration::from_nanos(period_ns * 4 / 5),
         Wait::Long => Duration::from_secs(1),
+    };
+    let window_ns = if wait == Wait::Polled {
+        POLL_US * 1000
+    } else {
+        0
     };
     let mut lost_in_a_row = 0;
     for k in 0..samples + WARM_UP {
-        sleep_until(t0 + k * period_ns);
+        let due = t0 + k * period_ns;
+        sleep_until(due);
         let sent = monotonic_ns();
-        tx.send(&StateMessage {
+        let message = StateMessage {
             cycle: k,
             sent_ns: sent,
+            due_ns: due,
+            poll_ns: u32::try_from(window_ns).unwrap_or(u32::MAX),
             ..StateMessage::default()
-        })?;
+        };
+        // The echo side's first wait has no window: wake it.
+        if window_ns > 0 && k > 0 {
+            tx.send_to_poller(&message, due + window_ns)?;
+        } else {
+            tx.send(&message)?;
+        }
         let give_up = Instant::now() + Duration::from_secs(1);
         let mut answered = false;
+        let mut poll_until = if window_ns > 0 { due + window_ns } else { 0 };
         while Instant::now() < give_up {
-            match rx.receive_until(io::clock::after(slice))? {
+            let until = std::mem::take(&mut poll_until);
+            match rx.receive_polling(until, io::clock::after(slice))? {
                 Some(back) if back.cycle == k => {
                     if k >= WARM_UP {
                         ns.record(monotonic_ns().saturating_sub(sent));

@@ -18,6 +18,11 @@ use super::stats::{median, ratio, Figures};
 /// 14, first step": release error p99 1.6 µs for 7 % of a CPU at 1 kHz).
 pub const SPIN_US: u64 = 100;
 
+/// The polled hops' window of the polled executive [µs]: wider than the
+/// plant's and the controller's work and the hops between them (about
+/// 10 µs here), so the answers come inside it, at 5 % of the period.
+pub const POLL_US: u64 = 50;
+
 /// The default number of rounds: the spread of five is stated honestly
 /// and the default bench stays near two and a half minutes here.
 pub const DEFAULT_ROUNDS: usize = 5;
@@ -59,6 +64,8 @@ pub struct Round {
     pub executive_1000hz: Option<ExecutiveFigures>,
     /// The executive at 1 kHz with the spinning release.
     pub executive_spin_1000hz: Option<ExecutiveFigures>,
+    /// The executive at 1 kHz with the spinning release and polled hops.
+    pub executive_polled_1000hz: Option<ExecutiveFigures>,
     /// cyclictest at 10 kHz.
     pub cyclictest_10000hz: Option<Figures>,
     /// The executive at 10 kHz.

@@ -38,6 +38,13 @@ pub(crate) struct BenchEchoArgs {
     /// CPU to run on.
     #[arg(long)]
     cpu: usize,
+    /// Poll for each message in a window of this many µs around when it is
+    /// due, as the roles do with polled hops (0: wait on events).
+    #[arg(long, default_value_t = 0)]
+    poll_us: u64,
+    /// The pinging side's period [ns] (places the poll windows).
+    #[arg(long, default_value_t = 1_000_000)]
+    period_ns: u64,
 }
 
 /// `octohil bench`: all in [`executive::bench`].
@@ -58,7 +65,10 @@ pub(crate) fn bench_command(a: &BenchArgs) -> Result<ExitCode, UsageError> {
 
 /// The echo side of `bench`'s raw round trip.
 pub(crate) fn bench_echo_command(a: &BenchEchoArgs) -> Result<ExitCode, UsageError> {
-    match executive::bench::round_trip::echo_main(&a.run_id, a.cpu) {
+    let polled = (a.poll_us > 0).then_some(executive::bench::round_trip::EchoPolling {
+        period_ns: a.period_ns,
+    });
+    match executive::bench::round_trip::echo_main(&a.run_id, a.cpu, polled) {
         Ok(()) => Ok(ExitCode::SUCCESS),
         Err(e) => {
             eprintln!("octohil bench-echo: {e}");
