@@ -112,10 +112,16 @@ pub const QUEUE_CAPACITY: usize = 20_000;
 /// Events the queue holds before it drops them.
 pub const EVENT_QUEUE_CAPACITY: usize = 4096;
 
+/// The zstd level of the chunks. Level 1, not zstd's default 3: on these
+/// records it is both faster and smaller (the 20-s scenario's log's
+/// messages in 4-MiB pieces: 10.4 MB at level 1 against 12.3 MB at 3, and
+/// `run --afap` timed to its last log byte 94x real time against 55-64x).
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// How chunks are compressed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Compression {
-    /// zstd at its default level: the default (see `BENCHMARKS.md`).
+    /// zstd at level [`ZSTD_LEVEL`]: the default (see `BENCHMARKS.md`).
     Zstd,
     /// lz4.
     Lz4,
@@ -448,6 +454,7 @@ impl LogSink {
             // Compress on the writer thread itself: no pool of threads
             // competing with the cycle threads for the CPUs.
             .compression_threads(0)
+            .compression_level(ZSTD_LEVEL)
             .profile("")
             .library(concat!("octohil-logs ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))

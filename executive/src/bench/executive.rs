@@ -233,7 +233,8 @@ pub fn afap(exe: &Path, runs: usize) -> Result<AfapFigures, MeasureError> {
     for i in 0..runs {
         let args = ["--afap".to_string()];
         match run_json(exe, &args, &format!("afap-{i}"), Duration::from_secs(300)) {
-            Ok(v) => match v["realtime_factor"].as_f64() {
+            // Timed until the run's log is complete, not to its last cycle.
+            Ok(v) => match v["realtime_factor_with_log"].as_f64() {
                 Some(f) if f.is_finite() && f > 0.0 => {
                     factors.push(f);
                     simulated_s = v["duration_s"].as_f64().unwrap_or(simulated_s);
@@ -241,7 +242,7 @@ pub fn afap(exe: &Path, runs: usize) -> Result<AfapFigures, MeasureError> {
                 _ => {
                     last_error = Some(MeasureError::Output {
                         what: "octohil run --afap".to_string(),
-                        detail: "no positive `realtime_factor` in its JSON".to_string(),
+                        detail: "no positive `realtime_factor_with_log` in its JSON".to_string(),
                     });
                 }
             },

@@ -104,6 +104,13 @@ pub(crate) struct RunJson {
     extras: run::summary::RunExtras,
     /// Cycle records the logger dropped (real time only; zero is the target).
     logger_dropped: u64,
+    /// From cycle 0's release to the log's last byte written [s]: the loop
+    /// and whatever the log writer still had to do after it (`null` before
+    /// the log is finished, in the summary the log itself holds).
+    log_complete_s: Option<f64>,
+    /// Simulated seconds over [`Self::log_complete_s`]: how fast a whole
+    /// run goes, its record included (`realtime_factor` times the loop only).
+    realtime_factor_with_log: Option<f64>,
 }
 
 pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
@@ -132,6 +139,8 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         sim,
         extras: output.extras,
         logger_dropped: 0,
+        log_complete_s: None,
+        realtime_factor_with_log: None,
     };
     // The log's summary is written before the logger's own count is known.
     let summary = serde_json::to_string(&report).ok();
@@ -148,6 +157,11 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         );
     }
     report.logger_dropped = log_stats.dropped;
+    let complete_ns = executive::rt::host::unix_now_ns().saturating_sub(time.start_unix_ns);
+    let complete_s = complete_ns as f64 / 1e9;
+    report.log_complete_s = Some(complete_s);
+    report.realtime_factor_with_log =
+        (complete_s > 0.0).then(|| output.result.cycles_run as f64 / scenario.rate_hz / complete_s);
     print_report(&report, args.json)?;
     Ok(match output.stop {
         Some(s) => {
