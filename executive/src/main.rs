@@ -51,6 +51,9 @@ enum Command {
     /// Read MCAP logs back: the tracking metrics, timing and misses of the
     /// runs that wrote them, and the paper's figures as PNGs.
     Report(cli::report::ReportArgs),
+    /// Work on log files: `log recover IN OUT` makes a complete, indexed
+    /// copy of a log cut short.
+    Log(cli::log::LogArgs),
     /// Test a board someone else wrote against io/PROTOCOL.md: play the
     /// host over LINK and run every named check (exit 0 all pass, 1 one
     /// fails, 2 no board to talk to).
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
         Command::Sweep(a) => cli::batch::batch_command(a, true),
         Command::Compare(a) => cli::batch::batch_command(a, false),
         Command::Report(a) => cli::report::report_command(a),
+        Command::Log(a) => cli::log::log_command(a),
         Command::Config(a) => cli::config::config_command(a),
         Command::Conform(a) => cli::conform::conform_command(a),
         Command::Bench(a) => cli::bench::bench_command(a),

@@ -544,6 +544,50 @@ fn a_log_of_a_killed_run_is_readable_up_to_its_last_complete_chunk() {
     // at least the first second is on disk.
     assert!((1000..30_000).contains(&cycles), "{cycles} cycles readable");
     assert_eq!(r["complete_file"], false);
+    // The file grew by whole records: it ends exactly at a record's end,
+    // which a streaming reader (Foxglove's) reads to the end without error.
+    let bytes = std::fs::read(&log).expect("the log");
+    assert_eq!(whole_records_end(&bytes), bytes.len(), "a record cut short");
+    // And log recover makes it a complete file with every cycle.
+    let fixed = temp("killed-recovered.mcap");
+    let out = octohil(&[
+        "log",
+        "recover",
+        log.to_str().expect("utf-8"),
+        fixed.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let recovered = json(&out);
+    assert_eq!(recovered["input_complete"], false);
+    let report = json(&octohil(&[
+        "report",
+        fixed.to_str().expect("utf-8"),
+        "--json",
+    ]));
+    assert_eq!(report["cycles"].as_u64(), Some(cycles));
+    assert_eq!(report["complete_file"], true);
+}
+
+/// Where the last whole top-level record of an MCAP file ends.
+fn whole_records_end(bytes: &[u8]) -> usize {
+    let mut at = 8; // the magic
+    while let Some(len) = bytes
+        .get(at + 1..at + 9)
+        .and_then(|b| b.try_into().ok())
+        .map(u64::from_le_bytes)
+        .and_then(|l| usize::try_from(l).ok())
+    {
+        match (at + 9).checked_add(len) {
+            Some(end) if end <= bytes.len() => at = end,
+            _ => break,
+        }
+    }
+    at
 }
 
 #[test]

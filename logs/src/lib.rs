@@ -10,6 +10,7 @@
 //! - [`foxglove`]: Foxglove's well-known messages and the vehicle drawing;
 //! - [`writer`]: the MCAP writer thread and the lock-free queues that feed it;
 //! - [`reader`]: a log back into records, metrics and timings;
+//! - [`recover`]: a log cut short, salvaged into a complete file;
 //! - [`plots`]: the paper's figures and the latency plot from logs.
 //!
 //! Nothing here runs a model or a controller, or reads a clock.
@@ -19,6 +20,7 @@ pub mod metrics;
 pub mod plots;
 pub mod reader;
 pub mod record;
+pub mod recover;
 pub mod timing;
 pub mod writer;
 

@@ -27,14 +27,19 @@
 //! the cycle was recorded, and the message sequence is the cycle number.
 //!
 //! **Crash safety.** Chunks are closed at least once per second of log time,
-//! so a process killed with SIGKILL loses at most the last second; every
-//! complete chunk stays readable. The summary, the indexes and the
-//! attachments are written by [`LogSink::finish`].
+//! so a process killed with SIGKILL loses at most the last second. The file
+//! only ever grows by whole records: the MCAP writer builds each chunk in
+//! memory (seeking disabled, so no length field is left to patch later) and
+//! [`RecordFile`] hands the file what the writer produced only when the
+//! writer flushes, after a complete chunk and its indexes, in one write. A
+//! file cut between two writes therefore ends on a complete record, which
+//! every streaming reader (Foxglove's too) reads to its end. The summary,
+//! the indexes and the attachments are written by [`LogSink::finish`].
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -240,7 +245,7 @@ struct TimingMessage<'a> {
 /// `/octorotor`, and the per-cycle ones (`/octohil/timing` for a run that
 /// measured timing, `/octohil/actuators` for a motor-level board).
 fn add_channels(
-    mcap: &mut mcap::Writer<BufWriter<File>>,
+    mcap: &mut McapFile,
     info: &RunInfo,
 ) -> Result<(u16, u16, Channels), mcap::McapError> {
     let no_meta = BTreeMap::new();
@@ -299,9 +304,46 @@ struct ActuatorsMessage<'a> {
     actuators: &'a crate::record::Actuators,
 }
 
+/// The file under the MCAP writer: what the writer writes is held here and
+/// goes to the file only when the writer flushes, which it does after a
+/// complete chunk with its message indexes, and at the end of the file. So
+/// the file grows by whole records, each flush in one `write_all`.
+struct RecordFile {
+    file: File,
+    pending: Vec<u8>,
+}
+
+impl RecordFile {
+    /// Over `file`, with room for a chunk and its indexes.
+    fn new(file: File, capacity: usize) -> Self {
+        Self {
+            file,
+            pending: Vec::with_capacity(capacity),
+        }
+    }
+}
+
+impl Write for RecordFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.pending.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if !self.pending.is_empty() {
+            self.file.write_all(&self.pending)?;
+            self.pending.clear();
+        }
+        self.file.flush()
+    }
+}
+
+/// The MCAP writer over the log file.
+type McapFile = mcap::Writer<mcap::write::NoSeek<RecordFile>>;
+
 /// The writer thread's state.
 struct FileWriter {
-    mcap: mcap::Writer<BufWriter<File>>,
+    mcap: McapFile,
     channels: Channels,
     path: PathBuf,
     buf: Vec<u8>,
@@ -455,9 +497,15 @@ impl LogSink {
             // competing with the cycle threads for the CPUs.
             .compression_threads(0)
             .compression_level(ZSTD_LEVEL)
+            // Each chunk built in memory and written whole (see the module
+            // docs, "Crash safety").
+            .disable_seeking(true)
             .profile("")
             .library(concat!("octohil-logs ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
+            .create(mcap::write::NoSeek::new(RecordFile::new(
+                file,
+                2 * usize::try_from(options.chunk_size).unwrap_or(1 << 20),
+            )))
             .map_err(mcap_err)?;
         let (run, scene, channels) = add_channels(&mut mcap, info).map_err(mcap_err)?;
         mcap.write_metadata(&mcap::records::Metadata {
@@ -475,6 +523,8 @@ impl LogSink {
         };
         file.write(run, 0, 0, 0, info)?;
         file.write(scene, 0, 0, 0, &foxglove::octorotor(info.arm_length_m, 0))?;
+        // What the run is, on disk before its first cycle.
+        file.mcap.flush().map_err(|e| file.mcap_error(e))?;
 
         let queue = Arc::new(ArrayQueue::<CycleLog>::new(options.queue_capacity.max(1)));
         let events = Arc::new(ArrayQueue::<EventLog>::new(EVENT_QUEUE_CAPACITY));

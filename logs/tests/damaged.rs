@@ -116,6 +116,25 @@ proptest! {
     }
 
     #[test]
+    fn recover_takes_any_damage_without_a_panic(
+        flips in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+        cut in any::<prop::sample::Index>(),
+    ) {
+        let mut bytes = valid().to_vec();
+        for (at, value) in &flips {
+            let i = at.index(bytes.len());
+            bytes[i] ^= value | 1;
+        }
+        let len = cut.index(bytes.len()) + 1;
+        let out = common::temp("damaged-recovered.mcap");
+        if logs::recover::recover_bytes(&bytes[..len], std::path::Path::new("damaged"), &out).is_ok() {
+            // Whatever was salvaged makes a complete file.
+            let fixed = std::fs::read(&out).expect("written");
+            prop_assert!(mcap::Summary::read(&fixed).is_ok_and(|s| s.is_some()));
+        }
+    }
+
+    #[test]
     fn random_bytes_are_refused(bytes in proptest::collection::vec(any::<u8>(), 0..4096)) {
         prop_assert!(RunLog::from_bytes(&bytes).is_err());
     }

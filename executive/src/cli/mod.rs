@@ -13,6 +13,7 @@ pub(crate) mod bench;
 pub(crate) mod board;
 pub(crate) mod config;
 pub(crate) mod conform;
+pub(crate) mod log;
 pub(crate) mod report;
 pub(crate) mod role;
 pub(crate) mod run;

@@ -1,0 +1,361 @@
+//! Salvaging a log cut short (`octohil log recover IN OUT`): every record
+//! the file holds up to where it stops, written again as a complete,
+//! indexed MCAP file.
+//!
+//! Owns the record-by-record walk of a damaged or truncated file (chunks
+//! decompressed, and a chunk cut short decompressed as far as its bytes go,
+//! its whole records kept) and the writing of what was found. It knows
+//! nothing of octohil's messages: any MCAP file is taken, and what is kept
+//! is schemas, channels, messages (with their times and sequence numbers),
+//! metadata and attachments. The walk stops at the first record that does
+//! not parse; it never fails on a damaged input, only on one that is not
+//! MCAP at all, or on an output it cannot write.
+
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use mcap::records::{op, MessageHeader, Record};
+
+/// A file that cannot be recovered.
+#[derive(Debug, thiserror::Error)]
+pub enum RecoverError {
+    /// The input is not MCAP (no magic at its start).
+    #[error("{0}: not an MCAP file (no MCAP magic at its start)")]
+    NotMcap(PathBuf),
+    /// The output could not be written.
+    #[error("{path}: {error}")]
+    Write {
+        /// The output file.
+        path: PathBuf,
+        /// Why.
+        error: String,
+    },
+}
+
+/// What a recovery found and wrote.
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Recovered {
+    /// Messages written.
+    pub messages: u64,
+    /// Of those, taken from a chunk the file cut short.
+    pub from_partial_chunk: u64,
+    /// Messages dropped: their channel was in no readable record.
+    pub orphaned: u64,
+    /// Channels written.
+    pub channels: u64,
+    /// Attachments written.
+    pub attachments: u64,
+    /// Metadata records written.
+    pub metadata: u64,
+    /// The input had its footer: nothing was missing.
+    pub input_complete: bool,
+    /// Bytes of the input read as whole records; the rest was cut or damaged.
+    pub readable_bytes: u64,
+}
+
+/// The records found, in file order, schemas and channels once each.
+#[derive(Default)]
+struct Found {
+    schemas: BTreeMap<u16, (String, String, Vec<u8>)>,
+    channels: BTreeMap<u16, (u16, String, String, BTreeMap<String, String>)>,
+    /// (header, data, from a chunk cut short).
+    messages: Vec<(MessageHeader, Vec<u8>, bool)>,
+    metadata: Vec<mcap::records::Metadata>,
+    attachments: Vec<mcap::Attachment<'static>>,
+    footer: bool,
+}
+
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// A record: its opcode and its body.
+type RawRecord<'a> = (u8, &'a [u8]);
+
+/// The whole records of `bytes`, in order, and where the last whole one
+/// ends; a record cut short is returned apart.
+fn records(bytes: &[u8]) -> (Vec<RawRecord<'_>>, usize, Option<RawRecord<'_>>) {
+    let mut out = Vec::new();
+    let mut at = 0usize;
+    while at < bytes.len() {
+        let opcode = bytes[at];
+        let Some(len) = bytes
+            .get(at + 1..at + 9)
+            .and_then(|b| b.try_into().ok())
+            .map(u64::from_le_bytes)
+            .and_then(|l| usize::try_from(l).ok())
+        else {
+            return (out, at, None);
+        };
+        let body = at + 9;
+        match body.checked_add(len) {
+            Some(end) if end <= bytes.len() => {
+                out.push((opcode, &bytes[body..end]));
+                at = end;
+            }
+            _ => return (out, at, Some((opcode, &bytes[body..]))),
+        }
+    }
+    (out, at, None)
+}
+
+/// The records of a chunk's decompressed bytes (whole ones only).
+fn chunk_records(decompressed: &[u8]) -> Vec<RawRecord<'_>> {
+    records(decompressed).0
+}
+
+/// The most a chunk may decompress to here [bytes]: a damaged size field
+/// or a crafted stream must not take the memory of the host.
+const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// Decompresses as much of `data` as it holds, up to the `size` its chunk
+/// declares: all of it for a whole chunk, a prefix for one cut short.
+fn decompress(compression: &str, data: &[u8], size: u64) -> Option<Vec<u8>> {
+    let limit = usize::try_from(size.min(MAX_CHUNK_BYTES)).ok()?;
+    let mut out = Vec::with_capacity(limit.min(64 << 20));
+    let read_all = |r: &mut dyn std::io::Read, out: &mut Vec<u8>| {
+        // A truncated stream ends in an error: what came before it stays.
+        let mut buf = [0u8; 16 * 1024];
+        while out.len() < limit {
+            match r.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => out.extend_from_slice(&buf[..n.min(limit - out.len())]),
+            }
+        }
+    };
+    match compression {
+        "" => out.extend_from_slice(&data[..data.len().min(limit)]),
+        "zstd" => {
+            let mut d = zstd::stream::read::Decoder::new(data).ok()?;
+            read_all(&mut d, &mut out);
+        }
+        "lz4" => {
+            let mut d = lz4::Decoder::new(data).ok()?;
+            read_all(&mut d, &mut out);
+        }
+        _ => return None,
+    }
+    Some(out)
+}
+
+/// The header of a chunk cut short: its compression and the compressed
+/// bytes that made it into the file.
+fn partial_chunk(body: &[u8]) -> Option<(String, &[u8], u64)> {
+    // start, end, uncompressed size, crc, compression, records.
+    let size = u64::from_le_bytes(body.get(16..24)?.try_into().ok()?);
+    let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
+    let name_end = 32usize.checked_add(name_len)?;
+    let name = std::str::from_utf8(body.get(32..name_end)?).ok()?;
+    let data = body.get(name_end + 8..)?;
+    Some((name.to_string(), data, size))
+}
+
+impl Found {
+    /// Takes one record; false when it does not parse (the walk stops).
+    fn take(&mut self, opcode: u8, body: &[u8], partial: bool) -> bool {
+        let Ok(record) = std::panic::catch_unwind(|| mcap::parse_record(opcode, body)) else {
+            return false;
+        };
+        let Ok(record) = record else {
+            return false;
+        };
+        match record {
+            Record::Schema { header, data } => {
+                self.schemas.entry(header.id).or_insert((
+                    header.name,
+                    header.encoding,
+                    data.into_owned(),
+                ));
+            }
+            Record::Channel(c) => {
+                self.channels.entry(c.id).or_insert((
+                    c.schema_id,
+                    c.topic,
+                    c.message_encoding,
+                    c.metadata,
+                ));
+            }
+            Record::Message { header, data } => {
+                self.messages.push((header, data.into_owned(), partial));
+            }
+            Record::Chunk { header, data } => {
+                let Some(inner) = decompress(&header.compression, &data, header.uncompressed_size)
+                else {
+                    return false;
+                };
+                for (op, b) in chunk_records(&inner) {
+                    if !self.take(op, b, partial) {
+                        return false;
+                    }
+                }
+            }
+            Record::Metadata(m) => self.metadata.push(m),
+            Record::Attachment { header, data, .. } => self.attachments.push(mcap::Attachment {
+                log_time: header.log_time,
+                create_time: header.create_time,
+                name: header.name,
+                media_type: header.media_type,
+                data: Cow::Owned(data.into_owned()),
+            }),
+            Record::Footer(_) => self.footer = true,
+            _ => {}
+        }
+        true
+    }
+
+    /// Whole records of a chunk cut short; how many messages they held.
+    fn salvage(&mut self, body: &[u8]) -> u64 {
+        let Some((compression, data, size)) = partial_chunk(body) else {
+            return 0;
+        };
+        let Some(inner) = decompress(&compression, data, size) else {
+            return 0;
+        };
+        let before = self.messages.len();
+        for (op, b) in chunk_records(&inner) {
+            if !self.take(op, b, true) {
+                break;
+            }
+        }
+        (self.messages.len() - before) as u64
+    }
+}
+
+/// Reads `input` as far as it goes and writes what it holds to `output`.
+pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
+    let bytes = std::fs::read(input).map_err(|e| RecoverError::Write {
+        path: input.to_path_buf(),
+        error: e.to_string(),
+    })?;
+    recover_bytes(&bytes, input, output)
+}
+
+/// [`recover`] of bytes already read (`input` names them in errors).
+pub fn recover_bytes(bytes: &[u8], input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(RecoverError::NotMcap(input.to_path_buf()));
+    }
+    let body = &bytes[MAGIC.len()..];
+    let (whole, end, cut) = records(body);
+    let mut found = Found::default();
+    let mut readable = MAGIC.len();
+    let mut stopped = false;
+    let mut offset = 0usize;
+    for (opcode, b) in whole {
+        // Record boundaries are where the walk may stop.
+        if !found.take(opcode, b, false) {
+            stopped = true;
+            break;
+        }
+        offset += 9 + b.len();
+        readable = MAGIC.len() + offset;
+    }
+    debug_assert!(stopped || offset == end);
+    let mut from_partial = 0;
+    if let (false, Some((op::CHUNK, b))) = (stopped, cut) {
+        from_partial = found.salvage(b);
+    }
+    write(&found, output, readable as u64, from_partial)
+}
+
+/// Writes what was found as a complete, indexed file.
+fn write(
+    found: &Found,
+    output: &Path,
+    readable: u64,
+    from_partial_chunk: u64,
+) -> Result<Recovered, RecoverError> {
+    let fail = |e: &dyn std::fmt::Display| RecoverError::Write {
+        path: output.to_path_buf(),
+        error: e.to_string(),
+    };
+    let file = std::fs::File::create(output).map_err(|e| fail(&e))?;
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .library(concat!("octohil-logs recover ", env!("CARGO_PKG_VERSION")))
+        .create(BufWriter::new(file))
+        .map_err(|e| fail(&e))?;
+    for (id, (name, encoding, data)) in &found.schemas {
+        w.add_schema_with_id(*id, name, encoding, data)
+            .map_err(|e| fail(&e))?;
+    }
+    let mut out = Recovered {
+        from_partial_chunk,
+        input_complete: found.footer,
+        readable_bytes: readable,
+        ..Recovered::default()
+    };
+    for (id, (schema, topic, encoding, metadata)) in &found.channels {
+        // A channel whose schema was lost keeps its messages, schemaless.
+        let schema = if found.schemas.contains_key(schema) {
+            *schema
+        } else {
+            0
+        };
+        w.add_channel_with_id(*id, schema, topic, encoding, metadata)
+            .map_err(|e| fail(&e))?;
+        out.channels += 1;
+    }
+    for (header, data, _) in &found.messages {
+        if !found.channels.contains_key(&header.channel_id) {
+            out.orphaned += 1;
+            continue;
+        }
+        w.write_to_known_channel(header, data)
+            .map_err(|e| fail(&e))?;
+        out.messages += 1;
+    }
+    for m in &found.metadata {
+        w.write_metadata(m).map_err(|e| fail(&e))?;
+        out.metadata += 1;
+    }
+    for a in &found.attachments {
+        w.attach(a).map_err(|e| fail(&e))?;
+        out.attachments += 1;
+    }
+    w.finish().map_err(|e| fail(&e))?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_stop_at_a_record_cut_short() {
+        let mut b = vec![0x05];
+        b.extend_from_slice(&3u64.to_le_bytes());
+        b.extend_from_slice(b"abc");
+        b.push(0x06);
+        b.extend_from_slice(&10u64.to_le_bytes());
+        b.extend_from_slice(b"xy");
+        let (whole, end, cut) = records(&b);
+        assert_eq!(whole, vec![(0x05, &b"abc"[..])]);
+        assert_eq!(end, 12);
+        assert_eq!(cut, Some((0x06, &b"xy"[..])));
+    }
+
+    #[test]
+    fn a_truncated_zstd_stream_gives_its_prefix() {
+        // Little to compress, so the stream holds many blocks to cut between.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let data: Vec<u8> = (0..400_000)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x % 7) as u8
+            })
+            .collect();
+        let z = zstd::stream::encode_all(&data[..], 1).expect("compress");
+        let size = data.len() as u64;
+        let half = decompress("zstd", &z[..z.len() / 2], size).expect("zstd");
+        assert!(!half.is_empty() && half.len() < data.len());
+        assert_eq!(&data[..half.len()], &half[..]);
+        assert_eq!(decompress("zstd", &z, size).expect("zstd"), data);
+        // No more than the chunk declares, whatever the stream holds.
+        assert_eq!(decompress("zstd", &z, 1000).expect("zstd"), data[..1000]);
+        assert!(decompress("brotli", &z, size).is_none());
+    }
+}
