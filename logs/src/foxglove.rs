@@ -296,6 +296,28 @@ pub struct SceneEntity {
     pub cylinders: Vec<Cylinder>,
     /// Arrows.
     pub arrows: Vec<Arrow>,
+    /// Key-value pairs about the entity (none). This and the five empty
+    /// lists below are required by Foxglove's schema, drawn or not.
+    pub metadata: Vec<KeyValue>,
+    /// Spheres (none).
+    pub spheres: Vec<serde_json::Value>,
+    /// Lines (none).
+    pub lines: Vec<serde_json::Value>,
+    /// Triangle lists (none).
+    pub triangles: Vec<serde_json::Value>,
+    /// Texts (none).
+    pub texts: Vec<serde_json::Value>,
+    /// Models (none).
+    pub models: Vec<serde_json::Value>,
+}
+
+/// `foxglove.KeyValuePair`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KeyValue {
+    /// Key.
+    pub key: String,
+    /// Value.
+    pub value: String,
 }
 
 /// `foxglove.SceneUpdate`.
@@ -395,6 +417,12 @@ pub fn octorotor(arm_length_m: f64, time_ns: u64) -> SceneUpdate {
             cubes,
             cylinders,
             arrows: vec![heading],
+            metadata: Vec::new(),
+            spheres: Vec::new(),
+            lines: Vec::new(),
+            triangles: Vec::new(),
+            texts: Vec::new(),
+            models: Vec::new(),
         }],
     }
 }
