@@ -35,6 +35,7 @@ pub mod cycle;
 pub mod logging;
 pub mod observe;
 pub mod paper;
+pub mod progress;
 pub mod px4;
 pub mod report;
 pub mod rt;

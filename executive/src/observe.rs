@@ -16,6 +16,7 @@ use logs::{CycleStatus, CycleTiming, LogSink};
 use crate::cycle::events::Event;
 use crate::cycle::CycleRecord;
 use crate::logging::{self, TimeBase};
+use crate::progress::Progress;
 use crate::report::TraceWriter;
 use crate::rt::host::unix_now_ns;
 use crate::rt::RealtimeJson;
@@ -29,6 +30,8 @@ pub struct RunObserver<'a> {
     log: &'a LogSink,
     trace: Option<&'a ArrayQueue<CycleRecord>>,
     afap: bool,
+    /// The status line's counts, when there is one.
+    progress: Option<&'a Progress>,
     /// The log's time base, set when the loop starts.
     pub time: TimeBase,
 }
@@ -41,6 +44,9 @@ impl Observer for RunObserver<'_> {
     }
 
     fn cycle(&mut self, record: &CycleRecord, timing: &CycleTiming, status: &CycleStatus) -> bool {
+        if let Some(p) = self.progress {
+            p.record(status);
+        }
         let entry = logging::cycle_log(record, &self.time, unix_now_ns(), timing, status);
         if self.afap {
             self.log.push_waiting(&entry);
@@ -80,7 +86,7 @@ impl Observer for RunObserver<'_> {
 pub fn observed<R>(
     log: &LogSink,
     trace: Option<&mut TraceWriter>,
-    afap: bool,
+    (afap, progress): (bool, Option<&Progress>),
     period_ns: u64,
     body: impl FnOnce(&mut RunObserver<'_>) -> R,
 ) -> (R, TimeBase) {
@@ -101,6 +107,7 @@ pub fn observed<R>(
             log,
             trace: writer.is_some().then_some(&queue),
             afap,
+            progress,
             time: TimeBase {
                 start_unix_ns: 0,
                 period_ns,

@@ -825,3 +825,55 @@ fn under_polled_hops_a_hung_controller_costs_the_executive_only_its_windows() {
         "the executive used {cpu:.2} s of CPU in a 4-s run with the controller hung for 2.5 s"
     );
 }
+
+/// `octohil run ARGS` with stderr on a new pseudo-terminal: what it drew
+/// there, and its stdout.
+fn run_on_a_terminal(args: &[&str]) -> (String, Vec<u8>) {
+    use std::io::Read as _;
+    let pty = nix::pty::openpty(None, None).expect("a pseudo-terminal");
+    let stderr = std::fs::File::from(pty.slave);
+    let child = common::command()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::from(stderr))
+        .spawn()
+        .expect("octohil starts");
+    let mut master = std::fs::File::from(pty.master);
+    let reader = std::thread::spawn(move || {
+        let mut seen = Vec::new();
+        let mut buf = [0u8; 4096];
+        // Ends with EIO once the child (the last holder of the slave) exits.
+        while let Ok(n) = master.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            seen.extend_from_slice(&buf[..n]);
+        }
+        String::from_utf8_lossy(&seen).into_owned()
+    });
+    let out = child.wait_with_output().expect("the run ends");
+    assert!(out.status.success(), "the run failed");
+    (reader.join().expect("reader"), out.stdout)
+}
+
+#[test]
+fn on_a_terminal_a_run_keeps_a_status_line_and_quiet_or_a_pipe_keeps_none() {
+    let _one = serial();
+    let (drawn, stdout) = run_on_a_terminal(&["run", "--duration", "1.5", "--json"]);
+    assert!(
+        drawn.contains("cycle ") && drawn.contains(" of 1500 | late "),
+        "no status line on the terminal: {drawn:?}"
+    );
+    assert!(drawn.contains("| log "), "{drawn:?}");
+    // --json on stdout is untouched by it.
+    let v: Value = serde_json::from_slice(&stdout).expect("one JSON object");
+    assert_eq!(v["outcome"], "completed");
+    let (drawn, _) = run_on_a_terminal(&["run", "--duration", "0.5", "--quiet"]);
+    assert!(
+        !drawn.contains(" of 500 | late "),
+        "--quiet drew: {drawn:?}"
+    );
+    // Not a terminal: nothing of it in the captured stderr.
+    let out = octohil(&["run", "--duration", "0.5"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains(" | late "));
+}

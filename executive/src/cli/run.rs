@@ -93,6 +93,10 @@ pub(crate) struct RunArgs {
     /// both CPUs [default: 0, block on events].
     #[arg(long, value_name = "US")]
     poll_us: Option<u64>,
+    /// No status line on the terminal while the run goes (there is none
+    /// anyway when stderr is not a terminal).
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// The `run --json` object: the `sim` keys and the executive's.
@@ -126,11 +130,35 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     )
     .map_err(|e| UsageError(e.into()))?;
     eprintln!("octohil: logging to {}", log_path.display());
-    let period_ns = (1e9 / scenario.rate_hz).round() as u64;
-    let (output, time) =
-        observe::observed(&log, trace.as_mut(), args.afap, period_ns, |observer| {
-            run::run(&config, &scenario, &mode, observer)
-        });
+    let period_ns = scenario.period_ns();
+    // Started here, before the run takes real-time priority: the status
+    // line's thread stays unpinned at normal priority.
+    let progress = std::sync::Arc::new(executive::progress::Progress::default());
+    let shape = executive::progress::RunShape {
+        planned: scenario.cycles,
+        rate_hz: scenario.rate_hz,
+        link: config
+            .executive
+            .controller_link
+            .clone()
+            .or_else(|| config.executive.plant_link.clone()),
+    };
+    let status = executive::progress::StatusLine::start(
+        std::sync::Arc::clone(&progress),
+        shape,
+        Some(log_path.clone()),
+        args.quiet,
+    );
+    let (output, time) = observe::observed(
+        &log,
+        trace.as_mut(),
+        (args.afap, Some(&progress)),
+        period_ns,
+        |observer| run::run(&config, &scenario, &mode, observer),
+    );
+    if let Some(s) = status {
+        s.finish();
+    }
     let output = output.map_err(UsageError)?;
     finish_trace(trace, args.trace.as_deref())?;
     let sim = RunReport::of_run(&scenario, &output.result, output.wall_time_s)
