@@ -37,6 +37,7 @@ pub mod observe;
 pub mod paper;
 pub mod progress;
 pub mod px4;
+pub mod replay;
 pub mod report;
 pub mod rt;
 pub mod run;

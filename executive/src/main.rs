@@ -54,6 +54,11 @@ enum Command {
     /// Work on log files: `log recover IN OUT` makes a complete, indexed
     /// copy of a log cut short.
     Log(cli::log::LogArgs),
+    /// Fly a recorded run again from its log, without its controller (or
+    /// board): the plant re-integrated with the wrench applied in each
+    /// cycle, the true state held to the logged one bit for bit (exit 0
+    /// identical, 1 a difference, with the first cycle that differs).
+    Replay(cli::replay::ReplayArgs),
     /// Test a board someone else wrote against io/PROTOCOL.md: play the
     /// host over LINK and run every named check (exit 0 all pass, 1 one
     /// fails, 2 no board to talk to).
@@ -86,6 +91,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => cli::batch::batch_command(a, false),
         Command::Report(a) => cli::report::report_command(a),
         Command::Log(a) => cli::log::log_command(a),
+        Command::Replay(a) => cli::replay::replay_command(a),
         Command::Config(a) => cli::config::config_command(a),
         Command::Conform(a) => cli::conform::conform_command(a),
         Command::Bench(a) => cli::bench::bench_command(a),

@@ -14,6 +14,7 @@ pub(crate) mod board;
 pub(crate) mod config;
 pub(crate) mod conform;
 pub(crate) mod log;
+pub(crate) mod replay;
 pub(crate) mod report;
 pub(crate) mod role;
 pub(crate) mod run;

@@ -1,0 +1,216 @@
+//! `octohil replay`: logs of an `--afap` run, a real-time run and a run with
+//! a controller board over a pseudo-terminal reproduce their true states to
+//! the last bit with nothing but the log, and a log edited to change one
+//! applied wrench is caught at the cycle after it.
+
+mod common;
+
+use std::sync::Mutex;
+
+use common::{json, octohil, succeeded, temp, Board};
+use serde_json::Value;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn path(p: &std::path::Path) -> &str {
+    p.to_str().expect("utf-8")
+}
+
+/// `replay LOG --json`: its exit code and object.
+fn replay(log: &std::path::Path, extra: &[&str]) -> (Option<i32>, Value) {
+    let mut args = vec!["replay", path(log), "--json"];
+    args.extend_from_slice(extra);
+    let out = octohil(&args);
+    (out.status.code(), json(&out))
+}
+
+#[test]
+fn an_afap_run_replays_bit_for_bit_with_its_trace_and_metrics() {
+    let _one = serial();
+    let (log, run_csv, replay_csv) = (
+        temp("replay-afap.mcap"),
+        temp("replay-afap-run.csv"),
+        temp("replay-afap-replay.csv"),
+    );
+    let v = succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "2",
+        "--json",
+        "--log",
+        path(&log),
+        "--trace",
+        path(&run_csv),
+    ]);
+    let (code, r) = replay(&log, &["--trace", path(&replay_csv)]);
+    assert_eq!(code, Some(0), "{r}");
+    assert_eq!(r["replay"]["identical"], true, "{r}");
+    assert_eq!(r["replay"]["cycles"], 2000);
+    assert!(r["replay"]["first_difference"].is_null());
+    // The sim keys of the replayed run are the run's own.
+    for key in [
+        "position",
+        "attitude",
+        "force_variance",
+        "torque_variance",
+        "outcome",
+    ] {
+        assert_eq!(r[key], v[key], "{key}");
+    }
+    let (a, b) = (
+        std::fs::read(&run_csv).expect("run trace"),
+        std::fs::read(&replay_csv).expect("replay trace"),
+    );
+    assert!(a == b, "the replayed trace differs from the run's");
+}
+
+#[test]
+fn a_real_time_run_and_a_board_run_replay_with_no_peer_attached() {
+    let _one = serial();
+    let log = temp("replay-realtime.mcap");
+    let v = succeeded(&["run", "--duration", "1", "--json", "--log", path(&log)]);
+    let (code, r) = replay(&log, &[]);
+    assert_eq!(code, Some(0), "{r}");
+    assert_eq!(r["replay"]["identical"], true);
+    assert_eq!(r["replay"]["cycles"], v["cycles"]);
+    // The board's answers stand in for the board, which is gone by now.
+    let log = temp("replay-board.mcap");
+    {
+        let board = Board::start(&[]);
+        succeeded(&[
+            "run",
+            "--afap",
+            "--duration",
+            "1",
+            "--json",
+            "--controller-link",
+            &board.link(),
+            "--log",
+            path(&log),
+        ]);
+    }
+    let (code, r) = replay(&log, &[]);
+    assert_eq!(code, Some(0), "{r}");
+    assert_eq!(
+        (
+            r["replay"]["identical"].as_bool(),
+            r["replay"]["cycles"].as_u64()
+        ),
+        (Some(true), Some(1000))
+    );
+}
+
+/// A copy of `log` whose applied wrench of cycle `k` has `dz` added to f_z.
+fn edited(log: &std::path::Path, out: &std::path::Path, k: u32, dz: f64) {
+    let bytes = std::fs::read(log).expect("the log");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(out).expect("create"),
+    ))
+    .expect("writer");
+    let mut channels = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let m = m.expect("message");
+        let id = *channels.entry(m.channel.id).or_insert_with(|| {
+            let schema = m.channel.schema.as_ref().map_or(0, |s| {
+                w.add_schema(&s.name, &s.encoding, &s.data).expect("schema")
+            });
+            w.add_channel(
+                schema,
+                &m.channel.topic,
+                &m.channel.message_encoding,
+                &m.channel.metadata,
+            )
+            .expect("channel")
+        });
+        let mut data = m.data.into_owned();
+        if m.channel.topic == "/octohil/cycle" && m.sequence == k {
+            let mut v: Value = serde_json::from_slice(&data).expect("cycle JSON");
+            let fz = v["wrench"][2].as_f64().expect("f_z");
+            v["wrench"][2] = (fz + dz).into();
+            data = serde_json::to_vec(&v).expect("encode");
+        }
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&header, &data).expect("write");
+    }
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("complete");
+    let _ = summary;
+    let info = logs::RunLog::read(log).expect("the log reads");
+    for (name, metadata) in info.metadata {
+        w.write_metadata(&mcap::records::Metadata { name, metadata })
+            .expect("metadata");
+    }
+    w.finish().expect("finish");
+}
+
+#[test]
+fn one_changed_wrench_is_reported_at_the_cycle_after_it() {
+    let _one = serial();
+    let (log, changed) = (temp("replay-edit.mcap"), temp("replay-edited.mcap"));
+    succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "1",
+        "--json",
+        "--log",
+        path(&log),
+    ]);
+    edited(&log, &changed, 500, 0.5);
+    let (code, r) = replay(&changed, &[]);
+    assert_eq!(code, Some(1), "a difference exits 1: {r}");
+    let d = &r["replay"]["first_difference"];
+    assert_eq!(r["replay"]["identical"], false);
+    assert_eq!(
+        (d["cycle"].as_u64(), d["wrench_cycle"].as_u64()),
+        (Some(501), Some(500)),
+        "{d}"
+    );
+    assert!(d["position_m"].as_f64().is_some_and(|x| x > 0.0), "{d}");
+    // The untouched copy of the same log replays clean: the edit is the cause.
+    let (code, _) = replay(&log, &[]);
+    assert_eq!(code, Some(0));
+}
+
+#[test]
+fn a_plant_board_s_log_and_what_is_no_log_are_refused_with_the_reason() {
+    let _one = serial();
+    let log = temp("replay-plant-board.mcap");
+    {
+        let board = Board::start_as("plant", "serial", &[]);
+        let link = board.link();
+        succeeded(&[
+            "run",
+            "--afap",
+            "--duration",
+            "0.5",
+            "--json",
+            "--plant-link",
+            &link,
+            "--log",
+            path(&log),
+        ]);
+    }
+    let out = octohil(&["replay", path(&log)]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("the plant of this run was a board"), "{err}");
+    let junk = temp("replay-junk.mcap");
+    std::fs::write(&junk, b"not a log").expect("write");
+    let out = octohil(&["replay", path(&junk)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not MCAP"));
+}
