@@ -59,22 +59,101 @@ pub struct ReplaySummary {
     pub first_difference: Option<Difference>,
 }
 
-/// The scenario a log was run with, from the configuration it carries.
-pub fn scenario_of(log: &RunLog) -> Result<(Config, Scenario), ReplayError> {
+/// The configuration a log was run with, as it carries it.
+pub fn config_of(log: &RunLog) -> Result<Config, ReplayError> {
     let text = log
         .metadata
         .get("octohil")
         .and_then(|m| m.get("config"))
         .ok_or(ReplayError::NoConfig)?;
-    let config: Config =
-        serde_json::from_str(text).map_err(|e| ReplayError::Config(e.to_string()))?;
+    serde_json::from_str(text).map_err(|e| ReplayError::Config(e.to_string()))
+}
+
+/// The scenario of `config`, with another law when `law` says so.
+pub fn scenario_with(
+    config: &Config,
+    law: Option<crate::config::LawName>,
+) -> Result<Scenario, ReplayError> {
+    let mut c = config.clone();
+    if let Some(l) = law {
+        c.controller.law = l;
+    }
+    c.scenario("<the log's configuration>")
+        .map_err(|e| ReplayError::Config(e.to_string()))
+}
+
+/// The scenario a log was run with, for flying its plant again: refused
+/// when the plant was a board.
+pub fn scenario_of(log: &RunLog) -> Result<(Config, Scenario), ReplayError> {
+    let config = config_of(log)?;
     if let Some(link) = &config.executive.plant_link {
         return Err(ReplayError::PlantBoard(link.clone()));
     }
-    let scenario = config
-        .scenario("<the log's configuration>")
-        .map_err(|e| ReplayError::Config(e.to_string()))?;
+    let scenario = scenario_with(&config, None)?;
     Ok((config, scenario))
+}
+
+/// The `open_loop` object of `replay --open-loop --json`: a controller fed
+/// the recorded measured states, its wrench against the recorded one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct OpenLoopSummary {
+    /// Cycles fed.
+    pub cycles: u64,
+    /// Of those, compared: the recorded wrench was the controller's, not
+    /// the executive's fallback.
+    pub compared: u64,
+    /// Every compared wrench equal to the recorded one, bit for bit.
+    pub identical: bool,
+    /// The first compared cycle whose wrench differs.
+    pub first_difference: Option<u64>,
+    /// Compared cycles whose wrench differs.
+    pub differing: u64,
+    /// The largest force difference of a component [N].
+    pub max_force_n: f64,
+    /// The largest torque difference of a component [N·m].
+    pub max_torque_nm: f64,
+    /// The mean over the compared cycles of the largest force difference [N].
+    pub mean_force_n: f64,
+    /// The mean of the largest torque difference [N·m].
+    pub mean_torque_nm: f64,
+}
+
+/// Feeds the recorded measured states of `cycles` (in order) to the
+/// controller of `scenario`, against the desired pose of each cycle, and
+/// compares its (saturated) wrench with the recorded one.
+#[must_use]
+pub fn open_loop(scenario: &Scenario, cycles: &[CycleLog]) -> OpenLoopSummary {
+    let mut control = crate::cycle::ControllerCore::new(scenario);
+    let mut s = OpenLoopSummary {
+        identical: true,
+        ..OpenLoopSummary::default()
+    };
+    let (mut sum_f, mut sum_t) = (0.0, 0.0);
+    for c in cycles {
+        s.cycles += 1;
+        let w = control.update(c.cycle, &logs_measured(c)).wrench.to_array();
+        if c.fallback {
+            continue;
+        }
+        s.compared += 1;
+        let d: [f64; 6] = core::array::from_fn(|i| (w[i] - c.wrench[i]).abs());
+        let df = d[..3].iter().fold(0.0f64, |m, x| m.max(*x));
+        let dt = d[3..].iter().fold(0.0f64, |m, x| m.max(*x));
+        if w != c.wrench {
+            s.identical = false;
+            s.differing += 1;
+            s.first_difference.get_or_insert(c.cycle);
+        }
+        s.max_force_n = s.max_force_n.max(df);
+        s.max_torque_nm = s.max_torque_nm.max(dt);
+        sum_f += df;
+        sum_t += dt;
+    }
+    if s.compared > 0 {
+        s.mean_force_n = sum_f / s.compared as f64;
+        s.mean_torque_nm = sum_t / s.compared as f64;
+    }
+    s
 }
 
 /// Re-integrates `cycles` (the log's, in order from 0) in `scenario`,

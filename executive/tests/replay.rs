@@ -208,9 +208,54 @@ fn a_plant_board_s_log_and_what_is_no_log_are_refused_with_the_reason() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("the plant of this run was a board"), "{err}");
+    // Its recorded states still hold the controller to its answers.
+    let (code, r) = replay(&log, &["--open-loop"]);
+    assert_eq!(code, Some(0), "{r}");
+    assert_eq!(r["open_loop"]["identical"], true, "{r}");
     let junk = temp("replay-junk.mcap");
     std::fs::write(&junk, b"not a log").expect("write");
     let out = octohil(&["replay", path(&junk)]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not MCAP"));
+}
+
+#[test]
+fn open_loop_holds_a_controller_to_the_recorded_answers_and_refly_is_sim_with_another_law() {
+    let _one = serial();
+    let log = temp("replay-open-loop.mcap");
+    succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "1",
+        "--json",
+        "--log",
+        path(&log),
+    ]);
+    // The law that flew the run gives back every recorded wrench.
+    let (code, r) = replay(&log, &["--open-loop"]);
+    assert_eq!(code, Some(0), "{r}");
+    let o = &r["open_loop"];
+    assert_eq!(
+        (o["identical"].as_bool(), o["compared"].as_u64()),
+        (Some(true), Some(1000)),
+        "{o}"
+    );
+    assert_eq!(o["max_force_n"], 0.0);
+    // Another law does not, and says by how much.
+    let (code, r) = replay(&log, &["--open-loop", "--controller", "pd"]);
+    assert_eq!(code, Some(1), "{r}");
+    let o = &r["open_loop"];
+    assert_eq!(
+        (r["controller"].as_str(), o["identical"].as_bool()),
+        (Some("pd"), Some(false))
+    );
+    assert!(o["max_force_n"].as_f64().is_some_and(|d| d > 0.0), "{o}");
+    // Re-flying with another law is sim of the log's scenario with it.
+    let (code, r) = replay(&log, &["--controller", "lsm"]);
+    assert_eq!(code, Some(0), "{r}");
+    let sim = succeeded(&["sim", "--duration", "1", "--controller", "lsm", "--json"]);
+    for key in ["position", "attitude", "force_variance", "controller"] {
+        assert_eq!(r[key], sim[key], "{key}");
+    }
 }
