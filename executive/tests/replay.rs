@@ -22,6 +22,19 @@ fn path(p: &std::path::Path) -> &str {
     p.to_str().expect("utf-8")
 }
 
+/// A 1-s `run --afap` logged to `log`.
+fn afap_log(log: &std::path::Path) -> Value {
+    succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "1",
+        "--json",
+        "--log",
+        path(log),
+    ])
+}
+
 /// `replay LOG --json`: its exit code and object.
 fn replay(log: &std::path::Path, extra: &[&str]) -> (Option<i32>, Value) {
     let mut args = vec!["replay", path(log), "--json"];
@@ -160,15 +173,7 @@ fn edited(log: &std::path::Path, out: &std::path::Path, k: u32, dz: f64) {
 fn one_changed_wrench_is_reported_at_the_cycle_after_it() {
     let _one = serial();
     let (log, changed) = (temp("replay-edit.mcap"), temp("replay-edited.mcap"));
-    succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "1",
-        "--json",
-        "--log",
-        path(&log),
-    ]);
+    afap_log(&log);
     edited(&log, &changed, 500, 0.5);
     let (code, r) = replay(&changed, &[]);
     assert_eq!(code, Some(1), "a difference exits 1: {r}");
@@ -223,15 +228,7 @@ fn a_plant_board_s_log_and_what_is_no_log_are_refused_with_the_reason() {
 fn open_loop_holds_a_controller_to_the_recorded_answers_and_refly_is_sim_with_another_law() {
     let _one = serial();
     let log = temp("replay-open-loop.mcap");
-    succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "1",
-        "--json",
-        "--log",
-        path(&log),
-    ]);
+    afap_log(&log);
     // The law that flew the run gives back every recorded wrench.
     let (code, r) = replay(&log, &["--open-loop"]);
     assert_eq!(code, Some(0), "{r}");

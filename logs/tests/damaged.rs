@@ -94,6 +94,18 @@ fn a_record_longer_than_its_uncompressed_chunk_is_an_error_not_a_crash() {
     assert!(RunLog::from_bytes(attachment).is_err());
 }
 
+/// The valid log with `flips` applied (each a byte XORed with a non-zero
+/// value) and cut after the byte `cut` picks.
+fn damaged(flips: &[(prop::sample::Index, u8)], cut: &prop::sample::Index) -> Vec<u8> {
+    let mut bytes = valid().to_vec();
+    for (at, value) in flips {
+        let i = at.index(bytes.len());
+        bytes[i] ^= value | 1;
+    }
+    bytes.truncate(cut.index(bytes.len()) + 1);
+    bytes
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -102,13 +114,8 @@ proptest! {
         flips in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
         cut in any::<prop::sample::Index>(),
     ) {
-        let mut bytes = valid().to_vec();
-        for (at, value) in &flips {
-            let i = at.index(bytes.len());
-            bytes[i] ^= value | 1;
-        }
-        let len = cut.index(bytes.len()) + 1;
-        if let Ok(log) = RunLog::from_bytes(&bytes[..len]) {
+        let bytes = damaged(&flips, &cut);
+        if let Ok(log) = RunLog::from_bytes(&bytes) {
             prop_assert!(log.cycles.len() as u64 <= CYCLES);
             let _ = log.metrics(log.complete);
             let _ = log.timings().summary();
@@ -120,14 +127,9 @@ proptest! {
         flips in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
         cut in any::<prop::sample::Index>(),
     ) {
-        let mut bytes = valid().to_vec();
-        for (at, value) in &flips {
-            let i = at.index(bytes.len());
-            bytes[i] ^= value | 1;
-        }
-        let len = cut.index(bytes.len()) + 1;
+        let bytes = damaged(&flips, &cut);
         let out = common::temp("damaged-recovered.mcap");
-        if logs::recover::recover_bytes(&bytes[..len], std::path::Path::new("damaged"), &out).is_ok() {
+        if logs::recover::recover_bytes(&bytes, std::path::Path::new("damaged"), &out).is_ok() {
             // Whatever was salvaged makes a complete file.
             let fixed = std::fs::read(&out).expect("written");
             prop_assert!(mcap::Summary::read(&fixed).is_ok_and(|s| s.is_some()));

@@ -193,6 +193,32 @@ pub struct Spreads {
     pub ratios_10000hz: super::rounds::Spread,
 }
 
+/// The p50 and p99 round-trip ratio rows labelled `labels`: each ratio
+/// and the two figures it divides.
+fn round_trip_rows(
+    labels: [&'static str; 2],
+    (p50, p99): (Option<f64>, Option<f64>),
+    executive: Option<Figures>,
+    raw: Option<Figures>,
+) -> Vec<(&'static str, String, String)> {
+    let f = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.2}"));
+    let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} us"));
+    let pick: [fn(&Figures) -> Option<f64>; 2] = [|x| x.p50_us, |x| x.p99_us];
+    labels
+        .into_iter()
+        .zip([p50, p99])
+        .zip(pick)
+        .map(|((label, value), g)| {
+            let figures = format!(
+                "{} / {}",
+                us(executive.as_ref().and_then(g)),
+                us(raw.as_ref().and_then(g))
+            );
+            (label, f(value), figures)
+        })
+        .collect()
+}
+
 /// One row of figures as printed: p50, p90, p99, max [us] to 0.1, the late
 /// share to 1e-4 (`-` where none), and the count.
 fn cells(x: &Figures) -> [String; 6] {
@@ -384,8 +410,6 @@ impl BenchReport {
 
     /// The ratio rows: name, value, and the two figures it divides.
     fn ratio_rows(&self) -> Vec<(&'static str, String, String)> {
-        let f = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.2}"));
-        let us = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} us"));
         let c1 = self.cyclictest_1000hz.as_ref();
         let mut rows = self.wakeup_rows(
             [
@@ -423,49 +447,27 @@ impl BenchReport {
             self.executive_10000hz.as_ref(),
             self.cyclictest_10000hz.as_ref(),
         ));
-        let (rt, raw) = (self.executive_round_trip, self.raw_round_trip);
-        for (label, value, g) in [
-            (
+        rows.extend(round_trip_rows(
+            [
                 "round_trip p50 (executive / raw iceoryx2)",
-                self.ratios.round_trip,
-                (|f: &Figures| f.p50_us) as fn(&Figures) -> Option<f64>,
-            ),
-            (
                 "round_trip p99 (executive / raw iceoryx2)",
-                self.ratios.round_trip_p99,
-                |f: &Figures| f.p99_us,
+            ],
+            (self.ratios.round_trip, self.ratios.round_trip_p99),
+            self.executive_round_trip,
+            self.raw_round_trip,
+        ));
+        rows.extend(round_trip_rows(
+            [
+                "polled round_trip p50 (executive / raw polled)",
+                "polled round_trip p99 (executive / raw polled)",
+            ],
+            (
+                self.ratios_polled.round_trip,
+                self.ratios_polled.round_trip_p99,
             ),
-        ] {
-            let figures = format!(
-                "{} / {}",
-                us(rt.as_ref().and_then(g)),
-                us(raw.as_ref().and_then(g))
-            );
-            rows.push((label, f(value), figures));
-        }
-        let (rt, raw) = (
             self.executive_polled.map(|e| e.round_trip),
             self.raw_round_trip_polled,
-        );
-        for (label, value, g) in [
-            (
-                "polled round_trip p50 (executive / raw polled)",
-                self.ratios_polled.round_trip,
-                (|f: &Figures| f.p50_us) as fn(&Figures) -> Option<f64>,
-            ),
-            (
-                "polled round_trip p99 (executive / raw polled)",
-                self.ratios_polled.round_trip_p99,
-                |f: &Figures| f.p99_us,
-            ),
-        ] {
-            let figures = format!(
-                "{} / {}",
-                us(rt.as_ref().and_then(g)),
-                us(raw.as_ref().and_then(g))
-            );
-            rows.push((label, f(value), figures));
-        }
+        ));
         rows
     }
 
