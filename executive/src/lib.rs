@@ -32,6 +32,7 @@ pub mod board;
 pub mod config;
 pub mod conform;
 pub mod cycle;
+pub mod live;
 pub mod logging;
 pub mod observe;
 pub mod paper;

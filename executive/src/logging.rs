@@ -141,6 +141,7 @@ pub fn open(
     scenario: &Scenario,
     config: &Config,
     mode: &str,
+    tap: Option<Box<dyn logs::MessageTap>>,
 ) -> Result<LogSink, LogError> {
     let mut metadata = host_metadata();
     metadata.insert(
@@ -154,7 +155,7 @@ pub fn open(
     metadata.insert("mode".to_string(), mode.to_string());
     let mut info = run_info(scenario, mode);
     info.motor_level = config.executive.mavlink_controller();
-    LogSink::create(path, &info, metadata, &LogOptions::default())
+    LogSink::create_tapped(path, &info, metadata, &LogOptions::default(), tap)
 }
 
 /// The end-of-run attachments: the summary JSON and, for runs that measured

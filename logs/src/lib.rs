@@ -30,4 +30,4 @@ pub use record::{Actuators, CycleLog, EventLog, EventRecord, Level, Pose, RunInf
 pub use timing::{
     CycleStatus, CycleTiming, Latency, LatencySummary, Misses, TimingSummary, Timings,
 };
-pub use writer::{Compression, LogAttachment, LogError, LogOptions, LogSink, LogStats};
+pub use writer::{Compression, LogAttachment, LogError, LogOptions, LogSink, LogStats, MessageTap};

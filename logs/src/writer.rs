@@ -247,11 +247,18 @@ struct TimingMessage<'a> {
 fn add_channels(
     mcap: &mut McapFile,
     info: &RunInfo,
+    topics: &mut BTreeMap<u16, &'static str>,
+    mut tap: Option<&mut Box<dyn MessageTap>>,
 ) -> Result<(u16, u16, Channels), mcap::McapError> {
     let no_meta = BTreeMap::new();
-    let mut channel = |topic: &str, schema_name: &str, schema: &str| {
+    let mut channel = |topic: &'static str, schema_name: &'static str, schema: &'static str| {
         let id = mcap.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
-        mcap.add_channel(id, topic, "json", &no_meta)
+        let channel = mcap.add_channel(id, topic, "json", &no_meta)?;
+        topics.insert(channel, topic);
+        if let Some(t) = tap.as_mut() {
+            t.channel(topic, schema_name, schema);
+        }
+        Ok::<u16, mcap::McapError>(channel)
     };
     let run = channel(topics::RUN, "octohil.RunInfo", schemas::RUN_INFO)?;
     let scene = channel(topics::SCENE, "foxglove.SceneUpdate", schemas::SCENE_UPDATE)?;
@@ -304,6 +311,17 @@ struct ActuatorsMessage<'a> {
     actuators: &'a crate::record::Actuators,
 }
 
+/// Whatever else wants each message as the log writes it (the live view):
+/// told of each channel once, on the thread that creates the log, then
+/// handed each message's encoded bytes on the writer thread. It must not
+/// block: the writer's queue is behind it.
+pub trait MessageTap: Send {
+    /// A channel of the log: its topic, schema name and JSON Schema.
+    fn channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &'static str);
+    /// A message on `topic`, logged at `log_time_ns`, as the log has it.
+    fn message(&mut self, topic: &'static str, log_time_ns: u64, data: &[u8]);
+}
+
 /// The file under the MCAP writer: what the writer writes is held here and
 /// goes to the file only when the writer flushes, which it does after a
 /// complete chunk with its message indexes, and at the end of the file. So
@@ -344,6 +362,9 @@ type McapFile = mcap::Writer<mcap::write::NoSeek<RecordFile>>;
 /// The writer thread's state.
 struct FileWriter {
     mcap: McapFile,
+    /// Each channel's topic, by id.
+    topics: BTreeMap<u16, &'static str>,
+    tap: Option<Box<dyn MessageTap>>,
     channels: Channels,
     path: PathBuf,
     buf: Vec<u8>,
@@ -383,7 +404,11 @@ impl FileWriter {
             .map_err(|e| LogError::Mcap {
                 path: self.path.clone(),
                 error: e,
-            })
+            })?;
+        if let (Some(tap), Some(topic)) = (self.tap.as_mut(), self.topics.get(&channel_id)) {
+            tap.message(topic, log_time, &self.buf);
+        }
+        Ok(())
     }
 
     fn cycle(&mut self, rec: &CycleLog) -> Result<(), LogError> {
@@ -478,6 +503,17 @@ impl LogSink {
         metadata: BTreeMap<String, String>,
         options: &LogOptions,
     ) -> Result<Self, LogError> {
+        Self::create_tapped(path, info, metadata, options, None)
+    }
+
+    /// [`Self::create`], with `tap` handed every message as it is written.
+    pub fn create_tapped(
+        path: &Path,
+        info: &RunInfo,
+        metadata: BTreeMap<String, String>,
+        options: &LogOptions,
+        mut tap: Option<Box<dyn MessageTap>>,
+    ) -> Result<Self, LogError> {
         let io_error = |error| LogError::Io {
             path: path.to_path_buf(),
             error,
@@ -507,7 +543,9 @@ impl LogSink {
                 2 * usize::try_from(options.chunk_size).unwrap_or(1 << 20),
             )))
             .map_err(mcap_err)?;
-        let (run, scene, channels) = add_channels(&mut mcap, info).map_err(mcap_err)?;
+        let mut topics = BTreeMap::new();
+        let (run, scene, channels) =
+            add_channels(&mut mcap, info, &mut topics, tap.as_mut()).map_err(mcap_err)?;
         mcap.write_metadata(&mcap::records::Metadata {
             name: "octohil".to_string(),
             metadata,
@@ -515,6 +553,8 @@ impl LogSink {
         .map_err(mcap_err)?;
         let mut file = FileWriter {
             mcap,
+            topics,
+            tap,
             channels,
             path: path.to_path_buf(),
             buf: Vec::with_capacity(4096),

@@ -93,6 +93,12 @@ pub(crate) struct RunArgs {
     /// both CPUs [default: 0, block on events].
     #[arg(long, value_name = "US")]
     poll_us: Option<u64>,
+    /// Serve the run live over the Foxglove WebSocket protocol on ADDR:PORT
+    /// [default: 127.0.0.1:8765]: the log's topics and schemas, so the
+    /// layout in logs/foxglove/ works live. Beyond loopback it warns: the
+    /// stream has no authentication.
+    #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    live: Option<std::net::SocketAddr>,
     /// No status line on the terminal while the run goes (there is none
     /// anyway when stderr is not a terminal).
     #[arg(long)]
@@ -115,6 +121,10 @@ pub(crate) struct RunJson {
     /// Simulated seconds over [`Self::log_complete_s`]: how fast a whole
     /// run goes, its record included (`realtime_factor` times the loop only).
     realtime_factor_with_log: Option<f64>,
+    /// With `--live`: messages the live view's queue could not take (a
+    /// client slower than the run); absent without it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    live_dropped: Option<u64>,
 }
 
 pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
@@ -122,11 +132,22 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     let free_flight = scenario.kind == executive::config::ScenarioKind::Free;
     let mut trace = open_trace(args.trace.as_deref(), free_flight)?;
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
+    // The live view before anything takes real-time priority: its threads
+    // inherit this one's.
+    let (live, tap) = match args.live {
+        Some(address) => {
+            let (live, tap) = executive::live::Live::start(address).map_err(UsageError)?;
+            eprintln!("octohil: live view on ws://{}", live.address);
+            (Some(live), Some(tap))
+        }
+        None => (None, None),
+    };
     let log = logging::open(
         &log_path,
         &scenario,
         &config,
         if args.afap { "afap" } else { "realtime" },
+        tap,
     )
     .map_err(|e| UsageError(e.into()))?;
     eprintln!("octohil: logging to {}", log_path.display());
@@ -169,6 +190,7 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         logger_dropped: 0,
         log_complete_s: None,
         realtime_factor_with_log: None,
+        live_dropped: None,
     };
     // The log's summary is written before the logger's own count is known.
     let summary = serde_json::to_string(&report).ok();
@@ -185,6 +207,7 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         );
     }
     report.logger_dropped = log_stats.dropped;
+    report.live_dropped = live.map(executive::live::Live::stop);
     let complete_ns = executive::rt::host::unix_now_ns().saturating_sub(time.start_unix_ns);
     let complete_s = complete_ns as f64 / 1e9;
     report.log_complete_s = Some(complete_s);

@@ -39,9 +39,9 @@ pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let mut trace = open_trace(args.trace.as_deref(), false)?;
     let (config, _) = args.run.config().map_err(UsageError)?;
     let log = match &args.log {
-        Some(p) => {
-            Some(logging::open(p, &scenario, &config, "sim").map_err(|e| UsageError(e.into()))?)
-        }
+        Some(p) => Some(
+            logging::open(p, &scenario, &config, "sim", None).map_err(|e| UsageError(e.into()))?,
+        ),
         None => None,
     };
     let time = logging::TimeBase {

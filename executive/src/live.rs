@@ -1,0 +1,272 @@
+//! The live view (`run --live`): the run served over the Foxglove WebSocket
+//! protocol while it flies, with the log's topics, schemas and bytes.
+//!
+//! Owns the WebSocket server (the `foxglove` crate's, on a tokio runtime of
+//! its own built on a thread started before the run takes real-time
+//! priority: unpinned, normal priority), the bounded queue between the log
+//! writer and that server, and the one-off messages a client that joins
+//! late is sent when it subscribes. It is fed from the log writer's thread
+//! through [`logs::MessageTap`], never from the cycle thread: with no client
+//! connected a message costs a queue push, and what the queue cannot take
+//! is dropped and counted (`live_dropped`), so a slow client never holds
+//! the writer, let alone a cycle.
+
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use crossbeam::queue::ArrayQueue;
+use foxglove::websocket::{ChannelView, Client, ServerListener};
+use foxglove::{Context, PartialMetadata, RawChannel, Schema};
+
+/// Messages the queue between the writer and the server holds.
+const QUEUE: usize = 16_384;
+/// Topics sent once per run, and again to each client that subscribes.
+const ONE_OFF: [&str; 2] = [logs::writer::topics::RUN, logs::writer::topics::SCENE];
+
+/// What the tap and the forwarder share.
+struct Shared {
+    context: Arc<Context>,
+    channels: Mutex<BTreeMap<&'static str, Arc<RawChannel>>>,
+    /// The last message of each one-off topic.
+    one_offs: Mutex<BTreeMap<&'static str, Vec<u8>>>,
+    queue: ArrayQueue<(&'static str, u64, Vec<u8>)>,
+    dropped: AtomicU64,
+    stop: AtomicBool,
+}
+
+/// The running live view.
+pub struct Live {
+    shared: Arc<Shared>,
+    /// Where it listens.
+    pub address: SocketAddr,
+    server: Option<JoinHandle<()>>,
+    forwarder: Option<JoinHandle<()>>,
+    stop_server: Option<std::sync::mpsc::Sender<()>>,
+}
+
+/// The writer's side: see [`logs::MessageTap`].
+struct Tap(Arc<Shared>);
+
+impl logs::MessageTap for Tap {
+    fn channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &'static str) {
+        let built = self
+            .0
+            .context
+            .channel_builder(topic)
+            .message_encoding("json")
+            .schema(Schema::new(schema_name, "jsonschema", schema.as_bytes()))
+            .build_raw();
+        match built {
+            Ok(c) => {
+                if let Ok(mut m) = self.0.channels.lock() {
+                    m.insert(topic, c);
+                }
+            }
+            Err(e) => eprintln!("octohil: live view: channel {topic}: {e}"),
+        }
+    }
+
+    fn message(&mut self, topic: &'static str, log_time_ns: u64, data: &[u8]) {
+        if ONE_OFF.contains(&topic) {
+            if let Ok(mut m) = self.0.one_offs.lock() {
+                m.insert(topic, data.to_vec());
+            }
+        }
+        // Nobody subscribed: nothing to copy or queue.
+        let subscribed = self
+            .0
+            .channels
+            .lock()
+            .ok()
+            .and_then(|m| m.get(topic).map(|c| c.has_sinks()))
+            .unwrap_or(false);
+        if !subscribed {
+            return;
+        }
+        if self
+            .0
+            .queue
+            .push((topic, log_time_ns, data.to_vec()))
+            .is_err()
+        {
+            self.0.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Sends a client that subscribes to a one-off topic its message.
+struct Resend(Arc<Shared>);
+
+impl ServerListener for Resend {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        let topic = channel.topic();
+        let Some(topic) = ONE_OFF.iter().find(|t| **t == topic) else {
+            return;
+        };
+        let data = self
+            .0
+            .one_offs
+            .lock()
+            .ok()
+            .and_then(|m| m.get(topic).cloned());
+        let ch = self
+            .0
+            .channels
+            .lock()
+            .ok()
+            .and_then(|m| m.get(topic).cloned());
+        if let (Some(data), Some(ch)) = (data, ch) {
+            ch.log_to_sink(&data, client.sink_id());
+        }
+    }
+}
+
+impl Live {
+    /// Starts the server on `address` (port 0: any free one). Call before
+    /// the run takes real-time priority: its threads inherit this thread's.
+    pub fn start(address: SocketAddr) -> anyhow::Result<(Self, Box<dyn logs::MessageTap>)> {
+        if !address.ip().is_loopback() {
+            eprintln!(
+                "octohil: warning: the live view on {address} is open to the network, with no authentication"
+            );
+        }
+        let shared = Arc::new(Shared {
+            context: Context::new(),
+            channels: Mutex::new(BTreeMap::new()),
+            one_offs: Mutex::new(BTreeMap::new()),
+            queue: ArrayQueue::new(QUEUE),
+            dropped: AtomicU64::new(0),
+            stop: AtomicBool::new(false),
+        });
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let (stop_tx, stop_rx) = std::sync::mpsc::channel::<()>();
+        let server = {
+            let shared = Arc::clone(&shared);
+            std::thread::Builder::new()
+                .name("live-view".to_string())
+                .spawn(move || serve(&shared, address, &ready_tx, &stop_rx))
+                .context("starting the live view's thread")?
+        };
+        let address = ready_rx
+            .recv_timeout(Duration::from_secs(10))
+            .context("the live view's server did not start")??;
+        let forwarder = {
+            let shared = Arc::clone(&shared);
+            std::thread::Builder::new()
+                .name("live-forward".to_string())
+                .spawn(move || forward(&shared))
+                .context("starting the live view's forwarder")?
+        };
+        let tap = Box::new(Tap(Arc::clone(&shared)));
+        Ok((
+            Self {
+                shared,
+                address,
+                server: Some(server),
+                forwarder: Some(forwarder),
+                stop_server: Some(stop_tx),
+            },
+            tap,
+        ))
+    }
+
+    /// Messages the live view's queue could not take so far.
+    #[must_use]
+    pub fn dropped(&self) -> u64 {
+        self.shared.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Stops the forwarder and the server.
+    pub fn stop(mut self) -> u64 {
+        self.stop_now();
+        self.dropped()
+    }
+
+    fn stop_now(&mut self) {
+        self.shared.stop.store(true, Ordering::Relaxed);
+        if let Some(f) = self.forwarder.take() {
+            let _ = f.join();
+        }
+        if let Some(s) = self.stop_server.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.server.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Live {
+    fn drop(&mut self) {
+        self.stop_now();
+    }
+}
+
+/// The server's thread: a tokio runtime of its own, the server on it, until
+/// told to stop.
+fn serve(
+    shared: &Arc<Shared>,
+    address: SocketAddr,
+    ready: &std::sync::mpsc::Sender<anyhow::Result<SocketAddr>>,
+    stop: &std::sync::mpsc::Receiver<()>,
+) {
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = ready.send(Err(anyhow::anyhow!("the live view's runtime: {e}")));
+            return;
+        }
+    };
+    let server = foxglove::WebSocketServer::new()
+        .name("octohil")
+        .context(&shared.context)
+        .bind(address.ip().to_string(), address.port())
+        .tokio_runtime(runtime.handle())
+        .listener(Arc::new(Resend(Arc::clone(shared))));
+    match runtime.block_on(server.start()) {
+        Ok(handle) => {
+            let bound = SocketAddr::new(address.ip(), handle.port());
+            let _ = ready.send(Ok(bound));
+            let _ = stop.recv();
+            let shutdown = handle.stop();
+            runtime.block_on(shutdown.wait());
+        }
+        Err(e) => {
+            let _ = ready.send(Err(anyhow::anyhow!("the live view on {address}: {e}")));
+        }
+    }
+}
+
+/// Hands the queued messages to the server's channels, until stopped.
+fn forward(shared: &Shared) {
+    loop {
+        match shared.queue.pop() {
+            Some((topic, log_time, data)) => {
+                let ch = shared
+                    .channels
+                    .lock()
+                    .ok()
+                    .and_then(|m| m.get(topic).cloned());
+                if let Some(ch) = ch {
+                    ch.log_with_meta(
+                        &data,
+                        PartialMetadata {
+                            log_time: Some(log_time),
+                        },
+                    );
+                }
+            }
+            None if shared.stop.load(Ordering::Relaxed) => return,
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! The live view over the real Foxglove WebSocket protocol: a client
+//! written here on `tungstenite` (the SDK's own client is private to it)
+//! connects during a run, sees the log's channels advertised with their
+//! schemas, subscribes, and receives cycle messages whose numbers rise, and
+//! the one-off drawing although it joined after it was sent.
+
+mod common;
+
+use std::io::{BufRead as _, BufReader};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+use tungstenite::client::IntoClientRequest as _;
+use tungstenite::Message;
+
+type Socket = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>;
+
+/// Connects to `url` offering the SDK's subprotocol, and checks it is taken.
+fn connect(url: &str) -> Socket {
+    let mut request = url.into_client_request().expect("request");
+    request.headers_mut().insert(
+        "Sec-WebSocket-Protocol",
+        "foxglove.sdk.v1".parse().expect("header"),
+    );
+    let (ws, response) = tungstenite::connect(request).expect("the live view accepts");
+    assert_eq!(
+        response
+            .headers()
+            .get("Sec-WebSocket-Protocol")
+            .and_then(|v| v.to_str().ok()),
+        Some("foxglove.sdk.v1")
+    );
+    ws
+}
+
+/// The channels advertised (possibly over several messages), once
+/// `/octohil/cycle` is among them.
+fn advertised(ws: &mut Socket) -> Vec<Value> {
+    let mut channels: Vec<Value> = Vec::new();
+    let give_up = Instant::now() + Duration::from_secs(5);
+    while !channels.iter().any(|c| c["topic"] == "/octohil/cycle") {
+        assert!(
+            Instant::now() < give_up,
+            "no /octohil/cycle advertised: {channels:?}"
+        );
+        if let Message::Text(t) = ws.read().expect("a message") {
+            let v: Value = serde_json::from_str(&t).expect("JSON");
+            if v["op"] == "advertise" {
+                channels.extend(v["channels"].as_array().cloned().unwrap_or_default());
+            }
+        }
+    }
+    channels
+}
+
+/// Reads message data until 200 cycles (subscription 1) and the drawing
+/// (subscription 2) came: the cycle numbers, and whether the drawing did.
+fn receive(ws: &mut Socket) -> (Vec<u64>, bool) {
+    let (mut cycles, mut scene) = (Vec::new(), false);
+    let give_up = Instant::now() + Duration::from_secs(5);
+    while cycles.len() < 200 || !scene {
+        assert!(
+            Instant::now() < give_up,
+            "{} cycles, scene {scene}",
+            cycles.len()
+        );
+        let Message::Binary(b) = ws.read().expect("a message") else {
+            continue;
+        };
+        // Message data: opcode 1, subscription id, log time, payload.
+        assert_eq!(b[0], 1);
+        let sub = u32::from_le_bytes(b[1..5].try_into().expect("id"));
+        let payload: Value = serde_json::from_slice(&b[13..]).expect("JSON payload");
+        match sub {
+            1 => cycles.push(payload["cycle"].as_u64().expect("cycle")),
+            2 => scene = payload["entities"][0]["id"] == "octorotor",
+            _ => panic!("subscription {sub}"),
+        }
+    }
+    (cycles, scene)
+}
+
+/// `octohil run ARGS` and where its live view listens.
+fn start(args: &[&str]) -> (std::process::Child, String) {
+    let mut child = common::command()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("octohil starts");
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = BufReader::new(stderr).lines();
+    let url = loop {
+        let line = lines
+            .next()
+            .expect("the run says where it serves")
+            .expect("utf-8");
+        if let Some(at) = line.find("ws://") {
+            break line[at..].trim().to_string();
+        }
+    };
+    std::thread::spawn(move || for _ in lines {});
+    (child, url)
+}
+
+#[test]
+fn a_client_joining_a_run_sees_its_channels_and_rising_cycles() {
+    let (child, url) = start(&[
+        "run",
+        "--duration",
+        "4",
+        "--live",
+        "127.0.0.1:0",
+        "--json",
+        "--quiet",
+    ]);
+    // Join a moment after the start, when the one-off messages have gone.
+    std::thread::sleep(Duration::from_millis(500));
+    let mut ws = connect(&url);
+    let channels = advertised(&mut ws);
+    let id = |topic: &str| {
+        channels
+            .iter()
+            .find(|c| c["topic"] == topic)
+            .unwrap_or_else(|| panic!("{topic} not advertised: {channels:?}"))
+    };
+    for (topic, schema) in [
+        ("/octohil/cycle", "octohil.Cycle"),
+        ("/tf/body", "foxglove.FrameTransform"),
+        ("/octorotor", "foxglove.SceneUpdate"),
+    ] {
+        let c = id(topic);
+        assert_eq!(c["schemaName"], schema);
+        assert_eq!(c["encoding"], "json");
+        assert!(
+            c["schema"].as_str().is_some_and(|s| s.contains("\"type\"")),
+            "{c}"
+        );
+    }
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": id("/octohil/cycle")["id"]},
+        {"id": 2, "channelId": id("/octorotor")["id"]},
+    ]});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+    let (cycles, scene) = receive(&mut ws);
+    assert!(
+        scene,
+        "the drawing was not sent to a client that joined late"
+    );
+    assert!(
+        cycles.windows(2).all(|w| w[1] > w[0]),
+        "cycles do not rise: {cycles:?}"
+    );
+    let _ = ws.close(None);
+    let out = child.wait_with_output().expect("the run ends");
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["outcome"], "completed");
+    assert!(v["live_dropped"].is_u64(), "{v}");
+    for role in ["executive", "plant", "controller"] {
+        assert_eq!(v["allocations"][role], 0, "{role}");
+    }
+}
