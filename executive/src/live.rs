@@ -28,13 +28,19 @@ const QUEUE: usize = 16_384;
 /// Topics sent once per run, and again to each client that subscribes.
 const ONE_OFF: [&str; 2] = [logs::writer::topics::RUN, logs::writer::topics::SCENE];
 
-/// What the tap and the forwarder share.
+/// A message on its way to the server: its channel, log time and bytes.
+type Queued = (Arc<RawChannel>, u64, Vec<u8>);
+
+/// A one-off topic's channel and its last message.
+type OneOff = (Arc<RawChannel>, Vec<u8>);
+
+/// What the tap, the forwarder and the server's listener share.
 struct Shared {
     context: Arc<Context>,
-    channels: Mutex<BTreeMap<&'static str, Arc<RawChannel>>>,
-    /// The last message of each one-off topic.
-    one_offs: Mutex<BTreeMap<&'static str, Vec<u8>>>,
-    queue: ArrayQueue<(&'static str, u64, Vec<u8>)>,
+    /// The one-off topics' channels and their last message, for clients
+    /// that join late.
+    one_offs: Mutex<BTreeMap<&'static str, OneOff>>,
+    queue: ArrayQueue<Queued>,
     dropped: AtomicU64,
     stop: AtomicBool,
 }
@@ -49,13 +55,18 @@ pub struct Live {
     stop_server: Option<std::sync::mpsc::Sender<()>>,
 }
 
-/// The writer's side: see [`logs::MessageTap`].
-struct Tap(Arc<Shared>);
+/// The writer's side: see [`logs::MessageTap`]. It keeps its own map of
+/// the channels (filled before the writer starts), so a message takes no
+/// lock on its way to the queue.
+struct Tap {
+    shared: Arc<Shared>,
+    channels: BTreeMap<&'static str, Arc<RawChannel>>,
+}
 
 impl logs::MessageTap for Tap {
     fn channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &'static str) {
         let built = self
-            .0
+            .shared
             .context
             .channel_builder(topic)
             .message_encoding("json")
@@ -63,38 +74,28 @@ impl logs::MessageTap for Tap {
             .build_raw();
         match built {
             Ok(c) => {
-                if let Ok(mut m) = self.0.channels.lock() {
-                    m.insert(topic, c);
-                }
+                self.channels.insert(topic, c);
             }
             Err(e) => eprintln!("octohil: live view: channel {topic}: {e}"),
         }
     }
 
     fn message(&mut self, topic: &'static str, log_time_ns: u64, data: &[u8]) {
+        let Some(channel) = self.channels.get(topic) else {
+            return;
+        };
         if ONE_OFF.contains(&topic) {
-            if let Ok(mut m) = self.0.one_offs.lock() {
-                m.insert(topic, data.to_vec());
+            if let Ok(mut m) = self.shared.one_offs.lock() {
+                m.insert(topic, (Arc::clone(channel), data.to_vec()));
             }
         }
         // Nobody subscribed: nothing to copy or queue.
-        let subscribed = self
-            .0
-            .channels
-            .lock()
-            .ok()
-            .and_then(|m| m.get(topic).map(|c| c.has_sinks()))
-            .unwrap_or(false);
-        if !subscribed {
+        if !channel.has_sinks() {
             return;
         }
-        if self
-            .0
-            .queue
-            .push((topic, log_time_ns, data.to_vec()))
-            .is_err()
-        {
-            self.0.dropped.fetch_add(1, Ordering::Relaxed);
+        let queued = (Arc::clone(channel), log_time_ns, data.to_vec());
+        if self.shared.queue.push(queued).is_err() {
+            self.shared.dropped.fetch_add(1, Ordering::Relaxed);
         }
     }
 }
@@ -108,19 +109,13 @@ impl ServerListener for Resend {
         let Some(topic) = ONE_OFF.iter().find(|t| **t == topic) else {
             return;
         };
-        let data = self
+        let last = self
             .0
             .one_offs
             .lock()
             .ok()
             .and_then(|m| m.get(topic).cloned());
-        let ch = self
-            .0
-            .channels
-            .lock()
-            .ok()
-            .and_then(|m| m.get(topic).cloned());
-        if let (Some(data), Some(ch)) = (data, ch) {
+        if let Some((ch, data)) = last {
             ch.log_to_sink(&data, client.sink_id());
         }
     }
@@ -137,7 +132,6 @@ impl Live {
         }
         let shared = Arc::new(Shared {
             context: Context::new(),
-            channels: Mutex::new(BTreeMap::new()),
             one_offs: Mutex::new(BTreeMap::new()),
             queue: ArrayQueue::new(QUEUE),
             dropped: AtomicU64::new(0),
@@ -162,7 +156,10 @@ impl Live {
                 .spawn(move || forward(&shared))
                 .context("starting the live view's forwarder")?
         };
-        let tap = Box::new(Tap(Arc::clone(&shared)));
+        let tap = Box::new(Tap {
+            shared: Arc::clone(&shared),
+            channels: BTreeMap::new(),
+        });
         Ok((
             Self {
                 shared,
@@ -250,21 +247,12 @@ fn serve(
 fn forward(shared: &Shared) {
     loop {
         match shared.queue.pop() {
-            Some((topic, log_time, data)) => {
-                let ch = shared
-                    .channels
-                    .lock()
-                    .ok()
-                    .and_then(|m| m.get(topic).cloned());
-                if let Some(ch) = ch {
-                    ch.log_with_meta(
-                        &data,
-                        PartialMetadata {
-                            log_time: Some(log_time),
-                        },
-                    );
-                }
-            }
+            Some((channel, log_time, data)) => channel.log_with_meta(
+                &data,
+                PartialMetadata {
+                    log_time: Some(log_time),
+                },
+            ),
             None if shared.stop.load(Ordering::Relaxed) => return,
             None => std::thread::sleep(Duration::from_millis(1)),
         }

@@ -178,7 +178,8 @@ pub fn replay(
         }
         let truth = plant.truth();
         let (dp, dq) = difference(&truth, logged);
-        if first.is_none() && (dp != 0.0 || dq != 0.0 || dp.is_nan() || dq.is_nan()) {
+        // `!= 0.0` holds for a NaN too: a state that went NaN differs.
+        if first.is_none() && (dp != 0.0 || dq != 0.0) {
             first = Some(Difference {
                 cycle: k,
                 wrench_cycle: k.checked_sub(1),

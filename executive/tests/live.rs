@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::io::{BufRead as _, BufReader};
-use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
@@ -83,25 +81,9 @@ fn receive(ws: &mut Socket) -> (Vec<u64>, bool) {
 
 /// `octohil run ARGS` and where its live view listens.
 fn start(args: &[&str]) -> (std::process::Child, String) {
-    let mut child = common::command()
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("octohil starts");
-    let stderr = child.stderr.take().expect("stderr");
-    let mut lines = BufReader::new(stderr).lines();
-    let url = loop {
-        let line = lines
-            .next()
-            .expect("the run says where it serves")
-            .expect("utf-8");
-        if let Some(at) = line.find("ws://") {
-            break line[at..].trim().to_string();
-        }
-    };
-    std::thread::spawn(move || for _ in lines {});
-    (child, url)
+    let (child, line) = common::spawn_until(args, |l| l.contains("ws://"));
+    let at = line.find("ws://").unwrap_or(0);
+    (child, line[at..].trim().to_string())
 }
 
 #[test]

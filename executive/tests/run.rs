@@ -9,7 +9,6 @@
 
 mod common;
 
-use std::io::{BufRead as _, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Stdio};
 use std::sync::Mutex;
@@ -322,30 +321,13 @@ fn a_nan_wrench_is_rejected_and_never_applied() {
 }
 
 fn spawn_run(args: &[&str]) -> (Child, Vec<u64>) {
-    let mut child = common::command()
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("octohil starts");
-    let stderr = child.stderr.take().expect("stderr");
-    let mut lines = BufReader::new(stderr).lines();
     // "octohil: run ID: plant pid N, controller pid M"
-    let pids = loop {
-        let line = lines
-            .next()
-            .expect("the run announces its processes")
-            .expect("utf-8");
-        if line.contains("plant pid") {
-            break line
-                .split(|c: char| !c.is_ascii_digit())
-                .filter(|s| !s.is_empty())
-                .filter_map(|s| s.parse::<u64>().ok())
-                .collect::<Vec<_>>();
-        }
-    };
-    // Keep draining stderr so the run never blocks on a full pipe.
-    std::thread::spawn(move || for _ in lines {});
+    let (child, line) = common::spawn_until(args, |l| l.contains("plant pid"));
+    let pids: Vec<u64> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|s| !s.is_empty())
+        .filter_map(|s| s.parse::<u64>().ok())
+        .collect();
     let n = pids.len();
     (child, pids[n - 2..].to_vec())
 }
@@ -796,15 +778,20 @@ fn under_polled_hops_a_hung_controller_costs_the_executive_only_its_windows() {
             .and_then(|p| p["cpu_time_s"].as_f64())
             .expect("the executive's CPU time")
     };
-    // The controller stopped (SIGSTOP) for 2.5 s of a 4-s run: the executive
-    // polls 50 us after each release, then waits for the deadline (0.8 ms)
-    // in the kernel. Had its poll run to the deadline, the hang alone would
-    // cost it 2 s of CPU.
+    // The controller stopped (SIGSTOP) for 2.5 s of a 4-s run at 250 Hz:
+    // the executive polls 50 us after each release, then waits for the
+    // deadline (3.2 ms) in the kernel. Had its poll run to the deadline, the
+    // hang alone would cost it 625 x 3.15 ms, about 2 s of CPU; bounded, it
+    // costs 625 x 50 us. The rate is 250 Hz so that the executive's own
+    // work in this unoptimised build (about 0.1 ms a cycle, mostly the log's
+    // compression) stays far below the bound at every cycle count.
     let (child, pids) = spawn_run(&[
         "run",
         "--json",
         "--duration",
         "4",
+        "--rate",
+        "250",
         "--poll-us",
         "50",
         "--policy",
@@ -818,7 +805,7 @@ fn under_polled_hops_a_hung_controller_costs_the_executive_only_its_windows() {
     let out = child.wait_with_output().expect("the run ends");
     let v = json(&out);
     let late = v["misses"]["controller_late"].as_u64().expect("late count");
-    assert!(late >= 2000, "the hang shows as late cycles: {late}");
+    assert!(late >= 500, "the hang shows as late cycles: {late}");
     let cpu = cpu_of(&v, "executive");
     assert!(
         cpu < 1.5,

@@ -312,7 +312,8 @@ impl<T: Payload> IpcReceiver<T> {
 impl<T: Payload> IpcReceiver<T> {
     /// The next message, polled for on the CPU until `poll_until_ns`, then
     /// waited for in the kernel until `deadline_ns` as
-    /// [`Receiver::receive_until`] does (both CLOCK_MONOTONIC). A poll never
+    /// [`Receiver::receive_until`] does (both CLOCK_MONOTONIC); with
+    /// `poll_until_ns` 0, that wait alone. A poll never
     /// outlasts its window, so a silent sender costs the window and no more.
     /// The sender must skip its wake-up only through
     /// [`IpcSender::send_to_poller`] with the same window's end.
@@ -321,6 +322,10 @@ impl<T: Payload> IpcReceiver<T> {
         poll_until_ns: u64,
         deadline_ns: u64,
     ) -> Result<Option<T>, IpcError> {
+        if poll_until_ns == 0 {
+            // No window (the hops wait on events): the ordinary wait.
+            return self.receive_until(deadline_ns);
+        }
         let until = poll_until_ns.min(deadline_ns);
         while monotonic_ns() < until {
             if let Some(m) = self.try_receive()? {

@@ -117,7 +117,7 @@ pub fn run(
     // Polled hops: a poller must never hold the CPU its input comes from,
     // so the executive moves to a CPU of its own (with the log writer's,
     // CPU 0 on two CPUs) and the plant and the controller share the other.
-    let polled = !mode.afap && exec.poll_us > 0 && cpus > 1;
+    let polled = setup::polled_hops(config, mode);
     let own_request = RealtimeRequest {
         cpu: Some(if polled {
             (roles_cpu + 1) % cpus
@@ -167,11 +167,7 @@ pub fn run(
     )?;
     drop(dma);
     let processes = stop_roles(started, scenario.cycles);
-    let windows = if mode.afap {
-        (0, 0)
-    } else {
-        (exec.spin_us, exec.poll_us)
-    };
+    let windows = (settings.spin_ns / 1000, settings.poll_ns / 1000);
     Ok(report(out, windows, mode, policy, realtime, processes))
 }
 
@@ -206,10 +202,10 @@ fn loop_settings(
         } else {
             exec.spin_us.saturating_mul(1000)
         },
-        poll_ns: if mode.afap {
-            0
-        } else {
+        poll_ns: if setup::polled_hops(config, mode) {
             exec.poll_us.saturating_mul(1000)
+        } else {
+            0
         },
         motor_level: config.executive.mavlink_controller(),
     }

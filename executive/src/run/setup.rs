@@ -89,6 +89,12 @@ pub fn start(
     })
 }
 
+/// True when the run's hops poll (`poll_us`, real time only): the one
+/// predicate the placement, the priorities and the loop's window follow.
+pub(super) fn polled_hops(config: &Config, mode: &RunMode) -> bool {
+    !mode.afap && config.executive.poll_us > 0
+}
+
 /// The arguments every role gets.
 fn role_args(mode: &RunMode, realtime: &RealtimeRequest, run_id: &str) -> Vec<String> {
     let mut args = vec![
@@ -163,7 +169,7 @@ fn spawn(
     // around the release: the controller a step below the plant, so its
     // poll gives way to the plant it waits for (a SCHED_FIFO poller at the
     // same priority would hold the CPU until its window closed).
-    let controller_realtime = if !mode.afap && exec.poll_us > 0 {
+    let controller_realtime = if polled_hops(config, mode) {
         RealtimeRequest {
             priority: realtime.priority.map(|p| p.saturating_sub(1).max(1)),
             ..*realtime

@@ -16,6 +16,32 @@ pub fn command() -> Command {
 }
 
 /// Runs `octohil` with `args` and waits for it.
+/// `octohil ARGS` started with stdout and stderr piped: the child and the
+/// first stderr line `wanted` accepts; the rest of stderr is drained on a
+/// thread of its own, so the child never blocks on a full pipe.
+pub fn spawn_until(args: &[&str], wanted: impl Fn(&str) -> bool) -> (std::process::Child, String) {
+    use std::io::BufRead as _;
+    let mut child = command()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("octohil starts");
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    let line = loop {
+        let line = lines
+            .next()
+            .expect("octohil says what it was asked for on stderr")
+            .expect("utf-8");
+        if wanted(&line) {
+            break line;
+        }
+    };
+    std::thread::spawn(move || for _ in lines {});
+    (child, line)
+}
+
 pub fn octohil(args: &[&str]) -> Output {
     command().args(args).output().expect("octohil starts")
 }
