@@ -72,8 +72,8 @@ fn capacity(records: &[CycleLog], compression: Compression) -> f64 {
     rate
 }
 
-/// The numbers of one cycle's six messages, as raw little-endian bytes.
-fn binary_messages(r: &CycleLog, out: &mut [Vec<u8>; 6]) {
+/// The numbers of one cycle's four messages, as raw little-endian bytes.
+fn binary_messages(r: &CycleLog, out: &mut [Vec<u8>; 4]) {
     for b in out.iter_mut() {
         b.clear();
     }
@@ -82,22 +82,28 @@ fn binary_messages(r: &CycleLog, out: &mut [Vec<u8>; 6]) {
             b.extend_from_slice(&x.to_le_bytes());
         }
     };
-    let [cycle, timing, tf_body, tf_desired, pose_body, pose_desired] = out;
+    let [cycle, timing, tf_body, tf_desired] = out;
     cycle.extend_from_slice(&r.cycle.to_le_bytes());
     for xs in [
         &r.position_error[..],
         &r.attitude_error,
-        &r.surface,
         &r.wrench,
-        &r.unsaturated,
-        &r.position,
-        &r.attitude,
-        &r.velocity,
-        &r.angular_velocity,
         &r.axis_thrust,
-        &r.rotor_speed,
     ] {
         put(cycle, xs);
+    }
+    for xs in [r.surface, r.unsaturated].iter().flatten() {
+        put(cycle, xs);
+    }
+    if let Some(m) = &r.measured {
+        for xs in [
+            &m.position[..],
+            &m.attitude,
+            &m.velocity,
+            &m.angular_velocity,
+        ] {
+            put(cycle, xs);
+        }
     }
     cycle.push(u8::from(r.fallback));
     for t in [
@@ -112,12 +118,7 @@ fn binary_messages(r: &CycleLog, out: &mut [Vec<u8>; 6]) {
         timing.extend_from_slice(&t.unwrap_or(0).to_le_bytes());
     }
     timing.extend_from_slice(&[0; 11]);
-    for (b, p) in [
-        (tf_body, &r.vehicle),
-        (tf_desired, &r.desired),
-        (pose_body, &r.vehicle),
-        (pose_desired, &r.desired),
-    ] {
+    for (b, p) in [(tf_body, &r.vehicle), (tf_desired, &r.desired)] {
         b.extend_from_slice(&r.log_time_ns.to_le_bytes());
         put(b, &p.position);
         put(b, &p.attitude);
@@ -140,13 +141,13 @@ fn binary_encoding(records: &[CycleLog]) -> EncodingFigures {
         .create(file)
         .expect("mcap");
     let schema = w.add_schema("raw", "", b"").expect("schema");
-    let channels: Vec<u16> = (0..6)
+    let channels: Vec<u16> = (0..4)
         .map(|i| {
             w.add_channel(schema, &format!("/c{i}"), "binary", &BTreeMap::new())
                 .expect("channel")
         })
         .collect();
-    let mut bufs: [Vec<u8>; 6] = Default::default();
+    let mut bufs: [Vec<u8>; 4] = Default::default();
     let n = records.len() * 5;
     let start = Instant::now();
     for k in 0..n {

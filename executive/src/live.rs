@@ -23,6 +23,8 @@ use crossbeam::queue::ArrayQueue;
 use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{Context, PartialMetadata, RawChannel, Schema};
 
+/// How long the end of a run waits for the live view's clients to close.
+const SHUTDOWN: Duration = Duration::from_secs(2);
 /// Messages the queue between the writer and the server holds.
 const QUEUE: usize = 16_384;
 /// Topics sent once per run, and again to each client that subscribes.
@@ -55,12 +57,46 @@ pub struct Live {
     stop_server: Option<std::sync::mpsc::Sender<()>>,
 }
 
+/// Which per-cycle messages the live view passes (`--live-hz`): on each
+/// topic the first, then each one at least the gap of log time after the
+/// last one passed. The log keeps every cycle; only the stream is thinned.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Thinning {
+    gap_ns: u64,
+}
+
+impl Thinning {
+    /// At most `hz` messages a second on each per-cycle topic; `None`: all.
+    #[must_use]
+    pub fn at_hz(hz: Option<f64>) -> Self {
+        Self {
+            gap_ns: hz
+                .filter(|h| *h > 0.0)
+                .map_or(0, |h| (1e9 / h).round() as u64),
+        }
+    }
+
+    /// Whether the message at `log_time_ns` passes, given the log time of
+    /// the last one passed on its topic (updated when it passes).
+    pub fn passes(self, last: &mut Option<u64>, log_time_ns: u64) -> bool {
+        match *last {
+            Some(l) if self.gap_ns > 0 && log_time_ns < l.saturating_add(self.gap_ns) => false,
+            _ => {
+                *last = Some(log_time_ns);
+                true
+            }
+        }
+    }
+}
+
 /// The writer's side: see [`logs::MessageTap`]. It keeps its own map of
-/// the channels (filled before the writer starts), so a message takes no
-/// lock on its way to the queue.
+/// the channels (filled before the writer starts), each with the log time
+/// of its last message passed, so a message takes no lock on its way to
+/// the queue.
 struct Tap {
     shared: Arc<Shared>,
-    channels: BTreeMap<&'static str, Arc<RawChannel>>,
+    channels: BTreeMap<&'static str, (Arc<RawChannel>, Option<u64>)>,
+    thinning: Thinning,
 }
 
 impl logs::MessageTap for Tap {
@@ -74,23 +110,28 @@ impl logs::MessageTap for Tap {
             .build_raw();
         match built {
             Ok(c) => {
-                self.channels.insert(topic, c);
+                self.channels.insert(topic, (c, None));
             }
             Err(e) => eprintln!("octohil: live view: channel {topic}: {e}"),
         }
     }
 
     fn message(&mut self, topic: &'static str, log_time_ns: u64, data: &[u8]) {
-        let Some(channel) = self.channels.get(topic) else {
+        let Some((channel, last)) = self.channels.get_mut(topic) else {
             return;
         };
-        if ONE_OFF.contains(&topic) {
+        let one_off = ONE_OFF.contains(&topic);
+        if one_off {
             if let Ok(mut m) = self.shared.one_offs.lock() {
                 m.insert(topic, (Arc::clone(channel), data.to_vec()));
             }
         }
         // Nobody subscribed: nothing to copy or queue.
         if !channel.has_sinks() {
+            return;
+        }
+        let per_cycle = !one_off && topic != logs::writer::topics::EVENTS;
+        if per_cycle && !self.thinning.passes(last, log_time_ns) {
             return;
         }
         let queued = (Arc::clone(channel), log_time_ns, data.to_vec());
@@ -122,9 +163,13 @@ impl ServerListener for Resend {
 }
 
 impl Live {
-    /// Starts the server on `address` (port 0: any free one). Call before
-    /// the run takes real-time priority: its threads inherit this thread's.
-    pub fn start(address: SocketAddr) -> anyhow::Result<(Self, Box<dyn logs::MessageTap>)> {
+    /// Starts the server on `address` (port 0: any free one), passing the
+    /// per-cycle messages `thinning` lets through. Call before the run
+    /// takes real-time priority: its threads inherit this thread's.
+    pub fn start(
+        address: SocketAddr,
+        thinning: Thinning,
+    ) -> anyhow::Result<(Self, Box<dyn logs::MessageTap>)> {
         if !address.ip().is_loopback() {
             eprintln!(
                 "octohil: warning: the live view on {address} is open to the network, with no authentication"
@@ -159,6 +204,7 @@ impl Live {
         let tap = Box::new(Tap {
             shared: Arc::clone(&shared),
             channels: BTreeMap::new(),
+            thinning,
         });
         Ok((
             Self {
@@ -235,7 +281,16 @@ fn serve(
             let _ = ready.send(Ok(bound));
             let _ = stop.recv();
             let shutdown = handle.stop();
-            runtime.block_on(shutdown.wait());
+            // A client that stopped reading never takes its close frame:
+            // the run's end does not wait on it longer than this.
+            let wait = tokio::time::timeout(SHUTDOWN, shutdown.wait());
+            if runtime.block_on(wait).is_err() {
+                eprintln!(
+                    "octohil: live view: a client did not close within {} s; dropped",
+                    SHUTDOWN.as_secs()
+                );
+            }
+            runtime.shutdown_timeout(Duration::from_millis(100));
         }
         Err(e) => {
             let _ = ready.send(Err(anyhow::anyhow!("the live view on {address}: {e}")));
@@ -256,5 +311,42 @@ fn forward(shared: &Shared) {
             None if shared.stop.load(Ordering::Relaxed) => return,
             None => std::thread::sleep(Duration::from_millis(1)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Thinning;
+
+    fn passed(t: Thinning, times: impl IntoIterator<Item = u64>) -> Vec<u64> {
+        let mut last = None;
+        times
+            .into_iter()
+            .filter(|&x| t.passes(&mut last, x))
+            .collect()
+    }
+
+    #[test]
+    fn unthinned_passes_everything() {
+        assert_eq!(passed(Thinning::at_hz(None), [0, 1, 1, 2]), [0, 1, 1, 2]);
+    }
+
+    #[test]
+    fn fifty_hertz_of_a_kilohertz_run_is_every_twentieth_cycle() {
+        let kept = passed(Thinning::at_hz(Some(50.0)), (0..100).map(|k| k * 1_000_000));
+        assert_eq!(kept, [0, 20_000_000, 40_000_000, 60_000_000, 80_000_000]);
+    }
+
+    #[test]
+    fn a_gap_in_the_stream_passes_the_next_message_at_once() {
+        let times = [0, 5_000_000, 70_000_000, 75_000_000, 95_000_000];
+        let kept = passed(Thinning::at_hz(Some(50.0)), times);
+        assert_eq!(kept, [0, 70_000_000, 95_000_000]);
+    }
+
+    #[test]
+    fn a_rate_above_the_run_s_passes_every_cycle() {
+        let times: Vec<u64> = (0..10).map(|k| k * 1_000_000).collect();
+        assert_eq!(passed(Thinning::at_hz(Some(5000.0)), times.clone()), times);
     }
 }

@@ -62,32 +62,62 @@ impl TimeBase {
     }
 }
 
+/// What a run's cycle records keep beyond what every log has: the parts
+/// that cannot be drawn again from the log's configuration and seed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LogDetail {
+    /// The measured state: a plant board measured it, or `[logs] measured`
+    /// asks for it. A simulated plant's is its true state with the seeded
+    /// noise, which `replay` draws again.
+    pub measured: bool,
+    /// The sliding variable: a board computed it. The project's own laws
+    /// are pure functions of the measured state, which `replay` recomputes.
+    pub surface: bool,
+}
+
+impl LogDetail {
+    /// The detail a run with these links needs.
+    #[must_use]
+    pub fn of(config: &crate::config::Config) -> Self {
+        Self {
+            measured: config.executive.plant_link.is_some() || config.logs.measured,
+            surface: config.executive.controller_link.is_some(),
+        }
+    }
+}
+
 /// The log record of one cycle: `log_time` is the scheduled release
-/// `start + k T`, `publish_time` when it was recorded.
+/// `start + k T`, `publish_time` when it was recorded. The unsaturated
+/// wrench is kept only when saturation changed it.
 #[must_use]
 pub fn cycle_log(
     c: &CycleRecord,
-    time: &TimeBase,
+    (time, detail): (&TimeBase, LogDetail),
     publish_ns: u64,
     timing: &CycleTiming,
     status: &CycleStatus,
 ) -> CycleLog {
     let q = &c.measured.attitude;
+    let (wrench, unsaturated) = (c.command.wrench, c.command.unsaturated);
     CycleLog {
         cycle: c.k,
         log_time_ns: time.release(c.k),
         publish_time_ns: publish_ns,
         position_error: c.position_error.into(),
         attitude_error: c.attitude_error.into(),
-        surface: c.command.surface.to_array(),
-        wrench: c.command.wrench.to_array(),
-        unsaturated: c.command.unsaturated.to_array(),
-        position: c.measured.position.into(),
-        attitude: [q.w, q.i, q.j, q.k],
-        velocity: c.measured.velocity.into(),
-        angular_velocity: c.measured.angular_velocity.into(),
+        surface: detail.surface.then(|| c.command.surface.to_array()),
+        wrench: wrench.to_array(),
+        // Bitwise, so that a NaN the arbiter replaced is kept.
+        unsaturated: (unsaturated.to_array().map(f64::to_bits)
+            != wrench.to_array().map(f64::to_bits))
+        .then(|| unsaturated.to_array()),
+        measured: detail.measured.then(|| logs::MeasuredState {
+            position: c.measured.position.into(),
+            attitude: [q.w, q.i, q.j, q.k],
+            velocity: c.measured.velocity.into(),
+            angular_velocity: c.measured.angular_velocity.into(),
+        }),
         axis_thrust: c.rotors.axis_thrust,
-        rotor_speed: c.rotors.rotor_speed,
         fallback: status.fallback,
         vehicle: pose(&c.vehicle),
         desired: pose(&c.desired),

@@ -15,7 +15,7 @@ use logs::{CycleStatus, CycleTiming, LogSink};
 
 use crate::cycle::events::Event;
 use crate::cycle::CycleRecord;
-use crate::logging::{self, TimeBase};
+use crate::logging::{self, LogDetail, TimeBase};
 use crate::progress::Progress;
 use crate::report::TraceWriter;
 use crate::rt::host::unix_now_ns;
@@ -34,6 +34,8 @@ pub struct RunObserver<'a> {
     progress: Option<&'a Progress>,
     /// The log's time base, set when the loop starts.
     pub time: TimeBase,
+    /// What the cycle records keep.
+    detail: LogDetail,
 }
 
 impl Observer for RunObserver<'_> {
@@ -47,7 +49,13 @@ impl Observer for RunObserver<'_> {
         if let Some(p) = self.progress {
             p.record(status);
         }
-        let entry = logging::cycle_log(record, &self.time, unix_now_ns(), timing, status);
+        let entry = logging::cycle_log(
+            record,
+            (&self.time, self.detail),
+            unix_now_ns(),
+            timing,
+            status,
+        );
         if self.afap {
             self.log.push_waiting(&entry);
         } else {
@@ -87,7 +95,7 @@ pub fn observed<R>(
     log: &LogSink,
     trace: Option<&mut TraceWriter>,
     (afap, progress): (bool, Option<&Progress>),
-    period_ns: u64,
+    (period_ns, detail): (u64, LogDetail),
     body: impl FnOnce(&mut RunObserver<'_>) -> R,
 ) -> (R, TimeBase) {
     let queue = ArrayQueue::new(TRACE_QUEUE);
@@ -112,6 +120,7 @@ pub fn observed<R>(
                 start_unix_ns: 0,
                 period_ns,
             },
+            detail,
         };
         let result = body(&mut observer);
         done.store(true, Ordering::Release);

@@ -118,20 +118,44 @@ pub struct OpenLoopSummary {
     pub mean_torque_nm: f64,
 }
 
-/// Feeds the recorded measured states of `cycles` (in order) to the
-/// controller of `scenario`, against the desired pose of each cycle, and
-/// compares its (saturated) wrench with the recorded one.
+/// The measured states of `cycles` (in order from 0): the logged ones when
+/// the log has them (a plant board's), otherwise drawn again: the plant
+/// re-integrated under the logged wrenches in the log's scenario, with the
+/// run's seeded noise, as the run's plant process drew them. Stops at a
+/// gap in the log.
+#[must_use]
+pub fn measured_states(scenario: &Scenario, cycles: &[CycleLog]) -> Vec<plant::Measurement> {
+    if cycles.iter().all(|c| c.measured.is_some()) {
+        return cycles.iter().filter_map(logs_measured).collect();
+    }
+    let mut plant = PlantCore::new(scenario);
+    let mut out = Vec::with_capacity(cycles.len());
+    for (k, logged) in (0u64..).zip(cycles) {
+        if logged.cycle != k {
+            break;
+        }
+        let truth = plant.truth();
+        out.push(plant.measure(&truth));
+        plant.advance(k, &DualVector::from_array(logged.wrench));
+    }
+    out
+}
+
+/// Feeds the measured states of `cycles` (in order, see [`measured_states`])
+/// to the controller of `scenario`, against the desired pose of each cycle,
+/// and compares its (saturated) wrench with the recorded one.
 #[must_use]
 pub fn open_loop(scenario: &Scenario, cycles: &[CycleLog]) -> OpenLoopSummary {
+    let measured = measured_states(scenario, cycles);
     let mut control = crate::cycle::ControllerCore::new(scenario);
     let mut s = OpenLoopSummary {
         identical: true,
         ..OpenLoopSummary::default()
     };
     let (mut sum_f, mut sum_t) = (0.0, 0.0);
-    for c in cycles {
+    for (c, m) in cycles.iter().zip(&measured) {
         s.cycles += 1;
-        let w = control.update(c.cycle, &logs_measured(c)).wrench.to_array();
+        let w = control.update(c.cycle, m).wrench.to_array();
         if c.fallback {
             continue;
         }
@@ -166,6 +190,7 @@ pub fn replay(
     mut observe: impl FnMut(&CycleRecord),
 ) -> (RunResult, ReplaySummary) {
     let mut plant = PlantCore::new(scenario);
+    let mut control = crate::cycle::ControllerCore::new(scenario);
     let mut recorder = Recorder::new(scenario);
     let mut first: Option<Difference> = None;
     let mut compared = 0;
@@ -195,8 +220,19 @@ pub fn replay(
                 break;
             }
         };
-        let applied = command(logged.wrench, logged.unsaturated, logged.surface);
-        let measured = logs_measured(logged);
+        // Drawn in every cycle, logged or not, to keep the noise in step.
+        let drawn = plant.measure(&truth);
+        let measured = logs_measured(logged).unwrap_or(drawn);
+        let surface = logged.surface.unwrap_or_else(|| {
+            // The run's own law gave it, a pure function of the measured
+            // state; a fallback's is zero, as the arbiter records it.
+            if logged.fallback {
+                [0.0; 6]
+            } else {
+                control.update(k, &measured).surface.to_array()
+            }
+        });
+        let applied = command(logged.wrench, logged.unsaturated_or_applied(), surface);
         observe(&recorder.record(k, &errors, &measured, &applied));
         plant.advance(k, &DualVector::from_array(logged.wrench));
     }
@@ -229,14 +265,15 @@ fn difference(truth: &plant::Measurement, logged: &CycleLog) -> (f64, f64) {
     )
 }
 
-/// The measured state the log holds for a cycle.
-fn logs_measured(c: &CycleLog) -> plant::Measurement {
+/// The measured state the log holds for a cycle, if it holds one.
+fn logs_measured(c: &CycleLog) -> Option<plant::Measurement> {
     use plant::nalgebra::{Quaternion, Vector3};
-    let [w, x, y, z] = c.attitude;
-    plant::Measurement {
-        position: Vector3::from(c.position),
+    let m = c.measured?;
+    let [w, x, y, z] = m.attitude;
+    Some(plant::Measurement {
+        position: Vector3::from(m.position),
         attitude: Quaternion::new(w, x, y, z),
-        velocity: Vector3::from(c.velocity),
-        angular_velocity: Vector3::from(c.angular_velocity),
-    }
+        velocity: Vector3::from(m.velocity),
+        angular_velocity: Vector3::from(m.angular_velocity),
+    })
 }

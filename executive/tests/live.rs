@@ -109,7 +109,7 @@ fn a_client_joining_a_run_sees_its_channels_and_rising_cycles() {
     };
     for (topic, schema) in [
         ("/octohil/cycle", "octohil.Cycle"),
-        ("/tf/body", "foxglove.FrameTransform"),
+        ("/tf", "foxglove.FrameTransforms"),
         ("/octorotor", "foxglove.SceneUpdate"),
     ] {
         let c = id(topic);
@@ -140,6 +140,95 @@ fn a_client_joining_a_run_sees_its_channels_and_rising_cycles() {
     assert!(out.status.success());
     let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     assert_eq!(v["outcome"], "completed");
+    assert!(v["live_dropped"].is_u64(), "{v}");
+    for role in ["executive", "plant", "controller"] {
+        assert_eq!(v["allocations"][role], 0, "{role}");
+    }
+}
+
+/// Subscribes to every advertised channel, numbering from 1 in order.
+fn subscribe_all(ws: &mut Socket, channels: &[Value]) {
+    let subscriptions: Vec<Value> = channels
+        .iter()
+        .zip(1..)
+        .map(|(c, id)| json!({"id": id, "channelId": c["id"]}))
+        .collect();
+    let subscribe = json!({"op": "subscribe", "subscriptions": subscriptions});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+}
+
+#[test]
+fn the_config_s_live_keys_serve_the_run_thinned_to_live_hz() {
+    let config = common::temp("live-thinned.toml");
+    std::fs::write(&config, "[logs]\nlive = \"127.0.0.1:0\"\nlive_hz = 100.0\n").expect("config");
+    let config = config.to_str().expect("utf-8").to_string();
+    let (child, url) = start(&[
+        "run",
+        "--duration",
+        "4",
+        "--config",
+        &config,
+        "--json",
+        "--quiet",
+    ]);
+    std::thread::sleep(Duration::from_millis(300));
+    let mut ws = connect(&url);
+    let channels = advertised(&mut ws);
+    let id = |topic: &str| {
+        channels
+            .iter()
+            .find(|c| c["topic"] == topic)
+            .map(|c| c["id"].clone())
+            .expect("advertised")
+    };
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": id("/octohil/cycle")},
+        {"id": 2, "channelId": id("/octorotor")},
+    ]});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+    let (cycles, _) = receive(&mut ws);
+    // 100 Hz of a 1-kHz run: every tenth cycle, none skipped beyond that.
+    assert!(
+        cycles.windows(2).all(|w| w[1] - w[0] == 10),
+        "not every tenth cycle: {cycles:?}"
+    );
+    let _ = ws.close(None);
+    let out = child.wait_with_output().expect("the run ends");
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["cycles"], 4000, "the log keeps every cycle: {v}");
+}
+
+#[test]
+fn a_client_that_never_reads_costs_the_run_nothing() {
+    // As fast as possible, so the stream outruns any socket buffer: the
+    // SDK's queue for the client fills and drops, the writer goes on.
+    let (child, url) = start(&[
+        "run",
+        "--afap",
+        "--duration",
+        "30",
+        "--live",
+        "127.0.0.1:0",
+        "--json",
+        "--quiet",
+    ]);
+    let mut ws = connect(&url);
+    let channels = advertised(&mut ws);
+    subscribe_all(&mut ws, &channels);
+    let out = child.wait_with_output().expect("the run ends");
+    drop(ws);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["outcome"], "completed");
+    assert_eq!(v["cycles"], 30_000);
+    assert_eq!(v["logger_dropped"], 0, "{v}");
     assert!(v["live_dropped"].is_u64(), "{v}");
     for role in ["executive", "plant", "controller"] {
         assert_eq!(v["allocations"][role], 0, "{role}");

@@ -82,6 +82,18 @@ fn an_afap_run_replays_bit_for_bit_with_its_trace_and_metrics() {
         std::fs::read(&replay_csv).expect("replay trace"),
     );
     assert!(a == b, "the replayed trace differs from the run's");
+    // What replay drew again and recomputed is not in the log.
+    let read = logs::RunLog::read(&log).expect("the log");
+    for c in &read.cycles {
+        assert!(
+            c.measured.is_none() && c.surface.is_none(),
+            "cycle {}",
+            c.cycle
+        );
+        if let Some(u) = c.unsaturated {
+            assert_ne!(u, c.wrench, "cycle {}: kept although equal", c.cycle);
+        }
+    }
 }
 
 #[test]
@@ -109,6 +121,9 @@ fn a_real_time_run_and_a_board_run_replay_with_no_peer_attached() {
             path(&log),
         ]);
     }
+    // A board's sliding variable is its own: kept.
+    let read = logs::RunLog::read(&log).expect("the board's log");
+    assert!(read.cycles.iter().all(|c| c.surface.is_some()));
     let (code, r) = replay(&log, &[]);
     assert_eq!(code, Some(0), "{r}");
     assert_eq!(
@@ -118,6 +133,57 @@ fn a_real_time_run_and_a_board_run_replay_with_no_peer_attached() {
         ),
         (Some(true), Some(1000))
     );
+}
+
+#[test]
+fn the_measured_states_replay_draws_again_are_those_the_plant_process_drew() {
+    let _one = serial();
+    // `[logs] measured` keeps what the plant process sent the controller,
+    // which a default log leaves for replay to draw again from the seed.
+    let (config, log) = (temp("replay-measured.toml"), temp("replay-measured.mcap"));
+    std::fs::write(&config, "[logs]\nmeasured = true\n").expect("config");
+    succeeded(&[
+        "run",
+        "--duration",
+        "1",
+        "--config",
+        path(&config),
+        "--json",
+        "--log",
+        path(&log),
+    ]);
+    let read = logs::RunLog::read(&log).expect("the log");
+    assert!(read.cycles.iter().all(|c| c.measured.is_some()));
+    let (_, scenario) = executive::replay::scenario_of(&read).expect("scenario");
+    let mut stripped = read.cycles.clone();
+    for c in &mut stripped {
+        c.measured = None;
+    }
+    let drawn = executive::replay::measured_states(&scenario, &stripped);
+    assert_eq!(drawn.len(), read.cycles.len());
+    for (c, m) in read.cycles.iter().zip(&drawn) {
+        let logged = c.measured.expect("kept");
+        let q = &m.attitude;
+        let again = [
+            &<[f64; 3]>::from(m.position)[..],
+            &[q.w, q.i, q.j, q.k],
+            &<[f64; 3]>::from(m.velocity),
+            &<[f64; 3]>::from(m.angular_velocity),
+        ]
+        .concat();
+        let kept = [
+            &logged.position[..],
+            &logged.attitude,
+            &logged.velocity,
+            &logged.angular_velocity,
+        ]
+        .concat();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&again), bits(&kept), "cycle {}", c.cycle);
+    }
+    // And the noise is there to be drawn: the measured state is not the truth.
+    let first = read.cycles[1].measured.expect("kept");
+    assert_ne!(first.position, read.cycles[1].vehicle.position);
 }
 
 /// A copy of `log` whose applied wrench of cycle `k` has `dz` added to f_z.

@@ -2,7 +2,7 @@
 //! Schemas that name them: what makes Foxglove's 3D panel show the vehicle,
 //! its target and the drawing of the octorotor with no set-up.
 //!
-//! Owns the message shapes (`foxglove.FrameTransform`, `foxglove.PoseInFrame`,
+//! Owns the message shapes (`foxglove.FrameTransform`, `FrameTransforms`,
 //! `foxglove.SceneUpdate`, `foxglove.Log`), their schemas and the drawing of
 //! the vehicle. The schemas list the fields this project writes, not every
 //! field Foxglove defines; Foxglove recognises a message by its schema name
@@ -184,15 +184,13 @@ impl<'a> FrameTransform<'a> {
     }
 }
 
-/// `foxglove.PoseInFrame`.
+/// `foxglove.FrameTransforms`: several transforms in one message (the
+/// log's `/tf`, one message a cycle instead of one per frame).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PoseInFrame<'a> {
-    /// When.
-    pub timestamp: Time,
-    /// The frame the pose is in.
-    pub frame_id: &'a str,
-    /// The pose.
-    pub pose: FoxPose,
+pub struct FrameTransforms<'a> {
+    /// The transforms.
+    #[serde(borrow)]
+    pub transforms: [FrameTransform<'a>; 2],
 }
 
 /// `foxglove.Log`.
@@ -429,10 +427,8 @@ pub fn octorotor(arm_length_m: f64, time_ns: u64) -> SceneUpdate {
 
 /// JSON Schemas of the messages this project writes, by schema name.
 pub mod schemas {
-    /// `foxglove.FrameTransform`.
-    pub const FRAME_TRANSFORM: &str = include_str!("../schemas/foxglove.FrameTransform.json");
-    /// `foxglove.PoseInFrame`.
-    pub const POSE_IN_FRAME: &str = include_str!("../schemas/foxglove.PoseInFrame.json");
+    /// `foxglove.FrameTransforms`.
+    pub const FRAME_TRANSFORMS: &str = include_str!("../schemas/foxglove.FrameTransforms.json");
     /// `foxglove.SceneUpdate`.
     pub const SCENE_UPDATE: &str = include_str!("../schemas/foxglove.SceneUpdate.json");
     /// `foxglove.Log`.
@@ -493,8 +489,7 @@ mod tests {
     #[test]
     fn every_schema_is_json_and_names_its_message() {
         for (name, text) in [
-            ("foxglove.FrameTransform", schemas::FRAME_TRANSFORM),
-            ("foxglove.PoseInFrame", schemas::POSE_IN_FRAME),
+            ("foxglove.FrameTransforms", schemas::FRAME_TRANSFORMS),
             ("foxglove.SceneUpdate", schemas::SCENE_UPDATE),
             ("foxglove.Log", schemas::LOG),
             ("octohil.RunInfo", schemas::RUN_INFO),

@@ -26,7 +26,9 @@ pub mod writer;
 
 pub use metrics::{AttitudeMetrics, Metrics, MetricsAccumulator, PositionMetrics};
 pub use reader::RunLog;
-pub use record::{Actuators, CycleLog, EventLog, EventRecord, Level, Pose, RunInfo, SensorSample};
+pub use record::{
+    Actuators, CycleLog, EventLog, EventRecord, Level, MeasuredState, Pose, RunInfo, SensorSample,
+};
 pub use timing::{
     CycleStatus, CycleTiming, Latency, LatencySummary, Misses, TimingSummary, Timings,
 };

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::foxglove::{self, FrameTransform};
+use crate::foxglove::{self, FrameTransform, FrameTransforms};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::record::{CycleLog, EventRecord, Level, RunInfo};
 use crate::timing::{CycleStatus, CycleTiming, Misses, Timings};
@@ -391,14 +391,16 @@ impl Parts {
                 let a: ActuatorsRead = serde_json::from_slice(data).map_err(bad)?;
                 part_of(&mut self.cycles, a.cycle, topic)?.actuators = Some(a.actuators);
             }
+            topics::TF => {
+                let t: FrameTransforms = serde_json::from_slice(data).map_err(bad)?;
+                let c = part_of(&mut self.cycles, u64::from(sequence), topic)?;
+                for t in &t.transforms {
+                    put_pose(c, t);
+                }
+            }
             topics::TF_BODY | topics::TF_DESIRED => {
                 let t: FrameTransform = serde_json::from_slice(data).map_err(bad)?;
-                let c = part_of(&mut self.cycles, u64::from(sequence), topic)?;
-                if t.child_frame_id == foxglove::BODY {
-                    c.vehicle = t.pose();
-                } else {
-                    c.desired = t.pose();
-                }
+                put_pose(part_of(&mut self.cycles, u64::from(sequence), topic)?, &t);
             }
             topics::EVENTS => {
                 let e: foxglove::Log = serde_json::from_slice(data).map_err(bad)?;
@@ -426,4 +428,13 @@ fn part_of<'c>(
         .ok()
         .and_then(|i| cycles.get_mut(i))
         .ok_or_else(|| format!("{topic} message for cycle {k} before its record"))
+}
+
+/// A transform from `world` put where its child frame belongs in a cycle.
+fn put_pose(c: &mut CycleLog, t: &FrameTransform<'_>) {
+    if t.child_frame_id == foxglove::BODY {
+        c.vehicle = t.pose();
+    } else {
+        c.desired = t.pose();
+    }
 }

@@ -42,24 +42,26 @@ pub struct CycleLog {
     pub position_error: [f64; 3],
     /// p_BD (relative MRP, |p| <= 1).
     pub attitude_error: [f64; 3],
-    /// The sliding variable s [rad/s, m/s].
-    pub surface: [f64; 6],
+    /// The sliding variable s [rad/s, m/s], when the log carries it: a
+    /// board's, as it sent it. The project's own laws are pure functions of
+    /// the measured state, so for them it is left out and `replay`
+    /// recomputes it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface: Option<[f64; 6]>,
     /// Applied wrench `[f [N], τ [N·m]]`.
     pub wrench: [f64; 6],
-    /// The controller's wrench before saturation `[f, τ]`.
-    pub unsaturated: [f64; 6],
-    /// Measured position, inertial [m].
-    pub position: [f64; 3],
-    /// Measured attitude `q_{B/I}` `[w, x, y, z]`.
-    pub attitude: [f64; 4],
-    /// Measured body velocity [m/s].
-    pub velocity: [f64; 3],
-    /// Measured body angular velocity [rad/s].
-    pub angular_velocity: [f64; 3],
-    /// Per-axis rotor thrusts F1..F4 [N].
+    /// The controller's wrench before saturation `[f, τ]`, only when
+    /// saturation changed it (see [`CycleLog::unsaturated_or_applied`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unsaturated: Option<[f64; 6]>,
+    /// The state the controller was given, only when the plant was a board:
+    /// a simulated plant's is the true state with seeded noise, which
+    /// `replay` draws again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measured: Option<MeasuredState>,
+    /// Per-axis rotor thrusts F1..F4 [N] (the rotor speeds follow from the
+    /// wrench and the airframe; a motor-level board's are in `actuators`).
     pub axis_thrust: [f64; 4],
-    /// Rotor speeds Ω1..Ω8 [rad/s].
-    pub rotor_speed: [f64; 8],
     /// The applied wrench was the executive's fallback.
     pub fallback: bool,
     /// The vehicle's true pose at `t_k` (own channel: `/tf/body`).
@@ -78,6 +80,28 @@ pub struct CycleLog {
     /// the sensor sample it was sent (own channel: `/octohil/actuators`).
     #[serde(skip)]
     pub actuators: Option<Actuators>,
+}
+
+impl CycleLog {
+    /// The controller's wrench before saturation: the logged one, or the
+    /// applied one when the log left it out as equal.
+    #[must_use]
+    pub fn unsaturated_or_applied(&self) -> [f64; 6] {
+        self.unsaturated.unwrap_or(self.wrench)
+    }
+}
+
+/// A measured state as the controller read it.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct MeasuredState {
+    /// Position, inertial [m].
+    pub position: [f64; 3],
+    /// Attitude `q_{B/I}` `[w, x, y, z]`.
+    pub attitude: [f64; 4],
+    /// Body velocity [m/s].
+    pub velocity: [f64; 3],
+    /// Body angular velocity [rad/s].
+    pub angular_velocity: [f64; 3],
 }
 
 /// A motor-level board's side of one cycle: what it commanded, how the

@@ -18,11 +18,11 @@
 //!
 //! **Channels.** Once at the start: `/octohil/run` (what the run is) and
 //! `/octorotor` (`foxglove.SceneUpdate`, the drawing, in the body frame).
-//! Each cycle, one message on each of `/octohil/cycle` (errors, sliding
-//! variable, wrenches, rotors, measured state), `/tf/body` and `/tf/desired`
-//! (`foxglove.FrameTransform` from `world`), `/pose/body` and
-//! `/pose/desired` (`foxglove.PoseInFrame`), and, for runs that measure it,
-//! `/octohil/timing` (latencies and miss causes). Events go to `/events` as
+//! Each cycle, one message on each of `/octohil/cycle` (errors, wrenches,
+//! axis thrusts, and what cannot be drawn again from the seed: see
+//! [`CycleLog`]), `/tf` (`foxglove.FrameTransforms`: `world -> body`, the
+//! true pose, and `world -> desired`, the target, in one message), and, for
+//! runs that measure it, `/octohil/timing` (latencies and miss causes). Events go to `/events` as
 //! `foxglove.Log`. `log_time` is the scheduled release, `publish_time` when
 //! the cycle was recorded, and the message sequence is the cycle number.
 //!
@@ -50,7 +50,7 @@ use crossbeam::queue::ArrayQueue;
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::foxglove::{self, schemas, FoxPose, FrameTransform, PoseInFrame, Time};
+use crate::foxglove::{self, schemas, FrameTransform, FrameTransforms, Time};
 use crate::record::{CycleLog, EventLog, RunInfo};
 use crate::timing::{CycleStatus, CycleTiming};
 
@@ -97,14 +97,13 @@ pub mod topics {
     /// Motor commands, rotor speeds and sensor samples of a motor-level
     /// board (a PX4 board over MAVLink).
     pub const ACTUATORS: &str = "/octohil/actuators";
-    /// `world -> body`, the vehicle's true pose.
+    /// `world -> body` (the vehicle's true pose) and `world -> desired`
+    /// (the target), one `foxglove.FrameTransforms` a cycle.
+    pub const TF: &str = "/tf";
+    /// `world -> body` alone, as logs before `/tf` have it (still read).
     pub const TF_BODY: &str = "/tf/body";
-    /// `world -> desired`, the target pose.
+    /// `world -> desired` alone, as logs before `/tf` have it (still read).
     pub const TF_DESIRED: &str = "/tf/desired";
-    /// The vehicle's true pose in `world`.
-    pub const POSE_BODY: &str = "/pose/body";
-    /// The desired pose in `world`.
-    pub const POSE_DESIRED: &str = "/pose/desired";
     /// The drawing of the vehicle.
     pub const SCENE: &str = "/octorotor";
     /// Executive events.
@@ -225,10 +224,7 @@ struct Channels {
     cycle: u16,
     timing: Option<u16>,
     actuators: Option<u16>,
-    tf_body: u16,
-    tf_desired: u16,
-    pose_body: u16,
-    pose_desired: u16,
+    tf: u16,
     events: u16,
 }
 
@@ -278,25 +274,10 @@ fn add_channels(
         } else {
             None
         },
-        tf_body: channel(
-            topics::TF_BODY,
-            "foxglove.FrameTransform",
-            schemas::FRAME_TRANSFORM,
-        )?,
-        tf_desired: channel(
-            topics::TF_DESIRED,
-            "foxglove.FrameTransform",
-            schemas::FRAME_TRANSFORM,
-        )?,
-        pose_body: channel(
-            topics::POSE_BODY,
-            "foxglove.PoseInFrame",
-            schemas::POSE_IN_FRAME,
-        )?,
-        pose_desired: channel(
-            topics::POSE_DESIRED,
-            "foxglove.PoseInFrame",
-            schemas::POSE_IN_FRAME,
+        tf: channel(
+            topics::TF,
+            "foxglove.FrameTransforms",
+            schemas::FRAME_TRANSFORMS,
         )?,
         events: channel(topics::EVENTS, "foxglove.Log", schemas::LOG)?,
     };
@@ -414,14 +395,7 @@ impl FileWriter {
     fn cycle(&mut self, rec: &CycleLog) -> Result<(), LogError> {
         let (k, t, p) = (rec.cycle, rec.log_time_ns, rec.publish_time_ns);
         let c = &self.channels;
-        let (cycle, timing, tf_body, tf_desired, pose_body, pose_desired) = (
-            c.cycle,
-            c.timing,
-            c.tf_body,
-            c.tf_desired,
-            c.pose_body,
-            c.pose_desired,
-        );
+        let (cycle, timing, tf) = (c.cycle, c.timing, c.tf);
         self.write(cycle, k, t, p, rec)?;
         if let Some(id) = timing {
             let m = TimingMessage {
@@ -438,18 +412,13 @@ impl FileWriter {
             };
             self.write(id, k, t, p, &m)?;
         }
-        let body = FrameTransform::from_world(foxglove::BODY, t, &rec.vehicle);
-        self.write(tf_body, k, t, p, &body)?;
-        let desired = FrameTransform::from_world(foxglove::DESIRED, t, &rec.desired);
-        self.write(tf_desired, k, t, p, &desired)?;
-        for (id, pose) in [(pose_body, &rec.vehicle), (pose_desired, &rec.desired)] {
-            let m = PoseInFrame {
-                timestamp: Time::from_ns(t),
-                frame_id: foxglove::WORLD,
-                pose: FoxPose::from(pose),
-            };
-            self.write(id, k, t, p, &m)?;
-        }
+        let transforms = FrameTransforms {
+            transforms: [
+                FrameTransform::from_world(foxglove::BODY, t, &rec.vehicle),
+                FrameTransform::from_world(foxglove::DESIRED, t, &rec.desired),
+            ],
+        };
+        self.write(tf, k, t, p, &transforms)?;
         // Close the chunk once a second of log time, so a kill loses little.
         match self.last_flush_ns {
             None => self.last_flush_ns = Some(t),

@@ -152,8 +152,7 @@ fn every_foxglove_message_of_a_log_is_valid_against_foxglove_s_schema() {
         *checked.entry(s.name.clone()).or_default() += 1;
     }
     for name in [
-        "foxglove.FrameTransform",
-        "foxglove.PoseInFrame",
+        "foxglove.FrameTransforms",
         "foxglove.Log",
         "foxglove.SceneUpdate",
     ] {

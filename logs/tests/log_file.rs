@@ -11,8 +11,8 @@ mod common;
 use common::temp;
 use logs::writer::topics;
 use logs::{
-    CycleLog, CycleStatus, CycleTiming, EventLog, Level, LogAttachment, LogOptions, LogSink, Pose,
-    RunInfo, RunLog,
+    CycleLog, CycleStatus, CycleTiming, EventLog, Level, LogAttachment, LogOptions, LogSink,
+    MeasuredState, Pose, RunInfo, RunLog,
 };
 use serde_json::Value;
 
@@ -54,15 +54,17 @@ fn record(k: u64, v: &mut Values) -> CycleLog {
         publish_time_ns: 1_700_000_000_000_000_000 + k * 1_000_000 + 12_345,
         position_error: v.array(),
         attitude_error: v.array(),
-        surface: v.array(),
+        // The optional parts present in some cycles and not in others.
+        surface: k.is_multiple_of(2).then(|| v.array()),
         wrench: v.array(),
-        unsaturated: v.array(),
-        position: v.array(),
-        attitude: v.array(),
-        velocity: v.array(),
-        angular_velocity: v.array(),
+        unsaturated: k.is_multiple_of(3).then(|| v.array()),
+        measured: k.is_multiple_of(4).then(|| MeasuredState {
+            position: v.array(),
+            attitude: v.array(),
+            velocity: v.array(),
+            angular_velocity: v.array(),
+        }),
         axis_thrust: v.array(),
-        rotor_speed: v.array(),
         fallback: k.is_multiple_of(5),
         vehicle: Pose {
             position: v.array(),
@@ -152,18 +154,18 @@ fn what_is_written_reads_back_bit_for_bit() {
         // Bit-exact: compare the f64s through their bits, so -0.0 and
         // subnormals count.
         let bits = |c: &CycleLog| -> Vec<u64> {
+            let m = c.measured.unwrap_or_default();
             c.position_error
                 .iter()
                 .chain(&c.attitude_error)
-                .chain(&c.surface)
+                .chain(c.surface.iter().flatten())
                 .chain(&c.wrench)
-                .chain(&c.unsaturated)
-                .chain(&c.position)
-                .chain(&c.attitude)
-                .chain(&c.velocity)
-                .chain(&c.angular_velocity)
+                .chain(c.unsaturated.iter().flatten())
+                .chain(&m.position)
+                .chain(&m.attitude)
+                .chain(&m.velocity)
+                .chain(&m.angular_velocity)
                 .chain(&c.axis_thrust)
-                .chain(&c.rotor_speed)
                 .chain(&c.vehicle.position)
                 .chain(&c.vehicle.attitude)
                 .chain(&c.desired.position)
@@ -172,6 +174,14 @@ fn what_is_written_reads_back_bit_for_bit() {
                 .collect()
         };
         assert_eq!(bits(a), bits(b), "cycle {}", a.cycle);
+        let present = |c: &CycleLog| {
+            (
+                c.surface.is_some(),
+                c.unsaturated.is_some(),
+                c.measured.is_some(),
+            )
+        };
+        assert_eq!(present(a), present(b), "cycle {}", a.cycle);
         assert_eq!(a.timing, b.timing, "cycle {}", a.cycle);
         assert_eq!(a.status, b.status, "cycle {}", a.cycle);
         assert_eq!(
@@ -232,14 +242,7 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
     let n = 800;
     let (path, records) = write_log("channels.mcap", n, &LogOptions::default());
     let all = messages(&path);
-    for topic in [
-        topics::CYCLE,
-        topics::TIMING,
-        topics::TF_BODY,
-        topics::TF_DESIRED,
-        topics::POSE_BODY,
-        topics::POSE_DESIRED,
-    ] {
+    for topic in [topics::CYCLE, topics::TIMING, topics::TF] {
         let on: Vec<_> = all.iter().filter(|m| m.0 == topic).collect();
         let sequences: BTreeSet<u32> = on.iter().map(|m| m.3).collect();
         assert_eq!(on.len() as u64, n, "{topic}");
@@ -257,8 +260,12 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
         );
     }
     let names: BTreeMap<&str, &str> = all.iter().map(|m| (m.0.as_str(), m.1.as_str())).collect();
-    assert_eq!(names[topics::TF_BODY], "foxglove.FrameTransform");
-    assert_eq!(names[topics::POSE_DESIRED], "foxglove.PoseInFrame");
+    assert_eq!(names[topics::TF], "foxglove.FrameTransforms");
+    assert_eq!(
+        names.len(),
+        7,
+        "the run, the drawing, four per-cycle channels (cycle, timing, actuators, tf) and the events: {names:?}"
+    );
     assert_eq!(names[topics::SCENE], "foxglove.SceneUpdate");
     assert_eq!(names[topics::EVENTS], "foxglove.Log");
 }
@@ -365,21 +372,21 @@ fn every_message_matches_its_channels_schema() {
         }
         seen.insert(name.clone());
     }
-    assert_eq!(seen.len(), 8, "every schema was checked: {seen:?}");
+    assert_eq!(seen.len(), 7, "every schema was checked: {seen:?}");
 }
 
 #[test]
 fn the_checker_catches_a_message_that_breaks_its_schema() {
+    use logs::foxglove::{FrameTransform, FrameTransforms};
     let schema: Value =
-        serde_json::from_str(logs::foxglove::schemas::FRAME_TRANSFORM).expect("schema");
-    let mut good = serde_json::to_value(logs::foxglove::FrameTransform::from_world(
-        "body",
-        5,
-        &Pose::default(),
-    ))
+        serde_json::from_str(logs::foxglove::schemas::FRAME_TRANSFORMS).expect("schema");
+    let one = |child| FrameTransform::from_world(child, 5, &Pose::default());
+    let mut good = serde_json::to_value(FrameTransforms {
+        transforms: [one("body"), one("desired")],
+    })
     .expect("json");
     assert_eq!(mismatch(&schema, &good, "tf"), None);
-    good["rotation"]["w"] = Value::String("one".to_string());
+    good["transforms"][1]["rotation"]["w"] = Value::String("one".to_string());
     assert!(mismatch(&schema, &good, "tf").is_some());
 }
 

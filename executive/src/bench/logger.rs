@@ -53,7 +53,7 @@ pub fn scenario_records() -> Result<Vec<CycleLog>, MeasureError> {
         let publish = time.release(k) + 70_000;
         out.push(cycle_log(
             c,
-            &time,
+            (&time, crate::logging::LogDetail::default()),
             publish,
             &timing,
             &CycleStatus::default(),

@@ -99,6 +99,11 @@ pub(crate) struct RunArgs {
     /// stream has no authentication.
     #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
     live: Option<std::net::SocketAddr>,
+    /// With the live view: at most HZ messages a second on each per-cycle
+    /// topic (the log keeps every cycle) [default: every cycle, or the
+    /// config's logs.live_hz].
+    #[arg(long, value_name = "HZ")]
+    live_hz: Option<f64>,
     /// No status line on the terminal while the run goes (there is none
     /// anyway when stderr is not a terminal).
     #[arg(long)]
@@ -134,9 +139,11 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     let log_path = args.log.clone().unwrap_or_else(logging::default_path);
     // The live view before anything takes real-time priority: its threads
     // inherit this one's.
-    let (live, tap) = match args.live {
+    let (live, tap) = match config.live_address() {
         Some(address) => {
-            let (live, tap) = executive::live::Live::start(address).map_err(UsageError)?;
+            let thinning = executive::live::Thinning::at_hz(config.logs.live_hz);
+            let (live, tap) =
+                executive::live::Live::start(address, thinning).map_err(UsageError)?;
             eprintln!("octohil: live view on ws://{}", live.address);
             (Some(live), Some(tap))
         }
@@ -174,7 +181,7 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         &log,
         trace.as_mut(),
         (args.afap, Some(&progress)),
-        period_ns,
+        (period_ns, executive::logging::LogDetail::of(&config)),
         |observer| run::run(&config, &scenario, &mode, observer),
     );
     if let Some(s) = status {
@@ -241,6 +248,8 @@ fn overrides(args: &RunArgs) -> Overrides {
         link_pace: args.link_pace,
         spin_us: args.spin_us,
         poll_us: args.poll_us,
+        live: args.live.as_ref().map(ToString::to_string),
+        live_hz: args.live_hz,
         ..args.run.overrides()
     }
 }

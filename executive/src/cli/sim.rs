@@ -58,7 +58,11 @@ pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
             // Nothing runs against a clock here: wait for room, lose nothing.
             let scheduled = time.release(c.k);
             l.push_waiting(&logging::cycle_log(
-                c, &time, scheduled, &no_timing, &no_status,
+                c,
+                (&time, logging::LogDetail::default()),
+                scheduled,
+                &no_timing,
+                &no_status,
             ));
         }
     });

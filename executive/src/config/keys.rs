@@ -744,4 +744,27 @@ pub const SECTIONS: &[Section] = &[
             },
         ],
     },
+    Section {
+        name: "logs",
+        keys: &[
+            Key {
+                name: "measured",
+                rule: Rule::Any,
+                doc: &["Keep each cycle's measured state in the log even when replay can draw it", "again from the seed (about 100 bytes a cycle more); a plant board's is always kept."],
+                unset_example: None,
+            },
+            Key {
+                name: "live",
+                rule: Rule::Any,
+                doc: &["Serve every run live to Foxglove on this address, as run --live ADDR:PORT", "(no authentication: keep it on loopback unless the network is yours)."],
+                unset_example: Some("\"127.0.0.1:8765\""),
+            },
+            Key {
+                name: "live_hz",
+                rule: Rule::Positive,
+                doc: &["Thin the live stream's per-cycle messages to this rate (the log keeps every", "cycle); unset: every cycle."],
+                unset_example: Some("50.0"),
+            },
+        ],
+    },
 ];

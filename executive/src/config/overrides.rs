@@ -43,6 +43,10 @@ pub struct Overrides {
     pub spin_us: Option<u64>,
     /// `--poll-us`.
     pub poll_us: Option<u64>,
+    /// `--live [ADDR:PORT]`.
+    pub live: Option<String>,
+    /// `--live-hz`.
+    pub live_hz: Option<f64>,
 }
 
 impl Overrides {
@@ -74,6 +78,13 @@ impl Overrides {
         e.link_pace |= self.link_pace;
         set(&mut e.spin_us, self.spin_us);
         set(&mut e.poll_us, self.poll_us);
+        let l = &mut config.logs;
+        if self.live.is_some() {
+            l.live.clone_from(&self.live);
+        }
+        if self.live_hz.is_some() {
+            l.live_hz = self.live_hz;
+        }
     }
 }
 
@@ -111,8 +122,14 @@ mod tests {
             link_pace: true,
             spin_us: Some(100),
             poll_us: Some(40),
+            live: Some("127.0.0.1:9000".to_string()),
+            live_hz: Some(25.0),
         };
         o.apply(&mut c);
+        assert_eq!(
+            (c.logs.live.as_deref(), c.logs.live_hz),
+            (Some("127.0.0.1:9000"), Some(25.0))
+        );
         let (s, e) = (&c.scenario, &c.executive);
         assert_eq!(c.controller.law, LawName::Pd);
         assert_eq!(

@@ -587,6 +587,20 @@ impl Default for ExecutiveSection {
     }
 }
 
+/// `[logs]`: what the MCAP log keeps, and the live view.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogsSection {
+    /// Keep each cycle's measured state even when `replay` can draw it
+    /// again from the seed (about 100 bytes a cycle more).
+    pub measured: bool,
+    /// Serve the run live on this address (as `run --live ADDR:PORT`).
+    pub live: Option<String>,
+    /// Thin the live stream of per-cycle messages to this rate [Hz]; unset:
+    /// every cycle.
+    pub live_hz: Option<f64>,
+}
+
 /// The whole configuration file.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -611,6 +625,8 @@ pub struct Config {
     pub executive: ExecutiveSection,
     /// A PX4 board over MAVLink.
     pub mavlink: MavlinkSection,
+    /// The log and the live view.
+    pub logs: LogsSection,
 }
 
 impl Default for ScenarioSection {

@@ -127,6 +127,7 @@ impl Config {
         let law = self.law();
         let rotors = self.rotors(&c)?;
         self.executive(&c)?;
+        self.logs(&c)?;
         let mavlink = self.mavlink(&c)?;
         let s = &self.scenario;
         let free = s.kind == ScenarioKind::Free;
@@ -155,6 +156,26 @@ impl Config {
             motor_time_constant_s: self.rotors.motor_time_constant_s,
             mavlink,
         })
+    }
+
+    /// `[logs]`: the live view's address must be one to bind.
+    fn logs(&self, c: &Checker<'_>) -> Result<(), ConfigError> {
+        if let Some(a) = &self.logs.live {
+            a.parse::<std::net::SocketAddr>().map_err(|e| {
+                c.fail(
+                    "logs.live",
+                    format!("expected ADDR:PORT with a numeric address, got {a:?} ({e})"),
+                )
+            })?;
+        }
+        Ok(())
+    }
+
+    /// The live view's address, when the run is served live (`[logs] live`
+    /// or `--live`); `None` too for one `scenario` would have refused.
+    #[must_use]
+    pub fn live_address(&self) -> Option<std::net::SocketAddr> {
+        self.logs.live.as_deref().and_then(|a| a.parse().ok())
     }
 
     /// `[mavlink]`.
