@@ -51,6 +51,8 @@ pub struct BoardOptions {
     pub pace: bool,
     /// A fault to show on purpose (testing `octohil conform`).
     pub fault: Option<BoardFault>,
+    /// No status line on a terminal.
+    pub quiet: bool,
 }
 
 /// A board broken on purpose, to prove that `octohil conform` catches
@@ -158,8 +160,20 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
         options.role.as_str(),
         link.path()
     );
+    let progress = Arc::new(crate::progress::Progress::default());
+    let status = {
+        let (role, path) = (options.role.as_str(), link.path().to_string());
+        crate::progress::StatusLine::start(
+            Arc::clone(&progress),
+            Box::new(move |c, t| crate::progress::board_line(role, &path, c, t)),
+            options.quiet,
+        )
+    };
     let mut board = Board::new(options, scenario, &MonotonicClock, link.as_mut());
-    board.serve(&stop)?;
+    board.progress = Some(&progress);
+    let served = board.serve(&stop);
+    drop(status);
+    served?;
     let (runs, r) = (board.session.runs(), board.session.refused());
     let c = link.counts();
     eprintln!(
@@ -202,6 +216,8 @@ struct Board<'a, C: Clock> {
     link: &'a mut dyn MessageLink,
     session: BoardSession,
     side: Emulated<'a>,
+    /// The status line's counts, when there is one.
+    progress: Option<&'a crate::progress::Progress>,
 }
 
 impl<'a, C: Clock> Board<'a, C> {
@@ -222,6 +238,7 @@ impl<'a, C: Clock> Board<'a, C> {
                 extended: options.extended,
                 side: None,
             },
+            progress: None,
         }
     }
 
@@ -250,8 +267,9 @@ impl<'a, C: Clock> Board<'a, C> {
         let clock = self.clock;
         let now_fn = || clock.now_ns();
         let fault = self.options.fault;
-        let (link, mut failed) = (&mut *self.link, None);
+        let (link, mut failed, mut answered) = (&mut *self.link, None, 0);
         let mut send = |m: &Message| {
+            answered += u64::from(matches!(m.body, Body::State(_) | Body::Wrench(_)));
             let m = broken(fault, *m, link);
             if failed.is_none() {
                 failed = link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS).err();
@@ -268,6 +286,11 @@ impl<'a, C: Clock> Board<'a, C> {
         };
         if let Some(e) = failed {
             return Err(e.into());
+        }
+        if let Some(p) = self.progress {
+            p.add_cycles(answered);
+            p.set_rejected(self.link.counts().rejected());
+            p.set_runs(self.session.runs());
         }
         self.say(happened);
         Ok(())
@@ -408,6 +431,7 @@ mod tests {
             extended: false,
             pace: false,
             fault: None,
+            quiet: true,
         };
         let now = Arc::new(AtomicU64::new(1_000_000_000));
         let clock = FakeClock(Arc::clone(&now));
@@ -416,10 +440,19 @@ mod tests {
             inbox: script.into(),
             sent: Vec::new(),
         };
+        let progress = crate::progress::Progress::default();
         let mut board = Board::new(&options, &scenario, &clock, &mut link);
+        board.progress = Some(&progress);
         for _ in 0..polls {
             board.poll().expect("the fake link never fails");
         }
+        // The status line counts every answer the board sent.
+        let answers = link
+            .sent
+            .iter()
+            .filter(|m| matches!(m.body, Body::State(_) | Body::Wrench(_)))
+            .count();
+        assert_eq!(progress.counts().cycles, answers as u64);
         (link.sent, now.load(Ordering::Relaxed))
     }
 

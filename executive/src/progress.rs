@@ -1,5 +1,5 @@
-//! The status line of a run on a terminal: what the run has done so far,
-//! redrawn a few times a second on stderr.
+//! The status line of a run, a board or a replay on a terminal: what it
+//! has done so far, redrawn a few times a second on stderr.
 //!
 //! Owns the counters the observer bumps once a cycle ([`Progress::record`]:
 //! relaxed atomic adds on the cycle thread, nothing that waits or
@@ -27,6 +27,7 @@ pub struct Progress {
     late: AtomicU64,
     fallbacks: AtomicU64,
     rejected: AtomicU64,
+    runs: AtomicU64,
 }
 
 /// A copy of [`Progress`] at one moment.
@@ -40,9 +41,27 @@ pub struct Counts {
     pub fallbacks: u64,
     /// Frames or answers a board link threw away.
     pub rejected: u64,
+    /// Runs a board served.
+    pub runs: u64,
 }
 
 impl Progress {
+    /// Counts cycles with nothing to say of them (a board's answers, a
+    /// replay's cycles).
+    pub fn add_cycles(&self, n: u64) {
+        self.cycles.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Sets the count of frames a link threw away to its running total.
+    pub fn set_rejected(&self, total: u64) {
+        self.rejected.store(total, Ordering::Relaxed);
+    }
+
+    /// Sets the count of runs a board served.
+    pub fn set_runs(&self, runs: u64) {
+        self.runs.store(runs, Ordering::Relaxed);
+    }
+
     /// Counts one recorded cycle.
     pub fn record(&self, status: &CycleStatus) {
         self.cycles.fetch_add(1, Ordering::Relaxed);
@@ -66,6 +85,7 @@ impl Progress {
             late: self.late.load(Ordering::Relaxed),
             fallbacks: self.fallbacks.load(Ordering::Relaxed),
             rejected: self.rejected.load(Ordering::Relaxed),
+            runs: self.runs.load(Ordering::Relaxed),
         }
     }
 }
@@ -100,6 +120,40 @@ pub fn line(shape: &RunShape, counts: &Counts, elapsed_s: f64, log_bytes: Option
     s
 }
 
+/// A board's status line: the side it plays on which link, the runs it
+/// served, its answers and the frames its link threw away.
+#[must_use]
+pub fn board_line(role: &str, link: &str, counts: &Counts, elapsed_s: f64) -> String {
+    format!(
+        "{elapsed_s:.1} s | board {role} on {link} | runs {} | answered {} | rejected {}",
+        counts.runs, counts.cycles, counts.rejected
+    )
+}
+
+/// A replay's status line: cycles flown again of those the log holds.
+#[must_use]
+pub fn replay_line(total: u64, counts: &Counts, elapsed_s: f64) -> String {
+    format!(
+        "{elapsed_s:.1} s | replayed {} of {total} cycles",
+        counts.cycles
+    )
+}
+
+/// What a status line says, given the counts and the wall time so far.
+pub type Render = Box<dyn Fn(&Counts, f64) -> String + Send>;
+
+/// A run's line ([`line`]) with the log's size read from `log`.
+#[must_use]
+pub fn run_render(shape: RunShape, log: Option<PathBuf>) -> Render {
+    Box::new(move |counts, elapsed| {
+        let bytes = log
+            .as_deref()
+            .and_then(|p| std::fs::metadata(p).ok())
+            .map(|m| m.len());
+        line(&shape, counts, elapsed, bytes)
+    })
+}
+
 /// The status line's thread, when stderr is a terminal.
 pub struct StatusLine {
     stop: Arc<AtomicBool>,
@@ -107,15 +161,10 @@ pub struct StatusLine {
 }
 
 impl StatusLine {
-    /// Starts redrawing the line of `progress` on stderr; `None` when stderr
-    /// is not a terminal or `quiet` asks for nothing.
+    /// Starts redrawing `render` of `progress` on stderr; `None` when
+    /// stderr is not a terminal or `quiet` asks for nothing.
     #[must_use]
-    pub fn start(
-        progress: Arc<Progress>,
-        shape: RunShape,
-        log: Option<PathBuf>,
-        quiet: bool,
-    ) -> Option<Self> {
+    pub fn start(progress: Arc<Progress>, render: Render, quiet: bool) -> Option<Self> {
         if quiet || !std::io::stderr().is_terminal() {
             return None;
         }
@@ -124,7 +173,7 @@ impl StatusLine {
             let stop = Arc::clone(&stop);
             std::thread::Builder::new()
                 .name("status-line".to_string())
-                .spawn(move || draw(&progress, &shape, log.as_deref(), &stop))
+                .spawn(move || draw(&progress, &render, &stop))
                 .ok()?
         };
         Some(Self {
@@ -153,7 +202,7 @@ impl Drop for StatusLine {
 }
 
 /// The drawing loop, until told to stop.
-fn draw(progress: &Progress, shape: &RunShape, log: Option<&std::path::Path>, stop: &AtomicBool) {
+fn draw(progress: &Progress, render: &Render, stop: &AtomicBool) {
     let bar = indicatif::ProgressBar::with_draw_target(
         None,
         indicatif::ProgressDrawTarget::stderr_with_hz(8),
@@ -163,14 +212,7 @@ fn draw(progress: &Progress, shape: &RunShape, log: Option<&std::path::Path>, st
     }
     let start = Instant::now();
     while !stop.load(Ordering::Relaxed) {
-        let bytes = log.and_then(|p| std::fs::metadata(p).ok()).map(|m| m.len());
-        let text = line(
-            shape,
-            &progress.counts(),
-            start.elapsed().as_secs_f64(),
-            bytes,
-        );
-        bar.set_message(text);
+        bar.set_message(render(&progress.counts(), start.elapsed().as_secs_f64()));
         bar.tick();
         std::thread::sleep(REDRAW);
     }
@@ -201,7 +243,8 @@ mod tests {
                 cycles: 3,
                 late: 2,
                 fallbacks: 1,
-                rejected: 3
+                rejected: 3,
+                runs: 0,
             }
         );
     }
@@ -218,6 +261,7 @@ mod tests {
             late: 2,
             fallbacks: 1,
             rejected: 4,
+            runs: 0,
         };
         assert_eq!(
             line(&shape, &c, 3.24, Some(2_100_000)),
@@ -228,5 +272,22 @@ mod tests {
             ..shape
         };
         assert!(!line(&shape, &c, 3.24, None).contains("rejected"));
+    }
+
+    #[test]
+    fn a_board_s_and_a_replay_s_lines() {
+        let p = Progress::default();
+        p.add_cycles(1200);
+        p.set_rejected(3);
+        p.set_rejected(5);
+        p.set_runs(2);
+        assert_eq!(
+            board_line("controller", "/dev/pts/4", &p.counts(), 12.04),
+            "12.0 s | board controller on /dev/pts/4 | runs 2 | answered 1200 | rejected 5"
+        );
+        assert_eq!(
+            replay_line(20_000, &p.counts(), 0.5),
+            "0.5 s | replayed 1200 of 20000 cycles"
+        );
     }
 }

@@ -20,6 +20,40 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 }
 
 #[test]
+fn on_a_terminal_a_board_keeps_a_status_line_of_its_runs_and_answers() {
+    let _one = serial();
+    let (stderr, reader) = common::terminal();
+    let board = Board::start_with_stderr("controller", "serial", &[], stderr);
+    let v = succeeded(&[
+        "run",
+        "--afap",
+        "--duration",
+        "1",
+        "--json",
+        "--controller-link",
+        &board.link(),
+    ]);
+    assert_eq!(v["outcome"], "completed");
+    // A redraw after the run's last answer, then the board goes.
+    std::thread::sleep(Duration::from_millis(700));
+    drop(board);
+    let drawn = reader.join().expect("reader");
+    assert!(
+        drawn.contains("board controller on /dev/pts/") && drawn.contains("| runs 1 | answered "),
+        "no status line: {drawn:?}"
+    );
+    // Every state of the 1000 cycles was answered by the last redraw (a
+    // state asked again is answered again, so more is possible).
+    let last: u64 = drawn
+        .rsplit("answered ")
+        .next()
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .expect("a count after the last \"answered\"");
+    assert!(last >= 1000, "answered {last}: {drawn:?}");
+}
+
+#[test]
 fn over_a_pty_with_f64_the_trace_equals_sim_byte_for_byte() {
     let _one = serial();
     trace_equals_sim(&Board::start(&[]));

@@ -136,6 +136,28 @@ fn a_real_time_run_and_a_board_run_replay_with_no_peer_attached() {
 }
 
 #[test]
+fn on_a_terminal_a_replay_keeps_a_status_line() {
+    let _one = serial();
+    let log = temp("replay-terminal.mcap");
+    afap_log(&log);
+    let (stderr, reader) = common::terminal();
+    let out = common::command()
+        .args(["replay", path(&log), "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(stderr)
+        .output()
+        .expect("replay runs");
+    assert!(out.status.success());
+    let drawn = reader.join().expect("reader");
+    assert!(
+        drawn.contains(" of 1000 cycles"),
+        "no status line: {drawn:?}"
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["replay"]["identical"], true);
+}
+
+#[test]
 fn the_measured_states_replay_draws_again_are_those_the_plant_process_drew() {
     let _one = serial();
     // `[logs] measured` keeps what the plant process sent the controller,

@@ -816,28 +816,13 @@ fn under_polled_hops_a_hung_controller_costs_the_executive_only_its_windows() {
 /// `octohil run ARGS` with stderr on a new pseudo-terminal: what it drew
 /// there, and its stdout.
 fn run_on_a_terminal(args: &[&str]) -> (String, Vec<u8>) {
-    use std::io::Read as _;
-    let pty = nix::pty::openpty(None, None).expect("a pseudo-terminal");
-    let stderr = std::fs::File::from(pty.slave);
+    let (stderr, reader) = common::terminal();
     let child = common::command()
         .args(args)
         .stdout(Stdio::piped())
-        .stderr(Stdio::from(stderr))
+        .stderr(stderr)
         .spawn()
         .expect("octohil starts");
-    let mut master = std::fs::File::from(pty.master);
-    let reader = std::thread::spawn(move || {
-        let mut seen = Vec::new();
-        let mut buf = [0u8; 4096];
-        // Ends with EIO once the child (the last holder of the slave) exits.
-        while let Ok(n) = master.read(&mut buf) {
-            if n == 0 {
-                break;
-            }
-            seen.extend_from_slice(&buf[..n]);
-        }
-        String::from_utf8_lossy(&seen).into_owned()
-    });
     let out = child.wait_with_output().expect("the run ends");
     assert!(out.status.success(), "the run failed");
     (reader.join().expect("reader"), out.stdout)

@@ -72,6 +72,10 @@ pub(crate) struct BoardArgs {
     /// Hold writes to the byte rate of the link's nominal baud.
     #[arg(long)]
     link_pace: bool,
+    /// No status line on the terminal (there is none anyway when stderr is
+    /// not a terminal).
+    #[arg(long)]
+    quiet: bool,
 }
 
 pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
@@ -90,6 +94,7 @@ pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
         extended: args.extended,
         pace: args.link_pace,
         fault: args.fault,
+        quiet: args.quiet,
     };
     match executive::board::board_main(&options, &scenario) {
         Ok(()) => Ok(ExitCode::SUCCESS),

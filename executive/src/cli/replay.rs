@@ -34,6 +34,10 @@ pub(crate) struct ReplayArgs {
     /// differs. Works on a plant board's log too.
     #[arg(long)]
     open_loop: bool,
+    /// No status line on the terminal (there is none anyway when stderr is
+    /// not a terminal).
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// Exit 0 when the replay reproduced every logged state, 1 when one
@@ -55,13 +59,22 @@ pub(crate) fn replay_command(args: &ReplayArgs) -> Result<ExitCode, UsageError> 
     }
     let free_flight = scenario.kind == executive::config::ScenarioKind::Free;
     let mut trace = open_trace(args.trace.as_deref(), free_flight)?;
+    let progress = std::sync::Arc::new(executive::progress::Progress::default());
+    let total = log.cycles.len() as u64;
+    let status = executive::progress::StatusLine::start(
+        std::sync::Arc::clone(&progress),
+        Box::new(move |c, t| executive::progress::replay_line(total, c, t)),
+        args.quiet,
+    );
     let start = Instant::now();
     let (result, summary) = executive::replay::replay(&scenario, &log.cycles, |c| {
+        progress.add_cycles(1);
         if let Some(t) = trace.as_mut() {
             t.write(c);
         }
     });
     let wall = start.elapsed().as_secs_f64();
+    drop(status);
     finish_trace(trace, args.trace.as_deref())?;
     let report = RunReport::of_run(&scenario, &result, wall);
     if args.json {

@@ -173,8 +173,7 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
     };
     let status = executive::progress::StatusLine::start(
         std::sync::Arc::clone(&progress),
-        shape,
-        Some(log_path.clone()),
+        executive::progress::run_render(shape, Some(log_path.clone())),
         args.quiet,
     );
     let (output, time) = observe::observed(

@@ -116,11 +116,21 @@ impl Board {
 
     /// A board playing `role` (`controller` or `plant`).
     pub fn start_as(role: &str, scheme: &'static str, extra: &[&str]) -> Self {
+        Self::start_with_stderr(role, scheme, extra, std::process::Stdio::null())
+    }
+
+    /// A board playing `role`, its stderr to `stderr`.
+    pub fn start_with_stderr(
+        role: &str,
+        scheme: &'static str,
+        extra: &[&str],
+        stderr: std::process::Stdio,
+    ) -> Self {
         let mut child = command()
             .args(["board", "--role", role, "--link", &format!("{scheme}:pty")])
             .args(extra)
             .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::null())
+            .stderr(stderr)
             .spawn()
             .expect("octohil board starts");
         let stdout = child.stdout.take().expect("stdout");
@@ -149,4 +159,26 @@ impl Drop for Board {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+/// A new pseudo-terminal: its slave end to give a process as stderr, and a
+/// thread that returns everything drawn on it once the last holder of the
+/// slave has exited.
+pub fn terminal() -> (std::process::Stdio, std::thread::JoinHandle<String>) {
+    use std::io::Read as _;
+    let pty = nix::pty::openpty(None, None).expect("a pseudo-terminal");
+    let slave = std::process::Stdio::from(std::fs::File::from(pty.slave));
+    let mut master = std::fs::File::from(pty.master);
+    let reader = std::thread::spawn(move || {
+        let (mut seen, mut buf) = (Vec::new(), [0u8; 4096]);
+        // Ends with EIO once the slave's last holder exits.
+        while let Ok(n) = master.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            seen.extend_from_slice(&buf[..n]);
+        }
+        String::from_utf8_lossy(&seen).into_owned()
+    });
+    (slave, reader)
 }
