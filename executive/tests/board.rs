@@ -24,15 +24,7 @@ fn on_a_terminal_a_board_keeps_a_status_line_of_its_runs_and_answers() {
     let _one = serial();
     let (stderr, reader) = common::terminal();
     let board = Board::start_with_stderr("controller", "serial", &[], stderr);
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "1",
-        "--json",
-        "--controller-link",
-        &board.link(),
-    ]);
+    let v = common::afap_second_with("--controller-link", &board.link(), &[]);
     assert_eq!(v["outcome"], "completed");
     // A redraw after the run's last answer, then the board goes.
     std::thread::sleep(Duration::from_millis(700));
@@ -446,17 +438,11 @@ fn a_board_standing_for_the_plant_flies_the_same_trace_as_sim_and_in_real_time()
     let _one = serial();
     let board = Board::start_as("plant", "serial", &[]);
     let (link_csv, sim_csv) = (temp("plant-board.csv"), temp("plant-board-sim.csv"));
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "1",
-        "--json",
+    let v = common::afap_second_with(
         "--plant-link",
         &board.link(),
-        "--trace",
-        link_csv.to_str().expect("utf-8"),
-    ]);
+        &["--trace", link_csv.to_str().expect("utf-8")],
+    );
     assert_eq!(v["outcome"], "completed");
     let sim = octohil(&[
         "sim",

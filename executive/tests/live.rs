@@ -79,6 +79,22 @@ fn receive(ws: &mut Socket) -> (Vec<u64>, bool) {
     (cycles, scene)
 }
 
+/// Connects to `url` after `after_ms` and reads the channels advertised.
+fn join(url: &str, after_ms: u64) -> (Socket, Vec<Value>) {
+    std::thread::sleep(Duration::from_millis(after_ms));
+    let mut ws = connect(url);
+    let channels = advertised(&mut ws);
+    (ws, channels)
+}
+
+/// The advertised channel of `topic`.
+fn channel<'a>(channels: &'a [Value], topic: &str) -> &'a Value {
+    channels
+        .iter()
+        .find(|c| c["topic"] == topic)
+        .unwrap_or_else(|| panic!("{topic} not advertised: {channels:?}"))
+}
+
 /// `octohil run ARGS` and where its live view listens.
 fn start(args: &[&str]) -> (std::process::Child, String) {
     let (child, line) = common::spawn_until(args, |l| l.contains("ws://"));
@@ -98,15 +114,8 @@ fn a_client_joining_a_run_sees_its_channels_and_rising_cycles() {
         "--quiet",
     ]);
     // Join a moment after the start, when the one-off messages have gone.
-    std::thread::sleep(Duration::from_millis(500));
-    let mut ws = connect(&url);
-    let channels = advertised(&mut ws);
-    let id = |topic: &str| {
-        channels
-            .iter()
-            .find(|c| c["topic"] == topic)
-            .unwrap_or_else(|| panic!("{topic} not advertised: {channels:?}"))
-    };
+    let (mut ws, channels) = join(&url, 500);
+    let id = |topic: &str| channel(&channels, topic);
     for (topic, schema) in [
         ("/octohil/cycle", "octohil.Cycle"),
         ("/tf", "foxglove.FrameTransforms"),
@@ -172,16 +181,8 @@ fn the_config_s_live_keys_serve_the_run_thinned_to_live_hz() {
         "--json",
         "--quiet",
     ]);
-    std::thread::sleep(Duration::from_millis(300));
-    let mut ws = connect(&url);
-    let channels = advertised(&mut ws);
-    let id = |topic: &str| {
-        channels
-            .iter()
-            .find(|c| c["topic"] == topic)
-            .map(|c| c["id"].clone())
-            .expect("advertised")
-    };
+    let (mut ws, channels) = join(&url, 300);
+    let id = |topic: &str| channel(&channels, topic)["id"].clone();
     let subscribe = json!({"op": "subscribe", "subscriptions": [
         {"id": 1, "channelId": id("/octohil/cycle")},
         {"id": 2, "channelId": id("/octorotor")},

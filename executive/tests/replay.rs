@@ -109,17 +109,7 @@ fn a_real_time_run_and_a_board_run_replay_with_no_peer_attached() {
     let log = temp("replay-board.mcap");
     {
         let board = Board::start(&[]);
-        succeeded(&[
-            "run",
-            "--afap",
-            "--duration",
-            "1",
-            "--json",
-            "--controller-link",
-            &board.link(),
-            "--log",
-            path(&log),
-        ]);
+        common::afap_second_with("--controller-link", &board.link(), &["--log", path(&log)]);
     }
     // A board's sliding variable is its own: kept.
     let read = logs::RunLog::read(&log).expect("the board's log");

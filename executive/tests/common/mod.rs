@@ -182,3 +182,11 @@ pub fn terminal() -> (std::process::Stdio, std::thread::JoinHandle<String>) {
     });
     (slave, reader)
 }
+
+/// A 1-s `run --afap --json` with a board on `flag` (`--controller-link`
+/// or `--plant-link`) at `link`, and `extra`: its JSON, having succeeded.
+pub fn afap_second_with(flag: &str, link: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["run", "--afap", "--duration", "1", "--json", flag, link];
+    args.extend_from_slice(extra);
+    succeeded(&args)
+}
