@@ -228,7 +228,7 @@ impl RunLog {
 /// The MCAP magic, at both ends of a file.
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 /// The longest record the reader accepts [bytes]: far above anything this
-/// project writes (chunks of 1 MiB, messages of a few kB), far below what
+/// project writes (chunks of 4 MiB, messages of a few kB), far below what
 /// would exhaust memory.
 pub const MAX_RECORD_BYTES: u64 = 256 << 20;
 

@@ -171,7 +171,11 @@ impl Default for LogOptions {
     fn default() -> Self {
         Self {
             compression: Compression::Zstd,
-            chunk_size: 1 << 20,
+            // A chunk costs the summary's index one entry, held in memory
+            // until the file is finished (about 240 bytes): at 4 MiB a run
+            // at up to a few kHz closes a chunk a second, by the flush
+            // interval, so the index grows by under 1 MB an hour.
+            chunk_size: 4 << 20,
             flush_interval_ns: 1_000_000_000,
             queue_capacity: QUEUE_CAPACITY,
         }
@@ -509,7 +513,9 @@ impl LogSink {
             .library(concat!("octohil-logs ", env!("CARGO_PKG_VERSION")))
             .create(mcap::write::NoSeek::new(RecordFile::new(
                 file,
-                2 * usize::try_from(options.chunk_size).unwrap_or(1 << 20),
+                // A compressed chunk and its indexes: well under the
+                // chunk's own size, which the buffer grows past if need be.
+                usize::try_from(options.chunk_size).unwrap_or(4 << 20),
             )))
             .map_err(mcap_err)?;
         let mut topics = BTreeMap::new();
