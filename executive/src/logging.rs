@@ -107,7 +107,8 @@ pub fn cycle_log(
         attitude_error: c.attitude_error.into(),
         surface: detail.surface.then(|| c.command.surface.to_array()),
         wrench: wrench.to_array(),
-        // Bitwise, so that a NaN the arbiter replaced is kept.
+        // Compared by bits, so that reading it back as the wrench is exact
+        // (a -0.0 against a 0.0 is kept).
         unsaturated: (unsaturated.to_array().map(f64::to_bits)
             != wrench.to_array().map(f64::to_bits))
         .then(|| unsaturated.to_array()),

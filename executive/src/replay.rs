@@ -10,6 +10,8 @@
 //! it replays with no board attached. A log whose plant was a board has no
 //! model to re-integrate, and is refused.
 
+use std::ops::ControlFlow;
+
 use logs::{CycleLog, RunLog};
 use plant::DualVector;
 use serde::Serialize;
@@ -128,17 +130,56 @@ pub fn measured_states(scenario: &Scenario, cycles: &[CycleLog]) -> Vec<plant::M
     if cycles.iter().all(|c| c.measured.is_some()) {
         return cycles.iter().filter_map(logs_measured).collect();
     }
-    let mut plant = PlantCore::new(scenario);
     let mut out = Vec::with_capacity(cycles.len());
+    fly_again(scenario, cycles, |_, flown| {
+        out.push(flown.measured);
+        ControlFlow::Continue(())
+    });
+    out
+}
+
+/// One cycle of a log flown again.
+struct Flown {
+    /// The true state the plant reached at the cycle.
+    truth: plant::Measurement,
+    /// The measured state of the cycle: the logged one, or the one the
+    /// run's plant drew from `truth`.
+    measured: plant::Measurement,
+}
+
+/// How flying a log again ended.
+enum Landed {
+    /// Every cycle of the log was flown.
+    AtTheEnd,
+    /// The log has a gap here (records dropped): nothing to apply from it.
+    AtAGap(u64),
+    /// The caller stopped it.
+    Stopped,
+}
+
+/// Flies the plant of `scenario` again under the logged wrenches of
+/// `cycles`, in order from 0: `each` gets each cycle's record and what was
+/// flown, then the cycle's logged wrench is applied. The noise is drawn once
+/// a cycle, logged state or not, as the run's plant process draws it.
+fn fly_again(
+    scenario: &Scenario,
+    cycles: &[CycleLog],
+    mut each: impl FnMut(&CycleLog, &Flown) -> ControlFlow<()>,
+) -> Landed {
+    let mut plant = PlantCore::new(scenario);
     for (k, logged) in (0u64..).zip(cycles) {
         if logged.cycle != k {
-            break;
+            return Landed::AtAGap(k);
         }
         let truth = plant.truth();
-        out.push(plant.measure(&truth));
+        let drawn = plant.measure(&truth);
+        let measured = logs_measured(logged).unwrap_or(drawn);
+        if each(logged, &Flown { truth, measured }).is_break() {
+            return Landed::Stopped;
+        }
         plant.advance(k, &DualVector::from_array(logged.wrench));
     }
-    out
+    Landed::AtTheEnd
 }
 
 /// Feeds the measured states of `cycles` (in order, see [`measured_states`])
@@ -189,20 +230,14 @@ pub fn replay(
     cycles: &[CycleLog],
     mut observe: impl FnMut(&CycleRecord),
 ) -> (RunResult, ReplaySummary) {
-    let mut plant = PlantCore::new(scenario);
     let mut control = crate::cycle::ControllerCore::new(scenario);
     let mut recorder = Recorder::new(scenario);
     let mut first: Option<Difference> = None;
     let mut compared = 0;
     let mut outcome = Outcome::Completed;
-    for (k, logged) in (0u64..).zip(cycles) {
-        if logged.cycle != k {
-            // A gap in the log (records dropped): nothing to apply from here.
-            outcome = Outcome::Stopped { cycle: k };
-            break;
-        }
-        let truth = plant.truth();
-        let (dp, dq) = difference(&truth, logged);
+    let landed = fly_again(scenario, cycles, |logged, Flown { truth, measured }| {
+        let k = logged.cycle;
+        let (dp, dq) = difference(truth, logged);
         // `!= 0.0` holds for a NaN too: a state that went NaN differs.
         if first.is_none() && (dp != 0.0 || dq != 0.0) {
             first = Some(Difference {
@@ -213,28 +248,28 @@ pub fn replay(
             });
         }
         compared += 1;
-        let errors = match recorder.check(k, &truth) {
+        let errors = match recorder.check(k, truth) {
             Ok(e) => e,
             Err(why) => {
                 outcome = Outcome::Diverged { cycle: k, why };
-                break;
+                return ControlFlow::Break(());
             }
         };
-        // Drawn in every cycle, logged or not, to keep the noise in step.
-        let drawn = plant.measure(&truth);
-        let measured = logs_measured(logged).unwrap_or(drawn);
         let surface = logged.surface.unwrap_or_else(|| {
             // The run's own law gave it, a pure function of the measured
             // state; a fallback's is zero, as the arbiter records it.
             if logged.fallback {
                 [0.0; 6]
             } else {
-                control.update(k, &measured).surface.to_array()
+                control.update(k, measured).surface.to_array()
             }
         });
         let applied = command(logged.wrench, logged.unsaturated_or_applied(), surface);
-        observe(&recorder.record(k, &errors, &measured, &applied));
-        plant.advance(k, &DualVector::from_array(logged.wrench));
+        observe(&recorder.record(k, &errors, measured, &applied));
+        ControlFlow::Continue(())
+    });
+    if let Landed::AtAGap(k) = landed {
+        outcome = Outcome::Stopped { cycle: k };
     }
     if outcome == Outcome::Completed && compared < scenario.cycles {
         outcome = Outcome::Stopped { cycle: compared };

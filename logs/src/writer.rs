@@ -22,8 +22,8 @@
 //! axis thrusts, and what cannot be drawn again from the seed: see
 //! [`CycleLog`]), `/tf` (`foxglove.FrameTransforms`: `world -> body`, the
 //! true pose, and `world -> desired`, the target, in one message), and, for
-//! runs that measure it, `/octohil/timing` (latencies and miss causes). Events go to `/events` as
-//! `foxglove.Log`. `log_time` is the scheduled release, `publish_time` when
+//! runs that measure it, `/octohil/timing` (latencies and miss causes).
+//! Events go to `/events` as `foxglove.Log`. `log_time` is the scheduled release, `publish_time` when
 //! the cycle was recorded, and the message sequence is the cycle number.
 //!
 //! **Crash safety.** Chunks are closed at least once per second of log time,
@@ -398,8 +398,9 @@ impl FileWriter {
 
     fn cycle(&mut self, rec: &CycleLog) -> Result<(), LogError> {
         let (k, t, p) = (rec.cycle, rec.log_time_ns, rec.publish_time_ns);
-        let c = &self.channels;
-        let (cycle, timing, tf) = (c.cycle, c.timing, c.tf);
+        let Channels {
+            cycle, timing, tf, ..
+        } = self.channels;
         self.write(cycle, k, t, p, rec)?;
         if let Some(id) = timing {
             let m = TimingMessage {
