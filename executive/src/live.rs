@@ -1,60 +1,48 @@
-//! The live view (`run --live`): the run served over the Foxglove WebSocket
-//! protocol while it flies, with the log's topics, schemas and bytes.
+//! The live view (`run --live`, `board --live`): the run served over the
+//! Foxglove WebSocket protocol while it flies, with the log's topics,
+//! schemas and bytes.
 //!
-//! Owns the WebSocket server (the `foxglove` crate's, on a tokio runtime of
-//! its own built on a thread started before the run takes real-time
-//! priority: unpinned, normal priority), the bounded queue between the log
-//! writer and that server, and the one-off messages a client that joins
-//! late is sent when it subscribes. It is fed from the log writer's thread
-//! through [`logs::MessageTap`], never from the cycle thread: with no client
-//! connected a message costs a queue push, and what the queue cannot take
-//! is dropped and counted (`live_dropped`), so a slow client never holds
-//! the writer, let alone a cycle.
+//! Owns the server's thread (a tokio runtime of its own, built on a thread
+//! started before the run takes real-time priority: unpinned, normal
+//! priority), the writer's side ([`logs::MessageTap`]) and the thinning of
+//! the stream. Routing and counting are [`hub`]'s, the sockets
+//! [`server`]'s, the wire shapes [`protocol`]'s. It is fed from the log
+//! writer's thread, never from the cycle thread: with no client connected
+//! a message costs a flag read. Each client has a bounded queue of its
+//! own: a client slower than the run misses what its queue refuses, and
+//! that is counted (`live_dropped`), so a slow client never holds the
+//! writer, let alone a cycle.
+//!
+//! The server is the project's, not the Foxglove SDK's (used before,
+//! foxglove 0.25): the SDK drops a slow client's oldest messages without a
+//! count anyone can read, and a live view that cannot say what it missed
+//! cannot be trusted for a plot of a run.
+
+pub mod hub;
+pub mod protocol;
+mod server;
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
 use anyhow::Context as _;
-use crossbeam::queue::ArrayQueue;
-use foxglove::websocket::{ChannelView, Client, ServerListener};
-use foxglove::{Context, PartialMetadata, RawChannel, Schema};
 
-/// How long the end of a run waits for the live view's clients to close.
-const SHUTDOWN: Duration = Duration::from_secs(2);
-/// Messages the queue between the writer and the server holds.
-const QUEUE: usize = 16_384;
+use hub::{Hub, CLIENT_QUEUE};
+pub use server::SHUTDOWN;
+
 /// Topics sent once per run, and again to each client that subscribes.
 const ONE_OFF: [&str; 2] = [logs::writer::topics::RUN, logs::writer::topics::SCENE];
 
-/// A message on its way to the server: its channel, log time and bytes.
-type Queued = (Arc<RawChannel>, u64, Vec<u8>);
-
-/// A one-off topic's channel and its last message.
-type OneOff = (Arc<RawChannel>, Vec<u8>);
-
-/// What the tap, the forwarder and the server's listener share.
-struct Shared {
-    context: Arc<Context>,
-    /// The one-off topics' channels and their last message, for clients
-    /// that join late.
-    one_offs: Mutex<BTreeMap<&'static str, OneOff>>,
-    queue: ArrayQueue<Queued>,
-    dropped: AtomicU64,
-    stop: AtomicBool,
-}
-
 /// The running live view.
 pub struct Live {
-    shared: Arc<Shared>,
+    hub: Arc<Hub>,
     /// Where it listens.
     pub address: SocketAddr,
     server: Option<JoinHandle<()>>,
-    forwarder: Option<JoinHandle<()>>,
-    stop_server: Option<std::sync::mpsc::Sender<()>>,
+    stop: tokio::sync::watch::Sender<bool>,
 }
 
 /// Which per-cycle messages the live view passes (`--live-hz`): on each
@@ -91,29 +79,17 @@ impl Thinning {
 
 /// The writer's side: see [`logs::MessageTap`]. It keeps its own map of
 /// the channels (filled before the writer starts), each with the log time
-/// of its last message passed, so a message takes no lock on its way to
-/// the queue.
+/// of its last message passed.
 struct Tap {
-    shared: Arc<Shared>,
-    channels: BTreeMap<&'static str, (Arc<RawChannel>, Option<u64>)>,
+    hub: Arc<Hub>,
+    channels: BTreeMap<&'static str, (u64, Option<u64>)>,
     thinning: Thinning,
 }
 
 impl logs::MessageTap for Tap {
     fn channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &'static str) {
-        let built = self
-            .shared
-            .context
-            .channel_builder(topic)
-            .message_encoding("json")
-            .schema(Schema::new(schema_name, "jsonschema", schema.as_bytes()))
-            .build_raw();
-        match built {
-            Ok(c) => {
-                self.channels.insert(topic, (c, None));
-            }
-            Err(e) => eprintln!("octohil: live view: channel {topic}: {e}"),
-        }
+        let id = self.hub.add_channel(topic, schema_name, schema);
+        self.channels.insert(topic, (id, None));
     }
 
     fn message(&mut self, topic: &'static str, log_time_ns: u64, data: &[u8]) {
@@ -122,43 +98,17 @@ impl logs::MessageTap for Tap {
         };
         let one_off = ONE_OFF.contains(&topic);
         if one_off {
-            if let Ok(mut m) = self.shared.one_offs.lock() {
-                m.insert(topic, (Arc::clone(channel), data.to_vec()));
-            }
+            self.hub.keep_one_off(*channel, log_time_ns, data);
         }
-        // Nobody subscribed: nothing to copy or queue.
-        if !channel.has_sinks() {
+        // Nobody connected: nothing to copy or queue.
+        if !self.hub.has_peers() {
             return;
         }
         let per_cycle = !one_off && topic != logs::writer::topics::EVENTS;
         if per_cycle && !self.thinning.passes(last, log_time_ns) {
             return;
         }
-        let queued = (Arc::clone(channel), log_time_ns, data.to_vec());
-        if self.shared.queue.push(queued).is_err() {
-            self.shared.dropped.fetch_add(1, Ordering::Relaxed);
-        }
-    }
-}
-
-/// Sends a client that subscribes to a one-off topic its message.
-struct Resend(Arc<Shared>);
-
-impl ServerListener for Resend {
-    fn on_subscribe(&self, client: Client, channel: ChannelView) {
-        let topic = channel.topic();
-        let Some(topic) = ONE_OFF.iter().find(|t| **t == topic) else {
-            return;
-        };
-        let last = self
-            .0
-            .one_offs
-            .lock()
-            .ok()
-            .and_then(|m| m.get(topic).cloned());
-        if let Some((ch, data)) = last {
-            ch.log_to_sink(&data, client.sink_id());
-        }
+        self.hub.publish(*channel, log_time_ns, data);
     }
 }
 
@@ -175,69 +125,50 @@ impl Live {
                 "octohil: warning: the live view on {address} is open to the network, with no authentication"
             );
         }
-        let shared = Arc::new(Shared {
-            context: Context::new(),
-            one_offs: Mutex::new(BTreeMap::new()),
-            queue: ArrayQueue::new(QUEUE),
-            dropped: AtomicU64::new(0),
-            stop: AtomicBool::new(false),
-        });
+        let hub = Arc::new(Hub::new(CLIENT_QUEUE));
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-        let (stop_tx, stop_rx) = std::sync::mpsc::channel::<()>();
+        let (stop, stop_rx) = tokio::sync::watch::channel(false);
         let server = {
-            let shared = Arc::clone(&shared);
+            let hub = Arc::clone(&hub);
             std::thread::Builder::new()
                 .name("live-view".to_string())
-                .spawn(move || serve(&shared, address, &ready_tx, &stop_rx))
+                .spawn(move || run_server(hub, address, &ready_tx, stop_rx))
                 .context("starting the live view's thread")?
         };
         let address = ready_rx
             .recv_timeout(Duration::from_secs(10))
             .context("the live view's server did not start")??;
-        let forwarder = {
-            let shared = Arc::clone(&shared);
-            std::thread::Builder::new()
-                .name("live-forward".to_string())
-                .spawn(move || forward(&shared))
-                .context("starting the live view's forwarder")?
-        };
         let tap = Box::new(Tap {
-            shared: Arc::clone(&shared),
+            hub: Arc::clone(&hub),
             channels: BTreeMap::new(),
             thinning,
         });
         Ok((
             Self {
-                shared,
+                hub,
                 address,
                 server: Some(server),
-                forwarder: Some(forwarder),
-                stop_server: Some(stop_tx),
+                stop,
             },
             tap,
         ))
     }
 
-    /// Messages the live view's queue could not take so far.
+    /// Messages clients missed so far (final after [`Self::stop`]).
     #[must_use]
     pub fn dropped(&self) -> u64 {
-        self.shared.dropped.load(Ordering::Relaxed)
+        self.hub.missed()
     }
 
-    /// Stops the forwarder and the server.
+    /// Stops the server, giving clients [`SHUTDOWN`] to take what was
+    /// queued for them; returns what they missed.
     pub fn stop(mut self) -> u64 {
         self.stop_now();
         self.dropped()
     }
 
     fn stop_now(&mut self) {
-        self.shared.stop.store(true, Ordering::Relaxed);
-        if let Some(f) = self.forwarder.take() {
-            let _ = f.join();
-        }
-        if let Some(s) = self.stop_server.take() {
-            let _ = s.send(());
-        }
+        let _ = self.stop.send(true);
         if let Some(t) = self.server.take() {
             let _ = t.join();
         }
@@ -250,13 +181,13 @@ impl Drop for Live {
     }
 }
 
-/// The server's thread: a tokio runtime of its own, the server on it, until
-/// told to stop.
-fn serve(
-    shared: &Arc<Shared>,
+/// The server's thread: a tokio runtime of its own, the server on it,
+/// until told to stop.
+fn run_server(
+    hub: Arc<Hub>,
     address: SocketAddr,
     ready: &std::sync::mpsc::Sender<anyhow::Result<SocketAddr>>,
-    stop: &std::sync::mpsc::Receiver<()>,
+    stop: tokio::sync::watch::Receiver<bool>,
 ) {
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
@@ -269,47 +200,20 @@ fn serve(
             return;
         }
     };
-    let server = foxglove::WebSocketServer::new()
-        .name("octohil")
-        .context(&shared.context)
-        .bind(address.ip().to_string(), address.port())
-        .tokio_runtime(runtime.handle())
-        .listener(Arc::new(Resend(Arc::clone(shared))));
-    match runtime.block_on(server.start()) {
-        Ok(handle) => {
-            let bound = SocketAddr::new(address.ip(), handle.port());
-            let _ = ready.send(Ok(bound));
-            let _ = stop.recv();
-            let shutdown = handle.stop();
-            // A client that stopped reading never takes its close frame:
-            // the run's end does not wait on it longer than this.
-            let wait = tokio::time::timeout(SHUTDOWN, shutdown.wait());
-            if runtime.block_on(wait).is_err() {
-                eprintln!(
-                    "octohil: live view: a client did not close within {} s; dropped",
-                    SHUTDOWN.as_secs()
-                );
-            }
+    let bound = runtime.block_on(async {
+        let listener = tokio::net::TcpListener::bind(address).await?;
+        let at = listener.local_addr()?;
+        Ok::<_, std::io::Error>((listener, at))
+    });
+    match bound {
+        Ok((listener, at)) => {
+            let _ = ready.send(Ok(at));
+            let session = crate::rt::host::unix_now_ns().to_string();
+            runtime.block_on(server::serve(listener, hub, stop, session));
             runtime.shutdown_timeout(Duration::from_millis(100));
         }
         Err(e) => {
             let _ = ready.send(Err(anyhow::anyhow!("the live view on {address}: {e}")));
-        }
-    }
-}
-
-/// Hands the queued messages to the server's channels, until stopped.
-fn forward(shared: &Shared) {
-    loop {
-        match shared.queue.pop() {
-            Some((channel, log_time, data)) => channel.log_with_meta(
-                &data,
-                PartialMetadata {
-                    log_time: Some(log_time),
-                },
-            ),
-            None if shared.stop.load(Ordering::Relaxed) => return,
-            None => std::thread::sleep(Duration::from_millis(1)),
         }
     }
 }

@@ -1,8 +1,10 @@
 //! The live view over the real Foxglove WebSocket protocol: a client
-//! written here on `tungstenite` (the SDK's own client is private to it)
+//! written here on `tungstenite`, offering the Foxglove SDK's subprotocol,
 //! connects during a run, sees the log's channels advertised with their
-//! schemas, subscribes, and receives cycle messages whose numbers rise, and
-//! the one-off drawing although it joined after it was sent.
+//! schemas, subscribes, and receives every cycle after it joined, and the
+//! one-off drawing although it joined after it was sent; a client that
+//! stops reading is told what it missed, and `live_dropped` is exactly
+//! that.
 
 mod common;
 
@@ -79,6 +81,29 @@ fn receive(ws: &mut Socket) -> (Vec<u64>, bool) {
     (cycles, scene)
 }
 
+/// Reads to the server's close: the cycle numbers of subscription 1, and
+/// the status warnings. A connection cut inside a frame ends it too.
+fn read_to_close(ws: &mut Socket) -> (Vec<u64>, Vec<String>) {
+    let (mut cycles, mut warnings) = (Vec::new(), Vec::new());
+    while let Ok(m) = ws.read() {
+        match m {
+            Message::Binary(b) if b[1..5] == [1, 0, 0, 0] => {
+                let payload: Value = serde_json::from_slice(&b[13..]).expect("JSON payload");
+                cycles.push(payload["cycle"].as_u64().expect("cycle"));
+            }
+            Message::Text(t) => {
+                let v: Value = serde_json::from_str(&t).expect("JSON");
+                if v["op"] == "status" {
+                    warnings.push(v["message"].as_str().unwrap_or("").to_string());
+                }
+            }
+            Message::Close(_) => break,
+            _ => {}
+        }
+    }
+    (cycles, warnings)
+}
+
 /// Connects to `url` after `after_ms` and reads the channels advertised.
 fn join(url: &str, after_ms: u64) -> (Socket, Vec<Value>) {
     std::thread::sleep(Duration::from_millis(after_ms));
@@ -103,7 +128,7 @@ fn start(args: &[&str]) -> (std::process::Child, String) {
 }
 
 #[test]
-fn a_client_joining_a_run_sees_its_channels_and_rising_cycles() {
+fn a_client_joining_a_run_sees_its_channels_and_every_cycle_after_it_joined() {
     let (child, url) = start(&[
         "run",
         "--duration",
@@ -135,36 +160,31 @@ fn a_client_joining_a_run_sees_its_channels_and_rising_cycles() {
     ]});
     ws.send(Message::Text(subscribe.to_string().into()))
         .expect("subscribe");
-    let (cycles, scene) = receive(&mut ws);
+    let (mut cycles, scene) = receive(&mut ws);
     assert!(
         scene,
         "the drawing was not sent to a client that joined late"
     );
+    // A client that keeps reading gets every cycle from its first to the
+    // run's last, and misses nothing.
+    let (rest, warnings) = read_to_close(&mut ws);
+    cycles.extend(rest);
+    let first = cycles[0];
+    let expected: Vec<u64> = (first..4000).collect();
     assert!(
-        cycles.windows(2).all(|w| w[1] > w[0]),
-        "cycles do not rise: {cycles:?}"
+        cycles == expected,
+        "not every cycle from {first}: {} of them",
+        cycles.len()
     );
-    let _ = ws.close(None);
+    assert!(warnings.is_empty(), "{warnings:?}");
     let out = child.wait_with_output().expect("the run ends");
     assert!(out.status.success());
     let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     assert_eq!(v["outcome"], "completed");
-    assert!(v["live_dropped"].is_u64(), "{v}");
+    assert_eq!(v["live_dropped"], 0, "{v}");
     for role in ["executive", "plant", "controller"] {
         assert_eq!(v["allocations"][role], 0, "{role}");
     }
-}
-
-/// Subscribes to every advertised channel, numbering from 1 in order.
-fn subscribe_all(ws: &mut Socket, channels: &[Value]) {
-    let subscriptions: Vec<Value> = channels
-        .iter()
-        .zip(1..)
-        .map(|(c, id)| json!({"id": id, "channelId": c["id"]}))
-        .collect();
-    let subscribe = json!({"op": "subscribe", "subscriptions": subscriptions});
-    ws.send(Message::Text(subscribe.to_string().into()))
-        .expect("subscribe");
 }
 
 #[test]
@@ -203,9 +223,9 @@ fn the_config_s_live_keys_serve_the_run_thinned_to_live_hz() {
 }
 
 #[test]
-fn a_client_that_never_reads_costs_the_run_nothing() {
-    // As fast as possible, so the stream outruns any socket buffer: the
-    // SDK's queue for the client fills and drops, the writer goes on.
+fn a_client_that_stops_reading_costs_the_run_nothing_and_each_cycle_is_received_or_counted() {
+    // As fast as possible, so the stream outruns the socket's buffers and
+    // the client's queue: it fills and refuses, the writer goes on.
     let (child, url) = start(&[
         "run",
         "--afap",
@@ -218,9 +238,15 @@ fn a_client_that_never_reads_costs_the_run_nothing() {
     ]);
     let mut ws = connect(&url);
     let channels = advertised(&mut ws);
-    subscribe_all(&mut ws, &channels);
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": channel(&channels, "/octohil/cycle")["id"]},
+    ]});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+    // Not a byte read until the run is over; then all that reached the
+    // socket, to the server's close (or the cut of a frame it abandoned).
     let out = child.wait_with_output().expect("the run ends");
-    drop(ws);
+    let (cycles, warnings) = read_to_close(&mut ws);
     assert!(
         out.status.success(),
         "{}",
@@ -230,8 +256,80 @@ fn a_client_that_never_reads_costs_the_run_nothing() {
     assert_eq!(v["outcome"], "completed");
     assert_eq!(v["cycles"], 30_000);
     assert_eq!(v["logger_dropped"], 0, "{v}");
-    assert!(v["live_dropped"].is_u64(), "{v}");
     for role in ["executive", "plant", "controller"] {
         assert_eq!(v["allocations"][role], 0, "{role}");
     }
+    let dropped = v["live_dropped"].as_u64().expect("live_dropped");
+    assert!(dropped > 0, "a stalled client missed nothing? {v}");
+    assert!(
+        cycles.windows(2).all(|w| w[1] > w[0]),
+        "out of order: {cycles:?}"
+    );
+    // Every cycle from the first it got is either received or counted.
+    let first = cycles.first().copied().expect("a cycle before the stall");
+    assert_eq!(
+        cycles.len() as u64 + dropped,
+        30_000 - first,
+        "received {} from cycle {first}, dropped {dropped}",
+        cycles.len()
+    );
+    // The warning queued behind a full socket may be cut with it: the
+    // in-process test below holds the server to sending it.
+    drop(warnings);
+}
+
+/// A live view started here and fed by hand, as the log writer feeds it:
+/// a client that stops reading misses what its queue cannot hold, is told
+/// so once it reads again, and every message is either received or in
+/// `live_dropped`.
+#[test]
+fn a_stalled_client_is_warned_and_its_losses_counted_exactly() {
+    let (live, mut tap) = executive::live::Live::start(
+        "127.0.0.1:0".parse().expect("address"),
+        executive::live::Thinning::at_hz(None),
+    )
+    .expect("the live view starts");
+    tap.channel("/octohil/run", "octohil.Run", "{}");
+    tap.channel("/octohil/cycle", "octohil.Cycle", "{}");
+    tap.message("/octohil/run", 0, b"{\"run\":1}");
+    let mut ws = connect(&format!("ws://{}", live.address));
+    let mut channels: Vec<Value> = Vec::new();
+    while channels.len() < 2 {
+        if let Message::Text(t) = ws.read().expect("advertise") {
+            let v: Value = serde_json::from_str(&t).expect("JSON");
+            if v["op"] == "advertise" {
+                channels.extend(v["channels"].as_array().cloned().unwrap_or_default());
+            }
+        }
+    }
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": channel(&channels, "/octohil/cycle")["id"]},
+        {"id": 2, "channelId": channel(&channels, "/octohil/run")["id"]},
+    ]});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+    // The run's message, kept for it, says the subscription is in.
+    loop {
+        if let Message::Binary(b) = ws.read().expect("the run message") {
+            assert_eq!(b[1..5], [2, 0, 0, 0]);
+            break;
+        }
+    }
+    // 1 KiB messages, far more than the queue and the socket hold.
+    let sent = 40_000u64;
+    let filler = "x".repeat(1000);
+    for k in 0..sent {
+        let payload = format!("{{\"cycle\":{k},\"pad\":\"{filler}\"}}");
+        tap.message("/octohil/cycle", k, payload.as_bytes());
+    }
+    let reader = std::thread::spawn(move || read_to_close(&mut ws));
+    let dropped = live.stop();
+    let (cycles, warnings) = reader.join().expect("the reader");
+    assert!(dropped > 0, "nothing dropped of {sent}");
+    assert_eq!(cycles.len() as u64 + dropped, sent);
+    assert!(cycles.windows(2).all(|w| w[1] > w[0]), "out of order");
+    assert!(
+        warnings.iter().any(|w| w.contains("dropped")),
+        "no warning: {warnings:?}"
+    );
 }
