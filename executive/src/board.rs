@@ -30,6 +30,9 @@ use crate::cycle::convert::{from_wire, to_wire};
 use crate::cycle::{ControllerCore, PlantCore};
 use crate::rt::{Clock, MonotonicClock};
 
+mod live_view;
+pub use live_view::BoardView;
+
 /// The side of the loop a session runs (one per session: its size does not
 /// matter).
 #[allow(clippy::large_enum_variant)]
@@ -53,6 +56,9 @@ pub struct BoardOptions {
     pub fault: Option<BoardFault>,
     /// No status line on a terminal.
     pub quiet: bool,
+    /// Serve each run live on this address (`--live`), at most this many
+    /// messages a second on each per-cycle topic (`None`: every cycle).
+    pub live: Option<(std::net::SocketAddr, Option<f64>)>,
 }
 
 /// A board broken on purpose, to prove that `octohil conform` catches
@@ -82,6 +88,8 @@ struct Emulated<'a> {
     role: Role,
     extended: bool,
     side: Option<Side>,
+    /// The live view, with `--live`.
+    view: Option<BoardView<'a>>,
 }
 
 impl BoardSide for Emulated<'_> {
@@ -94,14 +102,21 @@ impl BoardSide for Emulated<'_> {
             Role::Controller => Side::Controller(ControllerCore::new(self.scenario)),
             Role::Plant => Side::Plant(PlantCore::new(self.scenario)),
         });
+        if let Some(v) = self.view.as_mut() {
+            v.start_run(self.scenario, self.role, hello);
+        }
         Ok(())
     }
 
-    fn control(&mut self, cycle: u32, state: &StateBody, _fallback: bool) -> WrenchAnswer {
+    fn control(&mut self, cycle: u32, state: &StateBody, fallback: bool) -> WrenchAnswer {
         let Some(Side::Controller(core)) = self.side.as_mut() else {
             return WrenchAnswer::default();
         };
-        let command = core.update(u64::from(cycle), &from_wire(&vehicle_state(state)));
+        let measured = from_wire(&vehicle_state(state));
+        let command = core.update(u64::from(cycle), &measured);
+        if let Some(v) = self.view.as_mut() {
+            v.controller_cycle(u64::from(cycle), &measured, &command, fallback);
+        }
         WrenchAnswer {
             wrench: command.wrench.to_array(),
             extended: self
@@ -114,19 +129,19 @@ impl BoardSide for Emulated<'_> {
         &mut self,
         cycle: u32,
         w: &WrenchBody,
-        _fallback: bool,
+        fallback: bool,
     ) -> (StateAnswer, StateAnswer) {
         let Some(Side::Plant(core)) = self.side.as_mut() else {
             return (StateAnswer::default(), StateAnswer::default());
         };
         // The wrench of cycle k was applied over [t_{k-1}, t_k].
-        core.integrate_to(
-            u64::from(cycle),
-            false,
-            &plant::DualVector::from_array(w.wrench),
-        );
+        let wrench = plant::DualVector::from_array(w.wrench);
+        core.integrate_to(u64::from(cycle), false, &wrench);
         let truth = core.truth();
         let measured = core.measure(&truth);
+        if let Some(v) = self.view.as_mut() {
+            v.plant_cycle(u64::from(cycle), (&truth, &measured), &wrench, fallback);
+        }
         let answer = |m: &plant::Measurement| {
             let v = to_wire(m);
             StateAnswer {
@@ -146,6 +161,15 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     let stop = Arc::new(AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
+    // The live view first: its threads stay at this thread's priority.
+    let live = match options.live {
+        Some((address, _)) => {
+            let (live, _) = crate::live::Live::start(address, crate::live::Thinning::default())?;
+            eprintln!("octohil board: live view on ws://{}", live.address);
+            Some(live)
+        }
+        None => None,
+    };
     let mut link = options.link.open(End::Board)?;
     if options.pace {
         link.set_pace(options.link.baud());
@@ -171,10 +195,16 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     };
     let mut board = Board::new(options, scenario, &MonotonicClock, link.as_mut());
     board.progress = Some(&progress);
+    board.side.view = live.as_ref().map(|l| {
+        let hz = options.live.and_then(|(_, hz)| hz);
+        BoardView::new(l, crate::live::Thinning::at_hz(hz))
+    });
     let served = board.serve(&stop);
     drop(status);
     served?;
     let (runs, r) = (board.session.runs(), board.session.refused());
+    // Ends a run still streaming, and the board's hold on the link.
+    drop(board);
     let c = link.counts();
     eprintln!(
         "octohil board: stopped after {runs} runs; frames ok {}, rejected {} (crc {}, framing {}, oversize {}, malformed {}); requests refused: {} outside a session, {} in the wrong precision, {} of the wrong kind, {} stale",
@@ -237,6 +267,7 @@ impl<'a, C: Clock> Board<'a, C> {
                 role: options.role,
                 extended: options.extended,
                 side: None,
+                view: None,
             },
             progress: None,
         }
@@ -291,6 +322,11 @@ impl<'a, C: Clock> Board<'a, C> {
             p.add_cycles(answered);
             p.set_rejected(self.link.counts().rejected());
             p.set_runs(self.session.runs());
+        }
+        if matches!(happened, Happened::Ended(_) | Happened::HostLost) {
+            if let Some(v) = self.side.view.as_mut() {
+                v.end_run();
+            }
         }
         self.say(happened);
         Ok(())
@@ -432,6 +468,7 @@ mod tests {
             pace: false,
             fault: None,
             quiet: true,
+            live: None,
         };
         let now = Arc::new(AtomicU64::new(1_000_000_000));
         let clock = FakeClock(Arc::clone(&now));

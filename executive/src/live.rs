@@ -138,20 +138,25 @@ impl Live {
         let address = ready_rx
             .recv_timeout(Duration::from_secs(10))
             .context("the live view's server did not start")??;
-        let tap = Box::new(Tap {
-            hub: Arc::clone(&hub),
+        let live = Self {
+            hub,
+            address,
+            server: Some(server),
+            stop,
+        };
+        let tap = live.tap(thinning);
+        Ok((live, tap))
+    }
+
+    /// Another writer's side, for another log fed to the same clients (a
+    /// board's next run): its channels keep their ids.
+    #[must_use]
+    pub fn tap(&self, thinning: Thinning) -> Box<dyn logs::MessageTap> {
+        Box::new(Tap {
+            hub: Arc::clone(&self.hub),
             channels: BTreeMap::new(),
             thinning,
-        });
-        Ok((
-            Self {
-                hub,
-                address,
-                server: Some(server),
-                stop,
-            },
-            tap,
-        ))
+        })
     }
 
     /// Messages clients missed so far (final after [`Self::stop`]).

@@ -333,3 +333,81 @@ fn a_stalled_client_is_warned_and_its_losses_counted_exactly() {
         "no warning: {warnings:?}"
     );
 }
+
+/// Reads message data of subscription 1 until cycle `last` came: the
+/// cycle payloads, in the order they came.
+fn cycles_until(ws: &mut Socket, last: u64) -> Vec<Value> {
+    let mut got: Vec<Value> = Vec::new();
+    while got.last().map(|c| c["cycle"].as_u64()) != Some(Some(last)) {
+        let m = ws.read().expect("cycles before the read timeout");
+        if let Message::Binary(b) = m {
+            if b[1..5] == [1, 0, 0, 0] {
+                got.push(serde_json::from_slice(&b[13..]).expect("JSON payload"));
+            }
+        }
+    }
+    got
+}
+
+#[test]
+fn a_board_serves_each_run_live_as_it_sees_it() {
+    use std::io::BufRead as _;
+    let mut board = common::Board::start_with_stderr(
+        "controller",
+        "serial",
+        &["--live", "127.0.0.1:0", "--quiet"],
+        std::process::Stdio::piped(),
+    );
+    let stderr = board.child.stderr.take().expect("stderr");
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    let line = lines
+        .by_ref()
+        .map(|l| l.expect("utf-8"))
+        .find(|l| l.contains("ws://"))
+        .expect("the board says where its live view is");
+    std::thread::spawn(move || for _ in lines {});
+    let url = line[line.find("ws://").unwrap_or(0)..].trim().to_string();
+    let mut ws = connect(&url);
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_mut() {
+        s.set_read_timeout(Some(Duration::from_secs(30)))
+            .expect("timeout");
+    }
+    let link = board.link();
+    let first = std::thread::spawn({
+        let link = link.clone();
+        move || common::afap_second_with("--controller-link", &link, &[])
+    });
+    // The board's channels appear with its first run.
+    let channels = advertised(&mut ws);
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": channel(&channels, "/octohil/cycle")["id"]},
+        {"id": 2, "channelId": channel(&channels, "/octohil/run")["id"]},
+    ]});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+    let got = cycles_until(&mut ws, 999);
+    let run = first.join().expect("the first run");
+    assert_eq!(run["outcome"], "completed", "{run}");
+    assert!(
+        got.windows(2)
+            .all(|w| w[1]["cycle"].as_u64() > w[0]["cycle"].as_u64()),
+        "cycles do not rise"
+    );
+    // The board's view: the state it was sent and the sliding variable it
+    // computed, which a host's log of a simulated plant leaves out.
+    let last = got.last().expect("a cycle");
+    assert!(last["measured"]["position"].is_array(), "{last}");
+    assert!(last["surface"].is_array(), "{last}");
+    // A second run streams on the same channels, from cycle 0 again.
+    let second =
+        std::thread::spawn(move || common::afap_second_with("--controller-link", &link, &[]));
+    let again = cycles_until(&mut ws, 999);
+    assert_eq!(
+        second.join().expect("the second run")["outcome"],
+        "completed"
+    );
+    assert!(
+        again.first().and_then(|c| c["cycle"].as_u64()) < Some(500),
+        "the second run's stream did not start near its beginning"
+    );
+}

@@ -227,7 +227,9 @@ pub struct RunInfo {
     pub rate_hz: f64,
     /// Cycles planned.
     pub planned_cycles: u64,
-    /// `sim`, `realtime` or `afap`: only the last two measure timing.
+    /// `sim`, `realtime`, `afap`, or `board` (a board's own view of a run,
+    /// streamed live, never a file): only `realtime` and `afap` measure
+    /// timing.
     #[serde(default = "RunInfo::default_mode")]
     pub mode: String,
     /// Centre to each coaxial pair [m] (MATH.md D21), for the 3D drawing.
@@ -255,9 +257,10 @@ impl RunInfo {
         "sim".to_string()
     }
 
-    /// True when the run measured per-cycle timing (`octohil run`).
+    /// True when the run measured per-cycle timing (`octohil run`; not
+    /// `sim`, nor a board's own view of a run, `board`).
     #[must_use]
     pub fn has_timing(&self) -> bool {
-        self.mode != "sim"
+        self.mode != "sim" && self.mode != "board"
     }
 }

@@ -312,13 +312,15 @@ pub trait MessageTap: Send {
 /// complete chunk with its message indexes, and at the end of the file. So
 /// the file grows by whole records, each flush in one `write_all`.
 struct RecordFile {
-    file: File,
+    /// `None` for a stream with no file ([`LogSink::stream`]): what the
+    /// writer produces is let go at each flush.
+    file: Option<File>,
     pending: Vec<u8>,
 }
 
 impl RecordFile {
     /// Over `file`, with room for a chunk and its indexes.
-    fn new(file: File, capacity: usize) -> Self {
+    fn new(file: Option<File>, capacity: usize) -> Self {
         Self {
             file,
             pending: Vec::with_capacity(capacity),
@@ -333,11 +335,15 @@ impl Write for RecordFile {
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
+        let Some(file) = self.file.as_mut() else {
+            self.pending.clear();
+            return Ok(());
+        };
         if !self.pending.is_empty() {
-            self.file.write_all(&self.pending)?;
+            file.write_all(&self.pending)?;
             self.pending.clear();
         }
-        self.file.flush()
+        file.flush()
     }
 }
 
@@ -486,7 +492,7 @@ impl LogSink {
         info: &RunInfo,
         metadata: BTreeMap<String, String>,
         options: &LogOptions,
-        mut tap: Option<Box<dyn MessageTap>>,
+        tap: Option<Box<dyn MessageTap>>,
     ) -> Result<Self, LogError> {
         let io_error = |error| LogError::Io {
             path: path.to_path_buf(),
@@ -496,6 +502,38 @@ impl LogSink {
             std::fs::create_dir_all(dir).map_err(io_error)?;
         }
         let file = File::create(path).map_err(io_error)?;
+        Self::start(path, Some(file), info, metadata, options, tap)
+    }
+
+    /// The messages of a log handed to `tap` alone, with no file: for a
+    /// live view of what is not logged (`octohil board --live`). Every
+    /// message is encoded as a log's is; the chunks are let go uncompressed.
+    pub fn stream(
+        info: &RunInfo,
+        options: &LogOptions,
+        tap: Box<dyn MessageTap>,
+    ) -> Result<Self, LogError> {
+        let options = LogOptions {
+            compression: Compression::None,
+            ..*options
+        };
+        let path = Path::new("(live view)");
+        Self::start(path, None, info, BTreeMap::new(), &options, Some(tap))
+    }
+
+    /// The writer over `file` (none: a stream), started.
+    fn start(
+        path: &Path,
+        file: Option<File>,
+        info: &RunInfo,
+        metadata: BTreeMap<String, String>,
+        options: &LogOptions,
+        mut tap: Option<Box<dyn MessageTap>>,
+    ) -> Result<Self, LogError> {
+        let io_error = |error| LogError::Io {
+            path: path.to_path_buf(),
+            error,
+        };
         let mcap_err = |error| LogError::Mcap {
             path: path.to_path_buf(),
             error,

@@ -76,6 +76,17 @@ pub(crate) struct BoardArgs {
     /// not a terminal).
     #[arg(long)]
     quiet: bool,
+    /// Serve each run the board serves live over the Foxglove WebSocket
+    /// protocol on ADDR:PORT [default: 127.0.0.1:8766, one above `run
+    /// --live`'s, so a host and its board on one machine both can]: the
+    /// board's side of the run on the log's topics. Beyond loopback it
+    /// warns: the stream has no authentication.
+    #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:8766")]
+    live: Option<std::net::SocketAddr>,
+    /// With --live: at most HZ messages a second on each per-cycle topic
+    /// [default: every cycle].
+    #[arg(long, value_name = "HZ", requires = "live")]
+    live_hz: Option<f64>,
 }
 
 pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
@@ -95,6 +106,7 @@ pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
         pace: args.link_pace,
         fault: args.fault,
         quiet: args.quiet,
+        live: args.live.map(|a| (a, args.live_hz)),
     };
     match executive::board::board_main(&options, &scenario) {
         Ok(()) => Ok(ExitCode::SUCCESS),

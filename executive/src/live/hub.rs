@@ -128,7 +128,9 @@ impl Hub {
     }
 
     /// Adds a channel (ids count from 1) and wakes the clients, who
-    /// advertise it.
+    /// advertise it. A channel the hub has already, with the same topic
+    /// and schema, keeps its id (a board's next run, whose log opens the
+    /// same channels again), as the protocol allows.
     pub fn add_channel(
         &self,
         topic: &'static str,
@@ -137,6 +139,12 @@ impl Hub {
     ) -> u64 {
         let id = {
             let mut channels = lock(&self.channels);
+            let same = |c: &&ChannelInfo| {
+                (c.topic, c.schema_name, c.schema) == (topic, schema_name, schema)
+            };
+            if let Some(c) = channels.iter().find(same) {
+                return c.id;
+            }
             let id = channels.len() as u64 + 1;
             channels.push(ChannelInfo {
                 id,
@@ -339,6 +347,14 @@ mod tests {
         assert!(p.next_frame().is_some());
         hub.leave(&p);
         assert_eq!(hub.missed(), 1);
+    }
+
+    #[test]
+    fn a_channel_opened_again_keeps_its_id() {
+        let hub = hub_with_channels(1);
+        assert_eq!(hub.add_channel("/a", "A", "{}"), 1);
+        assert_eq!(hub.add_channel("/a", "A2", "{}"), 3);
+        assert_eq!(hub.channels_after(0).len(), 3);
     }
 
     #[test]
