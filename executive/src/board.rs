@@ -483,6 +483,7 @@ mod tests {
         for _ in 0..polls {
             board.poll().expect("the fake link never fails");
         }
+        drop(board);
         // The status line counts every answer the board sent.
         let answers = link
             .sent
