@@ -411,3 +411,59 @@ fn a_board_serves_each_run_live_as_it_sees_it() {
         "the second run's stream did not start near its beginning"
     );
 }
+
+/// The next status message's text.
+fn next_status(ws: &mut Socket) -> String {
+    loop {
+        if let Message::Text(t) = ws.read().expect("a status") {
+            let v: Value = serde_json::from_str(&t).expect("JSON");
+            if v["op"] == "status" {
+                assert_eq!(v["level"], 1, "a warning: {v}");
+                return v["message"].as_str().unwrap_or("").to_string();
+            }
+        }
+    }
+}
+
+#[test]
+fn a_client_speaking_wrongly_is_refused_or_warned_and_served_on() {
+    let (live, mut tap) = executive::live::Live::start(
+        "127.0.0.1:0".parse().expect("address"),
+        executive::live::Thinning::at_hz(None),
+    )
+    .expect("the live view starts");
+    tap.channel("/octohil/cycle", "octohil.Cycle", "{}");
+    let url = format!("ws://{}", live.address);
+    // No Foxglove subprotocol offered: refused at the handshake, saying why.
+    match tungstenite::connect(url.as_str()) {
+        Err(tungstenite::Error::Http(r)) => {
+            assert_eq!(r.status(), 400);
+            let body =
+                String::from_utf8_lossy(r.body().as_deref().unwrap_or_default()).into_owned();
+            assert!(body.contains("foxglove.sdk.v1"), "{body}");
+        }
+        other => panic!("not refused: {:?}", other.map(|_| ())),
+    }
+    let mut ws = connect(&url);
+    let channels = advertised(&mut ws);
+    ws.send(Message::Text("not json".into())).expect("send");
+    assert!(next_status(&mut ws).contains("not the protocol's"));
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": 99},
+        {"id": 2, "channelId": channel(&channels, "/octohil/cycle")["id"]},
+    ]});
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .expect("subscribe");
+    assert!(next_status(&mut ws).contains("[99]"));
+    // Still served: the good subscription (in before that warning was
+    // sent) gets its message.
+    tap.message("/octohil/cycle", 5, b"{\"cycle\":5}");
+    loop {
+        if let Message::Binary(b) = ws.read().expect("the message") {
+            assert_eq!(b[1..5], [2, 0, 0, 0]);
+            break;
+        }
+    }
+    drop(ws);
+    assert_eq!(live.stop(), 0);
+}

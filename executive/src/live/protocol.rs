@@ -178,7 +178,27 @@ pub fn parse_client(text: &str) -> Result<ClientRequest, ProtocolError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
     use serde_json::Value;
+
+    proptest! {
+        #[test]
+        fn any_text_is_a_request_or_an_error_never_a_panic(text in ".{0,200}") {
+            let _ = parse_client(&text);
+        }
+
+        #[test]
+        fn a_subscribe_written_by_a_client_reads_back_as_its_pairs(
+            pairs in proptest::collection::vec((any::<u32>(), any::<u64>()), 0..20)
+        ) {
+            let subscriptions: Vec<_> = pairs
+                .iter()
+                .map(|(id, ch)| json!({"id": id, "channelId": ch}))
+                .collect();
+            let text = json!({"op": "subscribe", "subscriptions": subscriptions}).to_string();
+            prop_assert_eq!(parse_client(&text).ok(), Some(ClientRequest::Subscribe(pairs)));
+        }
+    }
 
     fn parsed(s: &str) -> Value {
         serde_json::from_str(s).expect("JSON")

@@ -17,6 +17,7 @@ use tokio::sync::watch;
 use tokio::task::JoinSet;
 use tokio_tungstenite::tungstenite::handshake::server::{ErrorResponse, Request, Response};
 use tokio_tungstenite::tungstenite::http::{HeaderValue, StatusCode};
+use tokio_tungstenite::tungstenite::protocol::WebSocketConfig;
 use tokio_tungstenite::tungstenite::Message;
 
 use super::hub::{Hub, Peer};
@@ -27,6 +28,11 @@ use super::protocol::{self, ClientRequest, StatusLevel};
 pub const SHUTDOWN: Duration = Duration::from_secs(2);
 
 const PROTOCOL_HEADER: &str = "Sec-WebSocket-Protocol";
+
+/// The largest message a client may send: its requests are a few hundred
+/// bytes, and tungstenite's default (64 MiB) would let one client make the
+/// server hold that much.
+const MAX_CLIENT_MESSAGE: usize = 1 << 20;
 
 type Socket = tokio_tungstenite::WebSocketStream<TcpStream>;
 type Outgoing = futures_util::stream::SplitSink<Socket, Message>;
@@ -97,7 +103,12 @@ fn handshake(request: &Request, mut response: Response) -> Result<Response, Erro
 async fn client(stream: TcpStream, hub: Arc<Hub>, stop: watch::Receiver<bool>, session: String) {
     // Frames are small and each matters now, not in 40 ms.
     let _ = stream.set_nodelay(true);
-    let Ok(ws) = tokio_tungstenite::accept_hdr_async(stream, handshake).await else {
+    let config = WebSocketConfig::default()
+        .max_message_size(Some(MAX_CLIENT_MESSAGE))
+        .max_frame_size(Some(MAX_CLIENT_MESSAGE));
+    let accepted =
+        tokio_tungstenite::accept_hdr_async_with_config(stream, handshake, Some(config)).await;
+    let Ok(ws) = accepted else {
         return;
     };
     let peer = hub.join();
