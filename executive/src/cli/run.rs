@@ -126,8 +126,9 @@ pub(crate) struct RunJson {
     /// Simulated seconds over [`Self::log_complete_s`]: how fast a whole
     /// run goes, its record included (`realtime_factor` times the loop only).
     realtime_factor_with_log: Option<f64>,
-    /// With `--live`: messages the live view's queue could not take (a
-    /// client slower than the run); absent without it.
+    /// With `--live`: messages the live view's clients missed, summed over
+    /// clients (what a client's full queue refused, and what was still
+    /// queued for it when it left); absent without it.
     #[serde(skip_serializing_if = "Option::is_none")]
     live_dropped: Option<u64>,
 }
