@@ -467,3 +467,31 @@ fn a_client_speaking_wrongly_is_refused_or_warned_and_served_on() {
     drop(ws);
     assert_eq!(live.stop(), 0);
 }
+
+#[test]
+fn board_live_is_refused_where_it_has_nothing_to_show() {
+    // The autopilot's flight is logged and served by the host.
+    let out = common::octohil(&[
+        "board",
+        "--role",
+        "autopilot",
+        "--link",
+        "mavlink+tcp:127.0.0.1:1",
+        "--live",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("--live is for the controller and plant roles"));
+    // A rate with no live view to thin.
+    let out = common::octohil(&[
+        "board",
+        "--role",
+        "controller",
+        "--link",
+        "pty",
+        "--live-hz",
+        "50",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--live"));
+}

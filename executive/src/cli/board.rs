@@ -122,6 +122,11 @@ fn autopilot(
     args: &BoardArgs,
     scenario: &executive::config::Scenario,
 ) -> Result<ExitCode, UsageError> {
+    if args.live.is_some() {
+        return Err(UsageError(anyhow::anyhow!(
+            "--live is for the controller and plant roles; the autopilot's flight is the host's to log and serve (run --live)"
+        )));
+    }
     let Some(spec) = args.link.mavlink() else {
         return Err(UsageError(anyhow::anyhow!(
             "--role autopilot needs a MAVLink link (mavlink+tcp:HOST:PORT or mavlink+serial:PATH), got {}",

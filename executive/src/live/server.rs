@@ -29,6 +29,10 @@ pub const SHUTDOWN: Duration = Duration::from_secs(2);
 
 const PROTOCOL_HEADER: &str = "Sec-WebSocket-Protocol";
 
+/// How long a client has to finish the WebSocket handshake: one that
+/// connects and says nothing is let go, not kept to the end of the run.
+const HANDSHAKE: Duration = Duration::from_secs(10);
+
 /// The largest message a client may send: its requests are a few hundred
 /// bytes, and tungstenite's default (64 MiB) would let one client make the
 /// server hold that much.
@@ -106,9 +110,12 @@ async fn client(stream: TcpStream, hub: Arc<Hub>, stop: watch::Receiver<bool>, s
     let config = WebSocketConfig::default()
         .max_message_size(Some(MAX_CLIENT_MESSAGE))
         .max_frame_size(Some(MAX_CLIENT_MESSAGE));
-    let accepted =
-        tokio_tungstenite::accept_hdr_async_with_config(stream, handshake, Some(config)).await;
-    let Ok(ws) = accepted else {
+    let accepted = tokio::time::timeout(
+        HANDSHAKE,
+        tokio_tungstenite::accept_hdr_async_with_config(stream, handshake, Some(config)),
+    )
+    .await;
+    let Ok(Ok(ws)) = accepted else {
         return;
     };
     let peer = hub.join();
