@@ -278,17 +278,23 @@ fn a_client_that_stops_reading_costs_the_run_nothing_and_each_cycle_is_received_
     drop(warnings);
 }
 
+/// A live view in this process on any free port, unthinned, and the
+/// writer's side of it for a test to feed by hand.
+fn in_process_view() -> (executive::live::Live, Box<dyn logs::MessageTap>) {
+    executive::live::Live::start(
+        "127.0.0.1:0".parse().expect("address"),
+        executive::live::Thinning::at_hz(None),
+    )
+    .expect("the live view starts")
+}
+
 /// A live view started here and fed by hand, as the log writer feeds it:
 /// a client that stops reading misses what its queue cannot hold, is told
 /// so once it reads again, and every message is either received or in
 /// `live_dropped`.
 #[test]
 fn a_stalled_client_is_warned_and_its_losses_counted_exactly() {
-    let (live, mut tap) = executive::live::Live::start(
-        "127.0.0.1:0".parse().expect("address"),
-        executive::live::Thinning::at_hz(None),
-    )
-    .expect("the live view starts");
+    let (live, mut tap) = in_process_view();
     tap.channel("/octohil/run", "octohil.Run", "{}");
     tap.channel("/octohil/cycle", "octohil.Cycle", "{}");
     tap.message("/octohil/run", 0, b"{\"run\":1}");
@@ -427,11 +433,7 @@ fn next_status(ws: &mut Socket) -> String {
 
 #[test]
 fn a_client_speaking_wrongly_is_refused_or_warned_and_served_on() {
-    let (live, mut tap) = executive::live::Live::start(
-        "127.0.0.1:0".parse().expect("address"),
-        executive::live::Thinning::at_hz(None),
-    )
-    .expect("the live view starts");
+    let (live, mut tap) = in_process_view();
     tap.channel("/octohil/cycle", "octohil.Cycle", "{}");
     let url = format!("ws://{}", live.address);
     // No Foxglove subprotocol offered: refused at the handshake, saying why.
