@@ -102,6 +102,8 @@ pub struct Board {
     pub path: String,
     /// `serial` or `slcan`.
     pub scheme: &'static str,
+    /// Where its stderr went, when a file.
+    stderr_file: Option<PathBuf>,
 }
 
 impl Board {
@@ -114,9 +116,17 @@ impl Board {
         Self::start_as("controller", scheme, extra)
     }
 
-    /// A board playing `role` (`controller` or `plant`).
+    /// A board playing `role` (`controller` or `plant`). Its stderr goes
+    /// to a file, shown if the test fails (see `Drop`).
     pub fn start_as(role: &str, scheme: &'static str, extra: &[&str]) -> Self {
-        Self::start_with_stderr(role, scheme, extra, std::process::Stdio::null())
+        use std::sync::atomic::{AtomicU32, Ordering};
+        static BOARDS: AtomicU32 = AtomicU32::new(0);
+        let n = BOARDS.fetch_add(1, Ordering::Relaxed);
+        let path = temp(&format!("board-{role}-{scheme}-{n}.stderr"));
+        let file = std::fs::File::create(&path).expect("the board's stderr file");
+        let mut board = Self::start_with_stderr(role, scheme, extra, file.into());
+        board.stderr_file = Some(path);
+        board
     }
 
     /// A board playing `role`, its stderr to `stderr`.
@@ -145,6 +155,7 @@ impl Board {
             child,
             path,
             scheme,
+            stderr_file: None,
         }
     }
 
@@ -156,8 +167,19 @@ impl Board {
 
 impl Drop for Board {
     fn drop(&mut self) {
+        // Whether the board was still there tells a failed test much.
+        let exited = self.child.try_wait().ok().flatten();
         let _ = self.child.kill();
         let _ = self.child.wait();
+        if std::thread::panicking() {
+            if let Some(path) = &self.stderr_file {
+                let said = std::fs::read_to_string(path).unwrap_or_default();
+                eprintln!(
+                    "the board on {} ({}): exited before the end: {exited:?}; its stderr:\n{said}",
+                    self.path, self.scheme
+                );
+            }
+        }
     }
 }
 
