@@ -202,12 +202,16 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     let served = board.serve(&stop);
     drop(status);
     served?;
-    let (runs, r) = (board.session.runs(), board.session.refused());
+    let (runs, r, unwritten) = (
+        board.session.runs(),
+        board.session.refused(),
+        board.unwritten,
+    );
     // Ends a run still streaming, and the board's hold on the link.
     drop(board);
     let c = link.counts();
     eprintln!(
-        "octohil board: stopped after {runs} runs; frames ok {}, rejected {} (crc {}, framing {}, oversize {}, malformed {}); requests refused: {} outside a session, {} in the wrong precision, {} of the wrong kind, {} stale",
+        "octohil board: stopped after {runs} runs; frames ok {}, rejected {} (crc {}, framing {}, oversize {}, malformed {}), unwritten {unwritten}; requests refused: {} outside a session, {} in the wrong precision, {} of the wrong kind, {} stale",
         c.ok,
         c.rejected(),
         c.crc,
@@ -248,6 +252,8 @@ struct Board<'a, C: Clock> {
     side: Emulated<'a>,
     /// The status line's counts, when there is one.
     progress: Option<&'a crate::progress::Progress>,
+    /// Frames dropped because the line did not take them in time.
+    unwritten: u64,
 }
 
 impl<'a, C: Clock> Board<'a, C> {
@@ -270,6 +276,7 @@ impl<'a, C: Clock> Board<'a, C> {
                 view: None,
             },
             progress: None,
+            unwritten: 0,
         }
     }
 
@@ -299,11 +306,16 @@ impl<'a, C: Clock> Board<'a, C> {
         let now_fn = || clock.now_ns();
         let fault = self.options.fault;
         let (link, mut failed, mut answered) = (&mut *self.link, None, 0);
+        // Answers count once written; after a failed write, nothing more
+        // goes out this poll.
         let mut send = |m: &Message| {
-            answered += u64::from(matches!(m.body, Body::State(_) | Body::Wrench(_)));
+            let answer = u64::from(matches!(m.body, Body::State(_) | Body::Wrench(_)));
             let m = broken(fault, *m, link);
             if failed.is_none() {
-                failed = link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS).err();
+                match link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS) {
+                    Ok(_) => answered += answer,
+                    Err(e) => failed = Some(e),
+                }
             }
         };
         let no_sync = fault == Some(BoardFault::NoTimeSync);
@@ -315,8 +327,24 @@ impl<'a, C: Clock> Board<'a, C> {
             None if fault == Some(BoardFault::IgnoreSilence) => Happened::Nothing,
             None => self.session.idle(now, &now_fn, &mut send),
         };
-        if let Some(e) = failed {
-            return Err(e.into());
+        match failed {
+            None => {}
+            // A frame the line could not take by its deadline is lost, as
+            // on a real line (a board starved of its CPU, or a host gone
+            // after a run): the host sees the gap and its rules cover it
+            // (a cycle falls back, a heartbeat goes unanswered). A board
+            // serves on; it does not end over one frame.
+            Some(SerialError::WriteTimeout { .. }) => {
+                self.unwritten += 1;
+                if self.unwritten == 1 {
+                    eprintln!(
+                        "octohil board: a frame could not be written in time and was dropped (counted from here on)"
+                    );
+                }
+            }
+            // The host closed its end between runs: as for a read.
+            Some(SerialError::Disconnected { .. }) if self.options.link.is_pty() => {}
+            Some(e) => return Err(e.into()),
         }
         if let Some(p) = self.progress {
             p.add_cycles(answered);
@@ -380,10 +408,19 @@ mod tests {
         /// Each message with the time it arrives.
         inbox: VecDeque<(u64, Message)>,
         sent: Vec<Message>,
+        /// The sends (counted from 0) the line does not take in time.
+        timed_out: Vec<usize>,
+        sends: usize,
     }
 
     impl MessageLink for FakeLink {
         fn send(&mut self, m: &Message, _: u64) -> Result<usize, SerialError> {
+            self.sends += 1;
+            if self.timed_out.contains(&(self.sends - 1)) {
+                return Err(SerialError::WriteTimeout {
+                    path: "/dev/fake".to_string(),
+                });
+            }
             self.sent.push(*m);
             Ok(1)
         }
@@ -460,6 +497,18 @@ mod tests {
 
     /// The board's answers to `script`, each message arriving at its time.
     fn run_timed(role: Role, script: Vec<(u64, Message)>, polls: usize) -> (Vec<Message>, u64) {
+        let (sent, now, _) = run_failing(role, script, polls, Vec::new());
+        (sent, now)
+    }
+
+    /// [`run_timed`], with the sends `timed_out` (counted from 0) not
+    /// taken by the line in time; also how many the board counted so.
+    fn run_failing(
+        role: Role,
+        script: Vec<(u64, Message)>,
+        polls: usize,
+        timed_out: Vec<usize>,
+    ) -> (Vec<Message>, u64, u64) {
         let scenario = Config::default().scenario("<test>").expect("scenario");
         let options = BoardOptions {
             role,
@@ -476,13 +525,18 @@ mod tests {
             now: Arc::clone(&now),
             inbox: script.into(),
             sent: Vec::new(),
+            timed_out,
+            sends: 0,
         };
         let progress = crate::progress::Progress::default();
         let mut board = Board::new(&options, &scenario, &clock, &mut link);
         board.progress = Some(&progress);
         for _ in 0..polls {
-            board.poll().expect("the fake link never fails");
+            board
+                .poll()
+                .expect("a write timeout does not end the board");
         }
+        let unwritten = board.unwritten;
         drop(board);
         // The status line counts every answer the board sent.
         let answers = link
@@ -491,7 +545,23 @@ mod tests {
             .filter(|m| matches!(m.body, Body::State(_) | Body::Wrench(_)))
             .count();
         assert_eq!(progress.counts().cycles, answers as u64);
-        (link.sent, now.load(Ordering::Relaxed))
+        (link.sent, now.load(Ordering::Relaxed), unwritten)
+    }
+
+    #[test]
+    fn a_frame_the_line_does_not_take_in_time_is_dropped_and_the_board_serves_on() {
+        // The HELLO_ACK is send 0, the answer to cycle 0 send 1: lost.
+        let script = vec![hello(Role::Controller), state(0), state(0), state(1)];
+        let timed = script.into_iter().map(|m| (0, m)).collect();
+        let (sent, _, unwritten) = run_failing(Role::Controller, timed, 4, vec![1]);
+        assert_eq!(unwritten, 1);
+        let cycles: Vec<u32> = sent
+            .iter()
+            .filter(|m| matches!(m.body, Body::Wrench(_)))
+            .map(|m| m.cycle)
+            .collect();
+        // Cycle 0 asked again gets its answer; cycle 1 follows.
+        assert_eq!(cycles, [0, 1]);
     }
 
     use crate::config::Config;
