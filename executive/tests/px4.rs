@@ -161,8 +161,14 @@ fn a_ground_station_hears_the_board_and_is_heard() {
             sequence: 0,
         };
         let beat = MavMessage::HEARTBEAT(Default::default());
-        while !run_over.load(std::sync::atomic::Ordering::Relaxed) {
+        // Stops only once the run is over and a read has timed out, so
+        // what was buffered before the end is still heard: a listener
+        // starved of the CPU during a short run must not hear nothing.
+        loop {
             let Ok((n, from)) = gcs.recv_from(&mut buf) else {
+                if run_over.load(std::sync::atomic::Ordering::Relaxed) {
+                    break;
+                }
                 continue;
             };
             let mut s = Scanner::new();
@@ -180,11 +186,12 @@ fn a_ground_station_hears_the_board_and_is_heard() {
     let (json, _) = lockstep_over_tcp(&config, "gcs", &[], &["--duration", "3"]);
     done.store(true, std::sync::atomic::Ordering::Relaxed);
     let heard = listener.join().expect("the listener");
+    let forwarded = &json["mavlink"]["forwarded"];
     assert!(
         heard.contains(&(1, 0)),
-        "the board's HEARTBEAT reached the ground station: {heard:?}"
+        "the board's HEARTBEAT reached the ground station: heard {heard:?}, bridge {}",
+        json["mavlink"]
     );
-    let forwarded = &json["mavlink"]["forwarded"];
     assert!(
         forwarded["to_ground_station"]
             .as_u64()
