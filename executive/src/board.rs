@@ -62,8 +62,9 @@ pub struct BoardOptions {
 }
 
 /// A board broken on purpose, to prove that `octohil conform` catches
-/// each fault with the check named for it, and only that one. The answer
-/// faults hit one cycle, 50, which only the lockstep check reaches.
+/// each fault with the check named for it, and only that one, and that a
+/// run stops on a board that hangs or leaves. The answer faults hit one
+/// cycle, 50, which only the lockstep check reaches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BoardFault {
     /// The answer to cycle 50 goes out with a wrong CRC.
@@ -76,6 +77,12 @@ pub enum BoardFault {
     NoTimeSync,
     /// A silent host is never noticed: no heartbeat, no BYE.
     IgnoreSilence,
+    /// From the answer to cycle 50 on, nothing at all goes out: a board
+    /// that hangs where the line cannot tell (for a run's tests).
+    Hang,
+    /// `BYE` 2 goes out in place of the answer to cycle 50 (for a run's
+    /// tests).
+    Bye,
 }
 
 /// The cycle whose answer the answer faults break.
@@ -238,6 +245,7 @@ fn broken(fault: Option<BoardFault>, mut m: Message, link: &mut dyn MessageLink)
                 io::link::Precision::F32 => io::link::Precision::F64,
             };
         }
+        Some(BoardFault::Bye) if answer => m = Message::outside_cycles(Body::Bye { reason: 2 }),
         _ => {}
     }
     m
@@ -254,6 +262,8 @@ struct Board<'a, C: Clock> {
     progress: Option<&'a crate::progress::Progress>,
     /// Frames dropped because the line did not take them in time.
     unwritten: u64,
+    /// With `--fault hang`: the board has stopped sending.
+    hung: bool,
 }
 
 impl<'a, C: Clock> Board<'a, C> {
@@ -277,6 +287,7 @@ impl<'a, C: Clock> Board<'a, C> {
             },
             progress: None,
             unwritten: 0,
+            hung: false,
         }
     }
 
@@ -306,10 +317,15 @@ impl<'a, C: Clock> Board<'a, C> {
         let now_fn = || clock.now_ns();
         let fault = self.options.fault;
         let (link, mut failed, mut answered) = (&mut *self.link, None, 0);
+        let hung = &mut self.hung;
         // Answers count once written; after a failed write, nothing more
         // goes out this poll.
         let mut send = |m: &Message| {
             let answer = u64::from(matches!(m.body, Body::State(_) | Body::Wrench(_)));
+            *hung |= fault == Some(BoardFault::Hang) && answer == 1 && m.cycle >= FAULTY_CYCLE;
+            if *hung {
+                return;
+            }
             let m = broken(fault, *m, link);
             if failed.is_none() {
                 match link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS) {

@@ -264,6 +264,66 @@ fn a_board_that_dies_mid_run_is_detected_and_the_run_stops_cleanly() {
     );
 }
 
+/// A run against a board broken with `fault` at cycle 50: its output, and
+/// how long it took.
+fn run_against_a_broken_board(fault: &str, run_args: &[&str]) -> (std::process::Output, Duration) {
+    let board = Board::start(&["--fault", fault]);
+    let link = board.link();
+    let mut args = vec![
+        "run",
+        "--duration",
+        "30",
+        "--json",
+        "--controller-link",
+        &link,
+    ];
+    args.extend_from_slice(run_args);
+    let start = Instant::now();
+    let out = octohil(&args);
+    (out, start.elapsed())
+}
+
+#[test]
+fn a_board_that_hangs_in_lockstep_stops_the_run_after_the_supervision_timeout() {
+    let _one = serial();
+    // Lockstep waits each cycle up to the supervision timeout (1 s): a
+    // board that hung while the line stayed up used to cost every cycle
+    // that wait, 30 000 s for this run. The pty stays open; only silence
+    // tells.
+    let (out, took) = run_against_a_broken_board("hang", &["--afap"]);
+    let v = json(&out);
+    assert_eq!(out.status.code(), Some(1), "{v}");
+    assert_eq!(v["stop_reason"], "controller_exited", "{v}");
+    let cycles = v["cycles"].as_u64().expect("cycles");
+    assert!((50..60).contains(&cycles), "stopped at cycle {cycles}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("has sent nothing for") && stderr.contains("supervision timeout is 1.0 s"),
+        "the reason is said: {stderr}"
+    );
+    // The answers before it were applied; what took the time was the one
+    // timeout and the stop, not a crawl.
+    assert!(took < Duration::from_secs(20), "took {took:?}");
+}
+
+#[test]
+fn a_board_that_says_bye_mid_run_stops_the_run_at_once_with_its_reason() {
+    let _one = serial();
+    let (out, _) = run_against_a_broken_board("bye", &[]);
+    let v = json(&out);
+    assert_eq!(out.status.code(), Some(1), "{v}");
+    assert_eq!(v["stop_reason"], "controller_exited", "{v}");
+    let cycles = v["cycles"].as_u64().expect("cycles");
+    // The BYE comes in place of the answer to cycle 50; the executive
+    // notices the bridge's exit within a few cycles.
+    assert!(cycles < 1000, "stopped at cycle {cycles}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("the peer ended the session (BYE reason 2"),
+        "the reason is said: {stderr}"
+    );
+}
+
 #[test]
 fn no_board_on_the_path_is_a_clear_error_not_a_hang() {
     let _one = serial();

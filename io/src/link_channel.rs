@@ -4,10 +4,12 @@
 //! [`Sender`] and a [`Receiver`] like the iceoryx2 channels, and passes the
 //! same conformance tests. The host's bridges carry every cycle through
 //! it; the handshake and the clock probes go through [`LinkChannel::link`].
+//! It counts what it hears, for the bridge's silence watch, and reports a
+//! peer's `BYE` as the end of the session ([`SerialError::SessionEnded`]).
 
 use std::time::Duration;
 
-use crate::link::{Precision, TimeBlock};
+use crate::link::{Body, Precision, TimeBlock};
 use crate::over_link::OverLink;
 use crate::serial::{MessageLink, SerialError};
 use crate::transport::{Delivery, Receiver, Sender};
@@ -21,6 +23,8 @@ pub struct LinkChannel {
     send_within: Duration,
     /// The time block of the last message received.
     last_time: Option<TimeBlock>,
+    /// Messages of any kind received so far: the peer's signs of life.
+    heard: u64,
 }
 
 impl LinkChannel {
@@ -33,6 +37,7 @@ impl LinkChannel {
             precision,
             send_within,
             last_time: None,
+            heard: 0,
         }
     }
 
@@ -57,6 +62,15 @@ impl LinkChannel {
     ) -> Result<usize, SerialError> {
         self.link
             .send(&message.to_message(self.precision), deadline_ns)
+    }
+
+    /// How many messages of any kind have been received (a heartbeat and
+    /// an answer for another cycle too): fed with the time to a
+    /// [`crate::link::session::Liveness`], it says how long the peer has
+    /// been silent.
+    #[must_use]
+    pub fn heard(&self) -> u64 {
+        self.heard
     }
 
     /// The peer's time block on the last message received: its clock when it
@@ -87,8 +101,16 @@ impl<T: OverLink> Receiver<T> for LinkChannel {
 
     fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<T>, SerialError> {
         // Messages of other kinds (a handshake, a heartbeat) are not this
-        // channel's: skipped.
+        // channel's: skipped, but heard. A `BYE` ends the session, and with
+        // it everything this channel was waiting for.
         while let Some(m) = self.link.receive_until(deadline_ns)? {
+            self.heard += 1;
+            if let Body::Bye { reason } = m.body {
+                return Err(SerialError::SessionEnded {
+                    path: self.link.path().to_string(),
+                    reason,
+                });
+            }
             if let Some(t) = T::from_message(&m) {
                 self.last_time = m.body.time();
                 return Ok(Some(t));
@@ -99,5 +121,76 @@ impl<T: OverLink> Receiver<T> for LinkChannel {
 
     fn try_receive(&mut self) -> Result<Option<T>, SerialError> {
         <Self as Receiver<T>>::receive_until(self, crate::clock::monotonic_ns())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::VecDeque;
+
+    use super::*;
+    use crate::link::serial::FrameCounts;
+    use crate::link::Message;
+    use crate::wire::WrenchMessage;
+
+    /// A link that hands out a script, then nothing.
+    struct Scripted(VecDeque<Message>);
+
+    impl MessageLink for Scripted {
+        fn send(&mut self, _: &Message, _: u64) -> Result<usize, SerialError> {
+            Ok(0)
+        }
+        fn receive_until(&mut self, _: u64) -> Result<Option<Message>, SerialError> {
+            Ok(self.0.pop_front())
+        }
+        fn path(&self) -> &str {
+            "scripted"
+        }
+        fn counts(&self) -> FrameCounts {
+            FrameCounts::default()
+        }
+        fn set_pace(&mut self, _: Option<u32>) {}
+        fn damage_next(&mut self) {}
+    }
+
+    fn channel(script: Vec<Message>) -> LinkChannel {
+        LinkChannel::new(
+            Box::new(Scripted(script.into())),
+            Precision::F64,
+            Duration::from_millis(1),
+        )
+    }
+
+    fn beat() -> Message {
+        Message::outside_cycles(Body::Heartbeat {
+            clock_ns: 7,
+            status: 1,
+        })
+    }
+
+    #[test]
+    fn what_is_skipped_is_still_heard() {
+        let mut c = channel(vec![beat(), beat()]);
+        assert_eq!(c.heard(), 0);
+        let got: Option<WrenchMessage> = c.receive_until(0).expect("no error");
+        assert!(got.is_none());
+        assert_eq!(c.heard(), 2);
+    }
+
+    #[test]
+    fn a_bye_ends_the_wait_with_its_reason() {
+        let mut c = channel(vec![
+            beat(),
+            Message::outside_cycles(Body::Bye { reason: 2 }),
+            beat(),
+        ]);
+        let e = <LinkChannel as Receiver<WrenchMessage>>::receive_until(&mut c, 0)
+            .expect_err("a BYE is the end of the session");
+        assert!(
+            matches!(e, SerialError::SessionEnded { reason: 2, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("stopped hearing its peer"), "{e}");
+        assert_eq!(c.heard(), 2, "the beat after the BYE is not read");
     }
 }

@@ -49,6 +49,14 @@ pub enum SerialError {
         /// The port.
         path: String,
     },
+    /// The peer ended the session (`BYE`) while this side still needed it.
+    #[error("link {path}: the peer ended the session (BYE reason {reason}: {})", crate::link::message::bye_reason(*reason))]
+    SessionEnded {
+        /// The port.
+        path: String,
+        /// The `BYE`'s reason code.
+        reason: u8,
+    },
     /// Any other I/O error.
     #[error("link {path}: {source}")]
     Io {
@@ -63,7 +71,7 @@ impl TransportError for SerialError {
     fn kind(&self) -> ErrorKind {
         match self {
             Self::Open { .. } => ErrorKind::Setup,
-            Self::Disconnected { .. } => ErrorKind::Disconnected,
+            Self::Disconnected { .. } | Self::SessionEnded { .. } => ErrorKind::Disconnected,
             Self::WriteTimeout { .. } => ErrorKind::Overflow,
             Self::Io { .. } => ErrorKind::Other,
         }

@@ -284,6 +284,17 @@ pub enum Body {
     },
 }
 
+/// What a `BYE`'s reason code means (io/PROTOCOL.md, "Sessions").
+#[must_use]
+pub const fn bye_reason(reason: u8) -> &'static str {
+    match reason {
+        0 => "run complete",
+        1 => "stopped",
+        2 => "error, or it stopped hearing its peer",
+        _ => "a reason this version does not define",
+    }
+}
+
 /// One message.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Message {

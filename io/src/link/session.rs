@@ -1,7 +1,8 @@
 //! What the lockstep makes of the cycle numbers and the time blocks it
 //! receives: which answers are current, and which are stale, duplicated,
-//! ahead or missing; and the round trip and clock offset of every exchange.
-//! Pure arithmetic, no clock and no I/O: both ends of a link use it.
+//! ahead or missing; the round trip and clock offset of every exchange; and
+//! how long the peer has been silent. Pure arithmetic, no clock and no I/O:
+//! both ends of a link use it, and are told the time.
 
 /// How a received message's cycle relates to the one awaited.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -90,6 +91,39 @@ impl Lockstep {
     }
 }
 
+/// How long a peer has been silent, as one side sees it (io/PROTOCOL.md,
+/// "Liveness": every message is a sign of life). Told how many messages
+/// have been heard so far and when it is asked, it keeps when that count
+/// last moved; a backlog read late counts as heard when it is read, which
+/// errs towards a live peer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Liveness {
+    heard: u64,
+    since_ns: u64,
+}
+
+impl Liveness {
+    /// `heard` messages so far, the last of them at `now_ns` (or the start
+    /// of the watch).
+    #[must_use]
+    pub const fn new(heard: u64, now_ns: u64) -> Self {
+        Self {
+            heard,
+            since_ns: now_ns,
+        }
+    }
+
+    /// Notes `heard`, the count at `now_ns`, and returns how long the peer
+    /// has been silent then [ns]: 0 when the count moved.
+    pub fn silent_ns(&mut self, heard: u64, now_ns: u64) -> u64 {
+        if heard != self.heard {
+            self.heard = heard;
+            self.since_ns = now_ns;
+        }
+        now_ns.saturating_sub(self.since_ns)
+    }
+}
+
 /// Round trip and clock offset of one exchange, NTP-style: the host sent at
 /// `t1` and received the answer at `t4` (host clock); the board received at
 /// `t2` and answered at `t3` (board clock).
@@ -125,6 +159,25 @@ impl Exchange {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn silence_runs_from_the_last_time_the_count_moved() {
+        let mut l = Liveness::new(5, 1_000);
+        assert_eq!(l.silent_ns(5, 1_000), 0);
+        assert_eq!(l.silent_ns(5, 1_700), 700);
+        // Something was heard: silence starts again from here.
+        assert_eq!(l.silent_ns(6, 2_000), 0);
+        assert_eq!(l.silent_ns(6, 2_250), 250);
+        // A count that moves by many (a backlog) is one sign of life.
+        assert_eq!(l.silent_ns(40, 3_000), 0);
+        assert_eq!(l.silent_ns(40, 9_000), 6_000);
+    }
+
+    #[test]
+    fn a_clock_asked_out_of_order_gives_no_silence_rather_than_wrapping() {
+        let mut l = Liveness::new(0, 5_000);
+        assert_eq!(l.silent_ns(0, 4_000), 0);
+    }
 
     #[test]
     fn arrivals_are_classified_and_gaps_count_as_lost() {

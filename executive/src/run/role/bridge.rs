@@ -9,7 +9,11 @@
 //! for other cycles are counted (lost, duplicated, stale, ahead) and never
 //! applied. A cycle without an answer by the deadline publishes nothing:
 //! the executive sees a late controller and applies its fallback policy, as
-//! with any controller. Time comes through the [`Clock`] it is given.
+//! with any controller. A board that has sent nothing at all for the
+//! supervision timeout, or that says `BYE`, ends the process with the
+//! reason, and the executive stops the run: the line cannot tell a hung
+//! board from a slow one, so silence is the only sign. Time comes through
+//! the [`Clock`] it is given.
 
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -17,7 +21,7 @@ use std::time::Duration;
 use anyhow::{bail, Context as _};
 use io::link::message::{Hello, HelloStatus, VERSION};
 use io::link::serial::FrameCounts;
-use io::link::session::{Arrival, Exchange, Lockstep};
+use io::link::session::{Arrival, Exchange, Liveness, Lockstep};
 use io::link::{Body, Message, Precision, Role};
 use io::link_channel::LinkChannel;
 use io::serial::{End, MessageLink};
@@ -26,7 +30,7 @@ use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, LinkCounts, LinkFigures, Release, StateMessage, WrenchMessage};
 
 use super::options::RoleOptions;
-use super::ports::{announce, ControllerPorts, PlantPorts, POLL};
+use super::ports::{prepare_cycle_thread, say_ready, ControllerPorts, PlantPorts, POLL};
 use crate::config::{Config, Scenario};
 use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::Clock;
@@ -329,6 +333,10 @@ struct ControllerBridge<'a, C: Clock> {
     lockstep: Lockstep,
     answer_within_ns: u64,
     late_sends: u64,
+    /// How long the board has been silent, and how long it may be before
+    /// it counts as gone (the supervision timeout).
+    liveness: Liveness,
+    silent_within_ns: u64,
 }
 
 impl<C: Clock> ControllerBridge<'_, C> {
@@ -344,6 +352,8 @@ impl<C: Clock> ControllerBridge<'_, C> {
         let deadline = received_ns + self.answer_within_ns;
         let cycle = cycle32(state.cycle)?;
         let t1 = self.clock.now_ns();
+        // What was heard up to the last cycle is a sign of life before now.
+        self.liveness.silent_ns(self.channel.heard(), t1);
         // FALLBACK rides on this cycle's STATE: the wrench applied over the
         // last cycle was the host's, not the board's (io/PROTOCOL.md).
         let out = StateMessage {
@@ -366,6 +376,7 @@ impl<C: Clock> ControllerBridge<'_, C> {
         }
         let (w, t4) = loop {
             let Some(w): Option<WrenchMessage> = self.channel.receive_until(deadline)? else {
+                self.board_alive()?;
                 return Ok(None);
             };
             if self.lockstep.classify(cycle, cycle32(w.cycle)?) == Arrival::Current {
@@ -391,6 +402,26 @@ impl<C: Clock> ControllerBridge<'_, C> {
         message.sent_ns = self.clock.now_ns();
         Ok(Some(message))
     }
+
+    /// After a cycle went unanswered: an error once the board has sent
+    /// nothing at all (no answer, no heartbeat) for the supervision
+    /// timeout. Without it a board that hangs or dies where the line cannot
+    /// tell (CAN, a UART) would cost every cycle its wait: in lockstep the
+    /// supervision timeout each, a 2-s run turned into half an hour.
+    fn board_alive(&mut self) -> anyhow::Result<()> {
+        let silent = self
+            .liveness
+            .silent_ns(self.channel.heard(), self.clock.now_ns());
+        if silent >= self.silent_within_ns {
+            bail!(
+                "the board on {} has sent nothing for {:.1} s (the supervision timeout is {:.1} s): it has hung, died or lost the line",
+                self.channel.link_ref().path(),
+                silent as f64 / 1e9,
+                self.silent_within_ns as f64 / 1e9
+            );
+        }
+        Ok(())
+    }
 }
 
 /// The controller process when the controller is a board: runs the bridge
@@ -404,9 +435,14 @@ pub fn controller(
     clock: &impl Clock,
 ) -> anyhow::Result<()> {
     let exec = &config.executive;
-    let channel = connect(options, spec, config, scenario, Role::Controller, clock)?;
+    // The ports and the thread first: opening the ports and locking memory
+    // can take seconds on a loaded host, and once the board has accepted,
+    // the host must keep talking (a board ends a session it has not heard
+    // from for 2 s).
     let mut ports = ControllerPorts::open(options)?;
-    announce("controller", options)?;
+    prepare_cycle_thread("controller", options);
+    let channel = connect(options, spec, config, scenario, Role::Controller, clock)?;
+    say_ready()?;
     // How long the board has to answer: the executive's own deadline in
     // real time, the supervision timeout with --afap (no deadlines).
     let answer_within_s = if options.yield_wait {
@@ -415,6 +451,8 @@ pub fn controller(
         exec.deadline_fraction / scenario.rate_hz
     };
     let mut bridge = ControllerBridge {
+        liveness: Liveness::new(channel.heard(), clock.now_ns()),
+        silent_within_ns: ns(Duration::from_secs_f64(exec.supervision_timeout_s)),
         channel,
         clock,
         lockstep: Lockstep::new(),
@@ -520,9 +558,11 @@ pub fn plant(
     stop: &AtomicBool,
     clock: &impl Clock,
 ) -> anyhow::Result<()> {
-    let mut channel = connect(options, spec, config, scenario, Role::Plant, clock)?;
+    // The ports and the thread first, as for the controller board.
     let mut ports = PlantPorts::open(options)?;
-    announce("plant", options)?;
+    prepare_cycle_thread("plant", options);
+    let mut channel = connect(options, spec, config, scenario, Role::Plant, clock)?;
+    say_ready()?;
     let answer_within_ns = ns(Duration::from_secs_f64(
         config.executive.supervision_timeout_s,
     ));
@@ -728,6 +768,8 @@ mod tests {
             lockstep: Lockstep::new(),
             answer_within_ns: ns(Duration::from_secs(2)),
             late_sends: 0,
+            liveness: Liveness::new(0, io::clock::monotonic_ns()),
+            silent_within_ns: ns(Duration::from_secs(2)),
         };
         for (cycle, bits) in [(3, status::FALLBACK), (4, status::OK)] {
             let state = StateMessage {

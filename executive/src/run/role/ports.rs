@@ -23,10 +23,21 @@ pub const POLL: Duration = Duration::from_millis(100);
 /// Sets up the role's cycle thread and tells the executive it is ready
 /// (`ready` on stdout).
 pub fn announce(role: &str, options: &RoleOptions) -> anyhow::Result<()> {
+    prepare_cycle_thread(role, options);
+    say_ready()
+}
+
+/// The real-time set-up of the role's cycle thread (priority, CPU, locked
+/// memory), each refusal said on stderr.
+pub fn prepare_cycle_thread(role: &str, options: &RoleOptions) {
     let report = setup_current_thread(&options.realtime);
     for r in &report.refused {
         eprintln!("octohil {role}: real-time request refused: {r}");
     }
+}
+
+/// Tells the executive the role is ready (`ready` on stdout).
+pub fn say_ready() -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(out, "ready").context("announcing readiness")?;
     out.flush().context("announcing readiness")?;
