@@ -109,7 +109,7 @@ fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
 fn check_polled(v: &serde_json::Value, stderr: &str) {
     let polled = &v["executive_polled"];
     if v["machine"]["nproc"].as_u64().is_some_and(|n| n >= 2) {
-        for stage in ["cycle", "round_trip", "wakeup", "state_to_controller"] {
+        for stage in ["cycle", "round_trip", "state_to_controller"] {
             assert!(
                 polled["timing"][stage]["count"]
                     .as_u64()
@@ -117,6 +117,15 @@ fn check_polled(v: &serde_json::Value, stderr: &str) {
                 "executive_polled.timing.{stage}: {v}\n{stderr}"
             );
         }
+        // A wake-up is a cycle that slept; one that was already due is a
+        // catch-up. How many of each is the host's (on a starved one every
+        // cycle catches up); that they add up to the cycles is the loop's.
+        let count = |x: &serde_json::Value| x.as_u64().unwrap_or(u64::MAX);
+        assert_eq!(
+            count(&polled["timing"]["wakeup"]["count"]).saturating_add(count(&polled["catch_up"])),
+            count(&polled["cycles"]),
+            "executive_polled: wake-ups and catch-ups: {v}\n{stderr}"
+        );
         for role in ["executive", "plant", "controller"] {
             assert!(
                 polled["cpu_time_s"][role].as_f64().is_some(),
