@@ -3,10 +3,14 @@
 // TypeScript implementation), offering only foxglove.websocket.v1. It
 // subscribes to every channel as it is advertised, reads to the server's
 // close, and exits non-zero with a reason if anything a viewer relies on is
-// missing or malformed. Usage: node foxglove-client.js ws://HOST:PORT
+// missing or malformed. Each payload is decoded as a viewer decodes it: with
+// protobufjs, from the FileDescriptorSet its channel advertised (base64).
+// Usage: node foxglove-client.js ws://HOST:PORT
 "use strict";
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
 const WebSocket = require("ws");
+const protobuf = require("protobufjs");
+const descriptor = require("protobufjs/ext/descriptor");
 
 const ws = new WebSocket(process.argv[2], [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
 const client = new FoxgloveClient({ ws });
@@ -15,15 +19,23 @@ const topicOf = new Map();
 const counts = {};
 const lastCycle = {};
 let serverInfo = null;
-const decoder = new TextDecoder();
+const typeOf = new Map();
 
 client.on("serverInfo", (info) => { serverInfo = info; });
 client.on("error", (e) => problems.push(`client error: ${e}`));
 client.on("status", (s) => problems.push(`status from the server: ${JSON.stringify(s)}`));
 client.on("advertise", (channels) => {
   for (const c of channels) {
-    if (c.encoding !== "json" || c.schemaEncoding !== "jsonschema" || !c.schema) {
+    if (c.encoding !== "protobuf" || c.schemaEncoding !== "protobuf" || !c.schema) {
       problems.push(`channel ${c.topic}: ${JSON.stringify(c).slice(0, 200)}`);
+      continue;
+    }
+    try {
+      const set = descriptor.FileDescriptorSet.decode(Buffer.from(c.schema, "base64"));
+      typeOf.set(c.topic, protobuf.Root.fromDescriptor(set).lookupType(c.schemaName));
+    } catch (e) {
+      problems.push(`channel ${c.topic}: its schema does not define ${c.schemaName}: ${e}`);
+      continue;
     }
     topicOf.set(client.subscribe(c.id), c.topic);
   }
@@ -37,9 +49,11 @@ client.on("message", ({ subscriptionId, data }) => {
   counts[topic] = (counts[topic] || 0) + 1;
   let payload;
   try {
-    payload = JSON.parse(decoder.decode(data));
+    const type = typeOf.get(topic);
+    const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+    payload = type.toObject(type.decode(bytes), { longs: Number });
   } catch (e) {
-    problems.push(`${topic}: a payload that is not JSON`);
+    problems.push(`${topic}: a payload that does not decode: ${e}`);
     return;
   }
   if (typeof payload.cycle === "number") {

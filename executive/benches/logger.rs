@@ -12,10 +12,10 @@
 //!    (`executive::bench::logger`, which `octohil bench` runs with zstd);
 //! 2. the writer's capacity: records per second when it is fed as fast as
 //!    it takes them (`push_waiting`, as `sim` does);
-//! 3. the encoding: the same six messages per cycle as JSON (what the log
-//!    writes) against raw little-endian numbers (the floor of any protobuf
-//!    encoding of the same fields), both through zstd MCAP chunks: bytes
-//!    per cycle and encoding time per cycle.
+//! 3. the encoding: the log's own (protobuf, through the sink end to end)
+//!    against raw little-endian numbers of the same fields (the floor of
+//!    any encoding that keeps the doubles), both through zstd MCAP chunks:
+//!    bytes per cycle and encoding time per cycle.
 //!
 //! It prints a markdown table for BENCHMARKS.md. `LOGGER_BENCH_SECONDS`
 //! sets the real-time duration of each of step 1's runs (default 60).
@@ -177,10 +177,10 @@ fn binary_encoding(records: &[CycleLog]) -> EncodingFigures {
     }
 }
 
-/// Step 3, JSON: what the log writes, timed end to end through the sink.
-fn json_encoding(records: &[CycleLog]) -> EncodingFigures {
+/// Step 3, the log: what it writes, timed end to end through the sink.
+fn log_encoding(records: &[CycleLog]) -> EncodingFigures {
     let n = (records.len() * 5) as u64;
-    let path = std::env::temp_dir().join("octohil-logger-bench-json.mcap");
+    let path = std::env::temp_dir().join("octohil-logger-bench-log.mcap");
     let sink = LogSink::create(
         &path,
         &scenario_info(n),
@@ -239,21 +239,21 @@ fn main() {
             cap
         );
     }
-    let json = json_encoding(&records);
+    let log = log_encoding(&records);
     let binary = binary_encoding(&records);
     println!("\n| encoding (zstd chunks) | bytes/cycle | encode+write [ns/cycle] |");
     println!("|---|---|---|");
     println!(
-        "| JSON + JSON Schema (the log) | {:.0} | {:.0} |",
-        json.bytes_per_cycle, json.ns_per_cycle
+        "| protobuf (the log) | {:.0} | {:.0} |",
+        log.bytes_per_cycle, log.ns_per_cycle
     );
     println!(
-        "| raw little-endian numbers (protobuf's floor) | {:.0} | {:.0} |",
+        "| raw little-endian numbers (the floor) | {:.0} | {:.0} |",
         binary.bytes_per_cycle, binary.ns_per_cycle
     );
     println!(
-        "| ratio JSON / raw | {:.2} | {:.2} |",
-        json.bytes_per_cycle / binary.bytes_per_cycle,
-        json.ns_per_cycle / binary.ns_per_cycle
+        "| ratio log / raw | {:.2} | {:.2} |",
+        log.bytes_per_cycle / binary.bytes_per_cycle,
+        log.ns_per_cycle / binary.ns_per_cycle
     );
 }

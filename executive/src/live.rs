@@ -87,8 +87,8 @@ struct Tap {
 }
 
 impl logs::MessageTap for Tap {
-    fn channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &'static str) {
-        let id = self.hub.add_channel(topic, schema_name, schema);
+    fn channel(&mut self, topic: &'static str, schema: logs::schema::Schema) {
+        let id = self.hub.add_channel(topic, schema);
         self.channels.insert(topic, (id, None));
     }
 

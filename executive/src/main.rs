@@ -54,7 +54,7 @@ enum Command {
     /// runs that wrote them, and the paper's figures as PNGs.
     Report(cli::report::ReportArgs),
     /// Work on log files: `log recover IN OUT` makes a complete, indexed
-    /// copy of a log cut short.
+    /// copy of a log cut short; `log cat LOG` prints its messages as text
     Log(cli::log::LogArgs),
     /// Fly a recorded run again from its log, without its controller (or
     /// board): the plant re-integrated with the wrench applied in each

@@ -41,6 +41,7 @@ pub struct RunObserver<'a> {
 impl Observer for RunObserver<'_> {
     fn started(&mut self, start_unix_ns: u64, realtime: &RealtimeJson) {
         self.time.start_unix_ns = start_unix_ns;
+        self.log.begin(start_unix_ns);
         self.log
             .add_metadata("realtime", logging::realtime_metadata(realtime));
     }

@@ -10,9 +10,19 @@ mod common;
 
 use std::time::{Duration, Instant};
 
+use base64::Engine as _;
+use logs::schema::octohil::Cycle;
+use prost::Message as _;
 use serde_json::{json, Value};
 use tungstenite::client::IntoClientRequest as _;
 use tungstenite::Message;
+
+const BASE64: base64::engine::GeneralPurpose = base64::engine::general_purpose::STANDARD;
+
+/// An `/octohil/cycle` payload, as the log has it.
+fn cycle_message(payload: &[u8]) -> Cycle {
+    Cycle::decode(payload).expect("an octohil.Cycle")
+}
 
 type Socket = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>;
 
@@ -71,10 +81,12 @@ fn receive(ws: &mut Socket) -> (Vec<u64>, bool) {
         // Message data: opcode 1, subscription id, log time, payload.
         assert_eq!(b[0], 1);
         let sub = u32::from_le_bytes(b[1..5].try_into().expect("id"));
-        let payload: Value = serde_json::from_slice(&b[13..]).expect("JSON payload");
         match sub {
-            1 => cycles.push(payload["cycle"].as_u64().expect("cycle")),
-            2 => scene = payload["entities"][0]["id"] == "octorotor",
+            1 => cycles.push(cycle_message(&b[13..]).cycle),
+            2 => {
+                let update = foxglove::messages::SceneUpdate::decode(&b[13..]).expect("a scene");
+                scene = update.entities[0].id == "octorotor";
+            }
             _ => panic!("subscription {sub}"),
         }
     }
@@ -88,8 +100,7 @@ fn read_to_close(ws: &mut Socket) -> (Vec<u64>, Vec<String>) {
     while let Ok(m) = ws.read() {
         match m {
             Message::Binary(b) if b[1..5] == [1, 0, 0, 0] => {
-                let payload: Value = serde_json::from_slice(&b[13..]).expect("JSON payload");
-                cycles.push(payload["cycle"].as_u64().expect("cycle"));
+                cycles.push(cycle_message(&b[13..]).cycle);
             }
             Message::Text(t) => {
                 let v: Value = serde_json::from_str(&t).expect("JSON");
@@ -148,11 +159,14 @@ fn a_client_joining_a_run_sees_its_channels_and_every_cycle_after_it_joined() {
     ] {
         let c = id(topic);
         assert_eq!(c["schemaName"], schema);
-        assert_eq!(c["encoding"], "json");
-        assert!(
-            c["schema"].as_str().is_some_and(|s| s.contains("\"type\"")),
-            "{c}"
-        );
+        assert_eq!(c["encoding"], "protobuf");
+        assert_eq!(c["schemaEncoding"], "protobuf");
+        // The descriptors, in base64, define the message they name.
+        let descriptors = BASE64
+            .decode(c["schema"].as_str().expect("a schema"))
+            .expect("base64");
+        let pool = prost_reflect::DescriptorPool::decode(&descriptors[..]).expect("descriptors");
+        assert!(pool.get_message_by_name(schema).is_some(), "{c}");
     }
     let subscribe = json!({"op": "subscribe", "subscriptions": [
         {"id": 1, "channelId": id("/octohil/cycle")["id"]},
@@ -295,8 +309,8 @@ fn in_process_view() -> (executive::live::Live, Box<dyn logs::MessageTap>) {
 #[test]
 fn a_stalled_client_is_warned_and_its_losses_counted_exactly() {
     let (live, mut tap) = in_process_view();
-    tap.channel("/octohil/run", "octohil.Run", "{}");
-    tap.channel("/octohil/cycle", "octohil.Cycle", "{}");
+    tap.channel("/octohil/run", logs::schema::schemas::RUN_INFO);
+    tap.channel("/octohil/cycle", logs::schema::schemas::CYCLE);
     tap.message("/octohil/run", 0, b"{\"run\":1}");
     let mut ws = connect(&format!("ws://{}", live.address));
     let mut channels: Vec<Value> = Vec::new();
@@ -321,12 +335,15 @@ fn a_stalled_client_is_warned_and_its_losses_counted_exactly() {
             break;
         }
     }
-    // 1 KiB messages, far more than the queue and the socket hold.
+    // 1-KiB messages, far more than the queue and the socket hold.
     let sent = 40_000u64;
-    let filler = "x".repeat(1000);
     for k in 0..sent {
-        let payload = format!("{{\"cycle\":{k},\"pad\":\"{filler}\"}}");
-        tap.message("/octohil/cycle", k, payload.as_bytes());
+        let payload = Cycle {
+            cycle: k,
+            surface: vec![0.5; 125],
+            ..Cycle::default()
+        };
+        tap.message("/octohil/cycle", k, &payload.encode_to_vec());
     }
     let reader = std::thread::spawn(move || read_to_close(&mut ws));
     let dropped = live.stop();
@@ -342,13 +359,13 @@ fn a_stalled_client_is_warned_and_its_losses_counted_exactly() {
 
 /// Reads message data of subscription 1 until cycle `last` came: the
 /// cycle payloads, in the order they came.
-fn cycles_until(ws: &mut Socket, last: u64) -> Vec<Value> {
-    let mut got: Vec<Value> = Vec::new();
-    while got.last().map(|c| c["cycle"].as_u64()) != Some(Some(last)) {
+fn cycles_until(ws: &mut Socket, last: u64) -> Vec<Cycle> {
+    let mut got: Vec<Cycle> = Vec::new();
+    while got.last().map(|c| c.cycle) != Some(last) {
         let m = ws.read().expect("cycles before the read timeout");
         if let Message::Binary(b) = m {
             if b[1..5] == [1, 0, 0, 0] {
-                got.push(serde_json::from_slice(&b[13..]).expect("JSON payload"));
+                got.push(cycle_message(&b[13..]));
             }
         }
     }
@@ -395,15 +412,14 @@ fn a_board_serves_each_run_live_as_it_sees_it() {
     let run = first.join().expect("the first run");
     assert_eq!(run["outcome"], "completed", "{run}");
     assert!(
-        got.windows(2)
-            .all(|w| w[1]["cycle"].as_u64() > w[0]["cycle"].as_u64()),
+        got.windows(2).all(|w| w[1].cycle > w[0].cycle),
         "cycles do not rise"
     );
     // The board's view: the state it was sent and the sliding variable it
     // computed, which a host's log of a simulated plant leaves out.
     let last = got.last().expect("a cycle");
-    assert!(last["measured"]["position"].is_array(), "{last}");
-    assert!(last["surface"].is_array(), "{last}");
+    assert!(last.measured.is_some(), "{last:?}");
+    assert_eq!(last.surface.len(), 6, "{last:?}");
     // A second run streams on the same channels, from cycle 0 again.
     let second =
         std::thread::spawn(move || common::afap_second_with("--controller-link", &link, &[]));
@@ -413,7 +429,7 @@ fn a_board_serves_each_run_live_as_it_sees_it() {
         "completed"
     );
     assert!(
-        again.first().and_then(|c| c["cycle"].as_u64()) < Some(500),
+        again.first().map(|c| c.cycle) < Some(500),
         "the second run's stream did not start near its beginning"
     );
 }
@@ -434,7 +450,7 @@ fn next_status(ws: &mut Socket) -> String {
 #[test]
 fn a_client_speaking_wrongly_is_refused_or_warned_and_served_on() {
     let (live, mut tap) = in_process_view();
-    tap.channel("/octohil/cycle", "octohil.Cycle", "{}");
+    tap.channel("/octohil/cycle", logs::schema::schemas::CYCLE);
     let url = format!("ws://{}", live.address);
     // No Foxglove subprotocol offered: refused at the handshake, saying why.
     match tungstenite::connect(url.as_str()) {

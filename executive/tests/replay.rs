@@ -8,6 +8,7 @@ mod common;
 use std::sync::Mutex;
 
 use common::{json, octohil, succeeded, temp, Board};
+use prost::Message as _;
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -82,11 +83,12 @@ fn an_afap_run_replays_bit_for_bit_with_its_trace_and_metrics() {
         std::fs::read(&replay_csv).expect("replay trace"),
     );
     assert!(a == b, "the replayed trace differs from the run's");
-    // What replay drew again and recomputed is not in the log.
+    // What the controller saw is in the log by default; what replay
+    // recomputes (the project's own law's sliding variable) is not.
     let read = logs::RunLog::read(&log).expect("the log");
     for c in &read.cycles {
         assert!(
-            c.measured.is_none() && c.surface.is_none(),
+            c.measured.is_some() && c.surface.is_none(),
             "cycle {}",
             c.cycle
         );
@@ -222,10 +224,9 @@ fn edited(log: &std::path::Path, out: &std::path::Path, k: u32, dz: f64) {
         });
         let mut data = m.data.into_owned();
         if m.channel.topic == "/octohil/cycle" && m.sequence == k {
-            let mut v: Value = serde_json::from_slice(&data).expect("cycle JSON");
-            let fz = v["wrench"][2].as_f64().expect("f_z");
-            v["wrench"][2] = (fz + dz).into();
-            data = serde_json::to_vec(&v).expect("encode");
+            let mut c = logs::schema::octohil::Cycle::decode(&data[..]).expect("a cycle");
+            c.wrench[2] += dz;
+            data = c.encode_to_vec();
         }
         let header = mcap::records::MessageHeader {
             channel_id: id,

@@ -10,6 +10,10 @@
 //! - [`foxglove`]: Foxglove's well-known messages and the vehicle drawing;
 //! - [`writer`]: the MCAP writer thread and the lock-free queues that feed it;
 //! - [`reader`]: a log back into records, metrics and timings;
+//! - [`schema`]: the published `octohil.*` protobuf messages, their
+//!   descriptors and the conversions to and from the records;
+//! - [`text`]: a log's messages as JSON text, decoded with the file's own
+//!   descriptors;
 //! - [`recover`]: a log cut short, salvaged into a complete file;
 //! - [`plots`]: the paper's figures and the latency plot from logs.
 //!
@@ -21,6 +25,8 @@ pub mod plots;
 pub mod reader;
 pub mod record;
 pub mod recover;
+pub mod schema;
+pub mod text;
 pub mod timing;
 pub mod writer;
 

@@ -8,23 +8,27 @@
 //! writer thread encodes, compresses and writes; it must not be given work
 //! that can block the cycle thread, and the cycle thread must not encode.
 //!
-//! **Encoding: JSON with JSON Schema.** Foxglove decodes it with no set-up
-//! and recognises its well-known schemas by name; serde_json's
-//! `float_roundtrip` writes every f64 so that it reads back to the same bits,
-//! which is what lets `octohil report` reproduce a run's figures exactly. The
-//! price is size and encoding time; `BENCHMARKS.md` measures both against a
-//! binary encoding of the same values (the floor for protobuf) and shows the
-//! writer keeps up at 10 kHz with zero drops.
+//! **Encoding: protobuf.** Foxglove's own messages (`foxglove.*`, the
+//! `foxglove` crate's types and descriptors) and the project's
+//! (`octohil.*`, `proto/octohil.proto`, see [`crate::schema`]), each schema
+//! record holding the descriptors that define its message, so any protobuf
+//! reader decodes the file with nothing else. Doubles stay 64-bit doubles, so
+//! `octohil report` reproduces a run's figures exactly; `BENCHMARKS.md`
+//! measures the size and the writer's time against the JSON it replaced.
+//! Logs written in JSON (before issue 22) are still read.
 //!
 //! **Channels.** Once at the start: `/octohil/run` (what the run is) and
 //! `/octorotor` (`foxglove.SceneUpdate`, the drawing, in the body frame).
 //! Each cycle, one message on each of `/octohil/cycle` (errors, wrenches,
-//! axis thrusts, and what cannot be drawn again from the seed: see
-//! [`CycleLog`]), `/tf` (`foxglove.FrameTransforms`: `world -> body`, the
-//! true pose, and `world -> desired`, the target, in one message), and, for
-//! runs that measure it, `/octohil/timing` (latencies and miss causes).
-//! Events go to `/events` as `foxglove.Log`. `log_time` is the scheduled release, `publish_time` when
+//! axis thrusts, the measured state, and what cannot be drawn again from
+//! the seed: see [`CycleLog`]), `/tf` (`foxglove.FrameTransforms`: `world ->
+//! body`, the true pose, and `world -> desired`, the target, in one message;
+//! free flight has no target), and, for runs that measure it,
+//! `/octohil/timing` (latencies and miss causes). Events go to `/events` as
+//! `foxglove.Log`. `log_time` is the scheduled release, `publish_time` when
 //! the cycle was recorded, and the message sequence is the cycle number.
+//! The one-off messages are stamped at cycle 0's release, so every message
+//! lies in the run's span (a viewer sizes its timeline from them).
 //!
 //! **Crash safety.** Chunks are closed at least once per second of log time,
 //! so a process killed with SIGKILL loses at most the last second. The file
@@ -37,7 +41,7 @@
 //! the indexes and the attachments are written by [`LogSink::finish`].
 
 use std::borrow::Cow;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -45,14 +49,15 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
+use ::foxglove::messages::FrameTransforms;
 use crossbeam::channel::{Receiver, Sender};
 use crossbeam::queue::ArrayQueue;
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::foxglove::{self, schemas, FrameTransform, FrameTransforms, Time};
+use crate::foxglove;
 use crate::record::{CycleLog, EventLog, RunInfo};
-use crate::timing::{CycleStatus, CycleTiming};
+use crate::schema::{self, octohil, schemas, Schema};
 
 /// A log that cannot be written.
 #[derive(Debug, thiserror::Error)]
@@ -72,14 +77,6 @@ pub enum LogError {
         path: PathBuf,
         /// Why (in the message, so not also a `source`: `{:#}` would say it twice).
         error: mcap::McapError,
-    },
-    /// A record could not be encoded.
-    #[error("log {path}: encoding: {error}")]
-    Encode {
-        /// The file.
-        path: PathBuf,
-        /// Why (in the message, so not also a `source`: `{:#}` would say it twice).
-        error: serde_json::Error,
     },
     /// The writer thread panicked.
     #[error("log {0}: the writer thread stopped unexpectedly")]
@@ -209,6 +206,8 @@ pub struct LogStats {
 /// What the writer thread is told besides records.
 enum Control {
     Metadata(String, BTreeMap<String, String>),
+    /// Cycle 0's scheduled release is known: the one-off messages go in.
+    Begin(u64),
     Finish(Vec<LogAttachment>),
 }
 
@@ -232,15 +231,6 @@ struct Channels {
     events: u16,
 }
 
-/// The per-cycle `/octohil/timing` message.
-#[derive(Serialize)]
-struct TimingMessage<'a> {
-    cycle: u64,
-    #[serde(flatten)]
-    timing: &'a CycleTiming,
-    status: &'a CycleStatus,
-}
-
 /// The file's schemas and channels: the one-off `/octohil/run` and
 /// `/octorotor`, and the per-cycle ones (`/octohil/timing` for a run that
 /// measured timing, `/octohil/actuators` for a motor-level board).
@@ -251,49 +241,33 @@ fn add_channels(
     mut tap: Option<&mut Box<dyn MessageTap>>,
 ) -> Result<(u16, u16, Channels), mcap::McapError> {
     let no_meta = BTreeMap::new();
-    let mut channel = |topic: &'static str, schema_name: &'static str, schema: &'static str| {
-        let id = mcap.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
-        let channel = mcap.add_channel(id, topic, "json", &no_meta)?;
+    let mut channel = |topic: &'static str, schema: Schema| {
+        let id = mcap.add_schema(schema.name, schema::SCHEMA_ENCODING, schema.data)?;
+        let channel = mcap.add_channel(id, topic, schema::MESSAGE_ENCODING, &no_meta)?;
         topics.insert(channel, topic);
         if let Some(t) = tap.as_mut() {
-            t.channel(topic, schema_name, schema);
+            t.channel(topic, schema);
         }
         Ok::<u16, mcap::McapError>(channel)
     };
-    let run = channel(topics::RUN, "octohil.RunInfo", schemas::RUN_INFO)?;
-    let scene = channel(topics::SCENE, "foxglove.SceneUpdate", schemas::SCENE_UPDATE)?;
+    let run = channel(topics::RUN, schemas::RUN_INFO)?;
+    let scene = channel(topics::SCENE, schemas::scene_update())?;
     let channels = Channels {
-        cycle: channel(topics::CYCLE, "octohil.Cycle", schemas::CYCLE)?,
+        cycle: channel(topics::CYCLE, schemas::CYCLE)?,
         timing: if info.has_timing() {
-            Some(channel(topics::TIMING, "octohil.Timing", schemas::TIMING)?)
+            Some(channel(topics::TIMING, schemas::TIMING)?)
         } else {
             None
         },
         actuators: if info.motor_level {
-            Some(channel(
-                topics::ACTUATORS,
-                "octohil.Actuators",
-                schemas::ACTUATORS,
-            )?)
+            Some(channel(topics::ACTUATORS, schemas::ACTUATORS)?)
         } else {
             None
         },
-        tf: channel(
-            topics::TF,
-            "foxglove.FrameTransforms",
-            schemas::FRAME_TRANSFORMS,
-        )?,
-        events: channel(topics::EVENTS, "foxglove.Log", schemas::LOG)?,
+        tf: channel(topics::TF, schemas::frame_transforms())?,
+        events: channel(topics::EVENTS, schemas::log())?,
     };
     Ok((run, scene, channels))
-}
-
-/// The per-cycle `/octohil/actuators` message.
-#[derive(Serialize)]
-struct ActuatorsMessage<'a> {
-    cycle: u64,
-    #[serde(flatten)]
-    actuators: &'a crate::record::Actuators,
 }
 
 /// Whatever else wants each message as the log writes it (the live view):
@@ -301,8 +275,9 @@ struct ActuatorsMessage<'a> {
 /// handed each message's encoded bytes on the writer thread. It must not
 /// block: the writer's queue is behind it.
 pub trait MessageTap: Send {
-    /// A channel of the log: its topic, schema name and JSON Schema.
-    fn channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &'static str);
+    /// A channel of the log: its topic and its schema (every channel's
+    /// messages are [`schema::MESSAGE_ENCODING`]).
+    fn channel(&mut self, topic: &'static str, schema: Schema);
     /// A message on `topic`, logged at `log_time_ns`, as the log has it.
     fn message(&mut self, topic: &'static str, log_time_ns: u64, data: &[u8]);
 }
@@ -350,13 +325,30 @@ impl Write for RecordFile {
 /// The MCAP writer over the log file.
 type McapFile = mcap::Writer<mcap::write::NoSeek<RecordFile>>;
 
+/// The messages written once, held until the run's first time is known
+/// (see [`FileWriter::begin`]).
+struct OneOffs {
+    info: RunInfo,
+    run: u16,
+    scene: u16,
+}
+
 /// The writer thread's state.
 struct FileWriter {
     mcap: McapFile,
+    /// Not yet written: the one-off messages.
+    one_offs: Option<OneOffs>,
+    /// The log time of the latest message, for the attachments.
+    last_log_time_ns: u64,
     /// Each channel's topic, by id.
     topics: BTreeMap<u16, &'static str>,
     tap: Option<Box<dyn MessageTap>>,
     channels: Channels,
+    /// Free flight: no desired pose, no tracking errors.
+    free_flight: bool,
+    /// The per-cycle messages, refilled each cycle (no allocation).
+    cycle_message: octohil::Cycle,
+    transforms: FrameTransforms,
     path: PathBuf,
     buf: Vec<u8>,
     flush_interval_ns: u64,
@@ -371,19 +363,15 @@ impl FileWriter {
         }
     }
 
-    fn write<T: Serialize>(
+    fn write(
         &mut self,
         channel_id: u16,
         sequence: u64,
         log_time: u64,
         publish_time: u64,
-        message: &T,
+        message: &impl prost::Message,
     ) -> Result<(), LogError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, message).map_err(|error| LogError::Encode {
-            path: self.path.clone(),
-            error,
-        })?;
+        schema::encode(message, &mut self.buf);
         let header = MessageHeader {
             channel_id,
             sequence: u32::try_from(sequence).unwrap_or(u32::MAX),
@@ -402,34 +390,55 @@ impl FileWriter {
         Ok(())
     }
 
+    /// Writes the one-off messages, stamped at `time_ns` (cycle 0's
+    /// scheduled release), and puts them on disk, if not done yet. A viewer
+    /// sizes its timeline from the first message to the last, so a one-off
+    /// at time 0 would stretch a 20-s run over 56 years.
+    fn begin(&mut self, time_ns: u64) -> Result<(), LogError> {
+        let Some(o) = self.one_offs.take() else {
+            return Ok(());
+        };
+        self.write(
+            o.run,
+            0,
+            time_ns,
+            time_ns,
+            &schema::run_info_message(&o.info),
+        )?;
+        let scene = foxglove::octorotor(o.info.arm_length_m, time_ns);
+        self.write(o.scene, 0, time_ns, time_ns, &scene)?;
+        self.mcap.flush().map_err(|e| self.mcap_error(e))
+    }
+
     fn cycle(&mut self, rec: &CycleLog) -> Result<(), LogError> {
         let (k, t, p) = (rec.cycle, rec.log_time_ns, rec.publish_time_ns);
+        // Cycles come in order: the first is cycle 0's release, if no
+        // `begin` said so earlier.
+        self.begin(t)?;
+        self.last_log_time_ns = t;
         let Channels {
             cycle, timing, tf, ..
         } = self.channels;
-        self.write(cycle, k, t, p, rec)?;
+        let mut message = std::mem::take(&mut self.cycle_message);
+        schema::fill_cycle(&mut message, rec, self.free_flight);
+        let written = self.write(cycle, k, t, p, &message);
+        self.cycle_message = message;
+        written?;
         if let Some(id) = timing {
-            let m = TimingMessage {
-                cycle: k,
-                timing: &rec.timing,
-                status: &rec.status,
-            };
+            let m = schema::timing_message(k, &rec.timing, &rec.status);
             self.write(id, k, t, p, &m)?;
         }
         if let (Some(id), Some(a)) = (self.channels.actuators, &rec.actuators) {
-            let m = ActuatorsMessage {
-                cycle: k,
-                actuators: a,
-            };
-            self.write(id, k, t, p, &m)?;
+            self.write(id, k, t, p, &schema::actuators_message(k, a))?;
         }
-        let transforms = FrameTransforms {
-            transforms: [
-                FrameTransform::from_world(foxglove::BODY, t, &rec.vehicle),
-                FrameTransform::from_world(foxglove::DESIRED, t, &rec.desired),
-            ],
-        };
-        self.write(tf, k, t, p, &transforms)?;
+        let mut transforms = std::mem::take(&mut self.transforms);
+        let poses = [&rec.vehicle, &rec.desired];
+        for (frame, pose) in transforms.transforms.iter_mut().zip(poses) {
+            foxglove::set_pose(frame, t, pose);
+        }
+        let written = self.write(tf, k, t, p, &transforms);
+        self.transforms = transforms;
+        written?;
         // Close the chunk once a second of log time, so a kill loses little.
         match self.last_flush_ns {
             None => self.last_flush_ns = Some(t),
@@ -443,24 +452,23 @@ impl FileWriter {
     }
 
     fn event(&mut self, e: &EventLog) -> Result<(), LogError> {
-        let m = foxglove::Log {
-            timestamp: Time::from_ns(e.log_time_ns),
-            level: e.level.foxglove(),
-            message: Cow::Owned(format!("{}: {}", e.kind, e.detail)),
-            name: "octohil",
-            file: "",
-            line: 0,
-        };
+        // Only a run that never started has an event before its first cycle.
+        self.begin(e.log_time_ns)?;
+        self.last_log_time_ns = self.last_log_time_ns.max(e.log_time_ns);
+        let m = foxglove::log(e.log_time_ns, e.level, format!("{}: {}", e.kind, e.detail));
         let id = self.channels.events;
         self.write(id, e.cycle, e.log_time_ns, e.log_time_ns, &m)
     }
 
     fn finish(mut self, attachments: Vec<LogAttachment>) -> Result<(), LogError> {
+        // A log with no cycle and no event still says what the run was.
+        self.begin(self.last_log_time_ns)?;
+        let end = self.last_log_time_ns;
         for a in attachments {
             self.mcap
                 .attach(&mcap::Attachment {
-                    log_time: 0,
-                    create_time: 0,
+                    log_time: end,
+                    create_time: end,
                     name: a.name,
                     media_type: a.media_type,
                     data: Cow::Owned(a.data),
@@ -565,8 +573,21 @@ impl LogSink {
             metadata,
         })
         .map_err(mcap_err)?;
-        let mut file = FileWriter {
+        // What the run is, on disk before its first cycle: the header, the
+        // schemas, the channels and the metadata. The one-off messages wait
+        // for the run's first time.
+        mcap.flush().map_err(mcap_err)?;
+        let file = FileWriter {
             mcap,
+            one_offs: Some(OneOffs {
+                info: info.clone(),
+                run,
+                scene,
+            }),
+            last_log_time_ns: 0,
+            free_flight: info.scenario == "free",
+            cycle_message: octohil::Cycle::default(),
+            transforms: foxglove::transforms(info.scenario != "free"),
             topics,
             tap,
             channels,
@@ -575,10 +596,6 @@ impl LogSink {
             flush_interval_ns: options.flush_interval_ns.max(1),
             last_flush_ns: None,
         };
-        file.write(run, 0, 0, 0, info)?;
-        file.write(scene, 0, 0, 0, &foxglove::octorotor(info.arm_length_m, 0))?;
-        // What the run is, on disk before its first cycle.
-        file.mcap.flush().map_err(|e| file.mcap_error(e))?;
 
         let queue = Arc::new(ArrayQueue::<CycleLog>::new(options.queue_capacity.max(1)));
         let events = Arc::new(ArrayQueue::<EventLog>::new(EVENT_QUEUE_CAPACITY));
@@ -643,6 +660,15 @@ impl LogSink {
             .send(Control::Metadata(name.to_string(), metadata));
     }
 
+    /// Cycle 0's scheduled release, once the run has fixed it: the one-off
+    /// messages (what the run is, the drawing) are stamped with it. Without
+    /// this they take the first cycle's (or, in a run that never started,
+    /// the first event's) log time.
+    pub fn begin(&self, start_unix_ns: u64) {
+        // The writer thread ends only after `finish`, so the send succeeds.
+        let _ = self.control.send(Control::Begin(start_unix_ns));
+    }
+
     /// The file.
     #[must_use]
     pub fn path(&self) -> &Path {
@@ -668,6 +694,10 @@ impl LogSink {
 }
 
 /// The writer thread: records until told to finish, then the rest.
+///
+/// An event is written after the records of the cycles up to its own that
+/// are queued with it, so the file is in time order and a file cut short
+/// holds no event later than its last cycle.
 fn writer_loop(
     mut file: FileWriter,
     queue: &ArrayQueue<CycleLog>,
@@ -676,29 +706,43 @@ fn writer_loop(
 ) -> Result<u64, LogError> {
     let mut written = 0u64;
     let mut finish: Option<Vec<LogAttachment>> = None;
+    let mut pending: VecDeque<EventLog> = VecDeque::with_capacity(EVENT_QUEUE_CAPACITY);
     loop {
-        let mut idle = true;
         while let Ok(c) = control.try_recv() {
             match c {
                 Control::Metadata(name, metadata) => file
                     .mcap
                     .write_metadata(&mcap::records::Metadata { name, metadata })
                     .map_err(|e| file.mcap_error(e))?,
+                Control::Begin(t) => file.begin(t)?,
                 Control::Finish(a) => finish = Some(a),
             }
         }
+        let mut idle = true;
         while let Some(e) = events.pop() {
-            file.event(&e)?;
+            pending.push_back(e);
             idle = false;
         }
         // A bounded batch, so events and control are not starved.
+        let mut cycles = 0;
         for _ in 0..1024 {
             let Some(rec) = queue.pop() else { break };
+            while pending.front().is_some_and(|e| e.cycle < rec.cycle) {
+                if let Some(e) = pending.pop_front() {
+                    file.event(&e)?;
+                }
+            }
             file.cycle(&rec)?;
             written += 1;
-            idle = false;
+            cycles += 1;
         }
-        if idle {
+        // No cycle record is queued behind the events that are left.
+        if cycles == 0 {
+            while let Some(e) = pending.pop_front() {
+                file.event(&e)?;
+            }
+        }
+        if idle && cycles == 0 {
             if finish.is_some() {
                 break;
             }

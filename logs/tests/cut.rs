@@ -21,27 +21,33 @@ type Messages = Vec<(String, u32, u64, Vec<u8>)>;
 /// sequence, log time, data) in file order.
 fn log() -> &'static (Vec<u8>, Messages) {
     static LOG: OnceLock<(Vec<u8>, Messages)> = OnceLock::new();
-    LOG.get_or_init(|| write_log("cut.mcap", 32 * 1024, 200_000_000))
+    LOG.get_or_init(|| write_log("cut.mcap", 32 * 1024, 200_000_000, CYCLES))
 }
 
 /// The same in chunks as large as the default's (1 MiB, several zstd
 /// blocks each, so a cut through one leaves whole blocks before it).
 fn log_of_large_chunks() -> &'static (Vec<u8>, Messages) {
     static LOG: OnceLock<(Vec<u8>, Messages)> = OnceLock::new();
-    LOG.get_or_init(|| write_log("large.mcap", 1 << 20, 60_000_000_000))
+    // Enough cycles for several such chunks of protobuf messages.
+    LOG.get_or_init(|| write_log("large.mcap", 1 << 20, 60_000_000_000, 8 * CYCLES))
 }
 
-fn write_log(name: &str, chunk_size: u64, flush_interval_ns: u64) -> (Vec<u8>, Messages) {
+fn write_log(
+    name: &str,
+    chunk_size: u64,
+    flush_interval_ns: u64,
+    cycles: u64,
+) -> (Vec<u8>, Messages) {
     {
         let path = common::temp(name);
-        let info = common::run_info("fdsm", "default", "realtime", CYCLES);
+        let info = common::run_info("fdsm", "default", "realtime", cycles);
         let options = LogOptions {
             chunk_size,
             flush_interval_ns,
             ..LogOptions::default()
         };
         let sink = LogSink::create(&path, &info, BTreeMap::new(), &options).expect("create");
-        for k in 0..CYCLES {
+        for k in 0..cycles {
             sink.push_waiting(&CycleLog {
                 cycle: k,
                 log_time_ns: k * 1_000_000,

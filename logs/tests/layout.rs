@@ -1,43 +1,52 @@
-//! The Foxglove layout shipped in `logs/foxglove/` names only topics and
-//! fields that a log of `octohil run` has, so it cannot rot unnoticed.
+//! The Foxglove layouts shipped in `logs/foxglove/` name only topics and
+//! fields that a log of their kind has in every mode it can be run in (a
+//! plot of a field the mode never writes is an empty panel), and every
+//! panel has a title in both viewers' keys, so they cannot rot unnoticed.
 
 use std::collections::BTreeMap;
 
 mod common;
 
-use logs::{CycleLog, CycleTiming, LogOptions, LogSink};
+use logs::{CycleLog, CycleTiming, LogOptions, LogSink, MeasuredState, RunInfo};
 use serde_json::Value;
 
-const LAYOUT: &str = include_str!("../foxglove/octohil.layout.json");
+const PAPER: &str = include_str!("../foxglove/octohil.layout.json");
+const FREE_FLIGHT: &str = include_str!("../foxglove/octohil-free-flight.layout.json");
 
-/// One message of each topic of a short real-time-mode log.
-fn sample_messages() -> BTreeMap<String, Value> {
-    let path = common::temp("layout.mcap");
-    let info = common::run_info("fdsm", "off", "realtime", 2);
+/// The timing a cycle of `mode` measures: no sleep under `afap`, so no
+/// wake-up; no board link in these runs.
+fn timing(mode: &str) -> CycleTiming {
+    let slept = (mode == "realtime").then_some(1);
+    CycleTiming {
+        wakeup_ns: slept,
+        release_lag_ns: slept,
+        state_to_controller_ns: Some(1),
+        controller_compute_ns: Some(1),
+        wrench_to_apply_ns: Some(1),
+        cycle_ns: Some(1),
+        round_trip_ns: Some(1),
+        ..CycleTiming::default()
+    }
+}
+
+/// One message of each topic of a short log of `info`'s kind, as JSON.
+fn sample_messages(info: &RunInfo) -> BTreeMap<String, Value> {
+    let path = common::temp(&format!("layout-{}-{}.mcap", info.scenario, info.mode));
     let sink =
-        LogSink::create(&path, &info, BTreeMap::new(), &LogOptions::default()).expect("create");
+        LogSink::create(&path, info, BTreeMap::new(), &LogOptions::default()).expect("create");
     for k in 0..2 {
         sink.push_waiting(&CycleLog {
             cycle: k,
-            timing: CycleTiming {
-                wakeup_ns: Some(1),
-                release_lag_ns: Some(1),
-                state_to_controller_ns: Some(1),
-                controller_compute_ns: Some(1),
-                wrench_to_apply_ns: Some(1),
-                cycle_ns: Some(1),
-                round_trip_ns: Some(1),
-                link_round_trip_ns: Some(1),
-                link_offset_ns: Some(-1),
-                plant_link_round_trip_ns: Some(1),
-                plant_link_offset_ns: Some(1),
-            },
+            log_time_ns: 1_000 + k,
+            timing: timing(&info.mode),
+            measured: Some(MeasuredState::default()),
+            actuators: info.motor_level.then(logs::Actuators::default),
             ..CycleLog::default()
         });
     }
     sink.push_event(&logs::EventLog {
         cycle: 0,
-        log_time_ns: 0,
+        log_time_ns: 1_000,
         level: logs::Level::Info,
         kind: "started",
         detail: "test",
@@ -45,11 +54,15 @@ fn sample_messages() -> BTreeMap<String, Value> {
     sink.finish(Vec::new()).expect("finish");
     let bytes = std::fs::read(&path).expect("read");
     let mut out = BTreeMap::new();
-    for m in mcap::MessageStream::new(&bytes).expect("mcap") {
-        let m = m.expect("message");
-        out.entry(m.channel.topic.clone())
-            .or_insert_with(|| serde_json::from_slice(&m.data).expect("json"));
-    }
+    logs::text::messages(
+        &bytes,
+        |_| true,
+        |m| {
+            out.entry(m.topic).or_insert(m.value);
+            Ok(())
+        },
+    )
+    .expect("decodes");
     out
 }
 
@@ -69,41 +82,50 @@ fn field<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
     Some(at)
 }
 
-#[test]
-fn every_path_and_topic_of_the_layout_is_in_a_run_log() {
-    let layout: Value = serde_json::from_str(LAYOUT).expect("the layout is JSON");
-    let messages = sample_messages();
+/// Checks `layout` against the logs of `infos`; the number of references
+/// checked.
+fn check(name: &str, layout: &str, infos: &[RunInfo]) -> usize {
+    let layout: Value = serde_json::from_str(layout).expect("the layout is JSON");
     let panels = layout["configById"].as_object().expect("configById");
     let mut checked = 0;
-    for (id, config) in panels {
-        for p in config["paths"].as_array().into_iter().flatten() {
-            let value = p["value"].as_str().expect("a message path");
-            let (topic, rest) = value.split_at(value.find('.').expect("topic.field"));
-            let message = messages
-                .get(topic)
-                .unwrap_or_else(|| panic!("{id}: no topic {topic} in a run log"));
-            let v = field(message, &rest[1..])
-                .unwrap_or_else(|| panic!("{id}: {topic} has no field {}", &rest[1..]));
-            assert!(
-                v.is_number() || v.is_boolean(),
-                "{id}: {value} is not plottable"
-            );
-            checked += 1;
-        }
-        for topic in config["topics"]
-            .as_object()
-            .into_iter()
-            .flat_map(|t| t.keys())
-        {
-            assert!(messages.contains_key(topic), "{id}: no topic {topic}");
-            checked += 1;
-        }
-        if let Some(topic) = config["topicToRender"].as_str() {
-            assert!(messages.contains_key(topic), "{id}: no topic {topic}");
-            checked += 1;
+    for info in infos {
+        let messages = sample_messages(info);
+        let mode = format!("{name}, a {} log in {}", info.scenario, info.mode);
+        for (id, config) in panels {
+            for key in ["foxglovePanelTitle", "lichtblickPanelTitle"] {
+                let title = config[key].as_str().unwrap_or_default();
+                assert!(!title.is_empty(), "{mode}: {id} has no {key}");
+            }
+            for p in config["paths"].as_array().into_iter().flatten() {
+                let value = p["value"].as_str().expect("a message path");
+                let (topic, rest) = value.split_at(value.find('.').expect("topic.field"));
+                let message = messages
+                    .get(topic)
+                    .unwrap_or_else(|| panic!("{mode}: {id}: no topic {topic}"));
+                let v = field(message, &rest[1..])
+                    .unwrap_or_else(|| panic!("{mode}: {id}: {topic} has no field {}", &rest[1..]));
+                // 64-bit integers are strings in JSON; the viewers plot them.
+                let numeric = v.as_str().is_some_and(|s| s.parse::<u64>().is_ok());
+                assert!(
+                    v.is_number() || v.is_boolean() || numeric,
+                    "{mode}: {id}: {value} is not plottable: {v}"
+                );
+                checked += 1;
+            }
+            for topic in config["topics"]
+                .as_object()
+                .into_iter()
+                .flat_map(|t| t.keys().map(String::as_str))
+                .chain(config["topicToRender"].as_str())
+            {
+                assert!(
+                    messages.contains_key(topic),
+                    "{mode}: {id}: no topic {topic}"
+                );
+                checked += 1;
+            }
         }
     }
-    assert!(checked >= 20, "only {checked} references checked");
     // The layout's tree names only configured panels.
     fn leaves(node: &Value, out: &mut Vec<String>) {
         match node {
@@ -120,11 +142,51 @@ fn every_path_and_topic_of_the_layout_is_in_a_run_log() {
     }
     let mut ids = Vec::new();
     leaves(&layout["layout"], &mut ids);
-    assert_eq!(ids.len(), panels.len(), "every panel is placed once");
+    assert_eq!(
+        ids.len(),
+        panels.len(),
+        "{name}: every panel is placed once"
+    );
     for id in ids {
         assert!(
             panels.contains_key(&id),
-            "{id} is placed but not configured"
+            "{name}: {id} is placed but not configured"
         );
     }
+    checked
+}
+
+#[test]
+fn every_path_of_the_paper_layout_is_in_a_real_time_and_an_afap_log() {
+    let infos = ["realtime", "afap"].map(|mode| common::run_info("fdsm", "default", mode, 2));
+    let checked = check("octohil.layout.json", PAPER, &infos);
+    assert!(checked >= 40, "only {checked} references checked");
+}
+
+#[test]
+fn every_path_of_the_free_flight_layout_is_in_a_free_flight_log() {
+    let info = RunInfo {
+        scenario: "free".to_string(),
+        motor_level: true,
+        ..common::run_info("mavlink", "off", "realtime", 2)
+    };
+    let checked = check(
+        "octohil-free-flight.layout.json",
+        FREE_FLIGHT,
+        std::slice::from_ref(&info),
+    );
+    assert!(checked >= 20, "only {checked} references checked");
+    // And the free-flight log has nothing the paper's layout would need.
+    let messages = sample_messages(&info);
+    let cycle = &messages["/octohil/cycle"];
+    assert_eq!(
+        cycle["position_error"],
+        Value::Array(Vec::new()),
+        "no tracking errors"
+    );
+    let frames = messages["/tf"]["transforms"]
+        .as_array()
+        .expect("transforms")
+        .len();
+    assert_eq!(frames, 1, "no desired frame in free flight");
 }

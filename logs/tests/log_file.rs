@@ -210,31 +210,22 @@ fn what_is_written_reads_back_bit_for_bit() {
     assert_eq!(log.misses(), m);
 }
 
-/// Every message of the file, as (topic, schema name, schema, sequence,
-/// log time, JSON).
-fn messages(path: &PathBuf) -> Vec<(String, String, Value, u32, u64, Value)> {
+/// Every message of the file, as (topic, schema name, sequence, log time,
+/// content), each decoded with the descriptors the file itself carries.
+fn messages(path: &PathBuf) -> Vec<(String, String, u32, u64, Value)> {
     let bytes = std::fs::read(path).expect("read");
-    mcap::MessageStream::new(&bytes)
-        .expect("mcap")
-        .map(|m| {
-            let m = m.expect("message");
-            let schema = m
-                .channel
-                .schema
-                .as_ref()
-                .expect("every channel has a schema");
-            assert_eq!(schema.encoding, "jsonschema");
-            assert_eq!(m.channel.message_encoding, "json");
-            (
-                m.channel.topic.clone(),
-                schema.name.clone(),
-                serde_json::from_slice(&schema.data).expect("schema is JSON"),
-                m.sequence,
-                m.log_time,
-                serde_json::from_slice(&m.data).expect("message is JSON"),
-            )
-        })
-        .collect()
+    let mut out = Vec::new();
+    let whole = logs::text::messages(
+        &bytes,
+        |_| true,
+        |m| {
+            out.push((m.topic, m.schema, m.sequence, m.log_time_ns, m.value));
+            Ok(())
+        },
+    )
+    .expect("every message decodes");
+    assert!(whole.whole, "read to the end");
+    out
 }
 
 #[test]
@@ -244,12 +235,12 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
     let all = messages(&path);
     for topic in [topics::CYCLE, topics::TIMING, topics::TF] {
         let on: Vec<_> = all.iter().filter(|m| m.0 == topic).collect();
-        let sequences: BTreeSet<u32> = on.iter().map(|m| m.3).collect();
+        let sequences: BTreeSet<u32> = on.iter().map(|m| m.2).collect();
         assert_eq!(on.len() as u64, n, "{topic}");
         assert_eq!(sequences, (0..n as u32).collect(), "{topic}: one per cycle");
         for m in &on {
             // log_time is the scheduled release of that cycle.
-            assert_eq!(m.4, records[m.3 as usize].log_time_ns, "{topic}");
+            assert_eq!(m.3, records[m.2 as usize].log_time_ns, "{topic}");
         }
     }
     for (topic, count) in [(topics::RUN, 1), (topics::SCENE, 1), (topics::EVENTS, 8)] {
@@ -270,124 +261,62 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
     assert_eq!(names[topics::EVENTS], "foxglove.Log");
 }
 
-/// Why `value` does not match `schema` (the subset of JSON Schema the
-/// project's schemas use), or `None`.
-fn mismatch(schema: &Value, value: &Value, at: &str) -> Option<String> {
-    if let Some(t) = schema.get("type").and_then(Value::as_str) {
-        let ok = match t {
-            "object" => value.is_object(),
-            "array" => value.is_array(),
-            "string" => value.is_string(),
-            "boolean" => value.is_boolean(),
-            "integer" => value.is_u64() || value.is_i64(),
-            "number" => value.is_number(),
-            other => return Some(format!("{at}: schema type {other} unknown")),
-        };
-        if !ok {
-            return Some(format!("{at}: {value} is not {t}"));
-        }
-    }
-    if let (Some(min), Some(x)) = (
-        schema.get("minimum").and_then(Value::as_f64),
-        value.as_f64(),
-    ) {
-        if x < min {
-            return Some(format!("{at}: {x} < {min}"));
-        }
-    }
-    if let (Some(max), Some(x)) = (
-        schema.get("maximum").and_then(Value::as_f64),
-        value.as_f64(),
-    ) {
-        if x > max {
-            return Some(format!("{at}: {x} > {max}"));
-        }
-    }
-    if let Some(allowed) = schema.get("enum").and_then(Value::as_array) {
-        if !allowed.contains(value) {
-            return Some(format!("{at}: {value} not in {allowed:?}"));
-        }
-    }
-    if let Some(items) = value.as_array() {
-        let len = items.len() as u64;
-        if schema
-            .get("minItems")
-            .and_then(Value::as_u64)
-            .is_some_and(|n| len < n)
-            || schema
-                .get("maxItems")
-                .and_then(Value::as_u64)
-                .is_some_and(|n| len > n)
-        {
-            return Some(format!("{at}: {len} items"));
-        }
-        if let Some(item) = schema.get("items") {
-            for (i, v) in items.iter().enumerate() {
-                if let Some(e) = mismatch(item, v, &format!("{at}[{i}]")) {
-                    return Some(e);
-                }
-            }
-        }
-    }
-    if let Some(object) = value.as_object() {
-        for key in schema
-            .get("required")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-            .filter_map(Value::as_str)
-        {
-            if !object.contains_key(key) {
-                return Some(format!("{at}: {key} missing"));
-            }
-        }
-        let properties = schema.get("properties").and_then(Value::as_object);
-        for (key, v) in object {
-            match properties.and_then(|p| p.get(key)) {
-                Some(s) => {
-                    if let Some(e) = mismatch(s, v, &format!("{at}.{key}")) {
-                        return Some(e);
-                    }
-                }
-                None => return Some(format!("{at}: {key} is not in the schema")),
-            }
-        }
-    }
-    None
-}
-
 #[test]
-fn every_message_matches_its_channels_schema() {
+fn every_channel_is_protobuf_with_descriptors_that_define_its_message() {
     let (path, _) = write_log("schemas.mcap", 300, &LogOptions::default());
-    let all = messages(&path);
-    let mut seen = BTreeSet::new();
-    for (topic, name, schema, sequence, _, value) in &all {
-        assert_eq!(
-            schema["title"],
-            name.as_str(),
-            "{topic}: schema title is its name"
+    let bytes = std::fs::read(&path).expect("read");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("a finished log has one");
+    let mut names = BTreeSet::new();
+    for channel in summary.channels.values() {
+        assert_eq!(channel.message_encoding, "protobuf", "{}", channel.topic);
+        let schema = channel.schema.as_ref().expect("every channel has a schema");
+        assert_eq!(schema.encoding, "protobuf", "{}", channel.topic);
+        let pool = prost_reflect::DescriptorPool::decode(&schema.data[..]).expect("descriptors");
+        assert!(
+            pool.get_message_by_name(&schema.name).is_some(),
+            "{} names {}, which its descriptors define",
+            channel.topic,
+            schema.name
         );
-        if let Some(e) = mismatch(schema, value, topic) {
-            panic!("{topic} message {sequence} does not match {name}: {e}");
-        }
-        seen.insert(name.clone());
+        names.insert(schema.name.clone());
     }
-    assert_eq!(seen.len(), 7, "every schema was checked: {seen:?}");
+    assert_eq!(names.len(), 7, "every schema was checked: {names:?}");
+    // And every message decodes with them (`messages` fails otherwise).
+    assert!(messages(&path).len() > 900);
 }
 
 #[test]
-fn the_checker_catches_a_message_that_breaks_its_schema() {
-    use logs::foxglove::{FrameTransform, FrameTransforms};
-    let schema: Value =
-        serde_json::from_str(logs::foxglove::schemas::FRAME_TRANSFORMS).expect("schema");
-    let one = |child| FrameTransform::from_world(child, 5, &Pose::default());
-    let mut good = serde_json::to_value(FrameTransforms {
-        transforms: [one("body"), one("desired")],
-    })
-    .expect("json");
-    assert_eq!(mismatch(&schema, &good, "tf"), None);
-    good["transforms"][1]["rotation"]["w"] = Value::String("one".to_string());
-    assert!(mismatch(&schema, &good, "tf").is_some());
+fn a_message_that_does_not_decode_is_an_error_naming_its_topic() {
+    let path = temp("garbled.mcap");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).expect("create"),
+    ))
+    .expect("writer");
+    let cycle = logs::schema::schemas::CYCLE;
+    let schema = w
+        .add_schema(cycle.name, "protobuf", cycle.data)
+        .expect("schema");
+    let channel = w
+        .add_channel(schema, topics::CYCLE, "protobuf", &BTreeMap::new())
+        .expect("channel");
+    let header = mcap::records::MessageHeader {
+        channel_id: channel,
+        sequence: 3,
+        log_time: 1,
+        publish_time: 1,
+    };
+    // A length-delimited field whose length runs past the end.
+    w.write_to_known_channel(&header, &[0x12, 0x40, 0x00])
+        .expect("message");
+    w.finish().expect("finish");
+    drop(w);
+    let bytes = std::fs::read(&path).expect("read");
+    let e = logs::text::messages(&bytes, |_| true, |_| Ok(())).expect_err("garbled");
+    assert!(e.contains("/octohil/cycle message 3"), "{e}");
+    let e = RunLog::read(&path).expect_err("garbled");
+    assert!(e.to_string().contains("/octohil/cycle message 3"), "{e}");
 }
 
 #[test]
@@ -486,5 +415,104 @@ fn a_full_queue_counts_what_it_drops_and_loses_nothing_else() {
     assert_eq!(
         RunLog::read(&path).expect("read").cycles.len() as u64,
         accepted
+    );
+}
+
+/// Every message's log time within the cycles' releases and its publish
+/// time within the first release and the last record: what a viewer sizes
+/// its timeline from.
+fn assert_inside_the_run(bytes: &[u8], what: &str) {
+    let mut all = Vec::new();
+    logs::text::messages(
+        bytes,
+        |_| true,
+        |m| {
+            all.push(m);
+            Ok(())
+        },
+    )
+    .expect("decodes");
+    let cycles: Vec<_> = all.iter().filter(|m| m.topic == topics::CYCLE).collect();
+    let first = cycles.first().expect("cycles").log_time_ns;
+    let last = cycles.last().expect("cycles").log_time_ns;
+    let last_publish = cycles.iter().map(|m| m.publish_time_ns).max().unwrap_or(0);
+    for m in &all {
+        assert!(
+            (first..=last).contains(&m.log_time_ns),
+            "{what}: {} message {} logged at {}, outside [{first}, {last}]",
+            m.topic,
+            m.sequence,
+            m.log_time_ns
+        );
+        assert!(
+            (first..=last_publish).contains(&m.publish_time_ns),
+            "{what}: {} published at {}",
+            m.topic,
+            m.publish_time_ns
+        );
+    }
+    for one_off in [topics::RUN, topics::SCENE] {
+        let m = all.iter().find(|m| m.topic == one_off).expect("one-off");
+        assert_eq!(
+            m.log_time_ns, first,
+            "{what}: {one_off} at cycle 0's release"
+        );
+    }
+}
+
+#[test]
+fn every_message_of_a_log_and_of_its_recovered_copy_lies_in_the_run() {
+    let options = LogOptions {
+        chunk_size: 64 * 1024,
+        ..LogOptions::default()
+    };
+    let (path, _) = write_log("inside.mcap", 2000, &options);
+    let bytes = std::fs::read(&path).expect("read");
+    assert_inside_the_run(&bytes, "the log");
+    // Cut, as a SIGKILL leaves it, and recovered.
+    let cut = temp("inside-cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).expect("write");
+    let recovered = temp("inside-recovered.mcap");
+    logs::recover::recover(&cut, &recovered).expect("recover");
+    assert_inside_the_run(&std::fs::read(&recovered).expect("read"), "recovered");
+}
+
+#[test]
+fn the_run_record_is_stamped_at_the_start_the_writer_is_told() {
+    let path = temp("begin.mcap");
+    let sink = LogSink::create(
+        &path,
+        &info("realtime", 2),
+        BTreeMap::new(),
+        &LogOptions::default(),
+    )
+    .expect("create");
+    let mut v = Values(9);
+    let start = 1_700_000_000_000_000_000;
+    sink.begin(start);
+    for k in 0..2 {
+        sink.push_waiting(&CycleLog {
+            log_time_ns: start + k * 1000,
+            publish_time_ns: start + k * 1000,
+            ..record(k, &mut v)
+        });
+    }
+    sink.finish(Vec::new()).expect("finish");
+    let all = messages(&path);
+    let run = all.iter().find(|m| m.0 == topics::RUN).expect("run record");
+    assert_eq!(run.3, start);
+    // A log with no cycle at all still says what the run was.
+    let empty = temp("begin-empty.mcap");
+    let sink = LogSink::create(
+        &empty,
+        &info("realtime", 2),
+        BTreeMap::new(),
+        &LogOptions::default(),
+    )
+    .expect("create");
+    sink.finish(Vec::new()).expect("finish");
+    assert_eq!(
+        RunLog::read(&empty).expect("read").info,
+        info("realtime", 2)
     );
 }

@@ -59,7 +59,7 @@ pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
             let scheduled = time.release(c.k);
             l.push_waiting(&logging::cycle_log(
                 c,
-                (&time, logging::LogDetail::default()),
+                (&time, logging::LogDetail::of(&config)),
                 scheduled,
                 &no_timing,
                 &no_status,

@@ -750,7 +750,7 @@ pub const SECTIONS: &[Section] = &[
             Key {
                 name: "measured",
                 rule: Rule::Any,
-                doc: &["Keep each cycle's measured state in the log even when replay can draw it", "again from the seed (about 100 bytes a cycle more); a plant board's is always kept."],
+                doc: &["Keep each cycle's measured state (what the controller saw) in the log even", "when replay can draw it again from the seed; a plant board's is always kept."],
                 unset_example: None,
             },
             Key {

@@ -588,17 +588,28 @@ impl Default for ExecutiveSection {
 }
 
 /// `[logs]`: what the MCAP log keeps, and the live view.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LogsSection {
-    /// Keep each cycle's measured state even when `replay` can draw it
-    /// again from the seed (about 100 bytes a cycle more).
+    /// Keep each cycle's measured state, what the controller saw, even when
+    /// `replay` can draw it again from the seed: on by default, since a
+    /// person asking why a controller did something needs its input.
     pub measured: bool,
     /// Serve the run live on this address (as `run --live ADDR:PORT`).
     pub live: Option<String>,
     /// Thin the live stream of per-cycle messages to this rate [Hz]; unset:
     /// every cycle.
     pub live_hz: Option<f64>,
+}
+
+impl Default for LogsSection {
+    fn default() -> Self {
+        Self {
+            measured: true,
+            live: None,
+            live_hz: None,
+        }
+    }
 }
 
 /// The whole configuration file.

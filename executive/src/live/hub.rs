@@ -131,27 +131,15 @@ impl Hub {
     /// advertise it. A channel the hub has already, with the same topic
     /// and schema, keeps its id (a board's next run, whose log opens the
     /// same channels again), as the protocol allows.
-    pub fn add_channel(
-        &self,
-        topic: &'static str,
-        schema_name: &'static str,
-        schema: &'static str,
-    ) -> u64 {
+    pub fn add_channel(&self, topic: &'static str, schema: logs::schema::Schema) -> u64 {
         let id = {
             let mut channels = lock(&self.channels);
-            let same = |c: &&ChannelInfo| {
-                (c.topic, c.schema_name, c.schema) == (topic, schema_name, schema)
-            };
+            let same = |c: &&ChannelInfo| (c.topic, c.schema) == (topic, schema);
             if let Some(c) = channels.iter().find(same) {
                 return c.id;
             }
             let id = channels.len() as u64 + 1;
-            channels.push(ChannelInfo {
-                id,
-                topic,
-                schema_name,
-                schema,
-            });
+            channels.push(ChannelInfo { id, topic, schema });
             id
         };
         for p in lock(&self.peers).iter() {
@@ -257,10 +245,14 @@ mod tests {
     use super::*;
     use crate::live::protocol::MESSAGE_DATA_HEADER;
 
+    fn schema(name: &'static str) -> logs::schema::Schema {
+        logs::schema::Schema { name, data: b"" }
+    }
+
     fn hub_with_channels(capacity: usize) -> Hub {
         let hub = Hub::new(capacity);
-        assert_eq!(hub.add_channel("/a", "A", "{}"), 1);
-        assert_eq!(hub.add_channel("/scene", "S", "{}"), 2);
+        assert_eq!(hub.add_channel("/a", schema("A")), 1);
+        assert_eq!(hub.add_channel("/scene", schema("S")), 2);
         hub
     }
 
@@ -352,8 +344,8 @@ mod tests {
     #[test]
     fn a_channel_opened_again_keeps_its_id() {
         let hub = hub_with_channels(1);
-        assert_eq!(hub.add_channel("/a", "A", "{}"), 1);
-        assert_eq!(hub.add_channel("/a", "A2", "{}"), 3);
+        assert_eq!(hub.add_channel("/a", schema("A")), 1);
+        assert_eq!(hub.add_channel("/a", schema("A2")), 3);
         assert_eq!(hub.channels_after(0).len(), 3);
     }
 
@@ -361,7 +353,7 @@ mod tests {
     fn channels_added_later_are_listed_after_those_known() {
         let hub = hub_with_channels(1);
         assert_eq!(hub.channels_after(1).len(), 1);
-        hub.add_channel("/c", "C", "{}");
+        hub.add_channel("/c", schema("C"));
         let after: Vec<_> = hub.channels_after(2).into_iter().map(|c| c.topic).collect();
         assert_eq!(after, ["/c"]);
         assert!(hub.channels_after(9).is_empty());

@@ -12,6 +12,8 @@
 //! `supportedEncodings` is left out, as the spec says for a server that
 //! takes no client data.
 
+use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::Engine as _;
 use serde::Deserialize;
 use serde_json::json;
 
@@ -41,10 +43,8 @@ pub struct ChannelInfo {
     pub id: u64,
     /// Its topic.
     pub topic: &'static str,
-    /// Its schema's name.
-    pub schema_name: &'static str,
-    /// Its JSON Schema.
-    pub schema: &'static str,
+    /// Its schema: the message's name and the descriptors that define it.
+    pub schema: logs::schema::Schema,
 }
 
 /// The `serverInfo` message every client is sent first.
@@ -69,10 +69,11 @@ pub fn advertise(channels: &[ChannelInfo]) -> String {
             json!({
                 "id": c.id,
                 "topic": c.topic,
-                "encoding": "json",
-                "schemaName": c.schema_name,
-                "schema": c.schema,
-                "schemaEncoding": "jsonschema",
+                "encoding": logs::schema::MESSAGE_ENCODING,
+                "schemaName": c.schema.name,
+                // The protocol carries a binary schema as base64.
+                "schema": BASE64.encode(c.schema.data),
+                "schemaEncoding": logs::schema::SCHEMA_ENCODING,
             })
         })
         .collect();
@@ -237,18 +238,20 @@ mod tests {
         let channel = ChannelInfo {
             id: 7,
             topic: "/tf",
-            schema_name: "foxglove.FrameTransforms",
-            schema: "{\"type\":\"object\"}",
+            schema: logs::schema::Schema {
+                name: "foxglove.FrameTransforms",
+                data: &[1, 2, 255],
+            },
         };
         let ad = parsed(&advertise(std::slice::from_ref(&channel)));
         assert_eq!(ad["op"], "advertise");
         let c = &ad["channels"][0];
         assert_eq!(c["id"], 7);
         assert_eq!(c["topic"], "/tf");
-        assert_eq!(c["encoding"], "json");
+        assert_eq!(c["encoding"], "protobuf");
         assert_eq!(c["schemaName"], "foxglove.FrameTransforms");
-        assert_eq!(c["schema"], "{\"type\":\"object\"}");
-        assert_eq!(c["schemaEncoding"], "jsonschema");
+        assert_eq!(c["schema"], "AQL/", "the descriptors in base64");
+        assert_eq!(c["schemaEncoding"], "protobuf");
         let s = parsed(&status(StatusLevel::Warning, "slow"));
         assert_eq!(
             (s["op"].clone(), s["level"].clone()),

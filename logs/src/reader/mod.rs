@@ -11,13 +11,14 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+mod decoded;
+mod json;
 
-use crate::foxglove::{self, FrameTransform, FrameTransforms};
+use self::decoded::Decoded;
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::record::{CycleLog, EventRecord, Level, RunInfo};
-use crate::timing::{CycleStatus, CycleTiming, Misses, Timings};
-use crate::writer::{topics, LogAttachment};
+use crate::record::{CycleLog, EventRecord, RunInfo};
+use crate::timing::{Misses, Timings};
+use crate::writer::LogAttachment;
 
 /// A log that cannot be read.
 #[derive(Debug, thiserror::Error)]
@@ -57,21 +58,12 @@ pub struct RunLog {
     pub complete: bool,
 }
 
-/// The `/octohil/timing` message as read.
-#[derive(Deserialize)]
-struct TimingRead {
-    cycle: u64,
-    #[serde(flatten)]
-    timing: CycleTiming,
-    status: CycleStatus,
-}
-
-/// `/octohil/actuators` as read back.
-#[derive(Deserialize)]
-struct ActuatorsRead {
-    cycle: u64,
-    #[serde(flatten)]
-    actuators: crate::record::Actuators,
+/// How a channel's messages are encoded: protobuf since issue 22, JSON
+/// before.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Protobuf,
+    Json,
 }
 
 impl RunLog {
@@ -89,77 +81,33 @@ impl RunLog {
 
     /// Reads a log held in memory; the error says why it is not one.
     ///
-    /// One pass over the file's records with mcap's sans-io reader, every
-    /// record length bounded by [`MAX_RECORD_BYTES`]: the mcap crate's
-    /// `MessageStream` trusts the lengths inside a chunk and allocates what
-    /// they say, so one damaged byte could abort the process.
+    /// One pass over the file's records (see [`walk`]).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        // mcap 0.26's sans-io reader can panic on a damaged uncompressed
-        // chunk (an unchecked subtraction, found by the `read_log` fuzz
-        // target): a damaged file is an error here, not a crash.
-        std::panic::catch_unwind(|| Self::parse(bytes))
-            .unwrap_or_else(|_| Err("the MCAP reader failed on a damaged record".to_string()))
-    }
-
-    fn parse(bytes: &[u8]) -> Result<Self, String> {
-        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-            return Err("not MCAP: no MCAP magic at the start".to_string());
-        }
-        // Read no further than the first uncompressed chunk whose records
-        // overrun it: the one thing mcap's reader does not survive.
-        let (sane, damaged) = sane_prefix(bytes);
-        let bytes = &bytes[..sane];
-        let limit = usize::try_from(MAX_RECORD_BYTES)
-            .unwrap_or(usize::MAX)
-            .min(bytes.len().saturating_mul(256).max(1 << 20));
-        let mut reader = mcap::sans_io::LinearReader::new_with_options(
-            mcap::sans_io::LinearReaderOptions::default()
-                .with_record_length_limit(limit)
-                .with_validate_chunk_crcs(true),
-        );
-        let mut topics_by_id: BTreeMap<u16, String> = BTreeMap::new();
+        let mut channels: BTreeMap<u16, (String, Encoding)> = BTreeMap::new();
         let mut parts = Parts::default();
         let mut metadata = BTreeMap::new();
         let mut attachments = Vec::new();
-        let (mut at, mut footer, mut complete) = (0usize, false, true);
-        while let Some(event) = reader.next_event() {
-            let record = match event {
-                Ok(mcap::sans_io::LinearReadEvent::ReadRequest(n)) => {
-                    let n = n.min(bytes.len() - at);
-                    reader.insert(n).copy_from_slice(&bytes[at..at + n]);
-                    reader.notify_read(n);
-                    at += n;
-                    continue;
-                }
-                Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
-                    if !WANTED.contains(&opcode) {
-                        continue;
-                    }
-                    // mcap's parser reserves what a length prefix says
-                    // before it reads: check every prefix fits first.
-                    if !lengths_fit(opcode, data) {
-                        complete = false;
-                        break;
-                    }
-                    mcap::parse_record(opcode, data)
-                }
-                Err(e) => Err(e),
-            };
-            // A record that does not parse ends the readable part: a file
-            // cut short, or damaged from here on.
-            let Ok(record) = record else {
-                complete = false;
-                break;
-            };
+        let mut footer = false;
+        let whole = walk(bytes, |record| {
             match record {
                 mcap::records::Record::Channel(c) => {
-                    topics_by_id.insert(c.id, c.topic);
+                    let encoding = match c.message_encoding.as_str() {
+                        "protobuf" => Encoding::Protobuf,
+                        "json" => Encoding::Json,
+                        other => {
+                            return Err(format!(
+                                "channel {} ({}) is encoded as {other:?}: not an octohil log",
+                                c.id, c.topic
+                            ))
+                        }
+                    };
+                    channels.insert(c.id, (c.topic, encoding));
                 }
                 mcap::records::Record::Message { header, data } => {
-                    let topic = topics_by_id.get(&header.channel_id).ok_or_else(|| {
+                    let (topic, encoding) = channels.get(&header.channel_id).ok_or_else(|| {
                         format!("message on unknown channel {}", header.channel_id)
                     })?;
-                    parts.message(topic, header.sequence, &data)?;
+                    parts.message(topic, *encoding, &header, &data)?;
                 }
                 mcap::records::Record::Metadata(m) => {
                     metadata.insert(m.name, m.metadata);
@@ -174,7 +122,8 @@ impl RunLog {
                 mcap::records::Record::Footer(_) => footer = true,
                 _ => {}
             }
-        }
+            Ok(())
+        })?;
         let info = parts
             .info
             .ok_or_else(|| "no run record: not an octohil log".to_string())?;
@@ -184,7 +133,7 @@ impl RunLog {
             events: parts.events,
             metadata,
             attachments,
-            complete: complete && footer && !damaged,
+            complete: whole && footer,
         })
     }
 
@@ -223,6 +172,81 @@ impl RunLog {
     pub fn attachment(&self, name: &str) -> Option<&LogAttachment> {
         self.attachments.iter().find(|a| a.name == name)
     }
+}
+
+/// Hands `each` the schema, channel, message, attachment, metadata and
+/// footer records of an MCAP file in file order, chunks opened, and says
+/// whether the file was read to its end (false: it was cut short or is
+/// damaged from some record on, and `each` had what came before). An error
+/// from `each` ends the walk with that error.
+///
+/// Every record length is bounded by [`MAX_RECORD_BYTES`] and every length
+/// prefix checked before mcap's parser sees the record: the mcap crate's
+/// `MessageStream` trusts the lengths inside a chunk and allocates what
+/// they say, so one damaged byte could abort the process.
+pub fn walk(
+    bytes: &[u8],
+    mut each: impl FnMut(mcap::records::Record<'_>) -> Result<(), String>,
+) -> Result<bool, String> {
+    // mcap 0.26's sans-io reader can panic on a damaged uncompressed
+    // chunk (an unchecked subtraction, found by the `read_log` fuzz
+    // target): a damaged file is an error here, not a crash.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        walk_records(bytes, &mut each)
+    }))
+    .unwrap_or_else(|_| Err("the MCAP reader failed on a damaged record".to_string()))
+}
+
+fn walk_records(
+    bytes: &[u8],
+    each: &mut impl FnMut(mcap::records::Record<'_>) -> Result<(), String>,
+) -> Result<bool, String> {
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err("not MCAP: no MCAP magic at the start".to_string());
+    }
+    // Read no further than the first uncompressed chunk whose records
+    // overrun it: the one thing mcap's reader does not survive.
+    let (sane, damaged) = sane_prefix(bytes);
+    let bytes = &bytes[..sane];
+    let limit = usize::try_from(MAX_RECORD_BYTES)
+        .unwrap_or(usize::MAX)
+        .min(bytes.len().saturating_mul(256).max(1 << 20));
+    let mut reader = mcap::sans_io::LinearReader::new_with_options(
+        mcap::sans_io::LinearReaderOptions::default()
+            .with_record_length_limit(limit)
+            .with_validate_chunk_crcs(true),
+    );
+    let mut at = 0usize;
+    while let Some(event) = reader.next_event() {
+        let record = match event {
+            Ok(mcap::sans_io::LinearReadEvent::ReadRequest(n)) => {
+                let n = n.min(bytes.len() - at);
+                reader.insert(n).copy_from_slice(&bytes[at..at + n]);
+                reader.notify_read(n);
+                at += n;
+                continue;
+            }
+            Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
+                if !WANTED.contains(&opcode) {
+                    continue;
+                }
+                // mcap's parser reserves what a length prefix says
+                // before it reads: check every prefix fits first.
+                if !lengths_fit(opcode, data) {
+                    return Ok(false);
+                }
+                mcap::parse_record(opcode, data)
+            }
+            Err(e) => Err(e),
+        };
+        // A record that does not parse ends the readable part: a file
+        // cut short, or damaged from here on.
+        let Ok(record) = record else {
+            return Ok(false);
+        };
+        each(record)?;
+    }
+    Ok(!damaged)
 }
 
 /// The MCAP magic, at both ends of a file.
@@ -298,9 +322,9 @@ fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
     (bytes.len(), false)
 }
 
-/// The records the reader uses: footer, channel, message, attachment,
-/// metadata. The others are skipped unparsed.
-const WANTED: [u8; 5] = [0x02, 0x04, 0x05, 0x09, 0x0C];
+/// The records the reader uses: footer, schema, channel, message,
+/// attachment, metadata. The others are skipped unparsed.
+const WANTED: [u8; 6] = [0x02, 0x03, 0x04, 0x05, 0x09, 0x0C];
 
 /// True when every length prefix in a record of `opcode` fits in its body
 /// (channel, attachment and metadata records hold strings and maps; the
@@ -326,6 +350,13 @@ fn lengths_fit(opcode: u8, body: &[u8]) -> bool {
     let fits = || -> Option<()> {
         let mut at = 0;
         match opcode {
+            // Schema: u16 id, name, encoding, data.
+            0x03 => {
+                at = 2;
+                for _ in 0..3 {
+                    skip_prefixed(body, &mut at, body.len())?;
+                }
+            }
             // Channel: u16 id, u16 schema id, topic, encoding, metadata.
             0x04 => {
                 at = 4;
@@ -366,12 +397,22 @@ struct Parts {
 }
 
 impl Parts {
-    fn message(&mut self, topic: &str, sequence: u32, data: &[u8]) -> Result<(), String> {
-        let bad = |e: serde_json::Error| format!("bad {topic} message {sequence}: {e}");
-        match topic {
-            topics::RUN => self.info = Some(serde_json::from_slice(data).map_err(bad)?),
-            topics::CYCLE => {
-                let c: CycleLog = serde_json::from_slice(data).map_err(bad)?;
+    fn message(
+        &mut self,
+        topic: &str,
+        encoding: Encoding,
+        header: &mcap::records::MessageHeader,
+        data: &[u8],
+    ) -> Result<(), String> {
+        let sequence = header.sequence;
+        let decoded = match encoding {
+            Encoding::Protobuf => decoded::protobuf(topic, data),
+            Encoding::Json => json::decode(topic, data),
+        }
+        .map_err(|e| format!("bad {topic} message {sequence}: {e}"))?;
+        match decoded {
+            Decoded::Run(info) => self.info = Some(info),
+            Decoded::Cycle(c) => {
                 if c.cycle != self.cycles.len() as u64 {
                     return Err(format!(
                         "cycle record {} where {} was expected",
@@ -379,40 +420,40 @@ impl Parts {
                         self.cycles.len()
                     ));
                 }
-                self.cycles.push(c);
+                self.cycles.push(CycleLog {
+                    log_time_ns: header.log_time,
+                    publish_time_ns: header.publish_time,
+                    ..*c
+                });
             }
-            topics::TIMING => {
-                let t: TimingRead = serde_json::from_slice(data).map_err(bad)?;
-                let c = part_of(&mut self.cycles, t.cycle, topic)?;
-                c.timing = t.timing;
-                c.status = t.status;
+            Decoded::Timing(k, timing, status) => {
+                let c = part_of(&mut self.cycles, k, topic)?;
+                c.timing = timing;
+                c.status = status;
             }
-            topics::ACTUATORS => {
-                let a: ActuatorsRead = serde_json::from_slice(data).map_err(bad)?;
-                part_of(&mut self.cycles, a.cycle, topic)?.actuators = Some(a.actuators);
+            Decoded::Actuators(k, a) => {
+                part_of(&mut self.cycles, k, topic)?.actuators = Some(*a);
             }
-            topics::TF => {
-                let t: FrameTransforms = serde_json::from_slice(data).map_err(bad)?;
+            Decoded::Poses(poses) => {
                 let c = part_of(&mut self.cycles, u64::from(sequence), topic)?;
-                for t in &t.transforms {
-                    put_pose(c, t);
+                for (body, pose) in poses {
+                    if body {
+                        c.vehicle = pose;
+                    } else {
+                        c.desired = pose;
+                    }
                 }
             }
-            topics::TF_BODY | topics::TF_DESIRED => {
-                let t: FrameTransform = serde_json::from_slice(data).map_err(bad)?;
-                put_pose(part_of(&mut self.cycles, u64::from(sequence), topic)?, &t);
-            }
-            topics::EVENTS => {
-                let e: foxglove::Log = serde_json::from_slice(data).map_err(bad)?;
-                let (kind, detail) = e.message.split_once(": ").unwrap_or((&e.message, ""));
+            Decoded::Event(level, message) => {
+                let (kind, detail) = message.split_once(": ").unwrap_or((&message, ""));
                 self.events.push(EventRecord {
                     cycle: u64::from(sequence),
-                    level: Level::from_foxglove(e.level),
+                    level,
                     kind: kind.to_string(),
                     detail: detail.to_string(),
                 });
             }
-            _ => {}
+            Decoded::Other => {}
         }
         Ok(())
     }
@@ -428,13 +469,4 @@ fn part_of<'c>(
         .ok()
         .and_then(|i| cycles.get_mut(i))
         .ok_or_else(|| format!("{topic} message for cycle {k} before its record"))
-}
-
-/// A transform from `world` put where its child frame belongs in a cycle.
-fn put_pose(c: &mut CycleLog, t: &FrameTransform<'_>) {
-    if t.child_frame_id == foxglove::BODY {
-        c.vehicle = t.pose();
-    } else {
-        c.desired = t.pose();
-    }
 }

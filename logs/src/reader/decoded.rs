@@ -1,0 +1,73 @@
+//! One message of a log, decoded by its topic into what the reader puts
+//! together: the protobuf messages this version writes. The JSON of older
+//! logs decodes to the same shapes (see `json`). Pure: bytes in, values out.
+
+use prost::Message;
+
+use crate::foxglove;
+use crate::record::{Actuators, CycleLog, Level, Pose, RunInfo};
+use crate::schema::{self, octohil};
+use crate::timing::{CycleStatus, CycleTiming};
+use crate::writer::topics;
+
+/// What one message says, by kind.
+pub enum Decoded {
+    /// `/octohil/run`.
+    Run(RunInfo),
+    /// `/octohil/cycle`: the cycle's record, without its times, poses,
+    /// timing and actuators.
+    Cycle(Box<CycleLog>),
+    /// `/octohil/timing` of a cycle.
+    Timing(u64, CycleTiming, CycleStatus),
+    /// `/octohil/actuators` of a cycle.
+    Actuators(u64, Box<Actuators>),
+    /// Poses from `world`, by child frame (`/tf`, or the older `/tf/body`
+    /// and `/tf/desired`), of the message's cycle.
+    Poses(Vec<(bool, Pose)>),
+    /// `/events`: how serious, and `kind: detail`.
+    Event(Level, String),
+    /// A topic the reader does not need (the drawing, another program's).
+    Other,
+}
+
+/// Whether a transform's child is the vehicle's body (else the target).
+pub fn is_body(child_frame_id: &str) -> bool {
+    child_frame_id == foxglove::BODY
+}
+
+/// A protobuf message of `topic`.
+pub fn protobuf(topic: &str, data: &[u8]) -> Result<Decoded, String> {
+    let e = |e: prost::DecodeError| e.to_string();
+    Ok(match topic {
+        topics::RUN => Decoded::Run(schema::run_info_of(
+            octohil::RunInfo::decode(data).map_err(e)?,
+        )),
+        topics::CYCLE => Decoded::Cycle(Box::new(schema::cycle_of(
+            &octohil::Cycle::decode(data).map_err(e)?,
+        )?)),
+        topics::TIMING => {
+            let m = octohil::Timing::decode(data).map_err(e)?;
+            let (t, s) = schema::timing_of(&m);
+            Decoded::Timing(m.cycle, t, s)
+        }
+        topics::ACTUATORS => {
+            let m = octohil::Actuators::decode(data).map_err(e)?;
+            Decoded::Actuators(m.cycle, Box::new(schema::actuators_of(&m)?))
+        }
+        topics::TF => {
+            let m = ::foxglove::messages::FrameTransforms::decode(data).map_err(e)?;
+            Decoded::Poses(
+                m.transforms
+                    .iter()
+                    .map(|t| (is_body(&t.child_frame_id), foxglove::pose_of(t)))
+                    .collect(),
+            )
+        }
+        topics::EVENTS => {
+            let m = ::foxglove::messages::Log::decode(data).map_err(e)?;
+            let level = Level::from_foxglove(u8::try_from(m.level).unwrap_or(u8::MAX));
+            Decoded::Event(level, m.message)
+        }
+        _ => Decoded::Other,
+    })
+}
