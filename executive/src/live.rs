@@ -34,7 +34,7 @@ use hub::{Hub, CLIENT_QUEUE};
 pub use server::SHUTDOWN;
 
 /// Topics sent once per run, and again to each client that subscribes.
-const ONE_OFF: [&str; 2] = [logs::writer::topics::RUN, logs::writer::topics::SCENE];
+const ONE_OFF: [&str; 2] = logs::writer::topics::ONE_OFFS;
 
 /// The running live view.
 pub struct Live {

@@ -50,13 +50,15 @@ impl Observer for RunObserver<'_> {
         if let Some(p) = self.progress {
             p.record(status);
         }
-        let entry = logging::cycle_log(
-            record,
-            (&self.time, self.detail),
-            unix_now_ns(),
-            timing,
-            status,
-        );
+        // Against no clock (`--afap`), a cycle is recorded whenever the
+        // loop gets to it, ahead of its scheduled release: its publish time
+        // is that release, as `sim`'s is, so the log stays in the run's span.
+        let recorded = if self.afap {
+            self.time.release(record.k)
+        } else {
+            unix_now_ns()
+        };
+        let entry = logging::cycle_log(record, (&self.time, self.detail), recorded, timing, status);
         if self.afap {
             self.log.push_waiting(&entry);
         } else {

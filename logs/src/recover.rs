@@ -53,6 +53,10 @@ pub struct Recovered {
     pub input_complete: bool,
     /// Bytes of the input read as whole records; the rest was cut or damaged.
     pub readable_bytes: u64,
+    /// One-off messages of an octohil log stamped at time 0 (as logs before
+    /// issue 22 stamped them), stamped here at the log's first time instead,
+    /// so a viewer's timeline is the run's and not 56 years.
+    pub restamped: u64,
 }
 
 /// The records found, in file order, schemas and channels once each.
@@ -297,12 +301,25 @@ fn write(
             .map_err(|e| fail(&e))?;
         out.channels += 1;
     }
+    let start = found
+        .messages
+        .iter()
+        .map(|m| m.0.log_time)
+        .filter(|&t| t > 0)
+        .min();
     for (header, data, _) in &found.messages {
-        if !found.channels.contains_key(&header.channel_id) {
+        let Some((_, topic, _, _)) = found.channels.get(&header.channel_id) else {
             out.orphaned += 1;
             continue;
+        };
+        let mut header = *header;
+        if let (0, Some(t)) = (header.log_time, start) {
+            if crate::writer::topics::ONE_OFFS.contains(&topic.as_str()) {
+                (header.log_time, header.publish_time) = (t, t);
+                out.restamped += 1;
+            }
         }
-        w.write_to_known_channel(header, data)
+        w.write_to_known_channel(&header, data)
             .map_err(|e| fail(&e))?;
         out.messages += 1;
     }

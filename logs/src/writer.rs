@@ -105,6 +105,8 @@ pub mod topics {
     pub const SCENE: &str = "/octorotor";
     /// Executive events.
     pub const EVENTS: &str = "/events";
+    /// The topics written once, at the start.
+    pub const ONE_OFFS: [&str; 2] = [RUN, SCENE];
 }
 
 /// Records in the queue between the cycle thread and the writer: 2 s at

@@ -516,3 +516,34 @@ fn the_run_record_is_stamped_at_the_start_the_writer_is_told() {
         info("realtime", 2)
     );
 }
+
+/// A tap that keeps what it is handed: (topic, log time).
+struct Recorder(std::sync::Arc<std::sync::Mutex<Vec<(&'static str, u64)>>>);
+
+impl logs::MessageTap for Recorder {
+    fn channel(&mut self, _: &'static str, _: logs::schema::Schema) {}
+    fn message(&mut self, topic: &'static str, log_time_ns: u64, _: &[u8]) {
+        if let Ok(mut seen) = self.0.lock() {
+            seen.push((topic, log_time_ns));
+        }
+    }
+}
+
+#[test]
+fn a_board_s_stream_is_stamped_inside_its_run_too() {
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let tap = Box::new(Recorder(std::sync::Arc::clone(&seen)));
+    let sink = LogSink::stream(&info("board", 50), &LogOptions::default(), tap).expect("stream");
+    let mut v = Values(5);
+    let records: Vec<CycleLog> = (0..50).map(|k| record(k, &mut v)).collect();
+    for r in &records {
+        sink.push_waiting(r);
+    }
+    sink.finish(Vec::new()).expect("finish");
+    let seen = seen.lock().expect("seen");
+    let (first, last) = (records[0].log_time_ns, records[49].log_time_ns);
+    assert!(seen.iter().any(|(t, _)| *t == topics::RUN));
+    for (topic, t) in seen.iter() {
+        assert!((first..=last).contains(t), "{topic} at {t}");
+    }
+}
