@@ -412,6 +412,46 @@ mod tests {
         assert_eq!(actuators_of(&back).expect("whole"), a);
     }
 
+    /// The hex lines of the first code block after `## A test vector` in
+    /// `logs/SCHEMA.md`, one field a line.
+    fn schema_page_vector() -> Vec<u8> {
+        let page = include_str!("../SCHEMA.md");
+        let after = page.split("## A test vector").nth(1).unwrap_or_default();
+        let block = after.split("```").nth(1).unwrap_or_default();
+        let hex: String = block.split_whitespace().collect();
+        (0..hex.len())
+            .step_by(2)
+            .filter_map(|i| hex.get(i..i + 2))
+            .filter_map(|b| u8::from_str_radix(b, 16).ok())
+            .collect()
+    }
+
+    #[test]
+    fn the_schema_page_s_test_vector_is_what_the_writer_encodes() {
+        let rec = CycleLog {
+            cycle: 1,
+            wrench: [0.0, 0.0, 12.5, 0.0, 0.0, -0.0],
+            axis_thrust: [3.125; 4],
+            fallback: true,
+            ..CycleLog::default()
+        };
+        let (mut m, mut buf) = (octohil::Cycle::default(), Vec::new());
+        fill_cycle(&mut m, &rec, false);
+        encode(&m, &mut buf);
+        let hex: String = buf.iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(
+            schema_page_vector(),
+            buf,
+            "SCHEMA.md's vector; the writer's: {hex}"
+        );
+        let words: Vec<&str> = include_str!("../SCHEMA.md").split_whitespace().collect();
+        let length = format!("{}", buf.len());
+        assert!(
+            words.windows(2).any(|w| w == [length.as_str(), "bytes"]),
+            "the page gives the vector's length, {length} bytes"
+        );
+    }
+
     #[test]
     fn the_foxglove_schemas_are_the_crates_and_name_their_message() {
         for s in [

@@ -82,6 +82,16 @@ pub fn serve(
             ports.poll_next(w.until_ns);
         }
     }
+    // Tell the controller the run is over, so it ends now rather than at its
+    // next look at SIGTERM (a wait of up to `POLL` that every `--afap` run's
+    // log would otherwise wait out).
+    let last = StateMessage {
+        cycle: next_cycle,
+        status: status::FINAL,
+        sent_ns: clock.now_ns(),
+        ..StateMessage::default()
+    };
+    deliver(&mut ports.state_out, &last, None)?;
     Ok(())
 }
 

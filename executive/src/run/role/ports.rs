@@ -164,8 +164,9 @@ impl ControllerPorts {
         self.poll_until_ns = until_ns;
     }
 
-    /// The newest state; `None` once `stop` is set. After a stall only the
-    /// newest is answered: the older ones are past their deadlines already.
+    /// The newest state; `None` once `stop` is set or the plant's last
+    /// message ([`status::FINAL`]) came. After a stall only the newest is
+    /// answered: the older ones are past their deadlines already.
     pub fn next_state(&mut self, stop: &AtomicBool) -> anyhow::Result<Option<StateMessage>> {
         self.next_state_or_idle(stop, &mut || Ok(()))
     }
@@ -188,6 +189,9 @@ impl ControllerPorts {
             };
             while let Some(newer) = self.states.try_receive()? {
                 state = newer;
+            }
+            if state.status & status::FINAL != 0 {
+                return Ok(None);
             }
             return Ok(Some(state));
         }
