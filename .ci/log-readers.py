@@ -1,7 +1,8 @@
 """Decodes every message of an octohil log with the python mcap reader and
 mcap-protobuf-support, from the descriptors in the file, and checks it
 against the run's JSON: one message a cycle on each per-cycle channel, the
-one-off messages once, every message inside the run's span.
+one-off messages once, every message and every chunk's index inside the
+run's span.
 
 Usage: python log-readers.py LOG.mcap RUN.json"""
 import collections
@@ -44,5 +45,12 @@ for topic, ts in times.items():
         if not (first <= t <= last and first <= p <= last_publish):
             problems.append(f"{topic}: a message at {t} (published {p}) outside [{first}, {last}]")
             break
-print(json.dumps({"log": log, "counts": counts, "problems": problems}))
+# A viewer sizes its timeline from the summary: every chunk's index too.
+with open(log, "rb") as f:
+    summary = make_reader(f).get_summary()
+for c in summary.chunk_indexes:
+    if not (first <= c.message_start_time <= c.message_end_time <= last):
+        problems.append(f"a chunk indexed at [{c.message_start_time}, {c.message_end_time}]")
+        break
+print(json.dumps({"log": log, "counts": counts, "chunks": len(summary.chunk_indexes), "problems": problems}))
 sys.exit(1 if problems else 0)

@@ -308,12 +308,14 @@ fn write(
         .filter(|&t| t > 0)
         .min();
     for (header, data, _) in &found.messages {
-        let Some((_, topic, _, _)) = found.channels.get(&header.channel_id) else {
+        let Some((_, topic, encoding, _)) = found.channels.get(&header.channel_id) else {
             out.orphaned += 1;
             continue;
         };
         let mut header = *header;
-        if let (0, Some(t)) = (header.log_time, start) {
+        // Only the JSON build's (encoding `json`) one-offs: a log of today
+        // whose run began at time 0 keeps its times.
+        if let (0, Some(t), "json") = (header.log_time, start, encoding.as_str()) {
             if crate::writer::topics::ONE_OFFS.contains(&topic.as_str()) {
                 (header.log_time, header.publish_time) = (t, t);
                 out.restamped += 1;

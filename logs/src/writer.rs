@@ -333,6 +333,9 @@ struct OneOffs {
     info: RunInfo,
     run: u16,
     scene: u16,
+    /// Metadata records to write after them: one written earlier would
+    /// close the first chunk with no message in it (see `begin`).
+    metadata: Vec<mcap::records::Metadata>,
 }
 
 /// The writer thread's state.
@@ -409,7 +412,26 @@ impl FileWriter {
         )?;
         let scene = foxglove::octorotor(o.info.arm_length_m, time_ns);
         self.write(o.scene, 0, time_ns, time_ns, &scene)?;
-        self.mcap.flush().map_err(|e| self.mcap_error(e))
+        self.mcap.flush().map_err(|e| self.mcap_error(e))?;
+        for m in &o.metadata {
+            self.mcap
+                .write_metadata(m)
+                .map_err(|e| self.mcap_error(e))?;
+        }
+        Ok(())
+    }
+
+    /// A metadata record: written now, or after the one-off messages when
+    /// they are still to come (see [`OneOffs::metadata`]).
+    fn metadata(&mut self, m: mcap::records::Metadata) -> Result<(), LogError> {
+        match self.one_offs.as_mut() {
+            Some(o) => o.metadata.push(m),
+            None => self
+                .mcap
+                .write_metadata(&m)
+                .map_err(|e| self.mcap_error(e))?,
+        }
+        Ok(())
     }
 
     fn cycle(&mut self, rec: &CycleLog) -> Result<(), LogError> {
@@ -570,21 +592,21 @@ impl LogSink {
         let mut topics = BTreeMap::new();
         let (run, scene, channels) =
             add_channels(&mut mcap, info, &mut topics, tap.as_mut()).map_err(mcap_err)?;
-        mcap.write_metadata(&mcap::records::Metadata {
-            name: "octohil".to_string(),
-            metadata,
-        })
-        .map_err(mcap_err)?;
-        // What the run is, on disk before its first cycle: the header, the
-        // schemas, the channels and the metadata. The one-off messages wait
-        // for the run's first time.
-        mcap.flush().map_err(mcap_err)?;
+        // Nothing goes to disk before the run's first time: the schemas and
+        // channels sit in the first chunk, and a chunk flushed with no
+        // message in it is indexed at time 0, which a viewer reads as the
+        // start of the log. `begin` writes the one-offs into that chunk and
+        // flushes it (a run killed before then leaves an empty file).
         let file = FileWriter {
             mcap,
             one_offs: Some(OneOffs {
                 info: info.clone(),
                 run,
                 scene,
+                metadata: vec![mcap::records::Metadata {
+                    name: "octohil".to_string(),
+                    metadata,
+                }],
             }),
             last_log_time_ns: 0,
             free_flight: info.scenario == "free",
@@ -712,10 +734,9 @@ fn writer_loop(
     loop {
         while let Ok(c) = control.try_recv() {
             match c {
-                Control::Metadata(name, metadata) => file
-                    .mcap
-                    .write_metadata(&mcap::records::Metadata { name, metadata })
-                    .map_err(|e| file.mcap_error(e))?,
+                Control::Metadata(name, metadata) => {
+                    file.metadata(mcap::records::Metadata { name, metadata })?;
+                }
                 Control::Begin(t) => file.begin(t)?,
                 Control::Finish(a) => finish = Some(a),
             }

@@ -458,6 +458,24 @@ fn assert_inside_the_run(bytes: &[u8], what: &str) {
             "{what}: {one_off} at cycle 0's release"
         );
     }
+    // A viewer sizes its timeline from the summary: the statistics and
+    // every chunk's index, an empty chunk's included.
+    let summary = mcap::Summary::read(bytes)
+        .expect("summary")
+        .expect("a complete file");
+    let stats = summary.stats.expect("statistics");
+    assert_eq!(
+        (stats.message_start_time, stats.message_end_time),
+        (first, last),
+        "{what}"
+    );
+    for c in &summary.chunk_indexes {
+        let span = c.message_start_time..=c.message_end_time;
+        assert!(
+            (first..=last).contains(span.start()) && (first..=last).contains(span.end()),
+            "{what}: a chunk indexed at {span:?}, outside [{first}, {last}]"
+        );
+    }
 }
 
 #[test]

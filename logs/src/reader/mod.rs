@@ -201,6 +201,9 @@ fn walk_records(
     bytes: &[u8],
     each: &mut impl FnMut(mcap::records::Record<'_>) -> Result<(), String>,
 ) -> Result<bool, String> {
+    if bytes.is_empty() {
+        return Err("the file is empty: its run ended before it logged anything".to_string());
+    }
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err("not MCAP: no MCAP magic at the start".to_string());
     }
