@@ -245,6 +245,10 @@ fn realtime_setup(
 /// Stops the roles (the plant by its last release, both by SIGTERM) and
 /// lists every process the run had.
 fn stop_roles(mut started: setup::Started, cycles: u64) -> Vec<ProcessJson> {
+    // Before the last release: the controller ends when the plant passes it
+    // on, and must not be started again for that.
+    started.plant.stop_respawning();
+    started.controller.stop_respawning();
     let _ = started.ports.send_release(&Release {
         cycle: cycles,
         status: status::FINAL,

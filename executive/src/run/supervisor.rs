@@ -148,6 +148,12 @@ impl Supervisor {
         }
     }
 
+    /// No more respawns: the run is ending, and a process that ends now
+    /// (the controller, told by the plant's last state) has done its work.
+    pub fn stop_respawning(&self) {
+        self.stop.store(true, Ordering::SeqCst);
+    }
+
     /// Stops the role: no more respawns, SIGTERM, SIGKILL after `grace`.
     pub fn shutdown(mut self, grace: Duration) {
         self.stop.store(true, Ordering::SeqCst);
@@ -197,6 +203,13 @@ fn supervise(
         status.pid.store(child.id(), Ordering::SeqCst);
         if let Ok(mut pids) = status.pids.lock() {
             pids.push(child.id());
+        }
+        // Stopped while this one was starting: `shutdown` saw no live
+        // process to signal, so end it here rather than wait on it forever.
+        if !first && stop.load(Ordering::SeqCst) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return;
         }
         status.alive.store(true, Ordering::SeqCst);
         status.generation.fetch_add(1, Ordering::SeqCst);
