@@ -27,9 +27,10 @@ impl Default for Pose {
 /// errors are the true relative pose at `t_k` in the body frame, the wrench
 /// is the one applied over `[t_k, t_k + T]`, body frame.
 ///
-/// The serialised form is the `/octohil/cycle` message; the parts marked
-/// "own channel" travel in messages of their own (see `writer`) and the
-/// reader puts them back.
+/// Its message is `/octohil/cycle` (`octohil.Cycle`, see `schema`); the
+/// parts marked "own channel" travel in messages of their own (see
+/// `writer`) and the reader puts them back. The serde form is the JSON of
+/// the logs written before protobuf, which the reader still reads.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct CycleLog {
     /// Cycle number k.
@@ -54,9 +55,9 @@ pub struct CycleLog {
     /// saturation changed it (see [`CycleLog::unsaturated_or_applied`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unsaturated: Option<[f64; 6]>,
-    /// The state the controller was given, only when the plant was a board:
-    /// a simulated plant's is the true state with seeded noise, which
-    /// `replay` draws again.
+    /// The state the controller was given: kept by default (`[logs]
+    /// measured`), always when the plant was a board. A simulated plant's is
+    /// the true state with seeded noise, which `replay` can draw again.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measured: Option<MeasuredState>,
     /// Per-axis rotor thrusts F1..F4 [N] (the rotor speeds follow from the

@@ -60,7 +60,7 @@ pub fn server_info(name: &str, session_id: &str) -> String {
     .to_string()
 }
 
-/// An `advertise` message for `channels` (JSON messages, JSON Schemas).
+/// An `advertise` message for `channels` (protobuf messages, their descriptors in base64).
 #[must_use]
 pub fn advertise(channels: &[ChannelInfo]) -> String {
     let channels: Vec<_> = channels
