@@ -27,7 +27,7 @@ with open(log, "rb") as f:
         times[channel.topic].append((message.log_time, message.publish_time))
         if channel.topic == "/octohil/cycle" and decoded.cycle != message.sequence:
             problems.append(f"cycle {decoded.cycle} in message {message.sequence}")
-        if channel.topic == "/tf" and len(decoded.transforms) != 2:
+        if channel.topic == "/tf" and [t.child_frame_id for t in decoded.transforms] != ["body", "desired", "vehicle"]:
             problems.append(f"/tf {message.sequence}: {len(decoded.transforms)} transforms")
         if channel.topic == "/octohil/cycle" and len(decoded.measured.position) != 3:
             problems.append(f"cycle {message.sequence}: no measured state")

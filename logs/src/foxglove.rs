@@ -22,6 +22,32 @@ pub const WORLD: &str = "world";
 pub const BODY: &str = "body";
 /// The desired pose's frame.
 pub const DESIRED: &str = "desired";
+/// The body's origin with the world's axes (no rotation): what a 3D view
+/// follows, so that following the vehicle does not turn the world with it.
+pub const VEHICLE: &str = "vehicle";
+
+/// Which of the log's frames a transform is of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Frame {
+    /// [`BODY`]: the vehicle's true pose.
+    Body,
+    /// [`DESIRED`]: the target.
+    Desired,
+    /// Any other ([`VEHICLE`] repeats the body's position).
+    Other,
+}
+
+impl Frame {
+    /// The frame a transform to `child_frame_id` is of.
+    #[must_use]
+    pub fn of(child_frame_id: &str) -> Self {
+        match child_frame_id {
+            BODY => Self::Body,
+            DESIRED => Self::Desired,
+            _ => Self::Other,
+        }
+    }
+}
 
 /// A time in nanoseconds since the Unix epoch as Foxglove's `Timestamp`
 /// (whose seconds are a u32: saturated after 2106).
@@ -82,15 +108,33 @@ pub fn pose_of(t: &FrameTransform) -> Pose {
     }
 }
 
-/// `/tf`'s message for a run: `world -> body`, and `world -> desired` when
-/// the run has a target (free flight has none).
+/// `/tf`'s message for a run: `world -> body`, `world -> desired` when the
+/// run has a target (free flight has none), then `world -> vehicle`.
 #[must_use]
 pub fn transforms(with_desired: bool) -> FrameTransforms {
     let mut transforms = vec![from_world(BODY, 0, &Pose::default())];
     if with_desired {
         transforms.push(from_world(DESIRED, 0, &Pose::default()));
     }
+    transforms.push(from_world(VEHICLE, 0, &Pose::default()));
     FrameTransforms { transforms }
+}
+
+/// Puts a cycle's poses at `time_ns` into a message of [`transforms`],
+/// keeping its frames (no allocation).
+pub fn set_poses(m: &mut FrameTransforms, time_ns: u64, vehicle: &Pose, desired: &Pose) {
+    let position_only = Pose {
+        position: vehicle.position,
+        ..Pose::default()
+    };
+    for t in &mut m.transforms {
+        let pose = match Frame::of(&t.child_frame_id) {
+            Frame::Body => vehicle,
+            Frame::Desired => desired,
+            Frame::Other => &position_only,
+        };
+        set_pose(t, time_ns, pose);
+    }
 }
 
 /// An event as `foxglove.Log`.
@@ -246,8 +290,28 @@ mod tests {
                 .map(|t| t.child_frame_id)
                 .collect()
         };
-        assert_eq!(frames(true), [BODY, DESIRED]);
-        assert_eq!(frames(false), [BODY]);
+        assert_eq!(frames(true), [BODY, DESIRED, VEHICLE]);
+        assert_eq!(frames(false), [BODY, VEHICLE]);
+    }
+
+    #[test]
+    fn the_followed_frame_has_the_body_s_position_and_no_rotation() {
+        let body = Pose {
+            position: [1.0, 2.0, 3.0],
+            attitude: [0.0, 1.0, 0.0, 0.0],
+        };
+        let target = Pose {
+            position: [4.0, 5.0, 6.0],
+            ..Pose::default()
+        };
+        let mut m = transforms(true);
+        set_poses(&mut m, 9, &body, &target);
+        let poses: Vec<Pose> = m.transforms.iter().map(pose_of).collect();
+        assert_eq!(poses[0], body);
+        assert_eq!(poses[1], target);
+        assert_eq!(poses[2].position, body.position);
+        assert_eq!(poses[2].attitude, [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(Frame::of(&m.transforms[2].child_frame_id), Frame::Other);
     }
 
     #[test]

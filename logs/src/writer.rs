@@ -456,10 +456,7 @@ impl FileWriter {
             self.write(id, k, t, p, &schema::actuators_message(k, a))?;
         }
         let mut transforms = std::mem::take(&mut self.transforms);
-        let poses = [&rec.vehicle, &rec.desired];
-        for (frame, pose) in transforms.transforms.iter_mut().zip(poses) {
-            foxglove::set_pose(frame, t, pose);
-        }
+        foxglove::set_poses(&mut transforms, t, &rec.vehicle, &rec.desired);
         let written = self.write(tf, k, t, p, &transforms);
         self.transforms = transforms;
         written?;

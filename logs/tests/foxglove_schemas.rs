@@ -72,7 +72,7 @@ fn every_foxglove_channel_carries_foxglove_s_descriptors_and_decodes() {
                     .iter()
                     .map(|t| t.child_frame_id.as_str())
                     .collect();
-                assert_eq!(frames, ["body", "desired"]);
+                assert_eq!(frames, ["body", "desired", "vehicle"]);
                 for t in &t.transforms {
                     assert_eq!(t.parent_frame_id, "world");
                     let stamp = t.timestamp.expect("stamped").total_nanos();

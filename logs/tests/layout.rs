@@ -112,6 +112,19 @@ fn check(name: &str, layout: &str, infos: &[RunInfo]) -> usize {
                 );
                 checked += 1;
             }
+            if let Some(frame) = config["followTf"].as_str() {
+                let frames: Vec<&str> = messages["/tf"]["transforms"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|t| t["child_frame_id"].as_str())
+                    .collect();
+                assert!(
+                    frames.contains(&frame),
+                    "{mode}: {id} follows {frame}, not in {frames:?}"
+                );
+                checked += 1;
+            }
             for topic in config["topics"]
                 .as_object()
                 .into_iter()
@@ -188,5 +201,8 @@ fn every_path_of_the_free_flight_layout_is_in_a_free_flight_log() {
         .as_array()
         .expect("transforms")
         .len();
-    assert_eq!(frames, 1, "no desired frame in free flight");
+    assert_eq!(
+        frames, 2,
+        "body and vehicle, no desired frame in free flight"
+    );
 }

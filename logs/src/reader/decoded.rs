@@ -4,7 +4,7 @@
 
 use prost::Message;
 
-use crate::foxglove;
+use crate::foxglove::{self, Frame};
 use crate::record::{Actuators, CycleLog, Level, Pose, RunInfo};
 use crate::schema::{self, octohil};
 use crate::timing::{CycleStatus, CycleTiming};
@@ -23,16 +23,11 @@ pub enum Decoded {
     Actuators(u64, Box<Actuators>),
     /// Poses from `world`, by child frame (`/tf`, or the older `/tf/body`
     /// and `/tf/desired`), of the message's cycle.
-    Poses(Vec<(bool, Pose)>),
+    Poses(Vec<(Frame, Pose)>),
     /// `/events`: how serious, and `kind: detail`.
     Event(Level, String),
     /// A topic the reader does not need (the drawing, another program's).
     Other,
-}
-
-/// Whether a transform's child is the vehicle's body (else the target).
-pub fn is_body(child_frame_id: &str) -> bool {
-    child_frame_id == foxglove::BODY
 }
 
 /// A protobuf message of `topic`.
@@ -59,7 +54,7 @@ pub fn protobuf(topic: &str, data: &[u8]) -> Result<Decoded, String> {
             Decoded::Poses(
                 m.transforms
                     .iter()
-                    .map(|t| (is_body(&t.child_frame_id), foxglove::pose_of(t)))
+                    .map(|t| (Frame::of(&t.child_frame_id), foxglove::pose_of(t)))
                     .collect(),
             )
         }

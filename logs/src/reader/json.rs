@@ -6,7 +6,8 @@
 
 use serde::Deserialize;
 
-use super::decoded::{is_body, Decoded};
+use super::decoded::Decoded;
+use crate::foxglove::Frame;
 use crate::record::{Actuators, CycleLog, Level, Pose, RunInfo};
 use crate::timing::{CycleStatus, CycleTiming};
 use crate::writer::topics;
@@ -31,13 +32,13 @@ struct FrameTransform {
 }
 
 impl FrameTransform {
-    fn pose(&self) -> (bool, Pose) {
+    fn pose(&self) -> (Frame, Pose) {
         let (p, q) = (&self.translation, &self.rotation);
         let pose = Pose {
             position: [p.x, p.y, p.z],
             attitude: [q.w, q.x, q.y, q.z],
         };
-        (is_body(&self.child_frame_id), pose)
+        (Frame::of(&self.child_frame_id), pose)
     }
 }
 

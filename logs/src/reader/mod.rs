@@ -15,6 +15,7 @@ mod decoded;
 mod json;
 
 use self::decoded::Decoded;
+use crate::foxglove::Frame;
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::record::{CycleLog, EventRecord, RunInfo};
 use crate::timing::{Misses, Timings};
@@ -439,11 +440,11 @@ impl Parts {
             }
             Decoded::Poses(poses) => {
                 let c = part_of(&mut self.cycles, u64::from(sequence), topic)?;
-                for (body, pose) in poses {
-                    if body {
-                        c.vehicle = pose;
-                    } else {
-                        c.desired = pose;
+                for (frame, pose) in poses {
+                    match frame {
+                        Frame::Body => c.vehicle = pose,
+                        Frame::Desired => c.desired = pose,
+                        Frame::Other => {}
                     }
                 }
             }
