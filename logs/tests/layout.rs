@@ -105,9 +105,11 @@ fn check(name: &str, layout: &str, infos: &[RunInfo]) -> usize {
                 let v = field(message, &rest[1..])
                     .unwrap_or_else(|| panic!("{mode}: {id}: {topic} has no field {}", &rest[1..]));
                 // 64-bit integers are strings in JSON; the viewers plot them.
+                // A state-transitions row takes any text (the events).
                 let numeric = v.as_str().is_some_and(|s| s.parse::<u64>().is_ok());
+                let states = id.starts_with("StateTransitions!") && v.is_string();
                 assert!(
-                    v.is_number() || v.is_boolean() || numeric,
+                    v.is_number() || v.is_boolean() || numeric || states,
                     "{mode}: {id}: {value} is not plottable: {v}"
                 );
                 checked += 1;
