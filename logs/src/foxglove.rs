@@ -9,9 +9,9 @@
 //! touches a file.
 
 use foxglove::messages::{
-    log::Level as FoxLevel, ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration,
-    FrameTransform, FrameTransforms, Log, Pose as FoxPose, Quaternion, SceneEntity, SceneUpdate,
-    Timestamp, Vector3,
+    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform,
+    FrameTransforms, Log, Pose as FoxPose, Quaternion, SceneEntity, SceneUpdate, Timestamp,
+    Vector3,
 };
 
 use crate::record::{Level, Pose};
@@ -140,14 +140,9 @@ pub fn set_poses(m: &mut FrameTransforms, time_ns: u64, vehicle: &Pose, desired:
 /// An event as `foxglove.Log`.
 #[must_use]
 pub fn log(time_ns: u64, level: Level, message: String) -> Log {
-    let level = match level {
-        Level::Info => FoxLevel::Info,
-        Level::Warning => FoxLevel::Warning,
-        Level::Error => FoxLevel::Error,
-    };
     Log {
         timestamp: Some(timestamp(time_ns)),
-        level: level as i32,
+        level: i32::from(level.foxglove()),
         message,
         name: "octohil".to_string(),
         file: String::new(),

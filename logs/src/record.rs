@@ -31,7 +31,7 @@ impl Default for Pose {
 /// parts marked "own channel" travel in messages of their own (see
 /// `writer`) and the reader puts them back. The serde form is the JSON of
 /// the logs written before protobuf, which the reader still reads.
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, Deserialize)]
 pub struct CycleLog {
     /// Cycle number k.
     pub cycle: u64,
@@ -47,18 +47,18 @@ pub struct CycleLog {
     /// board's, as it sent it. The project's own laws are pure functions of
     /// the measured state, so for them it is left out and `replay`
     /// recomputes it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub surface: Option<[f64; 6]>,
     /// Applied wrench `[f [N], τ [N·m]]`.
     pub wrench: [f64; 6],
     /// The controller's wrench before saturation `[f, τ]`, only when
     /// saturation changed it (see [`CycleLog::unsaturated_or_applied`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub unsaturated: Option<[f64; 6]>,
     /// The state the controller was given: kept by default (`[logs]
     /// measured`), always when the plant was a board. A simulated plant's is
     /// the true state with seeded noise, which `replay` can draw again.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub measured: Option<MeasuredState>,
     /// Per-axis rotor thrusts F1..F4 [N] (the rotor speeds follow from the
     /// wrench and the airframe; a motor-level board's are in `actuators`).

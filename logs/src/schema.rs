@@ -132,7 +132,7 @@ pub fn fill_cycle(m: &mut octohil::Cycle, rec: &CycleLog, free_flight: bool) {
     }
 }
 
-/// Encodes a filled message into `buf` (cleared first). Into a `Vec`,
+/// Encodes a message into `buf` (cleared first). Into a `Vec`,
 /// prost's encoding cannot fail.
 pub fn encode(m: &impl prost::Message, buf: &mut Vec<u8>) {
     buf.clear();
@@ -243,23 +243,19 @@ pub fn timing_of(m: &octohil::Timing) -> (CycleTiming, CycleStatus) {
     )
 }
 
-/// The `/octohil/actuators` message of a cycle.
-#[must_use]
-pub fn actuators_message(cycle: u64, a: &Actuators) -> octohil::Actuators {
+/// Fills `m` with the `/octohil/actuators` message of a cycle.
+pub fn fill_actuators(m: &mut octohil::Actuators, cycle: u64, a: &Actuators) {
     let s = &a.sensors;
-    octohil::Actuators {
-        cycle,
-        motors: a.motors.to_vec(),
-        rotor_speed: a.rotor_speed.to_vec(),
-        sensors: Some(octohil::SensorSample {
-            accel: s.accel.to_vec(),
-            gyro: s.gyro.to_vec(),
-            mag: s.mag.to_vec(),
-            abs_pressure_hpa: Some(s.abs_pressure_hpa),
-            pressure_alt_m: Some(s.pressure_alt_m),
-            temperature_c: Some(s.temperature_c),
-        }),
-    }
+    m.cycle = cycle;
+    refill(&mut m.motors, &a.motors);
+    refill(&mut m.rotor_speed, &a.rotor_speed);
+    let into = m.sensors.get_or_insert_with(Default::default);
+    refill(&mut into.accel, &s.accel);
+    refill(&mut into.gyro, &s.gyro);
+    refill(&mut into.mag, &s.mag);
+    into.abs_pressure_hpa = Some(s.abs_pressure_hpa);
+    into.pressure_alt_m = Some(s.pressure_alt_m);
+    into.temperature_c = Some(s.temperature_c);
 }
 
 /// What a read `/octohil/actuators` message holds.
@@ -407,8 +403,9 @@ mod tests {
             rotor_speed: [-0.0; 8],
             sensors: SensorSample::from_array([1.0; 12]),
         };
-        let back = octohil::Actuators::decode(&actuators_message(4, &a).encode_to_vec()[..])
-            .expect("decodes");
+        let mut m = octohil::Actuators::default();
+        fill_actuators(&mut m, 4, &a);
+        let back = octohil::Actuators::decode(&m.encode_to_vec()[..]).expect("decodes");
         assert_eq!(actuators_of(&back).expect("whole"), a);
     }
 

@@ -353,6 +353,7 @@ struct FileWriter {
     free_flight: bool,
     /// The per-cycle messages, refilled each cycle (no allocation).
     cycle_message: octohil::Cycle,
+    actuators_message: octohil::Actuators,
     transforms: FrameTransforms,
     path: PathBuf,
     buf: Vec<u8>,
@@ -377,6 +378,17 @@ impl FileWriter {
         message: &impl prost::Message,
     ) -> Result<(), LogError> {
         schema::encode(message, &mut self.buf);
+        self.write_encoded(channel_id, sequence, log_time, publish_time)
+    }
+
+    /// Writes the message already encoded in `buf` (and hands it to the tap).
+    fn write_encoded(
+        &mut self,
+        channel_id: u16,
+        sequence: u64,
+        log_time: u64,
+        publish_time: u64,
+    ) -> Result<(), LogError> {
         let header = MessageHeader {
             channel_id,
             sequence: u32::try_from(sequence).unwrap_or(u32::MAX),
@@ -443,23 +455,21 @@ impl FileWriter {
         let Channels {
             cycle, timing, tf, ..
         } = self.channels;
-        let mut message = std::mem::take(&mut self.cycle_message);
-        schema::fill_cycle(&mut message, rec, self.free_flight);
-        let written = self.write(cycle, k, t, p, &message);
-        self.cycle_message = message;
-        written?;
+        schema::fill_cycle(&mut self.cycle_message, rec, self.free_flight);
+        schema::encode(&self.cycle_message, &mut self.buf);
+        self.write_encoded(cycle, k, t, p)?;
         if let Some(id) = timing {
             let m = schema::timing_message(k, &rec.timing, &rec.status);
             self.write(id, k, t, p, &m)?;
         }
         if let (Some(id), Some(a)) = (self.channels.actuators, &rec.actuators) {
-            self.write(id, k, t, p, &schema::actuators_message(k, a))?;
+            schema::fill_actuators(&mut self.actuators_message, k, a);
+            schema::encode(&self.actuators_message, &mut self.buf);
+            self.write_encoded(id, k, t, p)?;
         }
-        let mut transforms = std::mem::take(&mut self.transforms);
-        foxglove::set_poses(&mut transforms, t, &rec.vehicle, &rec.desired);
-        let written = self.write(tf, k, t, p, &transforms);
-        self.transforms = transforms;
-        written?;
+        foxglove::set_poses(&mut self.transforms, t, &rec.vehicle, &rec.desired);
+        schema::encode(&self.transforms, &mut self.buf);
+        self.write_encoded(tf, k, t, p)?;
         // Close the chunk once a second of log time, so a kill loses little.
         match self.last_flush_ns {
             None => self.last_flush_ns = Some(t),
@@ -608,6 +618,7 @@ impl LogSink {
             last_log_time_ns: 0,
             free_flight: info.scenario == "free",
             cycle_message: octohil::Cycle::default(),
+            actuators_message: octohil::Actuators::default(),
             transforms: foxglove::transforms(info.scenario != "free"),
             topics,
             tap,
