@@ -96,8 +96,9 @@ fn the_mavlink_cycle_path_allocates_nothing() {
         }
         black_box(tracker.answer(k));
         let applied = actuator.apply(&Actuation::Motors(u));
+        let before = vehicle.measure();
         vehicle.step(&s.plant, &applied.wrench, k as f64 / s.rate_hz, s.step_s());
-        vehicle.rest_on(&ground);
+        vehicle.rest_on(&ground, &before, s.step_s());
     };
     for k in 0..10 {
         cycle(k);

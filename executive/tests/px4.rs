@@ -114,12 +114,18 @@ fn assert_log_has_the_actuators(path: &std::path::Path) {
     assert!(log.info.motor_level);
     let on_ground = log.cycles[100].actuators.expect("cycle 100 has actuators");
     assert_eq!(on_ground.motors, [0.0; 8]);
+    // Within 6 sigma of the default sensor noise (a 1-m height is 0.12 hPa).
+    let noise = plant::sensors::SensorNoise::MEMS;
     let a = on_ground.sensors.accel;
+    let within = 6.0 * noise.accel_mps2;
     assert!(
-        a[0].abs() < 1e-9 && a[1].abs() < 1e-9 && (a[2] + 9.81).abs() < 1e-6,
+        a[0].abs() < within && a[1].abs() < within && (a[2] + 9.81).abs() < within,
         "{a:?}"
     );
-    assert!((on_ground.sensors.pressure_alt_m - 488.0).abs() < 1e-3);
+    let metres = 6.0 * noise.baro_hpa / 0.12;
+    assert!((on_ground.sensors.pressure_alt_m - 488.0).abs() < metres);
+    let still = log.cycles[101].actuators.expect("cycle 101 has actuators");
+    assert_ne!(still.sensors.accel, a, "the noise changes every sample");
     let climbing = log.cycles[500].actuators.expect("cycle 500 has actuators");
     assert!(
         climbing.motors.iter().all(|&u| u > 0.2),

@@ -106,6 +106,8 @@ impl EarthField {
 }
 
 /// White noise (1σ) and constant bias of the synthesized sensors.
+/// `Default` is none at all; [`SensorNoise::MEMS`] is what a board is fed
+/// unless told otherwise.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SensorNoise {
     /// Accelerometer noise [m/s²].
@@ -122,6 +124,41 @@ pub struct SensorNoise {
     pub baro_hpa: f64,
 }
 
+impl SensorNoise {
+    /// Per-sample levels of a quiet modern MEMS IMU and barometer, no bias
+    /// (MATH.md D23): PX4's estimator needs readings that change, and
+    /// refuses to arm on a sensor that repeats itself exactly.
+    pub const MEMS: Self = Self {
+        accel_mps2: 0.02,
+        accel_bias_mps2: [0.0; 3],
+        gyro_radps: 0.003,
+        gyro_bias_radps: [0.0; 3],
+        mag_gauss: 0.001,
+        baro_hpa: 0.01,
+    };
+}
+
+/// The IMU's full scale: a reading beyond it saturates there, as a real
+/// sensor's does, rather than wrapping in a board's fixed-point sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuRange {
+    /// Accelerometer full scale, each axis [m/s²].
+    pub accel_mps2: f64,
+    /// Gyroscope full scale, each axis [rad/s].
+    pub gyro_radps: f64,
+}
+
+impl Default for ImuRange {
+    /// ±16 g and ±2000 °/s: the scales PX4 SITL stores its samples at, and
+    /// the widest of the common flight-board IMUs.
+    fn default() -> Self {
+        Self {
+            accel_mps2: 16.0 * STANDARD_GRAVITY,
+            gyro_radps: 2000.0_f64.to_radians(),
+        }
+    }
+}
+
 /// Everything the sensors need besides the state.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SensorParams {
@@ -133,6 +170,8 @@ pub struct SensorParams {
     pub temperature_c: Option<f64>,
     /// Noise and bias.
     pub noise: SensorNoise,
+    /// The IMU's full scale.
+    pub range: ImuRange,
 }
 
 /// ISA pressure at `altitude_m` above mean sea level (troposphere) [Pa].
@@ -267,8 +306,15 @@ impl Sensors {
         let accel = ned::body_to_frd(specific_force).into();
         let gyro = ned::body_to_frd(&truth.angular_velocity).into();
         let mag = ned::ned_to_frd(&q_ned, &self.field_ned).into();
-        let accel = self.noisy(accel, noise.accel_mps2, noise.accel_bias_mps2);
-        let gyro = self.noisy(gyro, noise.gyro_radps, noise.gyro_bias_radps);
+        let range = self.params.range;
+        let accel = saturate(
+            self.noisy(accel, noise.accel_mps2, noise.accel_bias_mps2),
+            range.accel_mps2,
+        );
+        let gyro = saturate(
+            self.noisy(gyro, noise.gyro_radps, noise.gyro_bias_radps),
+            range.gyro_radps,
+        );
         let mag = self.noisy(mag, noise.mag_gauss, [0.0; 3]);
         let altitude = self.altitude_m(truth);
         let abs_pressure_hpa = isa_pressure_pa(altitude) / 100.0 + self.baro_noise();
@@ -358,6 +404,11 @@ impl Sensors {
     }
 }
 
+/// Each axis of `x` held to `±full_scale`.
+fn saturate(x: [f64; 3], full_scale: f64) -> [f64; 3] {
+    x.map(|v| v.clamp(-full_scale, full_scale))
+}
+
 /// The specific force over the step that ended at `after` [m/s²], body
 /// frame (FLU): the mean inertial acceleration `(v_I(t_k) − v_I(t_{k−1})) / h`
 /// less gravity, in the body axes at `t_k`. It holds every force but
@@ -435,6 +486,20 @@ mod tests {
             s.pressure_alt_m
         );
         assert!((s.abs_pressure_hpa * 100.0 - isa_pressure_pa(500.0)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn beyond_its_full_scale_a_reading_saturates_and_within_it_is_kept() {
+        let mut s = sensors();
+        let range = ImuRange::default();
+        let mut truth = at_rest(Vector3::zeros(), Quaternion::identity());
+        truth.angular_velocity = Vector3::new(50.0, -1.0, 0.0);
+        // 20 g up (FLU) reads -16 g on FRD z; 1 g sideways is kept.
+        let x = s.imu(&truth, &Vector3::new(0.0, 9.81, 20.0 * STANDARD_GRAVITY));
+        assert_eq!(x.accel, [0.0, -9.81, -range.accel_mps2]);
+        assert_eq!(x.gyro, [range.gyro_radps, 1.0, 0.0]);
+        assert!((range.accel_mps2 - 156.906_4).abs() < 1e-9);
+        assert!((range.gyro_radps - 34.906_585).abs() < 1e-6);
     }
 
     #[test]

@@ -156,6 +156,24 @@ pub const SECTIONS: &[Section] = &[
                 doc: &["Coulomb friction of the landing gear on the ground (free flight only)."],
                 unset_example: None,
             },
+            Key {
+                name: "gear_stiffness_n_per_m",
+                rule: Rule::Positive,
+                doc: &["The landing gear (free flight only): a spring and a damper that push, never", "pull, critically damped for Table 3's mass; the vehicle stands at z = 0 with", "the gear carrying its weight (MATH.md D22)."],
+                unset_example: None,
+            },
+            Key {
+                name: "gear_damping_n_s_per_m",
+                rule: Rule::NonNegative,
+                doc: &[],
+                unset_example: None,
+            },
+            Key {
+                name: "gear_travel_m",
+                rule: Rule::Positive,
+                doc: &["How far the gear compresses below its rest before it bottoms out."],
+                unset_example: None,
+            },
         ],
     },
     Section {
@@ -709,7 +727,7 @@ pub const SECTIONS: &[Section] = &[
             Key {
                 name: "accel_noise_mps2",
                 rule: Rule::NonNegative,
-                doc: &["IMU and barometer noise (1 sigma) and bias; the [noise] levels act on the", "pose of the paper's scenario, not on these sensors."],
+                doc: &["IMU and barometer noise (1 sigma per sample) and bias: a quiet MEMS IMU's", "(MATH.md D23). PX4 refuses a sensor whose readings never change, so keep", "them above 0 for a PX4 board. The [noise] levels act on the pose of the", "paper's scenario, not on these sensors."],
                 unset_example: None,
             },
             Key {
@@ -740,6 +758,24 @@ pub const SECTIONS: &[Section] = &[
                 name: "baro_noise_hpa",
                 rule: Rule::NonNegative,
                 doc: &[],
+                unset_example: None,
+            },
+            Key {
+                name: "accel_range_mps2",
+                rule: Rule::Positive,
+                doc: &["IMU full scale, each axis: a reading beyond it saturates (PX4's +-16 g and", "+-2000 deg/s)."],
+                unset_example: None,
+            },
+            Key {
+                name: "gyro_range_radps",
+                rule: Rule::Positive,
+                doc: &[],
+                unset_example: None,
+            },
+            Key {
+                name: "connect_timeout_s",
+                rule: Rule::Positive,
+                doc: &["Longest wait for a board on TCP (PX4 SITL) to connect when the run starts;", "start PX4 within it. A board on a serial port or UDP is not waited for: until", "its first command every motor stays at 0 and no cycle is a miss."],
                 unset_example: None,
             },
         ],

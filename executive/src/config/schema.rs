@@ -179,6 +179,12 @@ pub struct VehicleSection {
     pub gravity_mps2: f64,
     /// Coulomb friction of the landing gear on the ground (free flight).
     pub ground_friction: f64,
+    /// The landing gear's spring [N/m] (free flight).
+    pub gear_stiffness_n_per_m: f64,
+    /// The landing gear's damper [N·s/m] (free flight).
+    pub gear_damping_n_s_per_m: f64,
+    /// How far the gear compresses below its rest before a rigid stop [m].
+    pub gear_travel_m: f64,
 }
 
 /// `[initial]`: the vehicle's state at t = 0.
@@ -428,12 +434,21 @@ pub struct MavlinkSection {
     pub mag_noise_gauss: f64,
     /// Barometer white noise, 1σ [hPa].
     pub baro_noise_hpa: f64,
+    /// Accelerometer full scale, each axis [m/s²].
+    pub accel_range_mps2: f64,
+    /// Gyroscope full scale, each axis [rad/s].
+    pub gyro_range_radps: f64,
+    /// Longest wait for a board on TCP (PX4 SITL) to connect when the run
+    /// starts [s].
+    pub connect_timeout_s: f64,
 }
 
 impl Default for MavlinkSection {
     fn default() -> Self {
         let home = plant::sensors::Home::default();
         let field = plant::sensors::EarthField::default();
+        let noise = plant::sensors::SensorNoise::MEMS;
+        let range = plant::sensors::ImuRange::default();
         Self {
             motor_map: [1, 2, 3, 4, 5, 6, 7, 8],
             gps_hz: 10.0,
@@ -447,12 +462,15 @@ impl Default for MavlinkSection {
             mag_declination_deg: field.declination_deg,
             mag_inclination_deg: field.inclination_deg,
             temperature_c: None,
-            accel_noise_mps2: 0.0,
-            accel_bias_mps2: [0.0; 3],
-            gyro_noise_radps: 0.0,
-            gyro_bias_radps: [0.0; 3],
-            mag_noise_gauss: 0.0,
-            baro_noise_hpa: 0.0,
+            accel_noise_mps2: noise.accel_mps2,
+            accel_bias_mps2: noise.accel_bias_mps2,
+            gyro_noise_radps: noise.gyro_radps,
+            gyro_bias_radps: noise.gyro_bias_radps,
+            mag_noise_gauss: noise.mag_gauss,
+            baro_noise_hpa: noise.baro_hpa,
+            accel_range_mps2: range.accel_mps2,
+            gyro_range_radps: range.gyro_radps,
+            connect_timeout_s: 60.0,
         }
     }
 }
@@ -668,11 +686,15 @@ impl Default for NoiseSection {
 
 impl Default for VehicleSection {
     fn default() -> Self {
+        let gear = plant::ground::Ground::default();
         Self {
             mass_kg: 1.282,
             inertia_kg_m2: [4.586e-3, 4.856e-3, 8.801e-3],
             gravity_mps2: 9.81,
-            ground_friction: plant::ground::Ground::default().friction,
+            ground_friction: gear.friction,
+            gear_stiffness_n_per_m: gear.stiffness_n_per_m,
+            gear_damping_n_s_per_m: gear.damping_n_s_per_m,
+            gear_travel_m: gear.travel_m,
         }
     }
 }

@@ -24,7 +24,7 @@ use super::schema::{
     ScenarioKind,
 };
 use plant::ground::Ground;
-use plant::sensors::{EarthField, Home, SensorNoise, SensorParams};
+use plant::sensors::{EarthField, Home, ImuRange, SensorNoise, SensorParams};
 
 /// Free flight's start: on the ground at the home point, level, at rest,
 /// nose north (a quarter turn about up from the model's east-pointing x:
@@ -152,6 +152,11 @@ impl Config {
             kind: s.kind,
             ground: free.then_some(Ground {
                 friction: self.vehicle.ground_friction,
+                stiffness_n_per_m: self.vehicle.gear_stiffness_n_per_m,
+                damping_n_s_per_m: self.vehicle.gear_damping_n_s_per_m,
+                travel_m: self.vehicle.gear_travel_m,
+                mass_kg: body.mass,
+                gravity,
             }),
             motor_time_constant_s: self.rotors.motor_time_constant_s,
             mavlink,
@@ -228,6 +233,10 @@ impl Config {
                     gyro_bias_radps: m.gyro_bias_radps,
                     mag_gauss: m.mag_noise_gauss,
                     baro_hpa: m.baro_noise_hpa,
+                },
+                range: ImuRange {
+                    accel_mps2: m.accel_range_mps2,
+                    gyro_radps: m.gyro_range_radps,
                 },
             },
         })

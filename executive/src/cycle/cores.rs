@@ -70,10 +70,13 @@ impl PlantCore {
     }
 
     fn step(&mut self, applied: &DualVector, t: f64, h: f64) {
+        let Some(ground) = &self.ground else {
+            self.state.step(&self.params, applied, t, h);
+            return;
+        };
+        let before = self.state.measure();
         self.state.step(&self.params, applied, t, h);
-        if let Some(ground) = &self.ground {
-            self.state.rest_on(ground);
-        }
+        self.state.rest_on(ground, &before, h);
     }
 
     /// Gravity [m/s²], for the specific force of consecutive states

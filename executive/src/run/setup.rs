@@ -194,6 +194,12 @@ fn spawn(
             e.seed.to_string(),
         ]);
     }
+    // A PX4 board's bridge waits for the board to connect before it is up.
+    let controller_startup = if exec.mavlink_controller() {
+        startup + Duration::from_secs_f64(config.mavlink.connect_timeout_s)
+    } else {
+        startup
+    };
     let controller = Supervisor::start(SpawnSpec {
         role: "controller",
         args: controller_args,
@@ -204,7 +210,7 @@ fn spawn(
         config_json,
         respawn: exec.respawn,
         max_generations: topics::MAX_CONTROLLER_GENERATIONS,
-        startup_timeout: startup,
+        startup_timeout: controller_startup,
     });
     match controller {
         Ok(c) => Ok((plant, c)),

@@ -149,6 +149,11 @@ pub fn assert_mission(trace: &str, rate_hz: f64) {
         (end[0] - 3.0).abs() < 0.1 && end[1].abs() < 0.1,
         "landed at {end:?}"
     );
-    assert_eq!(end[2], 0.0, "on the ground, not in it");
+    // Settled on its gear, which carries the weight at z = 0.
+    assert!(
+        end[2].abs() < 1e-6,
+        "on the ground, not in it: {} m",
+        end[2]
+    );
     assert_eq!(u, 0.0, "disarmed");
 }

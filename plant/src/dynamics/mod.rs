@@ -245,12 +245,12 @@ impl Vehicle {
         }
     }
 
-    /// Lets `ground` act after a step ([`crate::ground`]); true when the
-    /// vehicle touched it. The state is rebuilt from its measurement only
-    /// then, so a flight clear of the ground is integrated exactly as
-    /// without one.
-    pub fn rest_on(&mut self, ground: &Ground) -> bool {
-        let Some(m) = ground.resolve(&self.measure()) else {
+    /// Lets `ground` act after a step of `h` seconds from `before`
+    /// ([`crate::ground`]); true when the vehicle touched it. The state is
+    /// rebuilt from its measurement only then, so a flight clear of the
+    /// ground is integrated exactly as without one.
+    pub fn rest_on(&mut self, ground: &Ground, before: &Measurement, h: f64) -> bool {
+        let Some(m) = ground.resolve(before, &self.measure(), h) else {
             return false;
         };
         *self = match self {

@@ -219,17 +219,21 @@ impl<C: Clock> Px4Bridge<'_, C> {
     }
 }
 
-/// Opens the board's link, waiting for it no longer than the start-up
-/// timeout (PX4 SITL connects when it starts), and the ground station's.
+/// Opens the board's link, waiting for it no longer than
+/// `[mavlink] connect_timeout_s` (PX4 SITL connects when it starts), and
+/// the ground station's.
 fn open_links(
     spec: &MavlinkSpec,
     scenario: &Scenario,
     config: &Config,
 ) -> anyhow::Result<(MavLink, Option<MavLink>)> {
-    let startup = Duration::from_secs_f64(config.executive.startup_timeout_s);
+    let connect = config.mavlink.connect_timeout_s;
+    let startup = Duration::from_secs_f64(connect);
     let link = spec
         .open(End::Host, io::clock::after(startup))
-        .with_context(|| format!("opening the board's link {spec}"))?;
+        .with_context(|| {
+            format!("opening the board's link {spec} (waited up to [mavlink] connect_timeout_s = {connect} s)")
+        })?;
     let gcs = scenario
         .mavlink
         .ground_station
