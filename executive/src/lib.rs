@@ -7,6 +7,8 @@
 //!   events), shared by every way of running it;
 //! - [`px4`]: what PX4's MAVLink HIL messages say, both ways, and which
 //!   command answers a cycle (pure);
+//! - [`ardupilot`]: ArduPilot SITL's JSON backend: which frame is new, the
+//!   state it is answered with, the motor commands, its parameters (pure);
 //! - [`rt`]: the clock, real-time set-up, host facts, the allocation
 //!   counter;
 //! - [`sim`]: the closed loop in one process, as fast as possible;
@@ -25,6 +27,7 @@
 //! The command line itself (`src/main.rs`, `src/cli/`) only parses,
 //! dispatches and prints.
 
+pub mod ardupilot;
 pub mod autopilot;
 pub mod batch;
 pub mod bench;

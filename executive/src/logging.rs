@@ -185,7 +185,7 @@ pub fn open(
     );
     metadata.insert("mode".to_string(), mode.to_string());
     let mut info = run_info(scenario, mode);
-    info.motor_level = config.executive.mavlink_controller();
+    info.motor_level = config.executive.motor_board();
     LogSink::create_tapped(path, &info, metadata, &LogOptions::default(), tap)
 }
 

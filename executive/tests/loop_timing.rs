@@ -255,6 +255,7 @@ fn settings(s: &Scenario) -> LoopSettings {
         spin_ns: 0,
         poll_ns: 0,
         motor_level: false,
+        ardupilot: false,
     }
 }
 

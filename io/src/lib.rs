@@ -16,11 +16,15 @@
 //! - [`over_link`] (`no_std`): the one mapping between the wire messages
 //!   and octolink's, for the host's bridges and for boards;
 //! - [`link_channel`]: any of those links as a transport of the executive's
-//!   wire messages, under the same contract as [`ipc`].
+//!   wire messages, under the same contract as [`ipc`];
+//! - [`ardupilot`] (feature `mavlink`, default): ArduPilot SITL's JSON
+//!   backend, binary servo packets in and one JSON line out over UDP.
 //!
 //! This crate knows nothing of the model or the control laws.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+#[cfg(feature = "mavlink")]
+pub mod ardupilot;
 #[cfg(feature = "socketcan")]
 pub mod can_link;
 #[cfg(feature = "std")]

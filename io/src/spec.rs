@@ -6,7 +6,10 @@
 //! - `pty`, short for `serial:pty`: a PATH of `pty` asks the board emulator
 //!   to open a new pseudo-terminal;
 //! - `mavlink+serial:...`, `mavlink+tcp:...`, `mavlink+udp:...`: a PX4
-//!   board over MAVLink instead of octolink (see `crate::mavlink::spec`).
+//!   board over MAVLink instead of octolink (see `crate::mavlink::spec`);
+//! - `ardupilot+udp[:[HOST:]PORT]`: ArduPilot SITL's JSON backend, servo
+//!   packets in and JSON lines out, not octolink (see
+//!   `crate::ardupilot::spec`; `0.0.0.0:9002` by default).
 
 use std::fmt;
 use std::str::FromStr;
@@ -45,7 +48,21 @@ pub enum LinkSpec {
     /// MAVLink to a PX4 board, not octolink.
     #[cfg(feature = "mavlink")]
     Mavlink(crate::mavlink::MavlinkSpec),
+    /// ArduPilot SITL's JSON backend, not octolink.
+    #[cfg(feature = "mavlink")]
+    Ardupilot(crate::ardupilot::ArdupilotSpec),
 }
+
+/// The kinds of link, for the messages that list them.
+#[cfg(feature = "mavlink")]
+const KINDS: &str =
+    "serial, slcan, can, pty, mavlink+serial, mavlink+tcp, mavlink+udp or ardupilot+udp";
+#[cfg(not(feature = "mavlink"))]
+const KINDS: &str = "serial, slcan, can or pty";
+#[cfg(feature = "mavlink")]
+const MORE_FORMS: &str = ", mavlink+serial:PATH[@BAUD], mavlink+tcp:[HOST[:PORT]], mavlink+udp:HOST:PORT, ardupilot+udp[:[HOST:]PORT]";
+#[cfg(not(feature = "mavlink"))]
+const MORE_FORMS: &str = "";
 
 impl LinkSpec {
     /// Opens this link as `end`. A path of `pty` (the board's end only)
@@ -75,6 +92,13 @@ impl LinkSpec {
                     reason: "a MAVLink link does not carry octolink".to_string(),
                 })
             }
+            #[cfg(feature = "mavlink")]
+            Self::Ardupilot(a) => {
+                return Err(SerialError::Open {
+                    path: a.to_string(),
+                    reason: "an ArduPilot link does not carry octolink".to_string(),
+                })
+            }
             Self::Serial { path, baud } => Box::new(SerialLink::on(port(path, *baud)?)),
             Self::Slcan {
                 path,
@@ -101,6 +125,8 @@ impl LinkSpec {
             Self::Can { .. } => None,
             #[cfg(feature = "mavlink")]
             Self::Mavlink(m) => m.baud(),
+            #[cfg(feature = "mavlink")]
+            Self::Ardupilot(_) => None,
         }
     }
 
@@ -120,6 +146,16 @@ impl LinkSpec {
     pub fn mavlink(&self) -> Option<&crate::mavlink::MavlinkSpec> {
         match self {
             Self::Mavlink(m) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// The ArduPilot JSON link this names, if it is one.
+    #[cfg(feature = "mavlink")]
+    #[must_use]
+    pub fn ardupilot(&self) -> Option<&crate::ardupilot::ArdupilotSpec> {
+        match self {
+            Self::Ardupilot(a) => Some(a),
             _ => None,
         }
     }
@@ -155,6 +191,13 @@ impl FromStr for LinkSpec {
                 .map(Self::Mavlink)
                 .map_err(|e: crate::mavlink::spec::BadMavlinkSpec| e.to_string());
         }
+        #[cfg(feature = "mavlink")]
+        if spec.starts_with("ardupilot") {
+            return spec
+                .parse()
+                .map(Self::Ardupilot)
+                .map_err(|e: crate::ardupilot::BadArdupilotSpec| e.to_string());
+        }
         if spec == "pty" {
             return Ok(Self::Serial {
                 path: "pty".to_string(),
@@ -163,7 +206,7 @@ impl FromStr for LinkSpec {
         }
         let (scheme, rest) = spec.split_once(':').ok_or_else(|| {
             format!(
-                "link `{spec}`: expected serial:PATH[@BAUD], slcan:PATH[@BAUD][:CAN_BITRATE], can:IFACE[:fd] or pty"
+                "link `{spec}`: expected serial:PATH[@BAUD], slcan:PATH[@BAUD][:CAN_BITRATE], can:IFACE[:fd]{MORE_FORMS} or pty"
             )
         })?;
         match scheme {
@@ -206,9 +249,7 @@ impl FromStr for LinkSpec {
                     fd,
                 })
             }
-            other => Err(format!(
-                "link `{spec}`: unknown kind `{other}` (serial, slcan, can or pty)"
-            )),
+            other => Err(format!("link `{spec}`: unknown kind `{other}` ({KINDS})")),
         }
     }
 }
@@ -225,6 +266,8 @@ impl fmt::Display for LinkSpec {
             Self::Can { iface, fd } => write!(f, "can:{iface}{}", if *fd { ":fd" } else { "" }),
             #[cfg(feature = "mavlink")]
             Self::Mavlink(m) => m.fmt(f),
+            #[cfg(feature = "mavlink")]
+            Self::Ardupilot(a) => a.fmt(f),
         }
     }
 }
@@ -291,6 +334,51 @@ mod tests {
             let e = s.parse::<LinkSpec>().expect_err(s);
             assert!(e.contains(says), "{s}: {e}");
         }
+    }
+
+    #[cfg(feature = "mavlink")]
+    #[test]
+    fn ardupilot_links_parse_print_back_and_do_not_open_as_octolink() {
+        use crate::ardupilot::ArdupilotSpec;
+        for (s, addr) in [
+            ("ardupilot+udp", "0.0.0.0:9002"),
+            ("ardupilot+udp:9012", "0.0.0.0:9012"),
+            ("ardupilot+udp:127.0.0.1:9002", "127.0.0.1:9002"),
+        ] {
+            let link = spec(s);
+            assert_eq!(
+                link,
+                LinkSpec::Ardupilot(ArdupilotSpec {
+                    addr: addr.to_string()
+                })
+            );
+            assert_eq!(link.ardupilot().map(|a| a.addr.as_str()), Some(addr));
+            assert!(link.mavlink().is_none() && !link.is_pty());
+            assert_eq!(link.baud(), None);
+            assert_eq!(spec(&link.to_string()), link);
+            assert_eq!(link.to_string(), format!("ardupilot+udp:{addr}"));
+            assert!(link
+                .budget(crate::link::Precision::F64, crate::link::Role::Plant)
+                .is_none());
+            let e = link
+                .open(crate::serial::End::Host)
+                .err()
+                .expect("not octolink");
+            assert!(e.to_string().contains("does not carry octolink"), "{e}");
+        }
+        assert!(spec("serial:/dev/x").ardupilot().is_none());
+        for (s, says) in [
+            ("ardupilot+tcp:9002", "UDP only"),
+            ("ardupilot+udp:host", "ardupilot+udp:[HOST:]PORT"),
+            ("ardupilot", "UDP only"),
+        ] {
+            let e = s.parse::<LinkSpec>().expect_err(s);
+            assert!(e.contains(says), "{s}: {e}");
+        }
+        let e = "usb:/dev/x".parse::<LinkSpec>().expect_err("unknown");
+        assert!(e.contains("ardupilot+udp"), "{e}");
+        let e = "/dev/ttyACM0".parse::<LinkSpec>().expect_err("no kind");
+        assert!(e.contains("ardupilot+udp"), "{e}");
     }
 }
 
@@ -422,6 +510,9 @@ impl LinkSpec {
             // MAVLink's budget depends on the sensor rates: the executive's.
             #[cfg(feature = "mavlink")]
             Self::Mavlink(_) => None,
+            // An ArduPilot link is UDP: no line to budget.
+            #[cfg(feature = "mavlink")]
+            Self::Ardupilot(_) => None,
         }
     }
 }

@@ -248,6 +248,8 @@ pub struct WrenchMessage {
     pub motors: [f64; 8],
     /// Over MAVLink: what the bridge sent, received and forwarded so far.
     pub mavlink: MavlinkFigures,
+    /// Over ArduPilot's JSON backend: what the bridge counted so far.
+    pub ardupilot: ArdupilotFigures,
     /// Over MAVLink: the synthesized sample sent for the state this message
     /// answers (accelerometer, gyroscope, magnetometer in FRD, then static
     /// pressure [hPa], pressure altitude [m], temperature [°C]).
@@ -288,6 +290,30 @@ pub struct MavlinkFigures {
     pub late_sends: u32,
     /// Zero; keeps the layout free of padding.
     pub reserved: u32,
+}
+
+/// What an ArduPilot JSON bridge counted so far; all zero for any other
+/// controller.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+pub struct ArdupilotFigures {
+    /// Servo packets of a frame not seen before.
+    pub frames: u32,
+    /// Packets of the newest frame again, answered with the same state.
+    pub repeated: u32,
+    /// New frames that came after their cycle's answer was due.
+    pub late: u32,
+    /// Frames whose packets never arrived (the count skipped them).
+    pub lost: u32,
+    /// Times the last state was sent again after a silence (lockstep).
+    pub resent: u32,
+    /// Times the frame count went back: ArduPilot started again.
+    pub restarts: u32,
+    /// Datagrams that were not servo packets.
+    pub garbled: u32,
+    /// Channels in the newest packet (16 or 32).
+    pub channels: u32,
 }
 
 /// The names of [`LinkCounts`]' fields, in order: cycles never answered,
@@ -343,9 +369,10 @@ mod tests {
             8 + 8 + 8 + 104 + 48 + 24 + 8 + 4 + 4
         );
         assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 12 * 4);
+        assert_eq!(core::mem::size_of::<ArdupilotFigures>(), 8 * 4);
         assert_eq!(
             core::mem::size_of::<WrenchMessage>(),
-            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 56 + 96
+            8 + 8 + 8 + 8 + 3 * 48 + 2 * 8 + 8 * 4 + 64 + 56 + 32 + 96
         );
     }
 

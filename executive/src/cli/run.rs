@@ -260,8 +260,8 @@ fn overrides(args: &RunArgs) -> Overrides {
 fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageError> {
     let (mut config, source) = args.run.load().map_err(UsageError)?;
     overrides(args).apply(&mut config);
-    let mavlink_board = config.executive.mavlink_controller();
-    if mavlink_board && config.scenario.noise != NoisePreset::Off {
+    let motor_board = config.executive.motor_board();
+    if motor_board && config.scenario.noise != NoisePreset::Off {
         // A PX4 board reads synthesized sensors with noise of their own
         // ([mavlink] *_noise); the pose noise of the paper's scenario would
         // only corrupt the state they are made from.
@@ -270,9 +270,9 @@ fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageErro
     let scenario = config
         .scenario(&format!("{source} (with command-line flags)"))
         .map_err(|e| UsageError(e.into()))?;
-    if scenario.kind == executive::config::ScenarioKind::Free && !mavlink_board {
+    if scenario.kind == executive::config::ScenarioKind::Free && !motor_board {
         return Err(UsageError(anyhow::anyhow!(
-            "[scenario] kind = \"free\" has no desired pose to track: it needs a board that flies itself (--controller-link mavlink+...)"
+            "[scenario] kind = \"free\" has no desired pose to track: it needs a board that flies itself (--controller-link mavlink+... or ardupilot+udp:...)"
         )));
     }
     let e = &config.executive;

@@ -781,6 +781,41 @@ pub const SECTIONS: &[Section] = &[
         ],
     },
     Section {
+        name: "ardupilot",
+        keys: &[
+            Key {
+                name: "motor_map",
+                rule: Rule::Any,
+                doc: &["ArduPilot SITL through its JSON backend (--controller-link ardupilot+udp:...);", "its IMU noise and range are [mavlink]'s. The model rotor (1-8) that", "ArduPilot's motor 1, 2, ..., 8 drives: OCTAQUAD X, motors 1-4 on top."],
+                unset_example: None,
+            },
+            Key {
+                name: "pwm_min_us",
+                rule: Rule::Any,
+                doc: &["PWM of a motor at rest and at full command (MOT_PWM_MIN, MOT_PWM_MAX)."],
+                unset_example: None,
+            },
+            Key {
+                name: "pwm_max_us",
+                rule: Rule::Any,
+                doc: &[],
+                unset_example: None,
+            },
+            Key {
+                name: "connect_timeout_s",
+                rule: Rule::Positive,
+                doc: &["Longest wait for ArduPilot's first servo packet when the run starts."],
+                unset_example: None,
+            },
+            Key {
+                name: "resend_after_s",
+                rule: Rule::Positive,
+                doc: &["In lockstep: after this long with no servo packet, the last state goes to", "ArduPilot again (a datagram lost either way costs this, not ArduPilot's 1 s)."],
+                unset_example: None,
+            },
+        ],
+    },
+    Section {
         name: "logs",
         keys: &[
             Key {

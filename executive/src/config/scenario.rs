@@ -26,6 +26,22 @@ pub struct MavlinkSettings {
     pub sensors: SensorParams,
 }
 
+/// How ArduPilot SITL is fed and read (`[ardupilot]`); its IMU is
+/// [`MavlinkSettings::sensors`]'.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArdupilotSettings {
+    /// The model rotor (0-based) that ArduPilot's motor i drives.
+    pub motor_map: [usize; 8],
+    /// PWM at rest [µs].
+    pub pwm_min_us: u16,
+    /// PWM at full command [µs].
+    pub pwm_max_us: u16,
+    /// Longest wait for the first servo packet [s].
+    pub connect_timeout_s: f64,
+    /// In lockstep, the silence after which the last state is sent again [s].
+    pub resend_after_s: f64,
+}
+
 /// Everything a run needs, in the pure cores' types, checked.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -64,6 +80,8 @@ pub struct Scenario {
     pub motor_time_constant_s: Option<f64>,
     /// A PX4 board over MAVLink.
     pub mavlink: MavlinkSettings,
+    /// ArduPilot SITL's JSON backend.
+    pub ardupilot: ArdupilotSettings,
 }
 
 impl Scenario {

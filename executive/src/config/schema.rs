@@ -475,6 +475,46 @@ impl Default for MavlinkSection {
     }
 }
 
+/// The model rotor under ArduPilot's OCTAQUAD X motor i (`FRAME_CLASS 4`,
+/// `FRAME_TYPE 1`; `AP_MotorsMatrix::setup_octaquad_matrix`): motor 1
+/// front-right anticlockwise seen from above, 2 front-left clockwise, 3
+/// rear-left anticlockwise, 4 rear-right clockwise, and 5-8 the other rotor
+/// of the front-left, front-right, rear-right and rear-left pairs, turning
+/// the other way. Motors 1-4 are taken as the upper rotors, as ArduPilot's
+/// own pictures draw them; the model's rotors turn as README's table says.
+pub const OCTAQUAD_X_MOTOR_MAP: [u8; 8] = [7, 1, 3, 5, 2, 8, 6, 4];
+
+/// `[ardupilot]`: ArduPilot SITL through its JSON backend
+/// (`--controller-link ardupilot+udp:...`). Its IMU is `[mavlink]`'s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArdupilotSection {
+    /// Model rotor (1-8) driven by ArduPilot's motor 1, 2, ..., 8 (its
+    /// servo outputs 1-8 under the default `SERVOn_FUNCTION`).
+    pub motor_map: [u8; 8],
+    /// The PWM of a motor at rest [µs] (`MOT_PWM_MIN`).
+    pub pwm_min_us: u16,
+    /// The PWM of a motor at full command [µs] (`MOT_PWM_MAX`).
+    pub pwm_max_us: u16,
+    /// Longest wait for ArduPilot's first servo packet when the run starts [s].
+    pub connect_timeout_s: f64,
+    /// In lockstep, how long a silent ArduPilot waits before the last state
+    /// is sent to it again [s].
+    pub resend_after_s: f64,
+}
+
+impl Default for ArdupilotSection {
+    fn default() -> Self {
+        Self {
+            motor_map: OCTAQUAD_X_MOTOR_MAP,
+            pwm_min_us: 1000,
+            pwm_max_us: 2000,
+            connect_timeout_s: 60.0,
+            resend_after_s: 0.25,
+        }
+    }
+}
+
 /// What the executive does when the controller's wrench for a cycle is
 /// late, missing, non-finite or out of limits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -570,14 +610,30 @@ pub struct ExecutiveSection {
 }
 
 impl ExecutiveSection {
-    /// True when the controller is a PX4 board over MAVLink (a motor-level
-    /// board): the one question the run, its log and its set-up all ask.
+    fn controller_spec(&self) -> Option<io::spec::LinkSpec> {
+        self.controller_link.as_deref().and_then(|l| l.parse().ok())
+    }
+
+    /// True when the controller is a PX4 board over MAVLink.
     #[must_use]
     pub fn mavlink_controller(&self) -> bool {
-        self.controller_link
-            .as_deref()
-            .and_then(|l| l.parse::<io::spec::LinkSpec>().ok())
+        self.controller_spec()
             .is_some_and(|l| l.mavlink().is_some())
+    }
+
+    /// True when the controller is ArduPilot SITL's JSON backend.
+    #[must_use]
+    pub fn ardupilot_controller(&self) -> bool {
+        self.controller_spec()
+            .is_some_and(|l| l.ardupilot().is_some())
+    }
+
+    /// True when the controller is a board that commands motors and flies
+    /// itself (PX4 or ArduPilot): the one question the run, its log and
+    /// its set-up all ask.
+    #[must_use]
+    pub fn motor_board(&self) -> bool {
+        self.mavlink_controller() || self.ardupilot_controller()
     }
 }
 
@@ -654,6 +710,8 @@ pub struct Config {
     pub executive: ExecutiveSection,
     /// A PX4 board over MAVLink.
     pub mavlink: MavlinkSection,
+    /// ArduPilot SITL through its JSON backend.
+    pub ardupilot: ArdupilotSection,
     /// The log and the live view.
     pub logs: LogsSection,
 }

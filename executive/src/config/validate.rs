@@ -18,7 +18,7 @@ use plant::{DualVector, MassProperties, NoiseLevels, PlantParams, PlantState};
 
 use super::error::ConfigError;
 use super::keys::{Rule, SECTIONS};
-use super::scenario::{MavlinkSettings, Scenario};
+use super::scenario::{ArdupilotSettings, MavlinkSettings, Scenario};
 use super::schema::{
     Config, CoshReading, DisturbanceKind, LawName, LsmSection, PdErrorReading, PowReading,
     ScenarioKind,
@@ -78,6 +78,24 @@ impl Checker<'_> {
     }
 }
 
+/// A motor map (`key`): each model rotor 1-8 named once; 0-based.
+fn motor_map(c: &Checker<'_>, key: &str, map: &[u8; 8]) -> Result<[usize; 8], ConfigError> {
+    let mut seen = [false; 8];
+    let mut out = [0usize; 8];
+    for (i, &rotor) in map.iter().enumerate() {
+        let j = usize::from(rotor).wrapping_sub(1);
+        if j >= 8 || seen[j] {
+            return Err(c.fail(
+                key,
+                format!("must name each rotor 1 to 8 once, got {map:?}"),
+            ));
+        }
+        seen[j] = true;
+        out[i] = j;
+    }
+    Ok(out)
+}
+
 /// Why `x` breaks `rule`, if it does.
 fn refusal(rule: Rule, x: f64) -> Option<&'static str> {
     match rule {
@@ -129,6 +147,7 @@ impl Config {
         self.executive(&c)?;
         self.logs(&c)?;
         let mavlink = self.mavlink(&c)?;
+        let ardupilot = self.ardupilot(&c)?;
         let s = &self.scenario;
         let free = s.kind == ScenarioKind::Free;
         Ok(Scenario {
@@ -160,6 +179,7 @@ impl Config {
             }),
             motor_time_constant_s: self.rotors.motor_time_constant_s,
             mavlink,
+            ardupilot,
         })
     }
 
@@ -183,22 +203,32 @@ impl Config {
         self.logs.live.as_deref().and_then(|a| a.parse().ok())
     }
 
+    /// `[ardupilot]`.
+    fn ardupilot(&self, c: &Checker<'_>) -> Result<ArdupilotSettings, ConfigError> {
+        let a = &self.ardupilot;
+        let motor_map = motor_map(c, "ardupilot.motor_map", &a.motor_map)?;
+        if a.pwm_min_us >= a.pwm_max_us {
+            return Err(c.fail(
+                "ardupilot.pwm_max_us",
+                format!(
+                    "must be above pwm_min_us ({}), got {}",
+                    a.pwm_min_us, a.pwm_max_us
+                ),
+            ));
+        }
+        Ok(ArdupilotSettings {
+            motor_map,
+            pwm_min_us: a.pwm_min_us,
+            pwm_max_us: a.pwm_max_us,
+            connect_timeout_s: a.connect_timeout_s,
+            resend_after_s: a.resend_after_s,
+        })
+    }
+
     /// `[mavlink]`.
     fn mavlink(&self, c: &Checker<'_>) -> Result<MavlinkSettings, ConfigError> {
         let m = &self.mavlink;
-        let mut seen = [false; 8];
-        let mut motor_map = [0usize; 8];
-        for (i, &rotor) in m.motor_map.iter().enumerate() {
-            let j = usize::from(rotor).wrapping_sub(1);
-            if j >= 8 || seen[j] {
-                return Err(c.fail(
-                    "mavlink.motor_map",
-                    format!("must name each rotor 1 to 8 once, got {:?}", m.motor_map),
-                ));
-            }
-            seen[j] = true;
-            motor_map[i] = j;
-        }
+        let motor_map = motor_map(c, "mavlink.motor_map", &m.motor_map)?;
         let ground_station = match m.ground_station.as_str() {
             "" => None,
             a => Some(a.parse().map_err(|e| {

@@ -193,7 +193,7 @@ pub fn parameters(
 }
 
 /// The SITL airframe for PX4's `ROMFS/px4fmu_common/init.d-posix/airframes/`
-/// (`scripts/px4/10108_none_octohil_x8`): `PX4_SIM_MODEL=none_octohil_x8`
+/// (`scripts/px4/22108_octohil_x8`): `PX4_SIM_MODEL=octohil_x8`
 /// selects it, and PX4 then waits for a simulator on TCP 4560.
 #[must_use]
 pub fn sitl_airframe(parameters: &[(String, String)]) -> String {
@@ -353,12 +353,12 @@ mod tests {
     #[test]
     fn the_shipped_airframe_files_are_the_models() {
         let p = this_vehicle();
-        let sitl = include_str!("../../../scripts/px4/10108_none_octohil_x8");
+        let sitl = include_str!("../../../scripts/px4/22108_octohil_x8");
         let hitl = include_str!("../../../scripts/px4/octohil-hitl.params");
         let (want_sitl, want_hitl) = (sitl_airframe(&p), hitl_parameter_file(&p));
         assert!(
             sitl == want_sitl,
-            "scripts/px4/10108_none_octohil_x8 should read:\n{want_sitl}"
+            "scripts/px4/22108_octohil_x8 should read:\n{want_sitl}"
         );
         assert!(
             hitl == want_hitl,

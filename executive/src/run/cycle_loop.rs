@@ -79,9 +79,13 @@ pub struct LoopSettings {
     /// Spin on the clock for this long before each release instead of
     /// sleeping to it [ns]; 0 sleeps all the way.
     pub spin_ns: u64,
-    /// The controller commands motors (a PX4 board): its safe fallback is
-    /// the hover command rather than a gravity-compensating wrench.
+    /// The controller commands motors (a PX4 or ArduPilot board): its safe
+    /// fallback is the hover command rather than a gravity-compensating
+    /// wrench.
     pub motor_level: bool,
+    /// The controller is ArduPilot's JSON backend (its figures, not
+    /// MAVLink's).
+    pub ardupilot: bool,
     /// Polled hops' window [ns]; 0: every hop blocks on its event.
     pub poll_ns: u64,
 }
@@ -125,6 +129,8 @@ pub struct LoopOutput {
     pub spin: SpinCounts,
     /// The bridge to a PX4 board: its last figures and the command ages.
     pub mavlink: Option<MavlinkTally>,
+    /// The bridge to ArduPilot: its last figures.
+    pub ardupilot: Option<io::wire::ArdupilotFigures>,
 }
 
 /// What the loop keeps of a MAVLink bridge's figures.
@@ -201,6 +207,7 @@ struct CycleLoop<'a, C: Clock, P: LoopPorts, O: Observer> {
     allocations: AllocationsJson,
     spin: SpinCounts,
     mavlink: Option<MavlinkTally>,
+    ardupilot: Option<io::wire::ArdupilotFigures>,
 }
 
 /// Runs the loop to its last cycle or its stop. `events` may already hold
@@ -255,11 +262,12 @@ pub fn run_loop<C: Clock, P: LoopPorts, O: Observer>(
         plant_link_tally: LinkTally::default(),
         allocations: AllocationsJson::default(),
         spin: SpinCounts::default(),
-        mavlink: if settings.motor_level {
+        mavlink: if settings.motor_level && !settings.ardupilot {
             Some(MavlinkTally::new()?)
         } else {
             None
         },
+        ardupilot: settings.ardupilot.then(io::wire::ArdupilotFigures::default),
     };
     lp.observer.started(start_unix_ns, realtime);
     lp.events.push(
@@ -544,6 +552,9 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             if let Some(t) = &mut self.mavlink {
                 t.add(w);
             }
+            if let Some(a) = &mut self.ardupilot {
+                *a = w.ardupilot;
+            }
             if self.settings.controller_link {
                 timing.link_round_trip_ns = Some(w.link.round_trip_ns);
                 timing.link_offset_ns = Some(w.link.offset_ns);
@@ -594,6 +605,7 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
             start_unix_ns: self.start_unix_ns,
             spin: self.spin,
             mavlink: self.mavlink,
+            ardupilot: self.ardupilot,
         }
     }
 }

@@ -207,7 +207,8 @@ fn loop_settings(
         } else {
             0
         },
-        motor_level: config.executive.mavlink_controller(),
+        motor_level: config.executive.motor_board(),
+        ardupilot: config.executive.ardupilot_controller(),
     }
 }
 
@@ -336,6 +337,7 @@ fn report(
                 .mavlink
                 .as_ref()
                 .map(|t| summary::MavlinkJson::new(&t.last, &t.ages)),
+            ardupilot: out.ardupilot.map(summary::ArdupilotJson::from),
         },
     }
 }
@@ -370,6 +372,7 @@ fn failed_start(
         start_unix_ns: crate::rt::host::unix_now_ns(),
         spin: cycle_loop::SpinCounts::default(),
         mavlink: None,
+        ardupilot: None,
     };
     let realtime = RealtimeJson::none();
     let executive = ProcessJson {

@@ -194,9 +194,11 @@ fn spawn(
             e.seed.to_string(),
         ]);
     }
-    // A PX4 board's bridge waits for the board to connect before it is up.
+    // A board's bridge waits for the board to connect before it is up.
     let controller_startup = if exec.mavlink_controller() {
         startup + Duration::from_secs_f64(config.mavlink.connect_timeout_s)
+    } else if exec.ardupilot_controller() {
+        startup + Duration::from_secs_f64(config.ardupilot.connect_timeout_s)
     } else {
         startup
     };

@@ -112,9 +112,49 @@ pub struct RunExtras {
     /// The bridge to a PX4 board, when the controller is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mavlink: Option<MavlinkJson>,
+    /// The bridge to ArduPilot SITL, when the controller is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ardupilot: Option<ArdupilotJson>,
     /// Why the run could not start (with `stop_reason` `startup_failed`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// The `ardupilot` object of `run --json`: the servo packets the bridge
+/// had from ArduPilot SITL and what it did with them.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ArdupilotJson {
+    /// Packets of a new frame.
+    pub frames: u32,
+    /// Packets of a frame already answered, answered again without a step.
+    pub repeated: u32,
+    /// New frames that came after their cycle's answer was due (real time).
+    pub late: u32,
+    /// Frames whose packets never arrived (the frame count skipped them).
+    pub lost: u32,
+    /// The last state sent again after a silence (lockstep).
+    pub resent: u32,
+    /// ArduPilot started again (its frame count went back).
+    pub restarts: u32,
+    /// Datagrams that were not servo packets.
+    pub garbled: u32,
+    /// Channels in its packets (16 or 32).
+    pub channels: u32,
+}
+
+impl From<io::wire::ArdupilotFigures> for ArdupilotJson {
+    fn from(f: io::wire::ArdupilotFigures) -> Self {
+        Self {
+            frames: f.frames,
+            repeated: f.repeated,
+            late: f.late,
+            lost: f.lost,
+            resent: f.resent,
+            restarts: f.restarts,
+            garbled: f.garbled,
+            channels: f.channels,
+        }
+    }
 }
 
 /// The `mavlink` object of `run --json`: what the bridge to a PX4 board

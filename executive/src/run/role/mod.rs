@@ -11,9 +11,11 @@
 //!
 //! This module only dispatches: to the simulated [`plant`] or
 //! [`controller`], or to the [`bridge`] when a board stands behind an
-//! octolink link, or to the [`px4_bridge`] for a PX4 board over MAVLink.
+//! octolink link, or to the [`px4_bridge`] for a PX4 board over MAVLink,
+//! or to the [`ardupilot_bridge`] for ArduPilot SITL's JSON backend.
 //! [`options`] is what a role is told, [`ports`] its channels.
 
+pub mod ardupilot_bridge;
 pub mod bridge;
 pub mod controller;
 pub mod options;
@@ -86,6 +88,9 @@ pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
     match &options.link {
         Some(io::spec::LinkSpec::Mavlink(spec)) => {
             px4_bridge::controller(options, spec, &config, &scenario, &stop, &MonotonicClock)
+        }
+        Some(io::spec::LinkSpec::Ardupilot(spec)) => {
+            ardupilot_bridge::controller(options, spec, &config, &scenario, &stop, &MonotonicClock)
         }
         Some(spec) => bridge::controller(options, spec, &config, &scenario, &stop, &MonotonicClock),
         None => controller::serve(options, &scenario, &stop, &MonotonicClock),
