@@ -54,7 +54,10 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "KIND@CYCLE")]
     fault: Option<Fault>,
     /// The controller is a flight board on this link: serial:PATH[@BAUD]
-    /// (for `octohil board --link pty`, the path it printed).
+    /// (for `octohil board --link pty`, the path it printed), slcan:...,
+    /// can:..., a PX4 board (mavlink+tcp:HOST:PORT, mavlink+serial:PATH,
+    /// mavlink+udp:HOST:PORT) or ArduPilot SITL
+    /// (ardupilot+udp:[HOST:]PORT).
     #[arg(long, value_name = "LINK")]
     controller_link: Option<io::spec::LinkSpec>,
     /// The plant is a flight board on this link (the board stands for the
