@@ -203,6 +203,30 @@ pub struct ImuSample {
     pub temperature_c: f64,
 }
 
+impl ImuSample {
+    /// The sample as the log keeps it (`octohil.SensorSample`, and
+    /// `WrenchMessage::sample`): accelerometer, gyroscope, magnetometer,
+    /// then static pressure, pressure altitude and temperature.
+    #[must_use]
+    pub fn logged(&self) -> [f64; 12] {
+        let [a, g, m] = [self.accel, self.gyro, self.mag];
+        [
+            a[0],
+            a[1],
+            a[2],
+            g[0],
+            g[1],
+            g[2],
+            m[0],
+            m[1],
+            m[2],
+            self.abs_pressure_hpa,
+            self.pressure_alt_m,
+            self.temperature_c,
+        ]
+    }
+}
+
 /// One GPS fix, in `HIL_GPS`'s units.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GpsFix {

@@ -69,20 +69,7 @@ impl<C: Clock> ArdupilotBridge<'_, C> {
         let truth = from_wire(&state.state);
         let [fx, fy, fz] = state.specific_force_mps2;
         let imu = self.sensors.imu(&truth, &Vector3::new(fx, fy, fz));
-        self.sample = [
-            imu.accel[0],
-            imu.accel[1],
-            imu.accel[2],
-            imu.gyro[0],
-            imu.gyro[1],
-            imu.gyro[2],
-            imu.mag[0],
-            imu.mag[1],
-            imu.mag[2],
-            imu.abs_pressure_hpa,
-            imu.pressure_alt_m,
-            imu.temperature_c,
-        ];
+        self.sample = imu.logged();
         physics_state(k, self.rate_hz, &truth, &imu)
             .encode(&mut self.reply)
             .map_err(|e| {

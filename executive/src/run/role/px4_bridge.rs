@@ -88,20 +88,7 @@ impl<C: Clock> Px4Bridge<'_, C> {
             self.send(&messages::heartbeat(), deadline)?;
         }
         let imu = self.sensors.imu(&truth, &force);
-        self.sample = [
-            imu.accel[0],
-            imu.accel[1],
-            imu.accel[2],
-            imu.gyro[0],
-            imu.gyro[1],
-            imu.gyro[2],
-            imu.mag[0],
-            imu.mag[1],
-            imu.mag[2],
-            imu.abs_pressure_hpa,
-            imu.pressure_alt_m,
-            imu.temperature_c,
-        ];
+        self.sample = imu.logged();
         self.send(&messages::hil_sensor(sensor_usec, &imu), deadline)?;
         self.figures.sensor_sent += 1;
         let wait_until = if self.tracker.locked() {
