@@ -83,6 +83,18 @@ pub enum BoardFault {
     /// `BYE` 2 goes out in place of the answer to cycle 50 (for a run's
     /// tests).
     Bye,
+    /// The `HELLO_ACK` accepts but echoes the other precision than the one
+    /// asked (for a run's tests: the host refuses the session).
+    AckPrecision,
+    /// The first answer to cycle 50 is lost on the way, as on a noisy line;
+    /// asked again, the board answers (for a run's tests: the host's repeat
+    /// recovers it).
+    LoseOnce,
+    /// Every answer to cycle 50, however often asked, goes out as a
+    /// `HEARTBEAT` instead (for a run's tests: the host waits out its whole
+    /// supervision timeout on it, and the board must not give the session
+    /// up meanwhile).
+    Withhold,
 }
 
 /// The cycle whose answer the answer faults break.
@@ -239,16 +251,32 @@ fn broken(fault: Option<BoardFault>, mut m: Message, link: &mut dyn MessageLink)
     match fault {
         Some(BoardFault::Crc) if answer => link.damage_next(),
         Some(BoardFault::Cycle) if answer => m.cycle += 1,
-        Some(BoardFault::Precision) if answer => {
-            m.precision = match m.precision {
-                io::link::Precision::F64 => io::link::Precision::F32,
-                io::link::Precision::F32 => io::link::Precision::F64,
-            };
-        }
+        Some(BoardFault::Precision) if answer => m.precision = other_precision(m.precision),
         Some(BoardFault::Bye) if answer => m = Message::outside_cycles(Body::Bye { reason: 2 }),
+        Some(BoardFault::Withhold) if answer => {
+            let beat = Body::Heartbeat {
+                clock_ns: m.body.time().map_or(0, |t| t.tx_ns),
+                status: 1,
+            };
+            m = Message::outside_cycles(beat);
+        }
+        Some(BoardFault::AckPrecision) => {
+            if let Body::HelloAck(a) = &mut m.body {
+                if a.status == HelloStatus::Accepted {
+                    a.precision = other_precision(a.precision);
+                }
+            }
+        }
         _ => {}
     }
     m
+}
+
+fn other_precision(p: io::link::Precision) -> io::link::Precision {
+    match p {
+        io::link::Precision::F64 => io::link::Precision::F32,
+        io::link::Precision::F32 => io::link::Precision::F64,
+    }
 }
 
 /// The emulator: a link, the session, and its side.
@@ -264,6 +292,8 @@ struct Board<'a, C: Clock> {
     unwritten: u64,
     /// With `--fault hang`: the board has stopped sending.
     hung: bool,
+    /// With `--fault lose-once`: the answer has been lost once.
+    lost_once: bool,
 }
 
 impl<'a, C: Clock> Board<'a, C> {
@@ -288,6 +318,7 @@ impl<'a, C: Clock> Board<'a, C> {
             progress: None,
             unwritten: 0,
             hung: false,
+            lost_once: false,
         }
     }
 
@@ -317,13 +348,18 @@ impl<'a, C: Clock> Board<'a, C> {
         let now_fn = || clock.now_ns();
         let fault = self.options.fault;
         let (link, mut failed, mut answered) = (&mut *self.link, None, 0);
-        let hung = &mut self.hung;
+        let (hung, lost_once) = (&mut self.hung, &mut self.lost_once);
         // Answers count once written; after a failed write, nothing more
         // goes out this poll.
         let mut send = |m: &Message| {
             let answer = u64::from(matches!(m.body, Body::State(_) | Body::Wrench(_)));
             *hung |= fault == Some(BoardFault::Hang) && answer == 1 && m.cycle >= FAULTY_CYCLE;
             if *hung {
+                return;
+            }
+            let lose = fault == Some(BoardFault::LoseOnce) && answer == 1 && !*lost_once;
+            if lose && m.cycle == FAULTY_CYCLE {
+                *lost_once = true;
                 return;
             }
             let m = broken(fault, *m, link);

@@ -88,6 +88,8 @@ fn a_broken_board_fails_the_check_named_for_its_fault_and_only_that_one() {
         ("precision", "lockstep"),
         ("no-time-sync", "time_sync"),
         ("ignore-silence", "host_silence"),
+        ("ack-precision", "handshake"),
+        ("lose-once", "lockstep"),
     ];
     let runs: Vec<_> = faults
         .into_iter()

@@ -25,6 +25,9 @@ pub struct LinkChannel {
     last_time: Option<TimeBlock>,
     /// Messages of any kind received so far: the peer's signs of life.
     heard: u64,
+    /// `STATE`s and `WRENCH`es refused for an `F32` flag that disagreed
+    /// with the session's precision (io/PROTOCOL.md: counted `malformed`).
+    wrong_precision: u64,
 }
 
 impl LinkChannel {
@@ -38,7 +41,16 @@ impl LinkChannel {
             send_within,
             last_time: None,
             heard: 0,
+            wrong_precision: 0,
         }
+    }
+
+    /// `STATE`s and `WRENCH`es refused so far because their `F32` flag
+    /// disagreed with the session's precision: never delivered, and part
+    /// of the link's `malformed` count.
+    #[must_use]
+    pub fn wrong_precision(&self) -> u64 {
+        self.wrong_precision
     }
 
     /// The link underneath, for the messages that are not a cycle's (the
@@ -111,6 +123,13 @@ impl<T: OverLink> Receiver<T> for LinkChannel {
                     reason,
                 });
             }
+            let numbers = matches!(m.body, Body::State(_) | Body::Wrench(_));
+            if numbers && m.precision != self.precision {
+                // Read in its own precision it would be a different number
+                // from the one the session agreed on: refused, not applied.
+                self.wrong_precision += 1;
+                continue;
+            }
             if let Some(t) = T::from_message(&m) {
                 self.last_time = m.body.time();
                 return Ok(Some(t));
@@ -175,6 +194,20 @@ mod tests {
         let got: Option<WrenchMessage> = c.receive_until(0).expect("no error");
         assert!(got.is_none());
         assert_eq!(c.heard(), 2);
+    }
+
+    #[test]
+    fn a_wrench_in_the_other_precision_is_refused_and_counted() {
+        let wrench = |precision| Message {
+            cycle: 3,
+            precision,
+            fallback: false,
+            body: Body::Wrench(crate::link::WrenchBody::default()),
+        };
+        let mut c = channel(vec![wrench(Precision::F32), wrench(Precision::F64)]);
+        let got: Option<WrenchMessage> = c.receive_until(0).expect("no error");
+        assert_eq!(got.map(|w| w.cycle), Some(3), "the f64 one only");
+        assert_eq!((c.wrong_precision(), c.heard()), (1, 2));
     }
 
     #[test]

@@ -311,3 +311,38 @@ fn a_link_keeps_the_peers_time_block_of_the_last_message() {
     let t = host.last_time().expect("a time block");
     assert_eq!((t.rx_ns, t.tx_ns), (5 + 3, 9 + 3));
 }
+
+#[test]
+fn a_wrench_in_the_other_precision_is_refused_counted_and_never_delivered() {
+    use io::over_link::OverLink as _;
+    // io/PROTOCOL.md: the F32 flag of every STATE and WRENCH must agree
+    // with the session's precision; one that disagrees is counted as
+    // malformed and never read in the other precision.
+    for scheme in ["serial", "slcan"] {
+        let Link {
+            mut host,
+            mut board,
+        } = pty_pair(scheme).expect("pty");
+        let send = |board: &mut LinkChannel, k, precision| {
+            let m = wrench(k).to_message(precision);
+            board
+                .link()
+                .send(&m, after(Duration::from_millis(100)))
+                .expect("send");
+        };
+        // The board speaks f32 in an f64 session.
+        send(&mut board, 4, Precision::F32);
+        let got: Option<WrenchMessage> = host
+            .receive_until(after(Duration::from_millis(300)))
+            .expect("no error");
+        assert_eq!(got, None, "{scheme}: an f32 wrench in an f64 session");
+        assert_eq!(host.wrong_precision(), 1, "{scheme}");
+        assert_eq!(host.heard(), 1, "{scheme}: still a sign of life");
+        // The session's own precision still goes through.
+        send(&mut board, 5, Precision::F64);
+        let got: Option<WrenchMessage> = host
+            .receive_until(after(Duration::from_millis(500)))
+            .expect("no error");
+        assert_eq!(got, Some(wrench(5)), "{scheme}");
+    }
+}

@@ -11,9 +11,12 @@
 
 use std::path::PathBuf;
 
-use io::link::can::{split_message, CanKind, Reassembler, BOARD_NODE, HOST_NODE};
+use io::link::can::{split_message, CanKind, Reassembler, TransferError, BOARD_NODE, HOST_NODE};
 use io::link::message::{Hello, HelloAck, HelloStatus, VERSION};
-use io::link::serial::{encode_frame, FrameDecoder, MAX_ENCODED_FRAME};
+use io::link::serial::{
+    encode_damaged_frame, encode_frame, frame_bytes, FrameCounts, FrameDecoder, FrameError,
+    MAX_ENCODED_FRAME,
+};
 use io::link::slcan::{self, Line, LineDecoder, MAX_LINE};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
 use serde_json::{json, Value};
@@ -85,9 +88,41 @@ fn hello(precision: Precision) -> Hello {
     }
 }
 
+/// The wrench a host sends a plant board: the one applied over the cycle
+/// before, sent first (so `rx_ns` is 0).
+fn wrench_to_plant(precision: Precision, fallback: bool) -> Message {
+    Message {
+        cycle: 7,
+        precision,
+        fallback,
+        body: Body::Wrench(WrenchBody {
+            time: TimeBlock {
+                rx_ns: 0,
+                tx_ns: 5_000_000_250,
+            },
+            wrench: [0.0, 0.125, 12.5, -0.0009765625, 0.0, 0.5],
+            extended: None,
+        }),
+    }
+}
+
+fn outside(body: Body) -> Message {
+    Message::outside_cycles(body)
+}
+
+type Vector = (String, Direction, Message);
+
 /// Every vector: a name, its direction and the message.
-fn messages() -> Vec<(String, Direction, Message)> {
-    let mut v = vec![
+fn messages() -> Vec<Vector> {
+    let mut v = handshake();
+    v.extend(cycles());
+    v.extend(outside_the_cycles());
+    v
+}
+
+/// The handshake's vectors.
+fn handshake() -> Vec<Vector> {
+    vec![
         (
             "hello_f64".to_string(),
             Direction::ToBoard,
@@ -99,12 +134,43 @@ fn messages() -> Vec<(String, Direction, Message)> {
             Message::outside_cycles(Body::Hello(hello(Precision::F32))),
         ),
         (
+            "hello_plant_f64".to_string(),
+            Direction::ToBoard,
+            outside(Body::Hello(Hello {
+                role: Role::Plant,
+                ..hello(Precision::F64)
+            })),
+        ),
+        (
             "hello_ack_accepted".to_string(),
             Direction::ToHost,
             Message::outside_cycles(Body::HelloAck(HelloAck::answering(
                 &hello(Precision::F64),
                 Role::Controller,
                 HelloStatus::Accepted,
+            ))),
+        ),
+        (
+            // A board may mark its ack F32 when f32 was asked.
+            "hello_ack_accepted_f32_flag".to_string(),
+            Direction::ToHost,
+            Message {
+                precision: Precision::F32,
+                ..outside(Body::HelloAck(HelloAck::answering(
+                    &hello(Precision::F32),
+                    Role::Controller,
+                    HelloStatus::Accepted,
+                )))
+            },
+        ),
+        (
+            // A plant board asked to be the controller: its own role, 2.
+            "hello_ack_refused_role".to_string(),
+            Direction::ToHost,
+            outside(Body::HelloAck(HelloAck::answering(
+                &hello(Precision::F64),
+                Role::Plant,
+                HelloStatus::Role,
             ))),
         ),
         (
@@ -116,7 +182,12 @@ fn messages() -> Vec<(String, Direction, Message)> {
                 HelloStatus::Rate,
             ))),
         ),
-    ];
+    ]
+}
+
+/// The cycles' vectors, in both precisions.
+fn cycles() -> Vec<Vector> {
+    let mut v = Vec::new();
     for (p, name) in [(Precision::F64, "f64"), (Precision::F32, "f32")] {
         v.push((
             format!("state_{name}"),
@@ -143,14 +214,37 @@ fn messages() -> Vec<(String, Direction, Message)> {
             Direction::ToHost,
             wrench(p, true),
         ));
+        v.push((
+            format!("wrench_to_plant_{name}"),
+            Direction::ToBoard,
+            wrench_to_plant(p, false),
+        ));
+        v.push((
+            format!("wrench_to_plant_fallback_{name}"),
+            Direction::ToBoard,
+            wrench_to_plant(p, true),
+        ));
     }
-    v.extend([
+    v
+}
+
+/// The vectors of the messages outside the cycles, the handshake's aside.
+fn outside_the_cycles() -> Vec<Vector> {
+    vec![
         (
             "heartbeat".to_string(),
             Direction::ToBoard,
             Message::outside_cycles(Body::Heartbeat {
                 clock_ns: 3_000_000_000,
                 status: 1,
+            }),
+        ),
+        (
+            "heartbeat_idle".to_string(),
+            Direction::ToHost,
+            outside(Body::Heartbeat {
+                clock_ns: 6_000_000_000,
+                status: 0,
             }),
         ),
         (
@@ -178,8 +272,220 @@ fn messages() -> Vec<(String, Direction, Message)> {
             Direction::ToBoard,
             Message::outside_cycles(Body::Bye { reason: 0 }),
         ),
-    ]);
-    v
+        (
+            "bye_stopped".to_string(),
+            Direction::ToBoard,
+            outside(Body::Bye { reason: 1 }),
+        ),
+        (
+            "bye_error".to_string(),
+            Direction::ToHost,
+            outside(Body::Bye { reason: 2 }),
+        ),
+    ]
+}
+
+/// The message of the vector `name`.
+fn named(name: &str) -> (Direction, Message) {
+    messages()
+        .into_iter()
+        .find(|(n, _, _)| n == name)
+        .map(|(_, d, m)| (d, m))
+        .unwrap_or_else(|| panic!("no vector {name}"))
+}
+
+fn serial_frame(m: &Message) -> Vec<u8> {
+    let mut frame = [0u8; MAX_ENCODED_FRAME];
+    let n = encode_frame(m, &mut frame).expect("frames");
+    frame[..n].to_vec()
+}
+
+/// What a serial decoder makes of `bytes`: each frame's result by name.
+fn serial_results(bytes: &[u8]) -> (Vec<String>, FrameCounts) {
+    let mut d = FrameDecoder::new();
+    let results = bytes
+        .iter()
+        .filter_map(|&b| d.push(b))
+        .map(|r| match r {
+            Ok(_) => "ok",
+            Err(FrameError::Oversize) => "oversize",
+            Err(FrameError::Framing) => "framing",
+            Err(FrameError::Crc) => "crc",
+            Err(FrameError::Malformed(_)) => "malformed",
+        })
+        .map(str::to_string)
+        .collect();
+    (results, d.counts())
+}
+
+/// What one reassembler makes of `frames` (data only): each ended
+/// transfer's or broken frame's result by name, and the counts it maps to.
+fn can_results(frames: &[Vec<u8>]) -> (Vec<String>, FrameCounts) {
+    let mut r = Reassembler::new();
+    let mut counts = FrameCounts::default();
+    let results = frames
+        .iter()
+        .filter_map(|f| r.push(f))
+        .map(|x| match x {
+            Ok(_) => {
+                counts.ok += 1;
+                "ok"
+            }
+            Err(e) => {
+                counts.reject_transfer(e);
+                match e {
+                    TransferError::Empty => "empty",
+                    TransferError::OutOfOrder => "out_of_order",
+                    TransferError::Toggle => "toggle",
+                    TransferError::TransferId => "transfer_id",
+                    TransferError::TooLong => "too_long",
+                    TransferError::Crc => "crc",
+                    TransferError::Malformed(_) => "malformed",
+                }
+            }
+        })
+        .map(str::to_string)
+        .collect();
+    (results, counts)
+}
+
+fn counts_json(c: &FrameCounts) -> Value {
+    json!({"ok": c.ok, "crc": c.crc, "framing": c.framing, "oversize": c.oversize, "malformed": c.malformed})
+}
+
+/// Damaged input: (name, what it is, the input as serial bytes or CAN
+/// frames, the good message after it, and the results a decoder must
+/// report, by hand: the code is held to them).
+struct Damaged {
+    name: &'static str,
+    about: &'static str,
+    input: Input,
+    then: &'static str,
+    results: &'static [&'static str],
+}
+
+enum Input {
+    Serial(Vec<u8>),
+    /// Classic CAN frames (id, data), host to board.
+    Can(Vec<(u32, Vec<u8>)>),
+}
+
+fn classic_frames(m: &Message) -> Vec<(u32, Vec<u8>)> {
+    let mut frames = Vec::new();
+    split_message(m, CanKind::Classic, HOST_NODE, BOARD_NODE, |id, data| {
+        frames.push((id, data.to_vec()));
+    })
+    .expect("splits");
+    frames
+}
+
+fn damaged() -> Vec<Damaged> {
+    let (_, state) = named("state_f64");
+    let (_, heartbeat) = named("heartbeat");
+    let (_, to_plant) = named("wrench_to_plant_f64");
+    let mut flipped = [0u8; MAX_ENCODED_FRAME];
+    let n = encode_damaged_frame(&state, &mut flipped).expect("frames");
+    let mut cut = serial_frame(&to_plant);
+    // Five bytes lost on the line just before the delimiter.
+    cut.drain(cut.len() - 6..cut.len() - 1);
+    let mut short = [0u8; 64];
+    let mut raw = [0u8; 64];
+    let len = heartbeat.encode(&mut raw).expect("encodes");
+    let k = frame_bytes(&raw[..len - 1], &mut short).expect("frames");
+    let mut lost = classic_frames(&to_plant);
+    lost.remove(1);
+    let mut bad_crc = classic_frames(&to_plant);
+    bad_crc[2].1[3] ^= 0x10;
+    vec![
+        Damaged {
+            name: "serial_crc_flipped",
+            about: "state_f64's frame with bit 0 of its CRC-32C flipped (re-encoded, so the COBS is valid)",
+            input: Input::Serial(flipped[..n].to_vec()),
+            then: "heartbeat",
+            results: &["crc", "ok"],
+        },
+        Damaged {
+            name: "serial_truncated_frame",
+            about: "wrench_to_plant_f64's frame with the 5 bytes before its delimiter lost on the line: its last COBS code then points past the end",
+            input: Input::Serial(cut),
+            then: "heartbeat",
+            results: &["framing", "ok"],
+        },
+        Damaged {
+            name: "serial_truncated_message",
+            about: "a heartbeat one byte short, framed with a CRC-32C of its own (a sender's bug): the CRC holds, the length is wrong",
+            input: Input::Serial(short[..k].to_vec()),
+            then: "heartbeat",
+            results: &["malformed", "ok"],
+        },
+        Damaged {
+            name: "serial_too_short",
+            about: "a frame of three bytes: fewer than the 4 of a CRC after COBS",
+            input: Input::Serial(vec![0x04, 0x11, 0x22, 0x33, 0x00]),
+            then: "heartbeat",
+            results: &["framing", "ok"],
+        },
+        Damaged {
+            name: "can_classic_frame_lost",
+            about: "wrench_to_plant_f64's classic transfer without its second frame: the third repeats the first's toggle (the transfer is dropped), and each later frame continues no transfer",
+            input: Input::Can(lost),
+            then: "wrench_to_plant_f64",
+            results: &[
+                "toggle", "out_of_order", "out_of_order", "out_of_order", "out_of_order",
+                "out_of_order", "out_of_order", "out_of_order", "out_of_order", "ok",
+            ],
+        },
+        Damaged {
+            name: "can_classic_transfer_crc",
+            about: "wrench_to_plant_f64's classic transfer with one bit flipped in its third frame: every frame is in order, the transfer's CRC-16 fails",
+            input: Input::Can(bad_crc),
+            then: "wrench_to_plant_f64",
+            results: &["crc", "ok"],
+        },
+    ]
+}
+
+/// A damaged input's vector, its results from the code.
+fn damaged_vector(d: &Damaged) -> Value {
+    let (_, then) = named(d.then);
+    let (mut input, results, counts) = match &d.input {
+        Input::Serial(bytes) => {
+            let mut all = bytes.clone();
+            all.extend(serial_frame(&then));
+            let (results, counts) = serial_results(&all);
+            (
+                json!({"serial_hex": hex(bytes), "then_serial_hex": hex(&serial_frame(&then))}),
+                results,
+                counts,
+            )
+        }
+        Input::Can(frames) => {
+            let then_frames = classic_frames(&then);
+            let data: Vec<Vec<u8>> = frames
+                .iter()
+                .chain(&then_frames)
+                .map(|(_, d)| d.clone())
+                .collect();
+            let (results, counts) = can_results(&data);
+            let as_json = |fs: &[(u32, Vec<u8>)]| -> Vec<Value> {
+                fs.iter()
+                    .map(|(id, d)| json!({"id": format!("{id:08x}"), "data": hex(d)}))
+                    .collect()
+            };
+            (
+                json!({"can_classic": as_json(frames), "then_can_classic": as_json(&then_frames)}),
+                results,
+                counts,
+            )
+        }
+    };
+    assert_eq!(results, d.results, "{}: what the decoder reports", d.name);
+    input["name"] = json!(d.name);
+    input["about"] = json!(d.about);
+    input["then"] = json!(d.then);
+    input["results"] = json!(results);
+    input["counts"] = counts_json(&counts);
+    input
 }
 
 /// The CAN frames of `m` as `{"id", "data"}`, and the SLCAN lines of the
@@ -296,11 +602,12 @@ fn generated() -> Value {
         .map(|(name, dir, m)| vector(name, *dir, m))
         .collect();
     json!({
-        "about": "octolink v1 test vectors (io/PROTOCOL.md). Bytes are lowercase hex; CAN ids are 29-bit, as 8 hex digits; SLCAN lines end in \\r (written here as the two characters backslash r). Regenerate with OCTOHIL_WRITE_VECTORS=1 cargo test -p io --test vectors.",
+        "about": "octolink v1 test vectors (io/PROTOCOL.md). Bytes are lowercase hex; CAN ids are 29-bit, as 8 hex digits; SLCAN lines end in \\r (written here as the two characters backslash r). `damaged` is input a receiver must refuse, each with the results its decoder reports (one per frame, or per CAN frame that ends or breaks a transfer), the counts they go to, and the good message after it, which must decode. Regenerate with OCTOHIL_WRITE_VECTORS=1 cargo test -p io --test vectors.",
         "version": VERSION,
         "host_node": HOST_NODE,
         "board_node": BOARD_NODE,
         "vectors": vectors,
+        "damaged": damaged().iter().map(damaged_vector).collect::<Vec<_>>(),
         "attitude": attitude(),
     })
 }
@@ -391,4 +698,73 @@ fn the_files_bytes_decode_to_the_message_in_every_framing() {
             );
         }
     }
+}
+
+#[test]
+fn the_files_damaged_input_is_refused_as_it_says_and_the_next_message_decodes() {
+    let file = on_file();
+    let damaged = file["damaged"].as_array().expect("damaged");
+    assert_eq!(damaged.len(), self::damaged().len());
+    for v in damaged {
+        let name = v["name"].as_str().expect("name");
+        let (_, then) = named(v["then"].as_str().expect("then"));
+        let frames = |key: &str| -> Vec<Vec<u8>> {
+            v[key]
+                .as_array()
+                .expect("frames")
+                .iter()
+                .map(|f| unhex(f["data"].as_str().expect("data")))
+                .collect()
+        };
+        let (results, counts) = if let Some(bytes) = v["serial_hex"].as_str() {
+            let mut all = unhex(bytes);
+            all.extend(unhex(v["then_serial_hex"].as_str().expect("then")));
+            // The message after the damage is whole.
+            let mut d = FrameDecoder::new();
+            let last = all.iter().filter_map(|&b| d.push(b)).last();
+            assert_eq!(last, Some(Ok(then)), "{name}: in step again");
+            serial_results(&all)
+        } else {
+            let mut all = frames("can_classic");
+            all.extend(frames("then_can_classic"));
+            let mut r = Reassembler::new();
+            let last = all.iter().filter_map(|f| r.push(f)).last();
+            assert_eq!(last, Some(Ok(then)), "{name}: in step again");
+            can_results(&all)
+        };
+        let want: Vec<String> = v["results"]
+            .as_array()
+            .expect("results")
+            .iter()
+            .map(|r| r.as_str().expect("result").to_string())
+            .collect();
+        assert_eq!(results, want, "{name}");
+        assert_eq!(counts_json(&counts), v["counts"], "{name}: counts");
+        assert_ne!(
+            want.first().map(String::as_str),
+            Some("ok"),
+            "{name}: refused"
+        );
+    }
+}
+
+/// The lockstep limits `io/PROTOCOL.md` ("Link budget") quotes are the
+/// ones `io::spec` computes (and `octohil run` prints), rounded down.
+#[test]
+fn the_specs_lockstep_limits_are_the_codes() {
+    let text =
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("PROTOCOL.md"))
+            .expect("io/PROTOCOL.md");
+    let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    let link: io::spec::LinkSpec = "serial:/dev/ttyACM0@921600".parse().expect("spec");
+    let limit = |p| {
+        let b = link.budget(p, Role::Controller).expect("budget");
+        b.max_hz(0.8).floor()
+    };
+    let said = format!(
+        "the lockstep limit at 921600 baud is {} Hz for f64 and {} Hz for f32",
+        limit(Precision::F64),
+        limit(Precision::F32)
+    );
+    assert!(text.contains(&said), "io/PROTOCOL.md should say: {said}");
 }

@@ -36,10 +36,12 @@ pub fn check(
         b.to_board,
         b.from_board,
         b.line_bytes_per_s,
-        b.max_rate_hz,
+        b.max_rate_hz.floor(),
         b.exchange_s * 1e3,
         LINE_SHARE_OF_DEADLINE * deadline_fraction * 100.0,
-        b.lockstep_max_hz(deadline_fraction)
+        // A limit in whole hertz is rounded down: the next one up does not
+        // fit (io/PROTOCOL.md quotes these, and a test holds it to them).
+        b.lockstep_max_hz(deadline_fraction).floor()
     );
     if !enforce || scenario.rate_hz <= max_hz {
         return Ok(());
@@ -52,8 +54,9 @@ pub fn check(
         return Ok(());
     }
     anyhow::bail!(
-        "link {link} cannot carry {} Hz with {width} numbers in lockstep: at most {max_hz:.0} Hz. Try {}",
+        "link {link} cannot carry {} Hz with {width} numbers in lockstep: at most {:.0} Hz. Try {}",
         scenario.rate_hz,
+        max_hz.floor(),
         hint(link, role, precision, scenario, deadline_fraction, max_hz)
     )
 }
@@ -123,7 +126,10 @@ fn hint(
         if let Some(f32_budget) = link.budget(Precision::F32, role) {
             let f32_max = f32_budget.max_hz(deadline_fraction);
             if f32_max > max_hz {
-                return format!("--link-precision f32 (up to {f32_max:.0} Hz), or {lower}");
+                return format!(
+                    "--link-precision f32 (up to {:.0} Hz), or {lower}",
+                    f32_max.floor()
+                );
             }
         }
     }

@@ -5,7 +5,9 @@
 //! as long as the child may: PR_SET_PDEATHSIG, which the child requests,
 //! fires when that thread exits. What the thread learns (ready, exited,
 //! respawned, the pid) it publishes through atomics that the cycle thread
-//! reads without locking or blocking.
+//! reads without locking or blocking. A role says `ready` on the first
+//! line of its stdout, or `error: <why>` when it cannot start (a board
+//! that refused the handshake, say): the reason becomes the run's error.
 
 use std::io::{BufRead as _, BufReader, Write as _};
 use std::process::{Child, Command, Stdio};
@@ -61,6 +63,31 @@ pub struct Supervisor {
     thread: Option<JoinHandle<()>>,
 }
 
+/// What a starting role says on the first line of its stdout: `ready`, or
+/// `error: ` and why it could not start (`role::say_not_ready`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Said {
+    /// `ready`.
+    Ready,
+    /// `error: <why>`.
+    Failed(String),
+    /// Nothing, or a line that is neither.
+    Nothing,
+}
+
+impl Said {
+    fn of(line: &str) -> Self {
+        let line = line.trim();
+        if line == "ready" {
+            return Self::Ready;
+        }
+        match line.strip_prefix("error: ") {
+            Some(why) if !why.trim().is_empty() => Self::Failed(why.trim().to_string()),
+            _ => Self::Nothing,
+        }
+    }
+}
+
 fn spawn_ready(spec: &SpawnSpec, first: bool, generation: u32) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("locating the octohil binary")?;
     let mut command = Command::new(exe);
@@ -94,17 +121,26 @@ fn spawn_ready(spec: &SpawnSpec, first: bool, generation: u32) -> anyhow::Result
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let mut line = String::new();
-        let ok = BufReader::new(stdout).read_line(&mut line).is_ok() && line.trim() == "ready";
-        let _ = tx.send(ok);
+        let said = match BufReader::new(stdout).read_line(&mut line) {
+            Ok(_) => Said::of(&line),
+            Err(_) => Said::Nothing,
+        };
+        let _ = tx.send(said);
     });
     match rx.recv_timeout(spec.startup_timeout) {
-        Ok(true) => Ok(child),
-        Ok(false) => {
+        Ok(Said::Ready) => Ok(child),
+        Ok(said) => {
             let status = child.wait().ok();
-            bail!(
-                "the {} process exited before it was ready ({status:?})",
-                spec.role
-            )
+            let exit = status.map_or_else(|| "unknown".to_string(), |s| s.to_string());
+            match said {
+                Said::Failed(why) => {
+                    bail!("the {} process could not start: {why} ({exit})", spec.role)
+                }
+                _ => bail!(
+                    "the {} process exited before it was ready, without saying why ({exit})",
+                    spec.role
+                ),
+            }
         }
         Err(_) => {
             let _ = child.kill();
@@ -247,5 +283,22 @@ fn supervise(
         if let Err(e) = io::ipc::clean_dead_nodes() {
             eprintln!("octohil: cleaning the dead {}'s resources: {e}", spec.role);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Said;
+
+    #[test]
+    fn the_first_line_says_ready_or_why_not() {
+        assert_eq!(Said::of("ready\n"), Said::Ready);
+        assert_eq!(
+            Said::of("error: the board on /dev/pts/3 refuses the rate 500 Hz\n"),
+            Said::Failed("the board on /dev/pts/3 refuses the rate 500 Hz".to_string())
+        );
+        assert_eq!(Said::of(""), Said::Nothing);
+        assert_eq!(Said::of("error: \n"), Said::Nothing);
+        assert_eq!(Said::of("hello\n"), Said::Nothing);
     }
 }

@@ -515,6 +515,7 @@ mod tests {
     struct Toy {
         starts: u32,
         steps: u32,
+        controls: u32,
         refuse_rate: bool,
     }
 
@@ -528,6 +529,7 @@ mod tests {
             }
         }
         fn control(&mut self, cycle: u32, _: &StateBody, _: bool) -> WrenchAnswer {
+            self.controls += 1;
             WrenchAnswer {
                 wrench: [0.0, 0.0, f64::from(cycle), 0.0, 0.0, 0.0],
                 extended: None,
@@ -568,6 +570,7 @@ mod tests {
         Toy {
             starts: 0,
             steps: 0,
+            controls: 0,
             refuse_rate: false,
         }
     }
@@ -670,6 +673,7 @@ mod tests {
         let cycles: [u32; 3] = core::array::from_fn(|i| sent[i + 1].map_or(99, |m| m.cycle));
         assert_eq!(cycles, [0, 1, 1]);
         assert_eq!(sent[2], sent[3], "the same answer, time block and all");
+        assert_eq!(side.controls, 2, "cycle 1's law ran once");
         let r = s.refused();
         assert_eq!((r.outside_session, r.stale, r.precision), (1, 1, 1));
     }

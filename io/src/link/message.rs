@@ -300,7 +300,8 @@ pub const fn bye_reason(reason: u8) -> &'static str {
 pub struct Message {
     /// The cycle it belongs to.
     pub cycle: u32,
-    /// Number width of `STATE` and `WRENCH` (ignored by the other kinds).
+    /// Number width of `STATE` and `WRENCH`; on `HELLO` and `HELLO_ACK`,
+    /// the `F32` flag (set for f32); ignored by the other kinds.
     pub precision: Precision,
     /// The last applied wrench was the host's fallback.
     pub fallback: bool,
@@ -508,6 +509,16 @@ impl Message {
                 if w.extended.is_some() {
                     f |= flags::EXTENDED;
                 }
+            }
+            // The handshake carries `F32` only when the message is built
+            // with f32 precision (`outside_cycles` builds it clear, as v1
+            // sends it); no other flag.
+            Body::Hello(_) | Body::HelloAck(_) => {
+                return if self.precision == Precision::F32 {
+                    flags::F32
+                } else {
+                    0
+                };
             }
             _ => return 0,
         }
@@ -819,13 +830,19 @@ mod tests {
             }),
         };
         let mut buf = [0u8; 64];
-        let n = ack.encode(&mut buf).expect("encodes");
-        // v1 sends the handshake with its flags clear...
+        // Built as v1 builds it (outside the cycles), the handshake goes
+        // with its flags clear...
+        let plain = Message {
+            precision: Precision::F64,
+            ..ack
+        };
+        let n = plain.encode(&mut buf).expect("encodes");
         assert_eq!(buf[1], 0);
         let clear = Message::decode(&buf[..n]).expect("decodes");
         assert_eq!(clear.precision, Precision::F64);
-        // ... and takes it marked F32, as a board may send it.
-        buf[1] = flags::F32;
+        // ... and built in f32 it is marked F32, as a board may send it.
+        assert_eq!(ack.encode(&mut buf), Ok(n));
+        assert_eq!(buf[1], flags::F32);
         assert_eq!(Message::decode(&buf[..n]), Ok(ack));
         buf[1] |= flags::FALLBACK;
         assert_eq!(

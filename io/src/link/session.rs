@@ -4,31 +4,40 @@
 //! how long the peer has been silent. Pure arithmetic, no clock and no I/O:
 //! both ends of a link use it, and are told the time.
 
+/// How often a host repeats a request while it waits for its answer [ns]
+/// (io/PROTOCOL.md, "Repeats and strays"): the repeat recovers a frame
+/// lost either way, and keeps the link alive as a `HEARTBEAT` would.
+pub const REQUEST_REPEAT_NS: u64 = 100_000_000;
+
 /// How a received message's cycle relates to the one awaited.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Arrival {
-    /// The awaited cycle.
+    /// The awaited cycle, answered for the first time.
     Current,
-    /// The cycle already answered: a repeat.
+    /// The last cycle answered, again (the answer to a repeated request).
     Duplicate,
-    /// An older cycle, never answered in time.
+    /// An older cycle than the last answered one, or an older cycle never
+    /// answered (its answer came after the host moved on).
     Stale,
     /// A later cycle than awaited: cannot be right.
     Ahead,
 }
 
-/// Counts by cause, over a run.
+/// Counts by cause, over a run (io/PROTOCOL.md, "Link counts").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LockstepCounts {
     /// Awaited answers that came.
     pub current: u64,
-    /// Cycles whose answer never came (counted when a later one does).
+    /// Cycles asked and never answered while awaited: counted when the
+    /// next awaited answer comes (the cycles between the last answered
+    /// one and it).
     pub lost: u64,
-    /// Repeats of an answered cycle.
+    /// Answers for the last answered cycle, after its first.
     pub duplicated: u64,
-    /// Answers for older cycles.
+    /// Answers for a cycle before the awaited one, other than the last
+    /// answered.
     pub stale: u64,
-    /// Answers for later cycles.
+    /// Answers for a cycle after the awaited one.
     pub ahead: u64,
 }
 
@@ -57,14 +66,15 @@ impl Lockstep {
 
     /// Classifies an answer for `got` while cycle `awaited` is awaited, and
     /// counts it. An awaited answer also counts the cycles since the last
-    /// answered one as lost.
+    /// answered one as lost. A second answer for the awaited cycle, once it
+    /// is answered, is a duplicate.
     pub fn classify(&mut self, awaited: u32, got: u32) -> Arrival {
-        let arrival = if got == awaited {
+        let arrival = if Some(got) == self.last_answered {
+            Arrival::Duplicate
+        } else if got == awaited {
             Arrival::Current
         } else if got > awaited {
             Arrival::Ahead
-        } else if Some(got) == self.last_answered {
-            Arrival::Duplicate
         } else {
             Arrival::Stale
         };
@@ -189,10 +199,12 @@ mod tests {
         assert_eq!(l.classify(4, 2), Arrival::Stale);
         assert_eq!(l.classify(4, 5), Arrival::Ahead);
         assert_eq!(l.classify(4, 4), Arrival::Current);
+        // The answer to a repeated request of cycle 4, still awaited.
+        assert_eq!(l.classify(4, 4), Arrival::Duplicate);
         let c = l.counts();
         assert_eq!(
             (c.current, c.lost, c.duplicated, c.stale, c.ahead),
-            (3, 2, 1, 1, 1)
+            (3, 2, 2, 1, 1)
         );
     }
 

@@ -5,9 +5,13 @@
 //! Owns the host's side of the protocol: the handshake (`HELLO`, retried
 //! until the board answers or the start-up timeout), the first clock
 //! offset (`TIME_SYNC`), and per cycle: the measured state out as `STATE`,
-//! the board's `WRENCH` for that same cycle back, by a deadline. Answers
-//! for other cycles are counted (lost, duplicated, stale, ahead) and never
-//! applied. A cycle without an answer by the deadline publishes nothing:
+//! the board's `WRENCH` for that same cycle back, by a deadline, the
+//! request sent again every 100 ms of the wait (a lost frame then costs
+//! 100 ms, not the wait, and the board keeps hearing the host). Answers
+//! for other cycles, or in the other precision, are counted (lost,
+//! duplicated, stale, ahead, malformed) and never applied. An ack that
+//! accepts another session than the one asked is refused. A cycle without
+//! an answer by the deadline publishes nothing:
 //! the executive sees a late controller and applies its fallback policy, as
 //! with any controller. A board that has sent nothing at all for the
 //! supervision timeout, or that says `BYE`, ends the process with the
@@ -19,11 +23,12 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{bail, Context as _};
-use io::link::message::{Hello, HelloStatus, VERSION};
+use io::link::message::{Hello, HelloAck, HelloStatus, VERSION};
 use io::link::serial::FrameCounts;
-use io::link::session::{Arrival, Exchange, Liveness, Lockstep};
+use io::link::session::{Arrival, Exchange, Liveness, Lockstep, REQUEST_REPEAT_NS};
 use io::link::{Body, Message, Precision, Role};
 use io::link_channel::LinkChannel;
+use io::over_link::OverLink;
 use io::serial::{End, MessageLink};
 use io::spec::LinkSpec;
 use io::transport::{Receiver as _, Sender as _};
@@ -69,7 +74,9 @@ fn hello(
 /// Says HELLO until the board accepts, refuses, or `timeout` passes. A
 /// `HELLO_ACK` is taken with its `F32` flag clear or agreeing with the
 /// precision asked; every answer dropped is counted and, if no board
-/// accepts, said with its reason.
+/// accepts, said with its reason. An ack that accepts a session other than
+/// the one asked (another precision, role or version echoed) is refused:
+/// the board is told so with `BYE` 2.
 fn handshake(
     link: &mut dyn MessageLink,
     clock: &impl Clock,
@@ -96,14 +103,18 @@ fn handshake(
             } else if m.precision != Precision::F64 && m.precision != precision {
                 dropped.precision_flag += 1;
             } else {
-                return accepted(
-                    ack.status,
-                    ack.version,
-                    link.path(),
+                let asked = Asked {
                     role,
                     precision,
-                    scenario,
-                );
+                    rate_hz: scenario.rate_hz,
+                };
+                let verdict = judge(&ack, &asked, link.path());
+                if verdict.is_err() && ack.status == HelloStatus::Accepted {
+                    // The board thinks a session is on: end it.
+                    let bye = Message::outside_cycles(Body::Bye { reason: 2 });
+                    let _ = link.send(&bye, clock.now_ns() + ns(POLL));
+                }
+                return verdict.map_err(|why| anyhow::anyhow!(why));
             }
         }
     }
@@ -113,27 +124,54 @@ fn handshake(
     )
 }
 
-/// The board's answer, as a result.
-fn accepted(
-    status: HelloStatus,
-    version: u16,
-    path: &str,
+/// What the host asked in its `HELLO`.
+struct Asked {
     role: Role,
     precision: Precision,
-    scenario: &Scenario,
-) -> anyhow::Result<()> {
-    match status {
+    rate_hz: f64,
+}
+
+/// The board's answer, as a result: `Ok` for a session the host can run,
+/// else what was refused, by whom (io/PROTOCOL.md, "Handshake"). A refusal
+/// is said by its status; the ack's version and role (the board's own)
+/// only add to it where they differ from what was asked.
+fn judge(ack: &HelloAck, asked: &Asked, path: &str) -> Result<(), String> {
+    let (role, precision) = (asked.role.as_str(), asked.precision.as_str());
+    let theirs = ack.role.as_str();
+    match ack.status {
+        HelloStatus::Accepted if ack.precision != asked.precision => Err(format!(
+            "the board on {path} accepted the run but its HELLO_ACK echoes {} numbers where {precision} was asked: the host refuses the session",
+            ack.precision.as_str()
+        )),
+        HelloStatus::Accepted if ack.role != asked.role => Err(format!(
+            "the board on {path} accepted the run as the {theirs} where the {role} was asked: the host refuses the session"
+        )),
+        HelloStatus::Accepted if ack.version != VERSION => Err(format!(
+            "the board on {path} accepted the run in protocol version {} where {VERSION} was asked: the host refuses the session",
+            ack.version
+        )),
         HelloStatus::Accepted => Ok(()),
-        HelloStatus::Version => {
-            bail!("the board on {path} speaks protocol version {version}, not {VERSION}")
-        }
-        HelloStatus::Role => bail!("the board on {path} refuses the {role:?} role"),
-        HelloStatus::Precision => bail!("the board on {path} refuses {precision:?} numbers"),
-        HelloStatus::Rate => bail!(
+        HelloStatus::Version if ack.version != VERSION => Err(format!(
+            "the board on {path} refuses protocol version {VERSION}: it speaks version {}",
+            ack.version
+        )),
+        HelloStatus::Version => Err(format!(
+            "the board on {path} refuses protocol version {VERSION} (status 1), though its HELLO_ACK says it speaks it"
+        )),
+        HelloStatus::Role if ack.role != asked.role => Err(format!(
+            "the board on {path} refuses the {role} role: it plays the {theirs}"
+        )),
+        HelloStatus::Role => Err(format!("the board on {path} refuses the {role} role")),
+        HelloStatus::Precision => Err(format!(
+            "the board on {path} refuses {precision} numbers"
+        )),
+        HelloStatus::Rate => Err(format!(
             "the board on {path} refuses the rate {} Hz (its configuration has another)",
-            scenario.rate_hz
-        ),
-        HelloStatus::Other(s) => bail!("the board on {path} refused the run (status {s})"),
+            asked.rate_hz
+        )),
+        HelloStatus::Other(s) => Err(format!(
+            "the board on {path} refused the run with status {s}, which protocol version {VERSION} does not name"
+        )),
     }
 }
 
@@ -265,9 +303,12 @@ fn connect(
 }
 
 /// The exchange's figures and the link's counts, for the wire message.
-fn figures(exchange: Option<Exchange>, lockstep: &Lockstep, link: &dyn MessageLink) -> LinkFigures {
+/// `malformed` counts, with the frames whose message was not one, the
+/// answers refused for an `F32` flag that disagreed with the session's
+/// precision (io/PROTOCOL.md, "Link counts").
+fn figures(exchange: Option<Exchange>, lockstep: &Lockstep, channel: &LinkChannel) -> LinkFigures {
     let c = lockstep.counts();
-    let f = link.counts();
+    let f = channel.link_ref().counts();
     let n = |x: u64| u32::try_from(x).unwrap_or(u32::MAX);
     LinkFigures {
         round_trip_ns: exchange.map_or(0, |e| e.round_trip_ns),
@@ -280,13 +321,25 @@ fn figures(exchange: Option<Exchange>, lockstep: &Lockstep, link: &dyn MessageLi
             crc: n(f.crc),
             framing: n(f.framing),
             oversize: n(f.oversize),
-            malformed: n(f.malformed),
+            malformed: n(f.malformed.saturating_add(channel.wrong_precision())),
         },
     }
 }
 
+/// What a bridge did besides one request and one answer per cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Tally {
+    /// Requests sent again while their answer was awaited.
+    repeated: u64,
+    /// Cycles whose request the line did not take by their deadline.
+    late_sends: u64,
+    /// Cycles the bridge never asked: it fell behind, and only the newest
+    /// state goes to the board.
+    skipped: u64,
+}
+
 /// Ends the session (`BYE`) and says what the link counted.
-fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, failed: bool) {
+fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, tally: Tally, failed: bool) {
     let bye = Message::outside_cycles(Body::Bye {
         reason: u8::from(failed) * 2,
     });
@@ -294,8 +347,9 @@ fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, failed: bo
     let c = lockstep.counts();
     let link = channel.link_ref();
     let f = link.counts();
+    let wrong = channel.wrong_precision();
     eprintln!(
-        "octohil {}: link {}: answers {} lost {} duplicated {} stale {} ahead {}; frames rejected {} (crc {}, framing {}, oversize {}, malformed {})",
+        "octohil {}: link {}: answers {} lost {} duplicated {} stale {} ahead {}; requests repeated {}; frames rejected {} (crc {}, framing {}, oversize {}, malformed {}, of which {wrong} in the wrong precision)",
         role.as_str(),
         link.path(),
         c.current,
@@ -303,12 +357,22 @@ fn finish(role: Role, channel: &mut LinkChannel, lockstep: &Lockstep, failed: bo
         c.duplicated,
         c.stale,
         c.ahead,
-        f.rejected(),
+        tally.repeated,
+        f.rejected() + wrong,
         f.crc,
         f.framing,
         f.oversize,
-        f.malformed
+        f.malformed + wrong
     );
+    if tally.late_sends + tally.skipped > 0 {
+        eprintln!(
+            "octohil {}: {} cycles went without a request to the board: {} too late to send, {} skipped when the bridge fell behind (io/PROTOCOL.md, \"Cycles the host does not ask\")",
+            role.as_str(),
+            tally.late_sends + tally.skipped,
+            tally.late_sends,
+            tally.skipped
+        );
+    }
 }
 
 /// A `HEARTBEAT` in a run, for a link that has had nothing else to carry
@@ -326,13 +390,70 @@ fn cycle32(cycle: u64) -> anyhow::Result<u32> {
     u32::try_from(cycle).context("cycle beyond 2^32")
 }
 
+/// A cycle's request on the line: sent once, and again every
+/// [`REQUEST_REPEAT_NS`] while its answer is awaited, until `deadline_ns`
+/// (io/PROTOCOL.md, "Repeats and strays"). The repeats recover a frame lost
+/// either way and keep the board hearing the host through a long lockstep
+/// wait, which a `HEARTBEAT` would otherwise have to.
+struct Request<'a, T> {
+    message: &'a T,
+    deadline_ns: u64,
+    next_repeat_ns: u64,
+    repeats: u64,
+}
+
+impl<'a, T: OverLink> Request<'a, T> {
+    /// `message`, sent at `sent_ns`, awaited until `deadline_ns`.
+    fn new(message: &'a T, sent_ns: u64, deadline_ns: u64) -> Self {
+        Self {
+            message,
+            deadline_ns,
+            next_repeat_ns: sent_ns.saturating_add(REQUEST_REPEAT_NS),
+            repeats: 0,
+        }
+    }
+
+    /// The next message of the answer's type by the deadline, repeating
+    /// the request while none comes; `None` at the deadline. A repeat the
+    /// line does not take in time is skipped: the next one may go.
+    fn answer<R: OverLink>(
+        &mut self,
+        channel: &mut LinkChannel,
+        clock: &impl Clock,
+    ) -> anyhow::Result<Option<R>> {
+        loop {
+            let until = self.deadline_ns.min(self.next_repeat_ns);
+            if let Some(r) = channel.receive_until(until)? {
+                return Ok(Some(r));
+            }
+            let now = clock.now_ns();
+            if now >= self.deadline_ns {
+                return Ok(None);
+            }
+            if now >= self.next_repeat_ns {
+                match channel.send_by(self.message, self.deadline_ns) {
+                    Ok(_) | Err(io::serial::SerialError::WriteTimeout { .. }) => {}
+                    Err(e) => return Err(e.into()),
+                }
+                self.repeats += 1;
+                self.next_repeat_ns = now.saturating_add(REQUEST_REPEAT_NS);
+            }
+        }
+    }
+}
+
 /// What the controller bridge keeps across cycles.
 struct ControllerBridge<'a, C: Clock> {
     channel: LinkChannel,
     clock: &'a C,
     lockstep: Lockstep,
     answer_within_ns: u64,
-    late_sends: u64,
+    tally: Tally,
+    /// The last cycle whose state came from the executive.
+    last_cycle: Option<u64>,
+    /// The last exchange measured on a request sent once: a repeated one's
+    /// times mix two sends, so it reports this one again.
+    last_exchange: Option<Exchange>,
     /// How long the board has been silent, and how long it may be before
     /// it counts as gone (the supervision timeout).
     liveness: Liveness,
@@ -341,7 +462,8 @@ struct ControllerBridge<'a, C: Clock> {
 
 impl<C: Clock> ControllerBridge<'_, C> {
     /// One cycle: the state out, the board's wrench for it back by the
-    /// deadline; `None` when there is nothing to publish (too late to send,
+    /// deadline (the state sent again every [`REQUEST_REPEAT_NS`] of the
+    /// wait); `None` when there is nothing to publish (too late to send,
     /// or no answer in time).
     fn cycle(
         &mut self,
@@ -351,6 +473,10 @@ impl<C: Clock> ControllerBridge<'_, C> {
         let received_ns = self.clock.now_ns();
         let deadline = received_ns + self.answer_within_ns;
         let cycle = cycle32(state.cycle)?;
+        if let Some(last) = self.last_cycle {
+            self.tally.skipped += state.cycle.saturating_sub(last).saturating_sub(1);
+        }
+        self.last_cycle = Some(state.cycle);
         let t1 = self.clock.now_ns();
         // What was heard up to the last cycle is a sign of life before now.
         self.liveness.silent_ns(self.channel.heard(), t1);
@@ -369,21 +495,30 @@ impl<C: Clock> ControllerBridge<'_, C> {
             // the line is full): this cycle goes unanswered, and the
             // executive applies its fallback. The next cycle tries again.
             Err(io::serial::SerialError::WriteTimeout { .. }) => {
-                self.late_sends += 1;
+                self.tally.late_sends += 1;
                 return Ok(None);
             }
             Err(e) => return Err(e.into()),
         }
-        let (w, t4) = loop {
-            let Some(w): Option<WrenchMessage> = self.channel.receive_until(deadline)? else {
-                self.board_alive()?;
-                return Ok(None);
+        let mut request = Request::new(&out, t1, deadline);
+        let answered = loop {
+            let Some(w): Option<WrenchMessage> = request.answer(&mut self.channel, self.clock)?
+            else {
+                break None;
             };
             if self.lockstep.classify(cycle, cycle32(w.cycle)?) == Arrival::Current {
-                break (w, self.clock.now_ns());
+                break Some((w, self.clock.now_ns()));
             }
         };
-        let exchange = Exchange::measure(t1, w.state_received_ns, w.sent_ns, t4);
+        self.tally.repeated += request.repeats;
+        let Some((w, t4)) = answered else {
+            self.board_alive()?;
+            return Ok(None);
+        };
+        if request.repeats == 0 {
+            let measured = Exchange::measure(t1, w.state_received_ns, w.sent_ns, t4);
+            self.last_exchange = measured.or(self.last_exchange);
+        }
         let mut message = WrenchMessage {
             cycle: state.cycle,
             status: w.status & status::EXTENDED,
@@ -393,7 +528,7 @@ impl<C: Clock> ControllerBridge<'_, C> {
             wrench: w.wrench,
             unsaturated: w.unsaturated,
             surface: w.surface,
-            link: figures(exchange, &self.lockstep, self.channel.link_ref()),
+            link: figures(self.last_exchange, &self.lockstep, &self.channel),
             ..WrenchMessage::default()
         };
         if message.wrench != message.unsaturated {
@@ -457,7 +592,9 @@ pub fn controller(
         clock,
         lockstep: Lockstep::new(),
         answer_within_ns: ns(Duration::from_secs_f64(answer_within_s)),
-        late_sends: 0,
+        tally: Tally::default(),
+        last_cycle: None,
+        last_exchange: None,
     };
     let mut allocations = SinceWarmup::default();
     track_this_thread();
@@ -478,70 +615,79 @@ pub fn controller(
         Ok(())
     };
     let result = serve();
-    if bridge.late_sends > 0 {
-        eprintln!(
-            "octohil controller: {} states were too late to send",
-            bridge.late_sends
-        );
-    }
     finish(
         Role::Controller,
         &mut bridge.channel,
         &bridge.lockstep,
+        bridge.tally,
         result.is_err(),
     );
     result
 }
 
-/// One plant cycle over the link: the applied wrench out, the board's true
-/// and measured states of that cycle back, with the link's figures.
-fn plant_cycle(
-    channel: &mut LinkChannel,
-    lockstep: &mut Lockstep,
-    clock: &impl Clock,
-    release: &Release,
+/// What the plant bridge keeps across cycles.
+struct PlantBridge<'a, C: Clock> {
+    channel: LinkChannel,
+    clock: &'a C,
+    lockstep: Lockstep,
     answer_within_ns: u64,
-) -> anyhow::Result<(StateMessage, StateMessage, LinkFigures)> {
-    let cycle = cycle32(release.cycle)?;
-    let deadline = clock.now_ns() + answer_within_ns;
-    let out = WrenchMessage {
-        cycle: release.cycle,
-        status: release.status & status::FALLBACK,
-        sent_ns: clock.now_ns(),
-        wrench: release.applied,
-        ..WrenchMessage::default()
-    };
-    let t1 = clock.now_ns();
-    channel.send_by(&out, deadline)?;
-    let (mut truth, mut measured) = (None, None);
-    while truth.is_none() || measured.is_none() {
-        let Some(s): Option<StateMessage> = channel.receive_until(deadline)? else {
-            bail!(
-                "the board on {} sent no state for cycle {cycle} within {:.1} s",
-                channel.link_ref().path(),
-                answer_within_ns as f64 / 1e9
-            );
+    tally: Tally,
+    /// As the controller bridge's: the last exchange of a request sent once.
+    last_exchange: Option<Exchange>,
+}
+
+impl<C: Clock> PlantBridge<'_, C> {
+    /// One plant cycle over the link: the applied wrench out (again every
+    /// [`REQUEST_REPEAT_NS`] of the wait), the board's true and measured
+    /// states of that cycle back, with the link's figures.
+    fn cycle(
+        &mut self,
+        release: &Release,
+    ) -> anyhow::Result<(StateMessage, StateMessage, LinkFigures)> {
+        let cycle = cycle32(release.cycle)?;
+        let deadline = self.clock.now_ns() + self.answer_within_ns;
+        let t1 = self.clock.now_ns();
+        let out = WrenchMessage {
+            cycle: release.cycle,
+            status: release.status & status::FALLBACK,
+            sent_ns: t1,
+            wrench: release.applied,
+            ..WrenchMessage::default()
         };
-        let got = cycle32(s.cycle)?;
-        if got != cycle {
-            lockstep.classify(cycle, got);
-        } else if s.status & status::TRUTH != 0 {
-            truth = Some(s);
-        } else {
-            lockstep.classify(cycle, got);
-            measured = Some((s, channel.last_time()));
+        self.channel.send_by(&out, deadline)?;
+        let mut request = Request::new(&out, t1, deadline);
+        let (mut truth, mut measured) = (None, None);
+        while truth.is_none() || measured.is_none() {
+            let Some(s): Option<StateMessage> = request.answer(&mut self.channel, self.clock)?
+            else {
+                bail!(
+                    "the board on {} sent no state for cycle {cycle} within {:.1} s",
+                    self.channel.link_ref().path(),
+                    self.answer_within_ns as f64 / 1e9
+                );
+            };
+            let got = cycle32(s.cycle)?;
+            if got != cycle {
+                self.lockstep.classify(cycle, got);
+            } else if s.status & status::TRUTH != 0 {
+                // A repeat's truth is the same as the first's.
+                truth = Some(s);
+            } else if self.lockstep.classify(cycle, got) == Arrival::Current {
+                measured = Some((s, self.channel.last_time()));
+            }
         }
+        let t4 = self.clock.now_ns();
+        self.tally.repeated += request.repeats;
+        let (truth, (measured, time)) = (truth.unwrap_or_default(), measured.unwrap_or_default());
+        // The exchange: the wrench out at t1, the measured state (sent after
+        // the truth) back at t4.
+        if request.repeats == 0 {
+            let e = time.and_then(|t| Exchange::measure(t1, t.rx_ns, t.tx_ns, t4));
+            self.last_exchange = e.or(self.last_exchange);
+        }
+        let link = figures(self.last_exchange, &self.lockstep, &self.channel);
+        Ok((truth, measured, link))
     }
-    let t4 = clock.now_ns();
-    let (truth, (measured, time)) = (truth.unwrap_or_default(), measured.unwrap_or_default());
-    // The exchange: the wrench out at t1, the measured state (sent after
-    // the truth) back at t4.
-    let exchange = time.and_then(|t| Exchange::measure(t1, t.rx_ns, t.tx_ns, t4));
-    Ok((
-        truth,
-        measured,
-        figures(exchange, lockstep, channel.link_ref()),
-    ))
 }
 
 /// The plant process when the plant is a flight board: each release goes
@@ -561,29 +707,30 @@ pub fn plant(
     // The ports and the thread first, as for the controller board.
     let mut ports = PlantPorts::open(options)?;
     prepare_cycle_thread("plant", options);
-    let mut channel = connect(options, spec, config, scenario, Role::Plant, clock)?;
+    let channel = connect(options, spec, config, scenario, Role::Plant, clock)?;
     say_ready()?;
-    let answer_within_ns = ns(Duration::from_secs_f64(
-        config.executive.supervision_timeout_s,
-    ));
-    let mut lockstep = Lockstep::new();
+    let mut bridge = PlantBridge {
+        channel,
+        clock,
+        lockstep: Lockstep::new(),
+        answer_within_ns: ns(Duration::from_secs_f64(
+            config.executive.supervision_timeout_s,
+        )),
+        tally: Tally::default(),
+        last_exchange: None,
+    };
     let mut allocations = SinceWarmup::default();
     track_this_thread();
     let mut serve = || -> anyhow::Result<()> {
         let mut next_cycle = 0u64;
         loop {
+            let channel = &mut bridge.channel;
             let mut beat = || heartbeat(channel.link(), clock);
             let Some(release) = ports.next_release_or_idle(next_cycle, stop, &mut beat)? else {
                 break;
             };
             allocations.at_cycle(release.cycle);
-            let (truth, measured, link) = plant_cycle(
-                &mut channel,
-                &mut lockstep,
-                clock,
-                &release,
-                answer_within_ns,
-            )?;
+            let (truth, measured, link) = bridge.cycle(&release)?;
             let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
             for (s, out, bits) in [
                 (truth, &mut ports.truth_out, status::TRUTH),
@@ -608,7 +755,13 @@ pub fn plant(
         Ok(())
     };
     let result = serve();
-    finish(Role::Plant, &mut channel, &lockstep, result.is_err());
+    finish(
+        Role::Plant,
+        &mut bridge.channel,
+        &bridge.lockstep,
+        bridge.tally,
+        result.is_err(),
+    );
     result
 }
 
@@ -624,6 +777,21 @@ mod tests {
     struct Answer {
         flags: u8,
         session_offset: u32,
+        /// The precision the ack echoes, when not the one asked.
+        echoes: Option<Precision>,
+        status: HelloStatus,
+    }
+
+    impl Answer {
+        /// Accepted, as asked, marked with `flags`.
+        fn flagged(flags: u8) -> Self {
+            Self {
+                flags,
+                session_offset: 0,
+                echoes: None,
+                status: HelloStatus::Accepted,
+            }
+        }
     }
 
     /// A board on a new pty that answers the first `HELLO` once, marking
@@ -639,8 +807,9 @@ mod tests {
                     continue;
                 };
                 let Body::Hello(h) = m.body else { continue };
-                let mut ack = HelloAck::answering(&h, h.role, HelloStatus::Accepted);
+                let mut ack = HelloAck::answering(&h, h.role, answer.status);
                 ack.session = ack.session.wrapping_add(answer.session_offset);
+                ack.precision = answer.echoes.unwrap_or(ack.precision);
                 let ack = Message::outside_cycles(Body::HelloAck(ack));
                 let mut raw = [0u8; 64];
                 let n = ack.encode(&mut raw).expect("encode");
@@ -671,10 +840,7 @@ mod tests {
 
     #[test]
     fn an_ack_marked_f32_is_taken_when_f32_was_asked() {
-        let (path, board) = fake_board(Answer {
-            flags: flags::F32,
-            session_offset: 0,
-        });
+        let (path, board) = fake_board(Answer::flagged(flags::F32));
         greet(&path, Precision::F32).expect("accepted");
         board.join().expect("board");
     }
@@ -682,10 +848,7 @@ mod tests {
     #[test]
     fn an_ack_with_its_flags_clear_is_taken_whatever_was_asked() {
         for precision in [Precision::F64, Precision::F32] {
-            let (path, board) = fake_board(Answer {
-                flags: 0,
-                session_offset: 0,
-            });
+            let (path, board) = fake_board(Answer::flagged(0));
             greet(&path, precision).expect("accepted");
             board.join().expect("board");
         }
@@ -693,10 +856,7 @@ mod tests {
 
     #[test]
     fn an_ack_dropped_for_its_f32_flag_is_said_instead_of_no_board_answered() {
-        let (path, board) = fake_board(Answer {
-            flags: flags::F32,
-            session_offset: 0,
-        });
+        let (path, board) = fake_board(Answer::flagged(flags::F32));
         let e = greet(&path, Precision::F64).expect_err("refused");
         let e = format!("{e:#}");
         assert!(
@@ -710,11 +870,53 @@ mod tests {
     #[test]
     fn an_ack_for_another_session_is_said() {
         let (path, board) = fake_board(Answer {
-            flags: 0,
             session_offset: 1,
+            ..Answer::flagged(0)
         });
         let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
         assert!(e.contains("1 HELLO_ACK for another session id"), "{e}");
+        board.join().expect("board");
+    }
+
+    #[test]
+    fn an_ack_that_accepts_another_precision_than_asked_refuses_the_session() {
+        let (path, board) = fake_board(Answer {
+            echoes: Some(Precision::F32),
+            ..Answer::flagged(0)
+        });
+        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        assert!(
+            e.contains("echoes f32 numbers where f64 was asked")
+                && e.contains("refuses the session"),
+            "{e}"
+        );
+        board.join().expect("board");
+    }
+
+    #[test]
+    fn a_refusal_says_what_was_refused_not_a_version_that_agrees() {
+        let (path, board) = fake_board(Answer {
+            status: HelloStatus::Version,
+            ..Answer::flagged(0)
+        });
+        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        assert!(!e.contains("version 1, not 1"), "{e}");
+        assert!(
+            e.contains(
+                "refuses protocol version 1 (status 1), though its HELLO_ACK says it speaks it"
+            ),
+            "{e}"
+        );
+        board.join().expect("board");
+        let (path, board) = fake_board(Answer {
+            status: HelloStatus::Other(9),
+            ..Answer::flagged(0)
+        });
+        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        assert!(
+            e.contains("status 9, which protocol version 1 does not name"),
+            "{e}"
+        );
         board.join().expect("board");
     }
 
@@ -731,6 +933,70 @@ mod tests {
         let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
         assert!(e.contains("damaged frames"), "{e}");
         board.join().expect("board");
+    }
+
+    /// A controller bridge on `host`, answers awaited up to 2 s.
+    fn bridge_on(host: SerialLink) -> ControllerBridge<'static, crate::rt::MonotonicClock> {
+        ControllerBridge {
+            channel: LinkChannel::new(Box::new(host), Precision::F64, POLL),
+            clock: &crate::rt::MonotonicClock,
+            lockstep: Lockstep::new(),
+            answer_within_ns: ns(Duration::from_secs(2)),
+            tally: Tally::default(),
+            last_cycle: None,
+            last_exchange: None,
+            liveness: Liveness::new(0, io::clock::monotonic_ns()),
+            silent_within_ns: ns(Duration::from_secs(2)),
+        }
+    }
+
+    #[test]
+    fn a_request_whose_answer_was_lost_is_sent_again_and_answered() {
+        let mut board = SerialLink::open_pty().expect("pty");
+        let host = SerialLink::open(board.path(), 921_600).expect("open the pty");
+        let seen = std::thread::spawn(move || {
+            // The first STATE's answer is "lost": the board answers only
+            // the repeat, which must be the same request.
+            let mut got: Vec<(u64, Message)> = Vec::new();
+            let give_up = io::clock::after(Duration::from_secs(5));
+            while got.len() < 2 {
+                let Ok(Some(m)) = board.receive_until(give_up) else {
+                    break;
+                };
+                let Body::State(_) = m.body else { continue };
+                got.push((io::clock::monotonic_ns(), m));
+            }
+            if let Some((_, m)) = got.last() {
+                let answer = Message {
+                    cycle: m.cycle,
+                    precision: Precision::F64,
+                    fallback: false,
+                    body: Body::Wrench(io::link::WrenchBody {
+                        time: io::link::TimeBlock { rx_ns: 1, tx_ns: 2 },
+                        wrench: [0.0, 0.0, 12.0, 0.0, 0.0, 0.0],
+                        extended: None,
+                    }),
+                };
+                let _ = board.send(&answer, io::clock::after(POLL));
+            }
+            std::thread::sleep(Duration::from_millis(300));
+            got
+        });
+        let mut bridge = bridge_on(host);
+        let state = StateMessage::default();
+        let w = bridge
+            .cycle(&state, 0)
+            .expect("no link error")
+            .expect("answered after the repeat");
+        assert_eq!((w.cycle, w.wrench[2]), (0, 12.0));
+        assert_eq!(bridge.tally.repeated, 1);
+        let c = bridge.lockstep.counts();
+        assert_eq!((c.current, c.lost, c.duplicated), (1, 0, 0));
+        let got = seen.join().expect("board");
+        assert_eq!(got.len(), 2, "the request and its repeat");
+        assert_eq!(got[0].1, got[1].1, "the same request again");
+        let gap = got[1].0 - got[0].0;
+        assert!(gap >= REQUEST_REPEAT_NS * 9 / 10, "repeated after {gap} ns");
     }
 
     #[test]
@@ -762,15 +1028,7 @@ mod tests {
             std::thread::sleep(Duration::from_millis(300));
             flags
         });
-        let mut bridge = ControllerBridge {
-            channel: LinkChannel::new(Box::new(host), Precision::F64, POLL),
-            clock: &crate::rt::MonotonicClock,
-            lockstep: Lockstep::new(),
-            answer_within_ns: ns(Duration::from_secs(2)),
-            late_sends: 0,
-            liveness: Liveness::new(0, io::clock::monotonic_ns()),
-            silent_within_ns: ns(Duration::from_secs(2)),
-        };
+        let mut bridge = bridge_on(host);
         for (cycle, bits) in [(3, status::FALLBACK), (4, status::OK)] {
             let state = StateMessage {
                 cycle,

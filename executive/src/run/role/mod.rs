@@ -2,7 +2,8 @@
 //! (or a board link) behind the run's shared memory.
 //!
 //! Each role reads the resolved configuration (JSON) from stdin, arranges to
-//! die with the executive, opens its ports, prints `ready` on stdout, and
+//! die with the executive, opens its ports, prints `ready` on stdout (or
+//! `error: <why>` when it cannot start), and
 //! then answers messages until told to stop: the plant answers a release
 //! with its true and measured state, the controller answers a state with a
 //! wrench. Every wait is bounded ([`ports::POLL`]), so a role notices
@@ -23,7 +24,7 @@ pub mod plant;
 pub mod ports;
 pub mod px4_bridge;
 
-use std::io::Read as _;
+use std::io::{Read as _, Write as _};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -72,8 +73,26 @@ fn prologue(options: &RoleOptions) -> anyhow::Result<(Arc<AtomicBool>, Config, S
     Ok((stop, config, scenario))
 }
 
+/// Says on stdout, where the executive waits for `ready`, why the role
+/// failed: `error: <why>` on one line, which the supervisor carries into
+/// the run's error. Once `ready` was said nobody reads stdout any more, and
+/// the line is lost harmlessly.
+fn say_not_ready(result: anyhow::Result<()>) -> anyhow::Result<()> {
+    if let Err(e) = &result {
+        let why = format!("{e:#}").replace('\n', "; ");
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "error: {why}");
+        let _ = out.flush();
+    }
+    result
+}
+
 /// `octohil plant`: the simulated vehicle, or the bridge to a plant board.
 pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
+    say_not_ready(plant_role(options))
+}
+
+fn plant_role(options: &RoleOptions) -> anyhow::Result<()> {
     let (stop, config, scenario) = prologue(options)?;
     match &options.link {
         Some(spec) => bridge::plant(options, spec, &config, &scenario, &stop, &MonotonicClock),
@@ -84,6 +103,10 @@ pub fn plant_main(options: &RoleOptions) -> anyhow::Result<()> {
 /// `octohil controller`: the control law, or the bridge to a controller
 /// board.
 pub fn controller_main(options: &RoleOptions) -> anyhow::Result<()> {
+    say_not_ready(controller_role(options))
+}
+
+fn controller_role(options: &RoleOptions) -> anyhow::Result<()> {
     let (stop, config, scenario) = prologue(options)?;
     match &options.link {
         Some(io::spec::LinkSpec::Mavlink(spec)) => {
