@@ -26,9 +26,11 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 pub mod disturbance;
+pub mod dryden;
 pub mod dual;
 pub mod dual_quaternion;
 pub mod dynamics;
+pub mod environment;
 pub mod ground;
 pub mod mass;
 pub mod math;
