@@ -64,6 +64,89 @@ pub struct Ran {
     /// executive's own, not the roles'); absent where the OS does not say.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_rss_kib: Option<u64>,
+    /// The fault schedule and the cycles each fault covered (absent
+    /// without faults).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultJson>,
+}
+
+/// One fault of `faults`: when it was to act and the cycles it did.
+#[derive(Clone, Debug, Serialize)]
+pub struct FaultJson {
+    /// `rotor` or `wind`.
+    pub kind: &'static str,
+    /// When it starts [s].
+    pub at_s: f64,
+    /// When it ends [s]; null: at the end of the run.
+    pub until_s: Option<f64>,
+    /// The first cycle it acted on; null if the run ended before.
+    pub started_cycle: Option<u64>,
+    /// The first cycle it no longer acted on; null if it acted to the end.
+    pub ended_cycle: Option<u64>,
+    /// `rotor`: the model rotor, 1-8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotor: Option<usize>,
+    /// `rotor`: its share of the thrust.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub efficiency: Option<f64>,
+    /// `wind`: the steady wind, inertial [m/s].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_mps: Option<[f64; 3]>,
+    /// `wind`: the turbulence's severity, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub turbulence: Option<&'static str>,
+}
+
+impl FaultJson {
+    /// Each fault of `faults` in a run that ran `cycles` cycles.
+    #[must_use]
+    pub fn of(faults: &[crate::config::Fault], cycles: u64) -> Vec<Self> {
+        use crate::config::FaultEffect;
+        faults
+            .iter()
+            .map(|f| {
+                let (mut rotor, mut efficiency, mut velocity, mut turbulence) =
+                    (None, None, None, None);
+                match f.effect {
+                    FaultEffect::Rotor {
+                        rotor: r,
+                        efficiency: e,
+                    } => {
+                        rotor = Some(r + 1);
+                        efficiency = Some(e);
+                    }
+                    FaultEffect::Wind {
+                        velocity: v,
+                        turbulence: t,
+                    } => {
+                        velocity = Some([v.x, v.y, v.z]);
+                        turbulence = t.map(severity_name);
+                    }
+                }
+                Self {
+                    kind: f.kind(),
+                    at_s: f.at_s,
+                    until_s: f.until_s,
+                    started_cycle: (f.started_cycle < cycles).then_some(f.started_cycle),
+                    ended_cycle: f
+                        .ended_cycle
+                        .filter(|&e| e < cycles && f.started_cycle < cycles),
+                    rotor,
+                    efficiency,
+                    velocity_mps: velocity,
+                    turbulence,
+                }
+            })
+            .collect()
+    }
+}
+
+fn severity_name(s: plant::dryden::Severity) -> &'static str {
+    match s {
+        plant::dryden::Severity::Light => "light",
+        plant::dryden::Severity::Moderate => "moderate",
+        plant::dryden::Severity::Severe => "severe",
+    }
 }
 
 /// What a run read back from its log adds: how it ran, whether the file is
@@ -180,6 +263,7 @@ impl RunReport {
                 },
                 log: None,
                 peak_rss_kib: None,
+                faults: FaultJson::of(&scenario.faults, result.cycles_run),
             }),
             metrics: MetricsView {
                 metrics: result.metrics,

@@ -95,7 +95,7 @@ fn the_mavlink_cycle_path_allocates_nothing() {
             }
         }
         black_box(tracker.answer(k));
-        let applied = actuator.apply(&Actuation::Motors(u));
+        let applied = actuator.apply(&Actuation::Motors(u), &Default::default());
         let before = vehicle.measure();
         vehicle.step(&s.plant, &applied.wrench, k as f64 / s.rate_hz, s.step_s());
         vehicle.rest_on(&ground, &before, s.step_s());

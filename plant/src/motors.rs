@@ -96,6 +96,24 @@ impl Motors {
         w
     }
 
+    /// [`Self::step`] with rotor j making `efficiency[j]` of its thrust (a
+    /// failed rotor, `crate::environment::RotorHealth`); its reaction
+    /// torque follows.
+    pub fn step_with(
+        &mut self,
+        u: &MotorCommand,
+        h: f64,
+        efficiency: &[f64; ROTORS],
+    ) -> DualVector {
+        self.follow(u, 0.5 * h);
+        let thrust = self.thrusts();
+        let w = self
+            .rotors
+            .forward(&core::array::from_fn(|j| thrust[j] * efficiency[j]));
+        self.follow(u, 0.5 * h);
+        w
+    }
+
     /// Rotor speeds `Ω_j` [rad/s].
     #[must_use]
     pub fn speeds(&self) -> &[f64; ROTORS] {

@@ -5,7 +5,7 @@
 
 use serde_json::Value;
 
-use super::keys::{PREAMBLE, SECTIONS};
+use super::keys::{FAULTS_EXAMPLE, PREAMBLE, SECTIONS};
 use super::schema::Config;
 
 /// The value at a dotted path of the serialised defaults.
@@ -56,6 +56,10 @@ pub fn default_toml() -> String {
             o.push_str(&line);
             o.push('\n');
         }
+    }
+    o.push('\n');
+    for line in FAULTS_EXAMPLE {
+        o.push_str(&format!("# {line}\n"));
     }
     o
 }

@@ -51,6 +51,20 @@ pub const PREAMBLE: &[&str] = &[
     "The readings behind the defaults are in MATH.md (D-numbers below).",
 ];
 
+/// The lines at the end of the file: the fault schedule, empty by
+/// default, as a commented example (its keys are checked by `validate`).
+pub const FAULTS_EXAMPLE: &[&str] = &[
+    "A fault schedule, none by default (README \"Faults and wind\"); one table a fault:",
+    "[[faults]]",
+    "kind = \"rotor\"                  # or \"wind\"",
+    "at_s = 5.0                      # when it starts",
+    "until_s = 8.0                   # when it ends; unset: at the end of the run",
+    "rotor = 1                       # rotor: the model rotor, 1-8",
+    "efficiency = 0.0                # rotor: the share of its thrust it still makes, 0-1",
+    "velocity_mps = [0.0, 5.0, 0.0]  # wind: the steady wind, inertial x, y, z",
+    "turbulence = \"moderate\"        # wind: Dryden \"light\", \"moderate\" or \"severe\"; unset: none",
+];
+
 /// Every section and key, in order.
 pub const SECTIONS: &[Section] = &[
     Section {
@@ -172,6 +186,18 @@ pub const SECTIONS: &[Section] = &[
                 name: "gear_travel_m",
                 rule: Rule::Positive,
                 doc: &["How far the gear compresses below its rest before it bottoms out."],
+                unset_example: None,
+            },
+            Key {
+                name: "drag_linear_n_per_mps",
+                rule: Rule::NonNegative,
+                doc: &["Drag on the velocity relative to the air, per body axis x, y, z, in runs with", "a wind fault: F = -(linear v + quadratic |v| v) (MATH.md D25, estimates)."],
+                unset_example: None,
+            },
+            Key {
+                name: "drag_quadratic_n_per_mps2",
+                rule: Rule::NonNegative,
+                doc: &[],
                 unset_example: None,
             },
         ],

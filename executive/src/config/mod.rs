@@ -22,5 +22,5 @@ mod validate;
 pub use default_file::default_toml;
 pub use error::ConfigError;
 pub use overrides::Overrides;
-pub use scenario::{ArdupilotSettings, MavlinkSettings, Scenario};
+pub use scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 pub use schema::*;

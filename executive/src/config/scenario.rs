@@ -42,6 +42,59 @@ pub struct ArdupilotSettings {
     pub resend_after_s: f64,
 }
 
+/// What a scheduled fault does while it acts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FaultEffect {
+    /// Model rotor `rotor` (0-based) makes `efficiency` of its thrust.
+    Rotor {
+        /// 0-based.
+        rotor: usize,
+        /// In [0, 1].
+        efficiency: f64,
+    },
+    /// The air moves at `velocity` (inertial) with `turbulence` about it.
+    Wind {
+        /// Steady wind [m/s].
+        velocity: plant::nalgebra::Vector3<f64>,
+        /// Dryden severity; `None`: steady only.
+        turbulence: Option<plant::dryden::Severity>,
+    },
+}
+
+/// One fault of the schedule, checked, with the cycles it covers: it acts
+/// over the cycles `[started_cycle, ended_cycle)`, those whose interval
+/// starts at or after `at_s` and before `until_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    /// When it starts [s].
+    pub at_s: f64,
+    /// When it ends [s]; `None`: at the end of the run.
+    pub until_s: Option<f64>,
+    /// The first cycle it acts on.
+    pub started_cycle: u64,
+    /// The first cycle it no longer acts on; `None`: never.
+    pub ended_cycle: Option<u64>,
+    /// What it does.
+    pub effect: FaultEffect,
+}
+
+impl Fault {
+    /// True over the cycles it covers.
+    #[must_use]
+    pub fn acts_at(&self, cycle: u64) -> bool {
+        cycle >= self.started_cycle && self.ended_cycle.is_none_or(|e| cycle < e)
+    }
+
+    /// Its kind's name.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self.effect {
+            FaultEffect::Rotor { .. } => "rotor",
+            FaultEffect::Wind { .. } => "wind",
+        }
+    }
+}
+
 /// Everything a run needs, in the pure cores' types, checked.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -82,6 +135,11 @@ pub struct Scenario {
     pub mavlink: MavlinkSettings,
     /// ArduPilot SITL's JSON backend.
     pub ardupilot: ArdupilotSettings,
+    /// The fault schedule, in the order of the file.
+    pub faults: Vec<Fault>,
+    /// The airframe's drag on the air-relative velocity (acts in runs
+    /// with a wind fault).
+    pub drag: plant::environment::Drag,
 }
 
 impl Scenario {

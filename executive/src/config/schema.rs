@@ -185,6 +185,10 @@ pub struct VehicleSection {
     pub gear_damping_n_s_per_m: f64,
     /// How far the gear compresses below its rest before a rigid stop [m].
     pub gear_travel_m: f64,
+    /// Drag on the air-relative velocity, linear, body x, y, z [N/(m/s)].
+    pub drag_linear_n_per_mps: [f64; 3],
+    /// Drag, quadratic (`½ ρ C_d A`), body x, y, z [N/(m/s)²].
+    pub drag_quadratic_n_per_mps2: [f64; 3],
 }
 
 /// `[initial]`: the vehicle's state at t = 0.
@@ -714,6 +718,68 @@ pub struct Config {
     pub ardupilot: ArdupilotSection,
     /// The log and the live view.
     pub logs: LogsSection,
+    /// The fault schedule: `[[faults]]` tables, none by default.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultEntry>,
+}
+
+/// What a scheduled fault is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultKindName {
+    /// A rotor makes a share of its thrust (`rotor`, `efficiency`).
+    Rotor,
+    /// The air moves (`velocity_mps`, `turbulence`).
+    Wind,
+}
+
+impl FaultKindName {
+    /// The name in the TOML and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Rotor => "rotor",
+            Self::Wind => "wind",
+        }
+    }
+}
+
+/// MIL-HDBK-1797's turbulence severities.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TurbulenceName {
+    /// Wind at 6 m of 15 kn.
+    Light,
+    /// 30 kn.
+    Moderate,
+    /// 45 kn.
+    Severe,
+}
+
+/// One `[[faults]]` table: when, and what. The keys a kind does not use
+/// must be absent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultEntry {
+    /// What fails.
+    pub kind: FaultKindName,
+    /// When it starts [s].
+    pub at_s: f64,
+    /// When it ends [s]; unset: at the end of the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until_s: Option<f64>,
+    /// `rotor`: the model rotor, 1-8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotor: Option<u8>,
+    /// `rotor`: the share of its thrust it still makes, in [0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency: Option<f64>,
+    /// `wind`: the steady wind, inertial frame [m/s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_mps: Option<[f64; 3]>,
+    /// `wind`: Dryden turbulence about it; unset: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turbulence: Option<TurbulenceName>,
 }
 
 impl Default for ScenarioSection {
@@ -745,6 +811,7 @@ impl Default for NoiseSection {
 impl Default for VehicleSection {
     fn default() -> Self {
         let gear = plant::ground::Ground::default();
+        let drag = plant::environment::Drag::default();
         Self {
             mass_kg: 1.282,
             inertia_kg_m2: [4.586e-3, 4.856e-3, 8.801e-3],
@@ -753,6 +820,8 @@ impl Default for VehicleSection {
             gear_stiffness_n_per_m: gear.stiffness_n_per_m,
             gear_damping_n_s_per_m: gear.damping_n_s_per_m,
             gear_travel_m: gear.travel_m,
+            drag_linear_n_per_mps: drag.linear_n_per_mps,
+            drag_quadratic_n_per_mps2: drag.quadratic_n_per_mps2,
         }
     }
 }

@@ -18,11 +18,12 @@ use plant::{DualVector, MassProperties, NoiseLevels, PlantParams, PlantState};
 
 use super::error::ConfigError;
 use super::keys::{Rule, SECTIONS};
-use super::scenario::{ArdupilotSettings, MavlinkSettings, Scenario};
+use super::scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 use super::schema::{
-    Config, CoshReading, DisturbanceKind, LawName, LsmSection, PdErrorReading, PowReading,
-    ScenarioKind,
+    Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LsmSection,
+    PdErrorReading, PowReading, ScenarioKind, TurbulenceName,
 };
+use plant::dryden::Severity;
 use plant::ground::Ground;
 use plant::sensors::{EarthField, Home, ImuRange, SensorNoise, SensorParams};
 
@@ -76,6 +77,95 @@ impl Checker<'_> {
         }
         Ok(())
     }
+}
+
+/// One `[[faults]]` entry (`key`, `faults[i]`), checked, in cycles at
+/// `rate_hz`.
+fn fault(c: &Checker<'_>, key: &str, f: &FaultEntry, rate_hz: f64) -> Result<Fault, ConfigError> {
+    let fail = |name: &str, why: String| c.fail(&format!("{key}.{name}"), why);
+    if !(f.at_s.is_finite() && f.at_s >= 0.0) {
+        return Err(fail(
+            "at_s",
+            format!("must be a finite number >= 0, got {}", f.at_s),
+        ));
+    }
+    if let Some(u) = f.until_s {
+        if !(u.is_finite() && u > f.at_s) {
+            return Err(fail(
+                "until_s",
+                format!("must be after at_s ({}), got {u}", f.at_s),
+            ));
+        }
+    }
+    let kind = f.kind.as_str();
+    let unused = |name: &str, set: bool| -> Result<(), ConfigError> {
+        if set {
+            return Err(fail(name, format!("is not a key of kind = \"{kind}\"")));
+        }
+        Ok(())
+    };
+    let effect = match f.kind {
+        FaultKindName::Rotor => {
+            unused("velocity_mps", f.velocity_mps.is_some())?;
+            unused("turbulence", f.turbulence.is_some())?;
+            let rotor = f
+                .rotor
+                .ok_or_else(|| fail("rotor", "is needed: the model rotor, 1-8".into()))?;
+            if !(1..=8).contains(&rotor) {
+                return Err(fail(
+                    "rotor",
+                    format!("must be a model rotor 1-8, got {rotor}"),
+                ));
+            }
+            let efficiency = f.efficiency.ok_or_else(|| {
+                fail(
+                    "efficiency",
+                    "is needed: its share of the thrust, 0-1".into(),
+                )
+            })?;
+            if !(0.0..=1.0).contains(&efficiency) {
+                return Err(fail(
+                    "efficiency",
+                    format!("must be in [0, 1], got {efficiency}"),
+                ));
+            }
+            FaultEffect::Rotor {
+                rotor: usize::from(rotor - 1),
+                efficiency,
+            }
+        }
+        FaultKindName::Wind => {
+            unused("rotor", f.rotor.is_some())?;
+            unused("efficiency", f.efficiency.is_some())?;
+            let v = f.velocity_mps.ok_or_else(|| {
+                fail(
+                    "velocity_mps",
+                    "is needed: the steady wind [x, y, z]".into(),
+                )
+            })?;
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(fail("velocity_mps", format!("must be finite, got {v:?}")));
+            }
+            FaultEffect::Wind {
+                velocity: v3(v),
+                turbulence: f.turbulence.map(|t| match t {
+                    TurbulenceName::Light => Severity::Light,
+                    TurbulenceName::Moderate => Severity::Moderate,
+                    TurbulenceName::Severe => Severity::Severe,
+                }),
+            }
+        }
+    };
+    // The first cycle whose interval starts at or after the time; the
+    // tolerance keeps 2.0 s at 1 kHz on cycle 2000.
+    let cycle_at = |t: f64| (t * rate_hz - 1e-9).ceil().max(0.0) as u64;
+    Ok(Fault {
+        at_s: f.at_s,
+        until_s: f.until_s,
+        started_cycle: cycle_at(f.at_s),
+        ended_cycle: f.until_s.map(cycle_at),
+        effect,
+    })
 }
 
 /// A motor map (`key`): each model rotor 1-8 named once; 0-based.
@@ -148,6 +238,7 @@ impl Config {
         self.logs(&c)?;
         let mavlink = self.mavlink(&c)?;
         let ardupilot = self.ardupilot(&c)?;
+        let faults = self.faults(&c, rate_hz)?;
         let s = &self.scenario;
         let free = s.kind == ScenarioKind::Free;
         Ok(Scenario {
@@ -180,6 +271,11 @@ impl Config {
             motor_time_constant_s: self.rotors.motor_time_constant_s,
             mavlink,
             ardupilot,
+            faults,
+            drag: plant::environment::Drag {
+                linear_n_per_mps: self.vehicle.drag_linear_n_per_mps,
+                quadratic_n_per_mps2: self.vehicle.drag_quadratic_n_per_mps2,
+            },
         })
     }
 
@@ -201,6 +297,15 @@ impl Config {
     #[must_use]
     pub fn live_address(&self) -> Option<std::net::SocketAddr> {
         self.logs.live.as_deref().and_then(|a| a.parse().ok())
+    }
+
+    /// `[[faults]]`: each entry's window and its kind's keys.
+    fn faults(&self, c: &Checker<'_>, rate_hz: f64) -> Result<Vec<Fault>, ConfigError> {
+        self.faults
+            .iter()
+            .enumerate()
+            .map(|(i, f)| fault(c, &format!("faults[{i}]"), f, rate_hz))
+            .collect()
     }
 
     /// `[ardupilot]`.

@@ -16,6 +16,7 @@
 //! clock, no I/O, no allocation.
 
 use controller::{Command, Limits};
+use plant::environment::RotorHealth;
 use plant::motors::{MotorCommand, Motors};
 use plant::rotors::RotorModel;
 use plant::DualVector;
@@ -97,13 +98,19 @@ impl Actuator {
     }
 
     /// The command whose wrench is held over the cycle: a wrench-level
-    /// command as it is; a motor-level one through the motors (which then
-    /// have followed it for the cycle).
-    pub fn apply(&mut self, a: &Actuation) -> Command {
+    /// command as it is (a rotor fault acts on it in the plant,
+    /// `super::faults`); a motor-level one through the motors (which then
+    /// have followed it for the cycle), each rotor making `health`'s share
+    /// of its thrust.
+    pub fn apply(&mut self, a: &Actuation, health: &RotorHealth) -> Command {
         match a {
             Actuation::Wrench(c) => *c,
             Actuation::Motors(u) => {
-                let w = self.motors.step(u, self.step_s);
+                let w = if health.healthy() {
+                    self.motors.step(u, self.step_s)
+                } else {
+                    self.motors.step_with(u, self.step_s, &health.efficiency)
+                };
                 Command {
                     wrench: w,
                     unsaturated: w,
@@ -161,7 +168,7 @@ mod tests {
         let model = RotorModel::try_new(RotorParams::default()).expect("valid");
         let u = hover(&model, 1.282, 9.81);
         let mut a = Actuator::new(Motors::new(model, None).expect("no lag"), 0.001);
-        let c = a.apply(&Actuation::Motors(u));
+        let c = a.apply(&Actuation::Motors(u), &RotorHealth::default());
         assert!(
             (c.wrench.re.z - 1.282 * 9.81).abs() < 1e-9,
             "{:?}",
@@ -169,6 +176,12 @@ mod tests {
         );
         assert!(c.wrench.du.norm() < 1e-12);
         assert!((a.rotor_speeds()[0] - 396.5).abs() < 0.5);
+        // Rotor 1 stopped: an eighth of the lift gone, and its torque.
+        let mut one_off = RotorHealth::default();
+        one_off.efficiency[0] = 0.0;
+        let f = a.apply(&Actuation::Motors(u), &one_off);
+        assert!((f.wrench.re.z - 1.282 * 9.81 * 7.0 / 8.0).abs() < 1e-9);
+        assert!(f.wrench.du.norm() > 0.01);
     }
 
     #[test]
@@ -180,6 +193,6 @@ mod tests {
             unsaturated: DualVector::from_array([1.0, 2.0, 3.0, 0.1, 0.2, 0.4]),
             surface: DualVector::zero(),
         };
-        assert_eq!(a.apply(&Actuation::Wrench(c)), c);
+        assert_eq!(a.apply(&Actuation::Wrench(c), &RotorHealth::default()), c);
     }
 }

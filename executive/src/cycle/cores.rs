@@ -22,6 +22,7 @@ use plant::rotors::{RotorModel, RotorReport};
 use plant::twistor::mrp_from_quaternion;
 use plant::{DualVector, Formulation, Measurement, MeasurementNoise, PlantParams, Vehicle};
 
+use super::faults::PlantFaults;
 use super::outcome::{
     CycleRecord, Divergence, Outcome, Pose, RotorSummary, RunResult, TrueErrors,
     DIVERGENCE_DISTANCE_M,
@@ -37,6 +38,8 @@ pub struct PlantCore {
     rate_hz: f64,
     substeps: u32,
     ground: Option<Ground>,
+    /// The fault schedule's effects; `None` in a run without faults.
+    faults: Option<PlantFaults>,
 }
 
 impl PlantCore {
@@ -50,6 +53,7 @@ impl PlantCore {
             rate_hz: s.rate_hz,
             substeps: s.plant_substeps.max(1),
             ground: s.ground,
+            faults: PlantFaults::new(s),
         }
     }
 
@@ -58,24 +62,28 @@ impl PlantCore {
     pub fn advance(&mut self, k: u64, applied: &DualVector) {
         let h = 1.0 / self.rate_hz;
         if self.substeps == 1 {
-            self.step(applied, k as f64 / self.rate_hz, h);
+            self.step(k, applied, k as f64 / self.rate_hz, h);
         } else {
             let n = f64::from(self.substeps);
             let sub = h / n;
             let t0 = k as f64 / self.rate_hz;
             for j in 0..self.substeps {
-                self.step(applied, t0 + f64::from(j) * sub, sub);
+                self.step(k, applied, t0 + f64::from(j) * sub, sub);
             }
         }
     }
 
-    fn step(&mut self, applied: &DualVector, t: f64, h: f64) {
+    fn step(&mut self, cycle: u64, applied: &DualVector, t: f64, h: f64) {
+        let felt = match &mut self.faults {
+            Some(f) => f.felt(cycle, applied, &self.state.measure(), h),
+            None => *applied,
+        };
         let Some(ground) = &self.ground else {
-            self.state.step(&self.params, applied, t, h);
+            self.state.step(&self.params, &felt, t, h);
             return;
         };
         let before = self.state.measure();
-        self.state.step(&self.params, applied, t, h);
+        self.state.step(&self.params, &felt, t, h);
         self.state.rest_on(ground, &before, h);
     }
 

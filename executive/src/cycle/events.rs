@@ -32,6 +32,10 @@ pub enum EventKind {
     ControlResumed,
     /// The run stopped.
     Stopped,
+    /// A scheduled fault began to act (the detail says which).
+    FaultStarted,
+    /// A scheduled fault stopped acting.
+    FaultEnded,
 }
 
 impl EventKind {
@@ -49,6 +53,8 @@ impl EventKind {
             Self::WrenchRejected => "wrench_rejected",
             Self::ControlResumed => "control_resumed",
             Self::Stopped => "stopped",
+            Self::FaultStarted => "fault_started",
+            Self::FaultEnded => "fault_ended",
         }
     }
 
@@ -56,7 +62,10 @@ impl EventKind {
     #[must_use]
     pub fn level(self) -> Level {
         match self {
-            Self::Started | Self::ControllerRespawned | Self::ControlResumed => Level::Info,
+            Self::Started | Self::ControllerRespawned | Self::ControlResumed | Self::FaultEnded => {
+                Level::Info
+            }
+            Self::FaultStarted => Level::Warning,
             Self::PrivilegeMissing
             | Self::FallbackApplied
             | Self::WrenchRejected

@@ -23,6 +23,7 @@ pub mod convert;
 pub mod cores;
 pub mod emulation;
 pub mod events;
+pub mod faults;
 pub mod outcome;
 
 pub use actuation::{Actuation, ActuationRules, Actuator};

@@ -507,7 +507,17 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         // gets, so `octohil report` reproduces them.
         self.timings.record(&timing);
         self.misses.add(&status);
-        let applied = self.actuator.apply(&decision.applied);
+        for (f, starts) in crate::cycle::faults::edges(&self.scenario.faults, k) {
+            let kind = if starts {
+                EventKind::FaultStarted
+            } else {
+                EventKind::FaultEnded
+            };
+            self.events
+                .push(k, kind, crate::cycle::faults::edge_detail(f, starts));
+        }
+        let health = crate::cycle::faults::rotor_health(&self.scenario.faults, k);
+        let applied = self.actuator.apply(&decision.applied, &health);
         let motors = decision
             .applied
             .motors()
