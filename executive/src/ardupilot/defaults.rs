@@ -75,6 +75,16 @@ pub fn parameter_file(
          # Thrust is quadratic in the command (T = CT u^2).\nMOT_THST_EXPO 1.0\n",
     );
     out.push_str(&format!("MOT_THST_HOVER {}\n", significant(hover)));
+    // The vertical acceleration loop's output is scaled by the hover
+    // thrust, so its default gains (P 0.3, I 1.0, for a hover near 0.35)
+    // are about 3x too stiff at 0.13: flown against real ArduPilot SITL the
+    // collective oscillated at 6.7 Hz. ArduPilot's tuning guide sets P to
+    // the hover thrust and I to twice it.
+    out.push_str(&format!(
+        "# Vertical acceleration loop scaled to the hover thrust (ArduPilot's tuning guide).\nPSC_ACCZ_P {}\nPSC_ACCZ_I {}\n",
+        significant(hover),
+        significant(2.0 * hover)
+    ));
     out.push_str(&format!(
         "MOT_PWM_MIN {}\nMOT_PWM_MAX {}\n",
         pwm_us.0, pwm_us.1
