@@ -71,6 +71,20 @@ fn a_rotor_stopped_at_2_s_changes_only_what_comes_after_and_says_so() {
     assert_eq!(a[..=2000], b[..=2000]);
     assert_ne!(a[2001], b[2001]);
     assert_ne!(h["position"], f["position"], "the tracking figures change");
+    // The command line's short form is the same fault.
+    let flag = json_of(&[
+        "sim",
+        "--config",
+        &plain,
+        "--json",
+        "--fault",
+        "rotor:3:0@2",
+    ]);
+    assert_eq!(flag["position"], f["position"]);
+    assert_eq!(flag["faults"], f["faults"]);
+    let bad = octohil(&["sim", "--config", &plain, "--fault", "rotor:9:0@2"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("faults[0].rotor"));
 }
 
 #[test]

@@ -27,6 +27,42 @@ use std::path::PathBuf;
 use executive::config::{Config, FormulationName, LawName, NoisePreset, Overrides, Scenario};
 use executive::report::TraceWriter;
 
+/// One `--fault`: a scheduled fault in the grammar of
+/// `config::fault_spec` (`rotor:3:0@5`, `wind:0,3,0:moderate@2-12`), or
+/// `run`'s testing switch of the controller process (`nan@K`, ...).
+#[derive(Clone, Debug)]
+pub(crate) enum FaultFlag {
+    /// A `[[faults]]` entry.
+    Scheduled(executive::config::FaultEntry),
+    /// The controller process misbehaves once.
+    Process(executive::run::role::options::Fault),
+}
+
+impl std::str::FromStr for FaultFlag {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use executive::config::fault_spec::{is_fault_spec, parse_fault_spec};
+        if is_fault_spec(s) {
+            parse_fault_spec(s).map(Self::Scheduled)
+        } else {
+            s.parse().map(Self::Process).map_err(|e: String| {
+                format!("{e}; a scheduled fault is rotor:R:EFFICIENCY@AT[-UNTIL] or wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL]")
+            })
+        }
+    }
+}
+
+/// The scheduled faults of `flags`.
+pub(crate) fn scheduled(flags: &[FaultFlag]) -> Vec<executive::config::FaultEntry> {
+    flags
+        .iter()
+        .filter_map(|f| match f {
+            FaultFlag::Scheduled(e) => Some(e.clone()),
+            FaultFlag::Process(_) => None,
+        })
+        .collect()
+}
+
 /// A failure that is the user's to fix: exit code 2.
 #[derive(Debug)]
 pub(crate) struct UsageError(pub(crate) anyhow::Error);

@@ -12,7 +12,7 @@ use executive::report::RunReport;
 use executive::run::role::options::Fault;
 use executive::{logging, observe, run};
 
-use super::{finish_trace, open_trace, RunOptions, UsageError};
+use super::{finish_trace, open_trace, scheduled, FaultFlag, RunOptions, UsageError};
 
 #[derive(Args, Debug)]
 pub(crate) struct RunArgs {
@@ -49,10 +49,13 @@ pub(crate) struct RunArgs {
     /// The MCAP log [default: runs/run-<time>-<pid>.mcap].
     #[arg(long, value_name = "FILE.mcap")]
     log: Option<PathBuf>,
-    /// Testing: make the first controller process misbehave at one cycle:
-    /// nan@K, out-of-limit@K, sleep:MS@K, exit@K or kill@K.
-    #[arg(long, value_name = "KIND@CYCLE")]
-    fault: Option<Fault>,
+    /// A scheduled fault, after the configuration's [[faults]] (repeatable):
+    /// rotor:R:EFFICIENCY@AT[-UNTIL] or wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL]
+    /// (README "Faults and wind"). Testing: nan@K, out-of-limit@K,
+    /// sleep:MS@K, exit@K or kill@K make the first controller process
+    /// misbehave at cycle K (one of those at most).
+    #[arg(long, value_name = "SPEC")]
+    fault: Vec<FaultFlag>,
     /// The controller is a flight board on this link: serial:PATH[@BAUD]
     /// (for `octohil board --link pty`, the path it printed), slcan:...,
     /// can:..., a PX4 board (mavlink+tcp:HOST:PORT, mavlink+serial:PATH,
@@ -253,8 +256,24 @@ fn overrides(args: &RunArgs) -> Overrides {
         poll_us: args.poll_us,
         live: args.live.as_ref().map(ToString::to_string),
         live_hz: args.live_hz,
+        faults: scheduled(&args.fault),
         ..args.run.overrides()
     }
+}
+
+/// The one testing switch of the controller process among `--fault`s.
+fn process_fault(args: &RunArgs) -> Result<Option<Fault>, UsageError> {
+    let mut process = args.fault.iter().filter_map(|f| match f {
+        FaultFlag::Process(p) => Some(*p),
+        FaultFlag::Scheduled(_) => None,
+    });
+    let first = process.next();
+    if process.next().is_some() {
+        return Err(UsageError(anyhow::anyhow!(
+            "at most one --fault of the controller process (nan@K, out-of-limit@K, sleep:MS@K, exit@K, kill@K)"
+        )));
+    }
+    Ok(first)
 }
 
 /// The configuration with the flags applied, the scenario it gives, and
@@ -320,7 +339,7 @@ fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageErro
     }
     let mode = run::RunMode {
         afap: args.afap,
-        fault: args.fault,
+        fault: process_fault(args)?,
         controller_link,
         plant_link,
         link_precision: precision,

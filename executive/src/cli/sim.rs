@@ -12,7 +12,7 @@ use executive::logging;
 use executive::report::RunReport;
 use executive::sim;
 
-use super::{finish_trace, open_trace, RunOptions, UsageError};
+use super::{finish_trace, open_trace, scheduled, FaultFlag, RunOptions, UsageError};
 
 #[derive(Args, Debug)]
 pub(crate) struct SimArgs {
@@ -27,17 +27,41 @@ pub(crate) struct SimArgs {
     /// Write every cycle to an MCAP log (open it in Foxglove, or `octohil report`).
     #[arg(long, value_name = "FILE.mcap")]
     log: Option<PathBuf>,
+    /// A scheduled fault, after the configuration's [[faults]] (repeatable):
+    /// rotor:R:EFFICIENCY@AT[-UNTIL] or wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL].
+    #[arg(long, value_name = "SPEC")]
+    fault: Vec<FaultFlag>,
+}
+
+impl SimArgs {
+    /// The configuration with the flags applied, `--fault`s included.
+    fn config(&self) -> Result<(executive::config::Config, String), UsageError> {
+        if self
+            .fault
+            .iter()
+            .any(|f| matches!(f, FaultFlag::Process(_)))
+        {
+            return Err(UsageError(anyhow::anyhow!(
+                "sim runs in one process: nan@K, exit@K and the like are run's testing switches; a scheduled fault is rotor:... or wind:..."
+            )));
+        }
+        let (mut config, source) = self.run.config().map_err(UsageError)?;
+        config.faults.extend(scheduled(&self.fault));
+        Ok((config, source))
+    }
 }
 
 pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
-    let scenario = args.run.scenario().map_err(UsageError)?;
+    let (config, source) = args.config()?;
+    let scenario = config
+        .scenario(&format!("{source} (with command-line flags)"))
+        .map_err(|e| UsageError(e.into()))?;
     if scenario.kind == executive::config::ScenarioKind::Free {
         return Err(UsageError(anyhow::anyhow!(
             "[scenario] kind = \"free\" needs a board that flies itself: octohil run --controller-link mavlink+..."
         )));
     }
     let mut trace = open_trace(args.trace.as_deref(), false)?;
-    let (config, _) = args.run.config().map_err(UsageError)?;
     let log = match &args.log {
         Some(p) => Some(
             logging::open(p, &scenario, &config, "sim", None).map_err(|e| UsageError(e.into()))?,

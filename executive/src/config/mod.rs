@@ -13,6 +13,7 @@
 
 mod default_file;
 mod error;
+pub mod fault_spec;
 pub mod keys;
 mod overrides;
 mod scenario;

@@ -47,11 +47,14 @@ pub struct Overrides {
     pub live: Option<String>,
     /// `--live-hz`.
     pub live_hz: Option<f64>,
+    /// `--fault SPEC` (schedule forms), after the file's `[[faults]]`.
+    pub faults: Vec<super::schema::FaultEntry>,
 }
 
 impl Overrides {
     /// Writes every value given over `config`.
     pub fn apply(&self, config: &mut Config) {
+        config.faults.extend(self.faults.iter().cloned());
         let s = &mut config.scenario;
         set(&mut config.controller.law, self.law);
         set(&mut s.noise, self.noise);
@@ -124,8 +127,12 @@ mod tests {
             poll_us: Some(40),
             live: Some("127.0.0.1:9000".to_string()),
             live_hz: Some(25.0),
+            faults: vec![
+                crate::config::fault_spec::parse_fault_spec("rotor:2:0.5@1").expect("a fault")
+            ],
         };
         o.apply(&mut c);
+        assert_eq!(c.faults.len(), 1, "--fault adds to the schedule");
         assert_eq!(
             (c.logs.live.as_deref(), c.logs.live_hz),
             (Some("127.0.0.1:9000"), Some(25.0))
