@@ -135,3 +135,63 @@ fn a_steady_wind_pushes_the_tracking_off_and_is_reported() {
     let again = json_of(&["sim", "--config", &windy, "--json"]);
     assert_eq!(w["position"], again["position"]);
 }
+
+/// The PX4 stand-in's mission (arm, 2 m up, 3 m east, hover 5 s, land) in
+/// lockstep with `faults` appended to its configuration: the flight as
+/// (t, position, first motor), and run's JSON.
+fn mission_with(name: &str, faults: &str) -> (Value, Vec<(f64, [f64; 3], f64)>) {
+    let config = common::px4::config(name, 250.0, faults);
+    let (json, trace) = common::px4::lockstep_over_tcp(&config, name, &[], &[]);
+    (json, common::px4::flight(&trace))
+}
+
+/// The flight's positions from `from_s` to `to_s`.
+fn window(rows: &[(f64, [f64; 3], f64)], from_s: f64, to_s: f64) -> Vec<[f64; 3]> {
+    rows.iter()
+        .filter(|r| r.0 >= from_s && r.0 < to_s)
+        .map(|r| r.1)
+        .collect()
+}
+
+#[test]
+fn the_px4_stand_in_flies_its_mission_with_a_rotor_of_a_pair_stopped_and_in_a_wind() {
+    let (clean, calm) = mission_with("calm", "");
+    // Rotor 2, the lower of the front-left pair, stops for good at 8 s.
+    let (broken, one_off) = mission_with(
+        "rotor-off",
+        "[[faults]]\nkind = \"rotor\"\nat_s = 8.0\nrotor = 2\nefficiency = 0.0\n",
+    );
+    // A steady 3 m/s wind from the south (blowing north, +y) all along.
+    let (windy, blown) = mission_with(
+        "wind",
+        "[[faults]]\nkind = \"wind\"\nat_s = 0.0\nvelocity_mps = [0.0, 3.0, 0.0]\n",
+    );
+    for j in [&clean, &broken, &windy] {
+        assert_eq!(j["outcome"], "completed", "{j}");
+    }
+    assert_eq!(
+        broken["faults"][0]["started_cycle"], 2000,
+        "{}",
+        broken["faults"]
+    );
+    // Calm: the mission as ever.
+    let last = calm.last().expect("rows").1;
+    assert!(
+        (last[0] - 3.0).abs() < 0.1 && last[2].abs() < 1e-6,
+        "{last:?}"
+    );
+    // The motor-level fault acts from its cycle on: the same flight before
+    // 8 s (cycle 2000 at 250 Hz), another after it. The stand-in's
+    // allocation knows nothing of the fault, and it loses the vehicle.
+    assert_eq!(calm[..=2000], one_off[..=2000]);
+    assert_ne!(calm[2001..2100], one_off[2001..2100]);
+    // The wind: the stand-in's position loop has no integral term, so the
+    // vehicle holds off its set point downwind (north, +y) while it hovers
+    // on the climb's waypoint; its mission waits to be within 0.1 m of it.
+    let mean_y = |p: &[[f64; 3]]| p.iter().map(|q| q[1]).sum::<f64>() / p.len() as f64;
+    let hover = window(&blown, 9.0, 12.0);
+    assert!(mean_y(&hover) > 0.2, "drifted {} m north", mean_y(&hover));
+    let across = hover.iter().map(|q| q[0].abs()).fold(0.0, f64::max);
+    assert!(across < 0.1 * mean_y(&hover), "across the wind: {across} m");
+    assert_eq!(windy["faults"][0]["kind"], "wind");
+}
