@@ -95,6 +95,15 @@ pub struct FaultJson {
     /// `wind`: the turbulence's severity, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub turbulence: Option<&'static str>,
+    /// `sensor`: which.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<&'static str>,
+    /// `sensor`: bias, noise, freeze or loss.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<&'static str>,
+    /// `sensor`: the bias or sigma.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
 }
 
 impl FaultJson {
@@ -107,6 +116,7 @@ impl FaultJson {
             .map(|f| {
                 let (mut rotor, mut efficiency, mut velocity, mut turbulence) =
                     (None, None, None, None);
+                let (mut sensor, mut mode, mut value) = (None, None, None);
                 match f.effect {
                     FaultEffect::Rotor {
                         rotor: r,
@@ -122,6 +132,19 @@ impl FaultJson {
                         velocity = Some([v.x, v.y, v.z]);
                         turbulence = t.map(severity_name);
                     }
+                    FaultEffect::Sensor {
+                        sensor: s,
+                        mode: m,
+                        value: v,
+                    } => {
+                        sensor = Some(s.as_str());
+                        mode = Some(m.as_str());
+                        value = matches!(
+                            m,
+                            crate::config::SensorMode::Bias | crate::config::SensorMode::Noise
+                        )
+                        .then_some(v);
+                    }
                 }
                 Self {
                     kind: f.kind(),
@@ -135,6 +158,9 @@ impl FaultJson {
                     efficiency,
                     velocity_mps: velocity,
                     turbulence,
+                    sensor,
+                    mode,
+                    value,
                 }
             })
             .collect()

@@ -195,3 +195,34 @@ fn the_px4_stand_in_flies_its_mission_with_a_rotor_of_a_pair_stopped_and_in_a_wi
     assert!(across < 0.1 * mean_y(&hover), "across the wind: {across} m");
     assert_eq!(windy["faults"][0]["kind"], "wind");
 }
+
+#[test]
+fn a_px4_board_is_sent_the_frozen_gyro_inside_the_window_and_the_live_one_after() {
+    let config = common::px4::config(
+        "gyro-freeze.toml",
+        250.0,
+        "[[faults]]\nkind = \"sensor\"\nat_s = 3.0\nuntil_s = 4.0\nsensor = \"gyro\"\nmode = \"freeze\"\n",
+    );
+    let log = temp("gyro-freeze.mcap");
+    let log_arg = log.display().to_string();
+    let (json, _) =
+        common::px4::lockstep_over_tcp(&config, "gyro-freeze", &[], &["--log", &log_arg]);
+    assert_eq!(json["faults"][0]["sensor"], "gyro", "{}", json["faults"]);
+    assert_eq!(json["faults"][0]["mode"], "freeze");
+    let run = logs::RunLog::read(&log).expect("the log reads");
+    let gyro = |k: usize| {
+        run.cycles[k]
+            .actuators
+            .expect("a motor-level cycle")
+            .sensors
+            .gyro
+    };
+    // What the board was sent, as the log keeps it: cycles 750-999 hold
+    // cycle 750's sample; noise moves it on either side.
+    for k in 751..1000 {
+        assert_eq!(gyro(k), gyro(750), "cycle {k}");
+    }
+    assert_ne!(gyro(749), gyro(748));
+    assert_ne!(gyro(1000), gyro(750));
+    assert_ne!(gyro(1001), gyro(1000));
+}

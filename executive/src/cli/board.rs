@@ -90,7 +90,7 @@ pub(crate) struct BoardArgs {
 }
 
 pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
-    let scenario = args.run.scenario().map_err(UsageError)?;
+    let scenario = args.run.board_scenario().map_err(UsageError)?;
     let Some(role) = args.role.role() else {
         return autopilot(args, &scenario);
     };

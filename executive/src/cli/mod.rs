@@ -122,15 +122,11 @@ impl RunOptions {
         Ok((config, source))
     }
 
-    /// The checked scenario of [`Self::config`].
-    pub(crate) fn scenario(&self) -> anyhow::Result<Scenario> {
+    /// The checked scenario of [`Self::config`] for `octohil board`
+    /// (`Config::board_scenario`).
+    pub(crate) fn board_scenario(&self) -> anyhow::Result<Scenario> {
         let (config, source) = self.config()?;
-        let label = if self.config.is_some() {
-            format!("{source} (with command-line flags)")
-        } else {
-            "<command line>".to_string()
-        };
-        Ok(config.scenario(&label)?)
+        Ok(config.board_scenario(&format!("{source} (with command-line flags)"))?)
     }
 }
 

@@ -42,6 +42,9 @@ pub fn parse_fault_spec(spec: &str) -> Result<FaultEntry, String> {
         efficiency: None,
         velocity_mps: None,
         turbulence: None,
+        sensor: None,
+        mode: None,
+        value: None,
     };
     if let Some(rest) = what.strip_prefix("rotor:") {
         let (r, e) = rest

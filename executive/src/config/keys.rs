@@ -56,13 +56,16 @@ pub const PREAMBLE: &[&str] = &[
 pub const FAULTS_EXAMPLE: &[&str] = &[
     "A fault schedule, none by default (README \"Faults and wind\"); one table a fault:",
     "[[faults]]",
-    "kind = \"rotor\"                  # or \"wind\"",
+    "kind = \"rotor\"                  # or \"wind\", \"sensor\"",
     "at_s = 5.0                      # when it starts",
     "until_s = 8.0                   # when it ends; unset: at the end of the run",
     "rotor = 1                       # rotor: the model rotor, 1-8",
     "efficiency = 0.0                # rotor: the share of its thrust it still makes, 0-1",
     "velocity_mps = [0.0, 5.0, 0.0]  # wind: the steady wind, inertial x, y, z",
     "turbulence = \"moderate\"        # wind: Dryden \"light\", \"moderate\" or \"severe\"; unset: none",
+    "sensor = \"gyro\"                 # sensor (a board's): gyro, accel, mag, baro or gps",
+    "mode = \"bias\"                   # sensor: bias, noise, freeze or loss",
+    "value = 0.05                    # sensor: the bias, or the noise's sigma (rad/s, m/s^2, G, hPa)",
 ];
 
 /// Every section and key, in order.

@@ -59,6 +59,15 @@ pub enum FaultEffect {
         /// Dryden severity; `None`: steady only.
         turbulence: Option<plant::dryden::Severity>,
     },
+    /// A board's sensor reads wrong.
+    Sensor {
+        /// Which.
+        sensor: super::schema::SensorName,
+        /// How.
+        mode: super::schema::SensorMode,
+        /// Bias or sigma (0 for freeze and loss).
+        value: f64,
+    },
 }
 
 /// One fault of the schedule, checked, with the cycles it covers: it acts
@@ -91,6 +100,7 @@ impl Fault {
         match self.effect {
             FaultEffect::Rotor { .. } => "rotor",
             FaultEffect::Wind { .. } => "wind",
+            FaultEffect::Sensor { .. } => "sensor",
         }
     }
 }

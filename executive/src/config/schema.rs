@@ -731,6 +731,8 @@ pub enum FaultKindName {
     Rotor,
     /// The air moves (`velocity_mps`, `turbulence`).
     Wind,
+    /// A board's sensor reads wrong (`sensor`, `mode`, `value`).
+    Sensor,
 }
 
 impl FaultKindName {
@@ -740,6 +742,64 @@ impl FaultKindName {
         match self {
             Self::Rotor => "rotor",
             Self::Wind => "wind",
+            Self::Sensor => "sensor",
+        }
+    }
+}
+
+/// A board's sensor, for a `sensor` fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorName {
+    /// The gyroscope.
+    Gyro,
+    /// The accelerometer.
+    Accel,
+    /// The magnetometer.
+    Mag,
+    /// The barometer (pressure, its altitude, the temperature).
+    Baro,
+    /// The GPS fix.
+    Gps,
+}
+
+impl SensorName {
+    /// The name in the TOML and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Gyro => "gyro",
+            Self::Accel => "accel",
+            Self::Mag => "mag",
+            Self::Baro => "baro",
+            Self::Gps => "gps",
+        }
+    }
+}
+
+/// How a `sensor` fault corrupts its sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorMode {
+    /// `value` added to each axis (the sensor's units).
+    Bias,
+    /// White noise of 1 sigma `value` added to each axis.
+    Noise,
+    /// The reading of the window's first cycle, held.
+    Freeze,
+    /// No reading: the field is not marked updated (`gps`: no fix).
+    Loss,
+}
+
+impl SensorMode {
+    /// The name in the TOML and the JSON.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Bias => "bias",
+            Self::Noise => "noise",
+            Self::Freeze => "freeze",
+            Self::Loss => "loss",
         }
     }
 }
@@ -780,6 +840,16 @@ pub struct FaultEntry {
     /// `wind`: Dryden turbulence about it; unset: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turbulence: Option<TurbulenceName>,
+    /// `sensor`: which.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<SensorName>,
+    /// `sensor`: how it reads wrong.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<SensorMode>,
+    /// `sensor`: the bias, or the noise's sigma, in the sensor's units
+    /// (rad/s, m/s², gauss, hPa).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
 }
 
 impl Default for ScenarioSection {

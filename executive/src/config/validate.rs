@@ -21,7 +21,7 @@ use super::keys::{Rule, SECTIONS};
 use super::scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 use super::schema::{
     Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LsmSection,
-    PdErrorReading, PowReading, ScenarioKind, TurbulenceName,
+    PdErrorReading, PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName,
 };
 use plant::dryden::Severity;
 use plant::ground::Ground;
@@ -42,6 +42,10 @@ fn v3(a: [f64; 3]) -> Vector3<f64> {
 /// Collects range errors against one file name.
 struct Checker<'a> {
     file: &'a str,
+    /// False while a file is read: what the command line may still change
+    /// (the links a `sensor` fault needs) is checked when the run's
+    /// scenario is built.
+    whole: bool,
 }
 
 impl Checker<'_> {
@@ -79,9 +83,29 @@ impl Checker<'_> {
     }
 }
 
+/// Which sensors the run's controller is sent, for `sensor` faults.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BoardSensors {
+    /// None: the paper's controller gets the measured pose.
+    None,
+    /// A PX4 board over MAVLink: every one.
+    Mavlink,
+    /// ArduPilot's JSON backend: its IMU (it makes the rest itself).
+    Ardupilot,
+    /// Not known yet: the file is being read, the command line may name
+    /// the board.
+    NotYetKnown,
+}
+
 /// One `[[faults]]` entry (`key`, `faults[i]`), checked, in cycles at
-/// `rate_hz`.
-fn fault(c: &Checker<'_>, key: &str, f: &FaultEntry, rate_hz: f64) -> Result<Fault, ConfigError> {
+/// `rate_hz`, for a run whose controller is sent `sensors`.
+fn fault(
+    c: &Checker<'_>,
+    key: &str,
+    f: &FaultEntry,
+    rate_hz: f64,
+    sensors: BoardSensors,
+) -> Result<Fault, ConfigError> {
     let fail = |name: &str, why: String| c.fail(&format!("{key}.{name}"), why);
     if !(f.at_s.is_finite() && f.at_s >= 0.0) {
         return Err(fail(
@@ -98,63 +122,28 @@ fn fault(c: &Checker<'_>, key: &str, f: &FaultEntry, rate_hz: f64) -> Result<Fau
         }
     }
     let kind = f.kind.as_str();
-    let unused = |name: &str, set: bool| -> Result<(), ConfigError> {
-        if set {
-            return Err(fail(name, format!("is not a key of kind = \"{kind}\"")));
-        }
-        Ok(())
+    // The keys each kind takes; any other set is an error.
+    let takes: &[&str] = match f.kind {
+        FaultKindName::Rotor => &["rotor", "efficiency"],
+        FaultKindName::Wind => &["velocity_mps", "turbulence"],
+        FaultKindName::Sensor => &["sensor", "mode", "value"],
     };
+    let set = [
+        ("rotor", f.rotor.is_some()),
+        ("efficiency", f.efficiency.is_some()),
+        ("velocity_mps", f.velocity_mps.is_some()),
+        ("turbulence", f.turbulence.is_some()),
+        ("sensor", f.sensor.is_some()),
+        ("mode", f.mode.is_some()),
+        ("value", f.value.is_some()),
+    ];
+    if let Some((name, _)) = set.iter().find(|(n, on)| *on && !takes.contains(n)) {
+        return Err(fail(name, format!("is not a key of kind = \"{kind}\"")));
+    }
     let effect = match f.kind {
-        FaultKindName::Rotor => {
-            unused("velocity_mps", f.velocity_mps.is_some())?;
-            unused("turbulence", f.turbulence.is_some())?;
-            let rotor = f
-                .rotor
-                .ok_or_else(|| fail("rotor", "is needed: the model rotor, 1-8".into()))?;
-            if !(1..=8).contains(&rotor) {
-                return Err(fail(
-                    "rotor",
-                    format!("must be a model rotor 1-8, got {rotor}"),
-                ));
-            }
-            let efficiency = f.efficiency.ok_or_else(|| {
-                fail(
-                    "efficiency",
-                    "is needed: its share of the thrust, 0-1".into(),
-                )
-            })?;
-            if !(0.0..=1.0).contains(&efficiency) {
-                return Err(fail(
-                    "efficiency",
-                    format!("must be in [0, 1], got {efficiency}"),
-                ));
-            }
-            FaultEffect::Rotor {
-                rotor: usize::from(rotor - 1),
-                efficiency,
-            }
-        }
-        FaultKindName::Wind => {
-            unused("rotor", f.rotor.is_some())?;
-            unused("efficiency", f.efficiency.is_some())?;
-            let v = f.velocity_mps.ok_or_else(|| {
-                fail(
-                    "velocity_mps",
-                    "is needed: the steady wind [x, y, z]".into(),
-                )
-            })?;
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(fail("velocity_mps", format!("must be finite, got {v:?}")));
-            }
-            FaultEffect::Wind {
-                velocity: v3(v),
-                turbulence: f.turbulence.map(|t| match t {
-                    TurbulenceName::Light => Severity::Light,
-                    TurbulenceName::Moderate => Severity::Moderate,
-                    TurbulenceName::Severe => Severity::Severe,
-                }),
-            }
-        }
+        FaultKindName::Rotor => rotor_fault(&fail, f)?,
+        FaultKindName::Wind => wind_fault(&fail, f)?,
+        FaultKindName::Sensor => sensor_fault(&fail, f, sensors)?,
     };
     // The first cycle whose interval starts at or after the time; the
     // tolerance keeps 2.0 s at 1 kHz on cycle 2000.
@@ -165,6 +154,128 @@ fn fault(c: &Checker<'_>, key: &str, f: &FaultEntry, rate_hz: f64) -> Result<Fau
         started_cycle: cycle_at(f.at_s),
         ended_cycle: f.until_s.map(cycle_at),
         effect,
+    })
+}
+
+type Fail<'a> = dyn Fn(&str, String) -> ConfigError + 'a;
+
+fn rotor_fault(fail: &Fail<'_>, f: &FaultEntry) -> Result<FaultEffect, ConfigError> {
+    let rotor = f
+        .rotor
+        .ok_or_else(|| fail("rotor", "is needed: the model rotor, 1-8".into()))?;
+    if !(1..=8).contains(&rotor) {
+        return Err(fail(
+            "rotor",
+            format!("must be a model rotor 1-8, got {rotor}"),
+        ));
+    }
+    let efficiency = f.efficiency.ok_or_else(|| {
+        fail(
+            "efficiency",
+            "is needed: its share of the thrust, 0-1".into(),
+        )
+    })?;
+    if !(0.0..=1.0).contains(&efficiency) {
+        return Err(fail(
+            "efficiency",
+            format!("must be in [0, 1], got {efficiency}"),
+        ));
+    }
+    Ok(FaultEffect::Rotor {
+        rotor: usize::from(rotor - 1),
+        efficiency,
+    })
+}
+
+fn wind_fault(fail: &Fail<'_>, f: &FaultEntry) -> Result<FaultEffect, ConfigError> {
+    let v = f.velocity_mps.ok_or_else(|| {
+        fail(
+            "velocity_mps",
+            "is needed: the steady wind [x, y, z]".into(),
+        )
+    })?;
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(fail("velocity_mps", format!("must be finite, got {v:?}")));
+    }
+    Ok(FaultEffect::Wind {
+        velocity: v3(v),
+        turbulence: f.turbulence.map(|t| match t {
+            TurbulenceName::Light => Severity::Light,
+            TurbulenceName::Moderate => Severity::Moderate,
+            TurbulenceName::Severe => Severity::Severe,
+        }),
+    })
+}
+
+fn sensor_fault(
+    fail: &Fail<'_>,
+    f: &FaultEntry,
+    sensors: BoardSensors,
+) -> Result<FaultEffect, ConfigError> {
+    let sensor = f
+        .sensor
+        .ok_or_else(|| fail("sensor", "is needed: gyro, accel, mag, baro or gps".into()))?;
+    let mode = f
+        .mode
+        .ok_or_else(|| fail("mode", "is needed: bias, noise, freeze or loss".into()))?;
+    let name = sensor.as_str();
+    match sensors {
+        BoardSensors::None => {
+            return Err(fail(
+                "sensor",
+                format!("{name}: the run's controller is sent no sensors (a PX4 board over MAVLink is, ArduPilot its IMU)"),
+            ))
+        }
+        BoardSensors::Ardupilot if !matches!(sensor, SensorName::Gyro | SensorName::Accel) => {
+            return Err(fail(
+                "sensor",
+                format!("{name}: ArduPilot's JSON backend is sent only the IMU's gyro and accel"),
+            ))
+        }
+        BoardSensors::Ardupilot if mode == SensorMode::Loss => {
+            return Err(fail(
+                "mode",
+                "loss: ArduPilot's JSON backend needs the IMU in every reply".into(),
+            ))
+        }
+        _ => {}
+    }
+    if sensor == SensorName::Gps && matches!(mode, SensorMode::Bias | SensorMode::Noise) {
+        return Err(fail(
+            "mode",
+            format!("{}: gps takes freeze or loss", mode.as_str()),
+        ));
+    }
+    let value = match mode {
+        SensorMode::Bias | SensorMode::Noise => {
+            let v = f.value.ok_or_else(|| {
+                fail(
+                    "value",
+                    format!("is needed for mode = \"{}\"", mode.as_str()),
+                )
+            })?;
+            if !v.is_finite() || (mode == SensorMode::Noise && v < 0.0) {
+                return Err(fail(
+                    "value",
+                    format!("must be finite (a sigma >= 0), got {v}"),
+                ));
+            }
+            v
+        }
+        SensorMode::Freeze | SensorMode::Loss => {
+            if f.value.is_some() {
+                return Err(fail(
+                    "value",
+                    format!("is not taken by mode = \"{}\"", mode.as_str()),
+                ));
+            }
+            0.0
+        }
+    };
+    Ok(FaultEffect::Sensor {
+        sensor,
+        mode,
+        value,
     })
 }
 
@@ -217,13 +328,27 @@ impl Config {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        config.scenario(file)?;
+        config.build(&Checker { file, whole: false })?;
         Ok(config)
     }
 
     /// Checks every value and builds the run's [`Scenario`].
     pub fn scenario(&self, file: &str) -> Result<Scenario, ConfigError> {
-        let c = Checker { file };
+        self.build(&Checker { file, whole: true })
+    }
+
+    /// [`Self::scenario`] for a board emulator or stand-in: the board's
+    /// side of a run, to which the host's `sensor` faults do not apply, so
+    /// they are not held to a board link this configuration may not name.
+    pub fn board_scenario(&self, file: &str) -> Result<Scenario, ConfigError> {
+        self.build(&Checker { file, whole: false })
+    }
+
+    fn build(&self, checker: &Checker<'_>) -> Result<Scenario, ConfigError> {
+        let c = Checker {
+            file: checker.file,
+            whole: checker.whole,
+        };
         self.rules(&c)?;
         let (rate_hz, cycles) = self.timing(&c)?;
         let noise = self.noise_levels();
@@ -301,10 +426,19 @@ impl Config {
 
     /// `[[faults]]`: each entry's window and its kind's keys.
     fn faults(&self, c: &Checker<'_>, rate_hz: f64) -> Result<Vec<Fault>, ConfigError> {
+        let sensors = if !c.whole {
+            BoardSensors::NotYetKnown
+        } else if self.executive.mavlink_controller() {
+            BoardSensors::Mavlink
+        } else if self.executive.ardupilot_controller() {
+            BoardSensors::Ardupilot
+        } else {
+            BoardSensors::None
+        };
         self.faults
             .iter()
             .enumerate()
-            .map(|(i, f)| fault(c, &format!("faults[{i}]"), f, rate_hz))
+            .map(|(i, f)| fault(c, &format!("faults[{i}]"), f, rate_hz, sensors))
             .collect()
     }
 

@@ -16,7 +16,10 @@ use plant::nalgebra::Vector3;
 use plant::rotors::RotorModel;
 use plant::{DualVector, Measurement};
 
-use crate::config::{Fault, FaultEffect, Scenario, ScenarioKind};
+use plant::measurement::{Rng, Ziggurat};
+use plant::sensors::{GpsFix, ImuSample};
+
+use crate::config::{Fault, FaultEffect, Scenario, ScenarioKind, SensorMode, SensorName};
 
 /// The rotors' health at `cycle` under `faults`: the product of the
 /// efficiencies of the rotor faults acting then.
@@ -67,6 +70,20 @@ pub fn edge_detail(f: &Fault, starts: bool) -> &'static str {
         ) => "the wind rises",
         (FaultEffect::Wind { .. }, true) => "the wind rises, turbulent",
         (FaultEffect::Wind { .. }, false) => "the wind drops",
+        (FaultEffect::Sensor { sensor, .. }, true) => match sensor {
+            SensorName::Gyro => "the gyroscope reads wrong",
+            SensorName::Accel => "the accelerometer reads wrong",
+            SensorName::Mag => "the magnetometer reads wrong",
+            SensorName::Baro => "the barometer reads wrong",
+            SensorName::Gps => "the GPS fix goes wrong",
+        },
+        (FaultEffect::Sensor { sensor, .. }, false) => match sensor {
+            SensorName::Gyro => "the gyroscope reads right again",
+            SensorName::Accel => "the accelerometer reads right again",
+            SensorName::Mag => "the magnetometer reads right again",
+            SensorName::Baro => "the barometer reads right again",
+            SensorName::Gps => "the GPS fix is right again",
+        },
     }
 }
 
@@ -77,6 +94,160 @@ pub fn edges(faults: &[Fault], cycle: u64) -> impl Iterator<Item = (&Fault, bool
         let end = (f.ended_cycle == Some(cycle)).then_some((f, false));
         start.into_iter().chain(end)
     })
+}
+
+/// `HIL_SENSOR.fields_updated` bits of each sensor.
+fn field_bits(sensor: SensorName) -> u32 {
+    match sensor {
+        SensorName::Accel => 0b111,
+        SensorName::Gyro => 0b111 << 3,
+        SensorName::Mag => 0b111 << 6,
+        SensorName::Baro => (1 << 9) | (1 << 11) | (1 << 12),
+        SensorName::Gps => 0,
+    }
+}
+
+/// What `sensor` faults do to the samples a board is sent: bias and noise
+/// added, a reading held from the window's first cycle, a reading lost.
+/// Its noise is a stream of its own, seeded from the run's seed, so the
+/// samples a run sends are the same on every run of it.
+#[derive(Clone, Debug)]
+pub struct SensorFaults {
+    faults: Vec<Fault>,
+    /// The held reading of each fault, once its window began.
+    frozen: Vec<Option<[f64; 3]>>,
+    frozen_fix: Option<GpsFix>,
+    rng: Rng,
+    normal: Ziggurat,
+}
+
+impl SensorFaults {
+    /// The `sensor` faults of `s`; `None` when it has none.
+    #[must_use]
+    pub fn new(s: &Scenario) -> Option<Self> {
+        let faults: Vec<Fault> = s
+            .faults
+            .iter()
+            .filter(|f| matches!(f.effect, FaultEffect::Sensor { .. }))
+            .copied()
+            .collect();
+        (!faults.is_empty()).then(|| Self {
+            frozen: vec![None; faults.len()],
+            faults,
+            frozen_fix: None,
+            rng: Rng::seeded(s.seed ^ 0x5E45_FA17_0000_0005),
+            normal: Ziggurat::new(),
+        })
+    }
+
+    /// Corrupts `imu`, cycle `cycle`'s sample, as the faults acting then
+    /// say; the `fields_updated` bits to send (`all` less the lost ones).
+    pub fn imu(&mut self, cycle: u64, imu: &mut ImuSample, all: u32) -> u32 {
+        let mut fields = all;
+        for (i, f) in self.faults.iter().enumerate() {
+            let FaultEffect::Sensor {
+                sensor,
+                mode,
+                value,
+            } = f.effect
+            else {
+                continue;
+            };
+            if !f.acts_at(cycle) {
+                self.frozen[i] = None;
+                continue;
+            }
+            let reading: &mut [f64; 3] = match sensor {
+                SensorName::Gyro => &mut imu.gyro,
+                SensorName::Accel => &mut imu.accel,
+                SensorName::Mag => &mut imu.mag,
+                SensorName::Baro => {
+                    if mode == SensorMode::Loss {
+                        fields &= !field_bits(sensor);
+                    }
+                    continue;
+                }
+                SensorName::Gps => continue,
+            };
+            match mode {
+                SensorMode::Bias => reading.iter_mut().for_each(|x| *x += value),
+                SensorMode::Noise => {
+                    for x in reading.iter_mut() {
+                        *x += value * self.normal.sample(&mut self.rng);
+                    }
+                }
+                SensorMode::Freeze => *reading = *self.frozen[i].get_or_insert(*reading),
+                SensorMode::Loss => fields &= !field_bits(sensor),
+            }
+        }
+        self.baro(cycle, imu);
+        fields
+    }
+
+    /// The barometer's bias, noise and freeze (on the pressure; its
+    /// altitude follows it).
+    fn baro(&mut self, cycle: u64, imu: &mut ImuSample) {
+        for (i, f) in self.faults.iter().enumerate() {
+            let FaultEffect::Sensor {
+                sensor: SensorName::Baro,
+                mode,
+                value,
+            } = f.effect
+            else {
+                continue;
+            };
+            if !f.acts_at(cycle) {
+                continue;
+            }
+            let held = [imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c];
+            match mode {
+                SensorMode::Bias => imu.abs_pressure_hpa += value,
+                SensorMode::Noise => {
+                    imu.abs_pressure_hpa += value * self.normal.sample(&mut self.rng)
+                }
+                SensorMode::Freeze => {
+                    let [p, alt, t] = *self.frozen[i].get_or_insert(held);
+                    (imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c) = (p, alt, t);
+                    continue;
+                }
+                SensorMode::Loss => continue,
+            }
+            imu.pressure_alt_m = plant::sensors::pressure_altitude_m(imu.abs_pressure_hpa * 100.0);
+        }
+    }
+
+    /// Cycle `cycle`'s GPS fix as the faults say: no fix (fix type 0, no
+    /// satellites) while lost, the window's first fix while frozen.
+    pub fn gps(&mut self, cycle: u64, fix: &mut GpsFix) {
+        let mut frozen_now = false;
+        for f in &self.faults {
+            let FaultEffect::Sensor {
+                sensor: SensorName::Gps,
+                mode,
+                ..
+            } = f.effect
+            else {
+                continue;
+            };
+            if !f.acts_at(cycle) {
+                continue;
+            }
+            match mode {
+                SensorMode::Loss => {
+                    fix.fix_type = 0;
+                    fix.satellites_visible = 0;
+                }
+                SensorMode::Freeze => {
+                    frozen_now = true;
+                    *fix = *self.frozen_fix.get_or_insert(*fix);
+                }
+                SensorMode::Bias | SensorMode::Noise => {}
+            }
+        }
+        if !frozen_now {
+            self.frozen_fix = None;
+        }
+    }
 }
 
 /// What the schedule does to the plant of one run.
@@ -106,7 +277,7 @@ impl PlantFaults {
                     velocity,
                     turbulence,
                 } => Some((i, Wind::new(velocity, turbulence, s.seed ^ (i as u64 + 1)))),
-                FaultEffect::Rotor { .. } => None,
+                FaultEffect::Rotor { .. } | FaultEffect::Sensor { .. } => None,
             })
             .collect();
         Some(Self {
@@ -200,11 +371,76 @@ mod tests {
         assert!(f.x > 0.0 && f.y.abs() < 1e-12 && f.z.abs() < 1e-12, "{f}");
     }
 
+    fn px4_scenario(faults: &str) -> Scenario {
+        let text = format!(
+            "[scenario]\nkind = \"free\"\nrate_hz = 250.0\nduration_s = 10.0\n[executive]\ncontroller_link = \"mavlink+tcp:127.0.0.1:4560\"\n{faults}"
+        );
+        Config::parse(&text, "<test>")
+            .and_then(|c| c.scenario("<test>"))
+            .expect("a valid schedule")
+    }
+
+    fn sample(k: u64) -> ImuSample {
+        let x = k as f64;
+        ImuSample {
+            accel: [x, 0.0, -9.81],
+            gyro: [0.1 * x, 0.0, 0.0],
+            mag: [0.2, 0.0, 0.4],
+            abs_pressure_hpa: 950.0 + x,
+            pressure_alt_m: 500.0,
+            temperature_c: 15.0,
+        }
+    }
+
+    #[test]
+    fn a_frozen_gyro_holds_its_first_sample_and_a_lost_baro_is_not_marked() {
+        let s = px4_scenario(
+            "[[faults]]\nkind = \"sensor\"\nat_s = 1.0\nuntil_s = 2.0\nsensor = \"gyro\"\nmode = \"freeze\"\n\
+             [[faults]]\nkind = \"sensor\"\nat_s = 1.0\nuntil_s = 2.0\nsensor = \"baro\"\nmode = \"loss\"\n\
+             [[faults]]\nkind = \"sensor\"\nat_s = 0.0\nsensor = \"accel\"\nmode = \"bias\"\nvalue = 0.5\n",
+        );
+        let mut f = SensorFaults::new(&s).expect("sensor faults");
+        let all = plant::sensors::FIELDS_UPDATED;
+        let read = |f: &mut SensorFaults, k: u64| {
+            let mut imu = sample(k);
+            let fields = f.imu(k, &mut imu, all);
+            (imu, fields)
+        };
+        let (before, fields) = read(&mut f, 249);
+        assert_eq!((before.gyro, fields), (sample(249).gyro, all));
+        assert_eq!(before.accel, [249.5, 0.5, -9.31]);
+        let (first, fields) = read(&mut f, 250);
+        assert_eq!(fields & (1 << 9), 0, "the pressure is not marked updated");
+        assert_eq!(fields & 0b111_111_111, 0b111_111_111);
+        for k in 251..500 {
+            assert_eq!(read(&mut f, k).0.gyro, first.gyro, "cycle {k}");
+        }
+        let (after, fields) = read(&mut f, 500);
+        assert_eq!((after.gyro, fields), (sample(500).gyro, all));
+    }
+
+    #[test]
+    fn a_lost_gps_has_no_fix_inside_its_window_only() {
+        let s = px4_scenario(
+            "[[faults]]\nkind = \"sensor\"\nat_s = 2.0\nuntil_s = 3.0\nsensor = \"gps\"\nmode = \"loss\"\n",
+        );
+        let mut f = SensorFaults::new(&s).expect("sensor faults");
+        let sensors = plant::sensors::Sensors::new(s.mavlink.sensors, 1);
+        let fix = sensors.gps(&s.initial.measure());
+        for (k, fixed) in [(499, true), (500, false), (749, false), (750, true)] {
+            let mut g = fix;
+            f.gps(k, &mut g);
+            assert_eq!(g.fix_type > 0, fixed, "cycle {k}");
+            assert_eq!(g.satellites_visible > 0, fixed, "cycle {k}");
+        }
+    }
+
     #[test]
     fn bad_schedules_name_the_key() {
         let bad = |faults: &str, key: &str| {
             let text = format!("[scenario]\nduration_s = 10.0\n{faults}");
             let e = Config::parse(&text, "<test>")
+                .and_then(|c| c.scenario("<test>"))
                 .expect_err(faults)
                 .to_string();
             assert!(e.contains(key), "{e}");
@@ -226,6 +462,10 @@ mod tests {
             "[[faults]]\nkind = \"wind\"\nat_s = 1.0\nvelocity_mps = [1.0, 0.0, 0.0]\nrotor = 1\n",
             "faults[0].rotor",
         );
-        bad("[[faults]]\nkind = \"sensor\"\nat_s = 1.0\n", "sensor");
+        bad(
+            "[[faults]]\nkind = \"sensor\"\nat_s = 1.0\nsensor = \"gyro\"\nmode = \"freeze\"\n",
+            "faults[0].sensor",
+        );
+        bad("[[faults]]\nkind = \"rain\"\nat_s = 1.0\n", "rain");
     }
 }

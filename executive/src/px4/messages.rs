@@ -25,9 +25,16 @@ pub fn sensor_time_usec(k: u64, rate_hz: f64) -> u64 {
     ((k + 1) as f64 * 1e6 / rate_hz).round() as u64
 }
 
-/// `HIL_SENSOR` of one sample.
+/// `HIL_SENSOR` of one sample, every field updated.
 #[must_use]
 pub fn hil_sensor(time_usec: u64, s: &ImuSample) -> MavMessage {
+    hil_sensor_with(time_usec, s, FIELDS_UPDATED)
+}
+
+/// `HIL_SENSOR` of one sample with `fields_updated` as given (a sensor
+/// fault's lost reading is not marked updated).
+#[must_use]
+pub fn hil_sensor_with(time_usec: u64, s: &ImuSample, fields_updated: u32) -> MavMessage {
     let f = |x: f64| x as f32;
     MavMessage::HIL_SENSOR(HIL_SENSOR_DATA {
         time_usec,
@@ -44,7 +51,7 @@ pub fn hil_sensor(time_usec: u64, s: &ImuSample) -> MavMessage {
         diff_pressure: 0.0,
         pressure_alt: f(s.pressure_alt_m),
         temperature: f(s.temperature_c),
-        fields_updated: HilSensorUpdatedFlags::from_bits_truncate(FIELDS_UPDATED),
+        fields_updated: HilSensorUpdatedFlags::from_bits_truncate(fields_updated),
         id: 0,
     })
 }

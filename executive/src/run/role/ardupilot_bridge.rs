@@ -31,6 +31,7 @@ use crate::ardupilot::session::{Arrival, Frames};
 use crate::ardupilot::{motors_from_pwm, physics_state};
 use crate::config::{ArdupilotSettings, Config, Scenario};
 use crate::cycle::convert::from_wire;
+use crate::cycle::faults::SensorFaults;
 use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::Clock;
 
@@ -59,6 +60,8 @@ struct ArdupilotBridge<'a, C: Clock> {
     held: Option<[f64; 8]>,
     /// The sample sent this cycle, for the log.
     sample: [f64; 12],
+    /// The schedule's `sensor` faults (gyro and accel); `None` without.
+    sensor_faults: Option<SensorFaults>,
 }
 
 impl<C: Clock> ArdupilotBridge<'_, C> {
@@ -68,7 +71,11 @@ impl<C: Clock> ArdupilotBridge<'_, C> {
         let k = state.cycle;
         let truth = from_wire(&state.state);
         let [fx, fy, fz] = state.specific_force_mps2;
-        let imu = self.sensors.imu(&truth, &Vector3::new(fx, fy, fz));
+        let mut imu = self.sensors.imu(&truth, &Vector3::new(fx, fy, fz));
+        if let Some(f) = &mut self.sensor_faults {
+            // Loss is refused for ArduPilot when the schedule is checked.
+            f.imu(k, &mut imu, 0);
+        }
         self.sample = imu.logged();
         physics_state(k, self.rate_hz, &truth, &imu)
             .encode(&mut self.reply)
@@ -222,6 +229,7 @@ pub fn controller(
         owed: true,
         held: None,
         sample: [0.0; 12],
+        sensor_faults: SensorFaults::new(scenario),
     };
     let mut allocations = SinceWarmup::default();
     track_this_thread();

@@ -21,12 +21,13 @@ use io::serial::End;
 use io::transport::Sender as _;
 use io::wire::{status, MavlinkFigures, StateMessage, WrenchMessage};
 use plant::nalgebra::Vector3;
-use plant::sensors::Sensors;
+use plant::sensors::{Sensors, FIELDS_UPDATED};
 
 use super::options::RoleOptions;
 use super::ports::{announce, ControllerPorts};
 use crate::config::{Config, Scenario};
 use crate::cycle::convert::from_wire;
+use crate::cycle::faults::SensorFaults;
 use crate::px4::messages::{self, answer, controls, motors, sensor_time_usec, Request};
 use crate::px4::session::{Answer, CommandTracker, Mode, Schedule};
 use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
@@ -56,6 +57,8 @@ struct Px4Bridge<'a, C: Clock> {
     /// are added to these in the figures).
     unused: u32,
     board_ids: (u8, u8),
+    /// The schedule's `sensor` faults; `None` without.
+    sensor_faults: Option<SensorFaults>,
 }
 
 impl<C: Clock> Px4Bridge<'_, C> {
@@ -73,10 +76,11 @@ impl<C: Clock> Px4Bridge<'_, C> {
         // has this cycle's of both.
         let due = self.schedule.due(k);
         if due.gps {
-            self.send(
-                &messages::hil_gps(unix_usec, &self.sensors.gps(&truth)),
-                deadline,
-            )?;
+            let mut fix = self.sensors.gps(&truth);
+            if let Some(f) = &mut self.sensor_faults {
+                f.gps(k, &mut fix);
+            }
+            self.send(&messages::hil_gps(unix_usec, &fix), deadline)?;
             self.figures.gps_sent += 1;
         }
         if due.state_quaternion {
@@ -87,9 +91,16 @@ impl<C: Clock> Px4Bridge<'_, C> {
         if due.heartbeat {
             self.send(&messages::heartbeat(), deadline)?;
         }
-        let imu = self.sensors.imu(&truth, &force);
+        let mut imu = self.sensors.imu(&truth, &force);
+        let fields = match &mut self.sensor_faults {
+            Some(f) => f.imu(k, &mut imu, FIELDS_UPDATED),
+            None => FIELDS_UPDATED,
+        };
         self.sample = imu.logged();
-        self.send(&messages::hil_sensor(sensor_usec, &imu), deadline)?;
+        self.send(
+            &messages::hil_sensor_with(sensor_usec, &imu, fields),
+            deadline,
+        )?;
         self.figures.sensor_sent += 1;
         let wait_until = if self.tracker.locked() {
             deadline
@@ -274,6 +285,7 @@ pub fn controller(
         sample: [0.0; 12],
         unused: 0,
         board_ids: io::mavlink::spec::AUTOPILOT_IDS,
+        sensor_faults: SensorFaults::new(scenario),
     };
     let mut allocations = SinceWarmup::default();
     track_this_thread();
