@@ -157,7 +157,7 @@ impl BoardSide for Emulated<'_> {
         let wrench = plant::DualVector::from_array(w.wrench);
         core.integrate_to(u64::from(cycle), false, &wrench);
         let truth = core.truth();
-        let measured = core.measure(&truth);
+        let measured = core.measure(u64::from(cycle), &truth);
         if let Some(v) = self.view.as_mut() {
             v.plant_cycle(u64::from(cycle), (&truth, &measured), &wrench, fallback);
         }

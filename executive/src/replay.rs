@@ -172,7 +172,7 @@ fn fly_again(
             return Landed::AtAGap(k);
         }
         let truth = plant.truth();
-        let drawn = plant.measure(&truth);
+        let drawn = plant.measure(k, &truth);
         let measured = logs_measured(logged).unwrap_or(drawn);
         if each(logged, &Flown { truth, measured }).is_break() {
             return Landed::Stopped;

@@ -32,7 +32,7 @@ pub fn run(scenario: &Scenario, mut observe: impl FnMut(&CycleRecord)) -> RunRes
                 break;
             }
         };
-        let measured = plant.measure(&truth);
+        let measured = plant.measure(k, &truth);
         let command = control.update_against(&measured, &desired);
         if !command.wrench.is_finite() {
             outcome = diverged(Divergence::NonFiniteWrench);

@@ -226,3 +226,28 @@ fn a_px4_board_is_sent_the_frozen_gyro_inside_the_window_and_the_live_one_after(
     assert_ne!(gyro(1000), gyro(750));
     assert_ne!(gyro(1001), gyro(1000));
 }
+
+#[test]
+fn a_frozen_measured_pose_is_replayed_as_the_plant_drew_it() {
+    let frozen = config(
+        "pose.toml",
+        "[[faults]]\nkind = \"sensor\"\nat_s = 1.0\nuntil_s = 1.5\nsensor = \"pose\"\nmode = \"freeze\"\n",
+    );
+    let log = temp("pose.mcap");
+    let log = log.to_str().expect("utf-8");
+    let r = json_of(&[
+        "run", "--afap", "--config", &frozen, "--json", "--quiet", "--log", log,
+    ]);
+    assert_eq!(r["outcome"], "completed", "{r}");
+    assert_eq!(r["faults"][0]["sensor"], "pose");
+    let plain = config("pose-plain.toml", "");
+    let p = json_of(&["sim", "--config", &plain, "--json"]);
+    assert_ne!(
+        r["force_variance"], p["force_variance"],
+        "the controller saw a held pose"
+    );
+    // replay draws each measured state again, faults included, and checks
+    // it against the one the plant process logged.
+    let replay = json_of(&["replay", log, "--json"]);
+    assert_eq!(replay["replay"]["identical"], true, "{replay}");
+}

@@ -116,7 +116,7 @@ impl LoopPorts for FakePorts {
         }
         let now = self.clock.now_ns();
         let truth = self.plant.truth();
-        let measured = self.plant.measure(&truth);
+        let measured = self.plant.measure(k, &truth);
         let link = |n: u64| LinkFigures {
             counts: LinkCounts {
                 crc: u32::try_from(n).unwrap_or(u32::MAX),

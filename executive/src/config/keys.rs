@@ -63,7 +63,7 @@ pub const FAULTS_EXAMPLE: &[&str] = &[
     "efficiency = 0.0                # rotor: the share of its thrust it still makes, 0-1",
     "velocity_mps = [0.0, 5.0, 0.0]  # wind: the steady wind, inertial x, y, z",
     "turbulence = \"moderate\"        # wind: Dryden \"light\", \"moderate\" or \"severe\"; unset: none",
-    "sensor = \"gyro\"                 # sensor (a board's): gyro, accel, mag, baro or gps",
+    "sensor = \"gyro\"                 # sensor: gyro, accel, mag, baro, gps (a board's) or pose",
     "mode = \"bias\"                   # sensor: bias, noise, freeze or loss",
     "value = 0.05                    # sensor: the bias, or the noise's sigma (rad/s, m/s^2, G, hPa)",
 ];

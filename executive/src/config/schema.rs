@@ -761,6 +761,9 @@ pub enum SensorName {
     Baro,
     /// The GPS fix.
     Gps,
+    /// The measured pose the paper's controller (or an octolink board) is
+    /// sent: bias and noise on the position [m], freeze of the whole state.
+    Pose,
 }
 
 impl SensorName {
@@ -773,6 +776,7 @@ impl SensorName {
             Self::Mag => "mag",
             Self::Baro => "baro",
             Self::Gps => "gps",
+            Self::Pose => "pose",
         }
     }
 }

@@ -220,10 +220,12 @@ fn sensor_fault(
         .ok_or_else(|| fail("mode", "is needed: bias, noise, freeze or loss".into()))?;
     let name = sensor.as_str();
     match sensors {
-        BoardSensors::None => {
+        BoardSensors::None | BoardSensors::Mavlink | BoardSensors::Ardupilot
+            if (sensor == SensorName::Pose) != (sensors == BoardSensors::None) =>
+        {
             return Err(fail(
                 "sensor",
-                format!("{name}: the run's controller is sent no sensors (a PX4 board over MAVLink is, ArduPilot its IMU)"),
+                format!("{name}: the run's controller is not sent it (the paper's controller and an octolink board are sent the pose; a PX4 board over MAVLink its sensors; ArduPilot its IMU)"),
             ))
         }
         BoardSensors::Ardupilot if !matches!(sensor, SensorName::Gyro | SensorName::Accel) => {
@@ -244,6 +246,12 @@ fn sensor_fault(
         return Err(fail(
             "mode",
             format!("{}: gps takes freeze or loss", mode.as_str()),
+        ));
+    }
+    if sensor == SensorName::Pose && mode == SensorMode::Loss {
+        return Err(fail(
+            "mode",
+            "loss: the controller is sent a pose every cycle; freeze holds the last".into(),
         ));
     }
     let value = match mode {

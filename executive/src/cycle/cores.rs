@@ -113,9 +113,14 @@ impl PlantCore {
         self.state.measure()
     }
 
-    /// The measured state: `truth` with the next draw of seeded noise.
-    pub fn measure(&mut self, truth: &Measurement) -> Measurement {
-        self.noise.corrupt(truth)
+    /// The measured state of cycle `cycle`: `truth` with the next draw of
+    /// seeded noise, and the schedule's `pose` faults acting then.
+    pub fn measure(&mut self, cycle: u64, truth: &Measurement) -> Measurement {
+        let mut m = self.noise.corrupt(truth);
+        if let Some(f) = &mut self.faults {
+            f.pose(cycle, &mut m);
+        }
+        m
     }
 
     /// True when the state is finite.

@@ -76,6 +76,7 @@ pub fn edge_detail(f: &Fault, starts: bool) -> &'static str {
             SensorName::Mag => "the magnetometer reads wrong",
             SensorName::Baro => "the barometer reads wrong",
             SensorName::Gps => "the GPS fix goes wrong",
+            SensorName::Pose => "the measured pose goes wrong",
         },
         (FaultEffect::Sensor { sensor, .. }, false) => match sensor {
             SensorName::Gyro => "the gyroscope reads right again",
@@ -83,6 +84,7 @@ pub fn edge_detail(f: &Fault, starts: bool) -> &'static str {
             SensorName::Mag => "the magnetometer reads right again",
             SensorName::Baro => "the barometer reads right again",
             SensorName::Gps => "the GPS fix is right again",
+            SensorName::Pose => "the measured pose is right again",
         },
     }
 }
@@ -103,7 +105,7 @@ fn field_bits(sensor: SensorName) -> u32 {
         SensorName::Gyro => 0b111 << 3,
         SensorName::Mag => 0b111 << 6,
         SensorName::Baro => (1 << 9) | (1 << 11) | (1 << 12),
-        SensorName::Gps => 0,
+        SensorName::Gps | SensorName::Pose => 0,
     }
 }
 
@@ -167,7 +169,7 @@ impl SensorFaults {
                     }
                     continue;
                 }
-                SensorName::Gps => continue,
+                SensorName::Gps | SensorName::Pose => continue,
             };
             match mode {
                 SensorMode::Bias => reading.iter_mut().for_each(|x| *x += value),
@@ -259,6 +261,10 @@ pub struct PlantFaults {
     drag: Drag,
     /// The allocation, when the loop applies the paper's wrench.
     wrench_level: Option<RotorModel>,
+    /// The `pose` faults' held states and their noise.
+    frozen_pose: Vec<Option<Measurement>>,
+    rng: Rng,
+    normal: Ziggurat,
 }
 
 impl PlantFaults {
@@ -285,7 +291,40 @@ impl PlantFaults {
             winds,
             drag: s.drag,
             wrench_level: (s.kind == ScenarioKind::Paper).then_some(s.rotors),
+            frozen_pose: vec![None; s.faults.len()],
+            rng: Rng::seeded(s.seed ^ 0x9053_FA17_0000_0006),
+            normal: Ziggurat::new(),
         })
+    }
+
+    /// The measured state of cycle `cycle` as the `pose` faults acting then
+    /// say: bias or noise on the position [m], or the window's first
+    /// measured state held.
+    pub fn pose(&mut self, cycle: u64, m: &mut Measurement) {
+        for (i, f) in self.faults.iter().enumerate() {
+            let FaultEffect::Sensor {
+                sensor: SensorName::Pose,
+                mode,
+                value,
+            } = f.effect
+            else {
+                continue;
+            };
+            if !f.acts_at(cycle) {
+                self.frozen_pose[i] = None;
+                continue;
+            }
+            match mode {
+                SensorMode::Bias => m.position.add_scalar_mut(value),
+                SensorMode::Noise => {
+                    for x in m.position.iter_mut() {
+                        *x += value * self.normal.sample(&mut self.rng);
+                    }
+                }
+                SensorMode::Freeze => *m = *self.frozen_pose[i].get_or_insert(*m),
+                SensorMode::Loss => {}
+            }
+        }
     }
 
     /// The wrench felt over a step of `h` from `state` in cycle `cycle`,
@@ -436,6 +475,27 @@ mod tests {
     }
 
     #[test]
+    fn a_pose_bias_shifts_the_measured_position_and_a_freeze_holds_the_state() {
+        let s = scenario(
+            "[[faults]]\nkind = \"sensor\"\nat_s = 1.0\nuntil_s = 2.0\nsensor = \"pose\"\nmode = \"bias\"\nvalue = 0.25\n\
+             [[faults]]\nkind = \"sensor\"\nat_s = 3.0\nsensor = \"pose\"\nmode = \"freeze\"\n",
+        );
+        let mut p = PlantFaults::new(&s).expect("faults");
+        let truth = s.initial.measure();
+        let mut m = truth;
+        p.pose(999, &mut m);
+        assert_eq!(m, truth);
+        p.pose(1000, &mut m);
+        assert_eq!(m.position, truth.position.add_scalar(0.25));
+        let mut first = truth;
+        p.pose(3000, &mut first);
+        let mut later = truth;
+        later.position.x += 1.0;
+        p.pose(3500, &mut later);
+        assert_eq!(later, first, "held from the window's first cycle");
+    }
+
+    #[test]
     fn bad_schedules_name_the_key() {
         let bad = |faults: &str, key: &str| {
             let text = format!("[scenario]\nduration_s = 10.0\n{faults}");
@@ -467,5 +527,9 @@ mod tests {
             "faults[0].sensor",
         );
         bad("[[faults]]\nkind = \"rain\"\nat_s = 1.0\n", "rain");
+        bad(
+            "[[faults]]\nkind = \"sensor\"\nat_s = 1.0\nsensor = \"pose\"\nmode = \"loss\"\n",
+            "faults[0].mode",
+        );
     }
 }

@@ -42,7 +42,7 @@ pub fn serve(
         allocations.at_cycle(release.cycle);
         let allocated = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
         let truth = core.truth();
-        let measured = core.measure(&truth);
+        let measured = core.measure(release.cycle, &truth);
         let stepped = release.status & status::FIRST == 0 && release.cycle > 0;
         let specific_force_mps2 = accelerometer.read(&truth, stepped).into();
         // Polled hops: the executive polls for both states until the window
