@@ -104,6 +104,9 @@ pub struct FaultJson {
     /// `sensor`: the bias or sigma.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
+    /// `link`: the link cut.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<&'static str>,
 }
 
 impl FaultJson {
@@ -117,6 +120,7 @@ impl FaultJson {
                 let (mut rotor, mut efficiency, mut velocity, mut turbulence) =
                     (None, None, None, None);
                 let (mut sensor, mut mode, mut value) = (None, None, None);
+                let mut link = None;
                 match f.effect {
                     FaultEffect::Rotor {
                         rotor: r,
@@ -145,6 +149,7 @@ impl FaultJson {
                         )
                         .then_some(v);
                     }
+                    FaultEffect::ControllerLinkOutage => link = Some("controller"),
                 }
                 Self {
                     kind: f.kind(),
@@ -161,6 +166,7 @@ impl FaultJson {
                     sensor,
                     mode,
                     value,
+                    link,
                 }
             })
             .collect()

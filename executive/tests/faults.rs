@@ -251,3 +251,57 @@ fn a_frozen_measured_pose_is_replayed_as_the_plant_drew_it() {
     let replay = json_of(&["replay", log, "--json"]);
     assert_eq!(replay["replay"]["identical"], true, "{replay}");
 }
+
+#[test]
+fn a_cut_controller_link_in_real_time_costs_its_cycles_and_control_resumes() {
+    // A board on a pseudo-terminal, the controller's link cut for 200 ms.
+    let config = config(
+        "cut.toml",
+        "[[faults]]\nkind = \"link\"\nat_s = 0.8\nuntil_s = 1.0\nlink = \"controller\"\n",
+    );
+    let rate = ["--rate", "250", "--duration", "2"];
+    let board = common::Board::start(&[&rate[..], &["--config", &config]].concat());
+    let link = board.link();
+    let mut args = vec![
+        "run",
+        "--json",
+        "--quiet",
+        "--config",
+        &config,
+        "--controller-link",
+        &link,
+    ];
+    args.extend(rate);
+    let r = json_of(&args);
+    assert_eq!(r["outcome"], "completed", "{r}");
+    let fault = &r["faults"][0];
+    assert_eq!(
+        (fault["kind"].as_str(), fault["link"].as_str()),
+        (Some("link"), Some("controller"))
+    );
+    assert_eq!(
+        (
+            fault["started_cycle"].as_u64(),
+            fault["ended_cycle"].as_u64()
+        ),
+        (Some(200), Some(250))
+    );
+    // Every cycle of the window went unanswered, whatever else the host's
+    // load cost.
+    let late = r["misses"]["controller_late"].as_u64().expect("misses");
+    assert!(late >= 50, "{} late, {}", late, r["misses"]);
+    let events = r["events"].as_array().expect("events");
+    let at = |kind: &str| {
+        events
+            .iter()
+            .filter(|e| e["kind"] == kind)
+            .filter_map(|e| e["cycle"].as_u64())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(at("fault_started"), [200]);
+    assert_eq!(at("fault_ended"), [250]);
+    assert!(
+        at("control_resumed").iter().any(|&c| c >= 250),
+        "{events:?}"
+    );
+}

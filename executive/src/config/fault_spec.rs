@@ -45,6 +45,7 @@ pub fn parse_fault_spec(spec: &str) -> Result<FaultEntry, String> {
         sensor: None,
         mode: None,
         value: None,
+        link: None,
     };
     if let Some(rest) = what.strip_prefix("rotor:") {
         let (r, e) = rest

@@ -56,7 +56,7 @@ pub const PREAMBLE: &[&str] = &[
 pub const FAULTS_EXAMPLE: &[&str] = &[
     "A fault schedule, none by default (README \"Faults and wind\"); one table a fault:",
     "[[faults]]",
-    "kind = \"rotor\"                  # or \"wind\", \"sensor\"",
+    "kind = \"rotor\"                  # or \"wind\", \"sensor\", \"link\"",
     "at_s = 5.0                      # when it starts",
     "until_s = 8.0                   # when it ends; unset: at the end of the run",
     "rotor = 1                       # rotor: the model rotor, 1-8",
@@ -66,6 +66,7 @@ pub const FAULTS_EXAMPLE: &[&str] = &[
     "sensor = \"gyro\"                 # sensor: gyro, accel, mag, baro, gps (a board's) or pose",
     "mode = \"bias\"                   # sensor: bias, noise, freeze or loss",
     "value = 0.05                    # sensor: the bias, or the noise's sigma (rad/s, m/s^2, G, hPa)",
+    "link = \"controller\"             # link: the link that carries nothing over the window",
 ];
 
 /// Every section and key, in order.

@@ -68,6 +68,9 @@ pub enum FaultEffect {
         /// Bias or sigma (0 for freeze and loss).
         value: f64,
     },
+    /// The controller's link carries nothing: no state reaches it, no
+    /// answer comes back.
+    ControllerLinkOutage,
 }
 
 /// One fault of the schedule, checked, with the cycles it covers: it acts
@@ -101,6 +104,7 @@ impl Fault {
             FaultEffect::Rotor { .. } => "rotor",
             FaultEffect::Wind { .. } => "wind",
             FaultEffect::Sensor { .. } => "sensor",
+            FaultEffect::ControllerLinkOutage => "link",
         }
     }
 }

@@ -733,6 +733,8 @@ pub enum FaultKindName {
     Wind,
     /// A board's sensor reads wrong (`sensor`, `mode`, `value`).
     Sensor,
+    /// The link to the controller carries nothing (`link`).
+    Link,
 }
 
 impl FaultKindName {
@@ -743,8 +745,19 @@ impl FaultKindName {
             Self::Rotor => "rotor",
             Self::Wind => "wind",
             Self::Sensor => "sensor",
+            Self::Link => "link",
         }
     }
+}
+
+/// Which link a `link` fault cuts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinkName {
+    /// The controller's: the states it is sent and its answers.
+    Controller,
+    /// The plant's (refused: a lockstep run cannot go on without its state).
+    Plant,
 }
 
 /// A board's sensor, for a `sensor` fault.
@@ -854,6 +867,9 @@ pub struct FaultEntry {
     /// (rad/s, m/s², gauss, hPa).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
+    /// `link`: the link that carries nothing over the window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkName>,
 }
 
 impl Default for ScenarioSection {

@@ -20,7 +20,7 @@ use super::error::ConfigError;
 use super::keys::{Rule, SECTIONS};
 use super::scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 use super::schema::{
-    Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LsmSection,
+    Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LinkName, LsmSection,
     PdErrorReading, PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName,
 };
 use plant::dryden::Severity;
@@ -127,6 +127,7 @@ fn fault(
         FaultKindName::Rotor => &["rotor", "efficiency"],
         FaultKindName::Wind => &["velocity_mps", "turbulence"],
         FaultKindName::Sensor => &["sensor", "mode", "value"],
+        FaultKindName::Link => &["link"],
     };
     let set = [
         ("rotor", f.rotor.is_some()),
@@ -136,15 +137,26 @@ fn fault(
         ("sensor", f.sensor.is_some()),
         ("mode", f.mode.is_some()),
         ("value", f.value.is_some()),
+        ("link", f.link.is_some()),
     ];
     if let Some((name, _)) = set.iter().find(|(n, on)| *on && !takes.contains(n)) {
         return Err(fail(name, format!("is not a key of kind = \"{kind}\"")));
     }
-    let effect = match f.kind {
-        FaultKindName::Rotor => rotor_fault(&fail, f)?,
-        FaultKindName::Wind => wind_fault(&fail, f)?,
-        FaultKindName::Sensor => sensor_fault(&fail, f, sensors)?,
-    };
+    let effect =
+        match f.kind {
+            FaultKindName::Rotor => rotor_fault(&fail, f)?,
+            FaultKindName::Wind => wind_fault(&fail, f)?,
+            FaultKindName::Sensor => sensor_fault(&fail, f, sensors)?,
+            FaultKindName::Link => match f.link {
+                Some(LinkName::Controller) => FaultEffect::ControllerLinkOutage,
+                Some(LinkName::Plant) => return Err(fail(
+                    "link",
+                    "plant: the run cannot go on without the plant's state; cut the controller's"
+                        .into(),
+                )),
+                None => return Err(fail("link", "is needed: \"controller\"".into())),
+            },
+        };
     // The first cycle whose interval starts at or after the time; the
     // tolerance keeps 2.0 s at 1 kHz on cycle 2000.
     let cycle_at = |t: f64| (t * rate_hz - 1e-9).ceil().max(0.0) as u64;

@@ -70,6 +70,8 @@ pub fn edge_detail(f: &Fault, starts: bool) -> &'static str {
         ) => "the wind rises",
         (FaultEffect::Wind { .. }, true) => "the wind rises, turbulent",
         (FaultEffect::Wind { .. }, false) => "the wind drops",
+        (FaultEffect::ControllerLinkOutage, true) => "the controller's link is cut",
+        (FaultEffect::ControllerLinkOutage, false) => "the controller's link is back",
         (FaultEffect::Sensor { sensor, .. }, true) => match sensor {
             SensorName::Gyro => "the gyroscope reads wrong",
             SensorName::Accel => "the accelerometer reads wrong",
@@ -252,6 +254,14 @@ impl SensorFaults {
     }
 }
 
+/// True when a `link` fault cuts the controller's link at `cycle`.
+#[must_use]
+pub fn controller_cut(faults: &[Fault], cycle: u64) -> bool {
+    faults
+        .iter()
+        .any(|f| f.effect == FaultEffect::ControllerLinkOutage && f.acts_at(cycle))
+}
+
 /// What the schedule does to the plant of one run.
 #[derive(Clone, Debug)]
 pub struct PlantFaults {
@@ -283,7 +293,9 @@ impl PlantFaults {
                     velocity,
                     turbulence,
                 } => Some((i, Wind::new(velocity, turbulence, s.seed ^ (i as u64 + 1)))),
-                FaultEffect::Rotor { .. } | FaultEffect::Sensor { .. } => None,
+                FaultEffect::Rotor { .. }
+                | FaultEffect::Sensor { .. }
+                | FaultEffect::ControllerLinkOutage => None,
             })
             .collect();
         Some(Self {

@@ -202,7 +202,7 @@ pub fn controller(
     })?;
     let mut frames = Frames::default();
     frames.arrive(&first);
-    let mut ports = ControllerPorts::open(options)?;
+    let mut ports = ControllerPorts::open(options, scenario)?;
     announce("controller", options)?;
     let exec = &config.executive;
     let wait = if options.yield_wait {

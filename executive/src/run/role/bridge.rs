@@ -574,7 +574,7 @@ pub fn controller(
     // can take seconds on a loaded host, and once the board has accepted,
     // the host must keep talking (a board ends a session it has not heard
     // from for 2 s).
-    let mut ports = ControllerPorts::open(options)?;
+    let mut ports = ControllerPorts::open(options, scenario)?;
     prepare_cycle_thread("controller", options);
     let channel = connect(options, spec, config, scenario, Role::Controller, clock)?;
     say_ready()?;

@@ -25,7 +25,7 @@ pub fn serve(
     clock: &impl Clock,
 ) -> anyhow::Result<()> {
     let mut core = ControllerCore::new(scenario);
-    let mut ports = ControllerPorts::open(options)?;
+    let mut ports = ControllerPorts::open(options, scenario)?;
     announce("controller", options)?;
 
     let mut delay_line = options.emulation.map(DelayLine::new);

@@ -134,13 +134,17 @@ pub struct ControllerPorts {
     pub wrench_out: IpcSender<WrenchMessage>,
     /// Polled hops: the next state is polled for until then [ns].
     poll_until_ns: u64,
+    /// The run's fault schedule: a `link` fault drops the states of its
+    /// window, so nothing reaches the controller and no answer leaves it.
+    faults: Vec<crate::config::Fault>,
     /// Declared last: dropped after the ports it made.
     _node: IpcNode,
 }
 
 impl ControllerPorts {
-    /// Opens this controller process's channels of the run.
-    pub fn open(options: &RoleOptions) -> anyhow::Result<Self> {
+    /// Opens this controller process's channels of the run, whose fault
+    /// schedule is `scenario`'s.
+    pub fn open(options: &RoleOptions, scenario: &crate::config::Scenario) -> anyhow::Result<Self> {
         let node = IpcNode::new(
             &options.run_id,
             &format!("controller-{}", std::process::id()),
@@ -154,6 +158,7 @@ impl ControllerPorts {
             states,
             wrench_out,
             poll_until_ns: 0,
+            faults: scenario.faults.clone(),
             _node: node,
         })
     }
@@ -192,6 +197,11 @@ impl ControllerPorts {
             }
             if state.status & status::FINAL != 0 {
                 return Ok(None);
+            }
+            if crate::cycle::faults::controller_cut(&self.faults, state.cycle) {
+                // Nothing of the cycle goes on; a board's session is kept.
+                idle()?;
+                continue;
             }
             return Ok(Some(state));
         }

@@ -258,7 +258,7 @@ pub fn controller(
 ) -> anyhow::Result<()> {
     let (link, ground_station) = open_links(spec, scenario, config)?;
     eprintln!("octohil controller: the board is on {}", link.describe());
-    let mut ports = ControllerPorts::open(options)?;
+    let mut ports = ControllerPorts::open(options, scenario)?;
     announce("controller", options)?;
     let exec = &config.executive;
     let (mode, answer_within_s) = if options.yield_wait {
