@@ -46,7 +46,7 @@ impl std::str::FromStr for FaultFlag {
             parse_fault_spec(s).map(Self::Scheduled)
         } else {
             s.parse().map(Self::Process).map_err(|e: String| {
-                format!("{e}; a scheduled fault is rotor:R:EFFICIENCY@AT[-UNTIL] or wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL]")
+                format!("{e}; a scheduled fault is rotor:R:EFFICIENCY@AT[-UNTIL], wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL], sensor:NAME:MODE[:VALUE]@AT[-UNTIL] or link:controller@AT[-UNTIL]")
             })
         }
     }

@@ -50,7 +50,8 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "FILE.mcap")]
     log: Option<PathBuf>,
     /// A scheduled fault, after the configuration's [[faults]] (repeatable):
-    /// rotor:R:EFFICIENCY@AT[-UNTIL] or wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL]
+    /// rotor:R:EFFICIENCY@AT[-UNTIL], wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL],
+    /// sensor:NAME:MODE[:VALUE]@AT[-UNTIL] or link:controller@AT[-UNTIL]
     /// (README "Faults and wind"). Testing: nan@K, out-of-limit@K,
     /// sleep:MS@K, exit@K or kill@K make the first controller process
     /// misbehave at cycle K (one of those at most).

@@ -28,7 +28,8 @@ pub(crate) struct SimArgs {
     #[arg(long, value_name = "FILE.mcap")]
     log: Option<PathBuf>,
     /// A scheduled fault, after the configuration's [[faults]] (repeatable):
-    /// rotor:R:EFFICIENCY@AT[-UNTIL] or wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL].
+    /// rotor:R:EFFICIENCY@AT[-UNTIL], wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL]
+    /// or sensor:pose:MODE[:VALUE]@AT[-UNTIL].
     #[arg(long, value_name = "SPEC")]
     fault: Vec<FaultFlag>,
 }

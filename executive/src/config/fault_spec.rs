@@ -7,15 +7,21 @@
 //!   5 s);
 //! - `wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL]`: a steady wind (inertial, m/s)
 //!   with Dryden turbulence `light`, `moderate` or `severe`
-//!   (`wind:0,3,0:moderate@2-12`).
+//!   (`wind:0,3,0:moderate@2-12`);
+//! - `sensor:NAME:MODE[:VALUE]@AT[-UNTIL]`: a sensor reading wrong
+//!   (`sensor:gps:loss@5-8`, `sensor:gyro:bias:0.05@2`);
+//! - `link:controller@AT[-UNTIL]`: the controller's link cut
+//!   (`link:controller@0.8-1`).
 
-use super::schema::{FaultEntry, FaultKindName, TurbulenceName};
+use super::schema::{FaultEntry, FaultKindName, LinkName, SensorMode, SensorName, TurbulenceName};
 
 /// True when `s` is in this grammar (the other `--fault` forms are the
 /// controller process's testing switch).
 #[must_use]
 pub fn is_fault_spec(s: &str) -> bool {
-    s.starts_with("rotor:") || s.starts_with("wind:")
+    ["rotor:", "wind:", "sensor:", "link:"]
+        .iter()
+        .any(|p| s.starts_with(p))
 }
 
 fn number(what: &str, s: &str, spec: &str) -> Result<f64, String> {
@@ -83,10 +89,58 @@ pub fn parse_fault_spec(spec: &str) -> Result<FaultEntry, String> {
                 )),
             })
             .transpose()?;
+    } else if let Some(rest) = what.strip_prefix("sensor:") {
+        entry.kind = FaultKindName::Sensor;
+        sensor_spec(rest, spec, &mut entry)?;
+    } else if let Some(rest) = what.strip_prefix("link:") {
+        entry.kind = FaultKindName::Link;
+        entry.link = Some(match rest {
+            "controller" => LinkName::Controller,
+            "plant" => LinkName::Plant,
+            other => return Err(format!("`{spec}`: link `{other}` is not controller")),
+        });
     } else {
-        return Err(format!("`{spec}`: a fault is rotor:... or wind:..."));
+        return Err(format!(
+            "`{spec}`: a fault is rotor:..., wind:..., sensor:... or link:..."
+        ));
     }
     Ok(entry)
+}
+
+/// `NAME:MODE[:VALUE]` of a `sensor:` spec into `entry`.
+fn sensor_spec(rest: &str, spec: &str, entry: &mut FaultEntry) -> Result<(), String> {
+    let mut parts = rest.splitn(3, ':');
+    let name = parts.next().unwrap_or_default();
+    entry.sensor = Some(match name {
+        "gyro" => SensorName::Gyro,
+        "accel" => SensorName::Accel,
+        "mag" => SensorName::Mag,
+        "baro" => SensorName::Baro,
+        "gps" => SensorName::Gps,
+        "pose" => SensorName::Pose,
+        other => {
+            return Err(format!(
+                "`{spec}`: sensor `{other}` is not gyro, accel, mag, baro, gps or pose"
+            ))
+        }
+    });
+    let mode = parts.next().unwrap_or_default();
+    entry.mode = Some(match mode {
+        "bias" => SensorMode::Bias,
+        "noise" => SensorMode::Noise,
+        "freeze" => SensorMode::Freeze,
+        "loss" => SensorMode::Loss,
+        other => {
+            return Err(format!(
+                "`{spec}`: mode `{other}` is not bias, noise, freeze or loss"
+            ))
+        }
+    });
+    entry.value = parts
+        .next()
+        .map(|v| number("the value", v, spec))
+        .transpose()?;
+    Ok(())
 }
 
 #[cfg(test)]
@@ -108,6 +162,18 @@ mod tests {
         let calm = parse_fault_spec("wind:-1.5,0,0@0").expect("steady");
         assert_eq!(calm.turbulence, None);
         assert!(is_fault_spec("rotor:1:0.5@1") && !is_fault_spec("nan@100"));
+        let g = parse_fault_spec("sensor:gps:loss@5-8").expect("gps loss");
+        assert_eq!(
+            (g.sensor, g.mode, g.value),
+            (Some(SensorName::Gps), Some(SensorMode::Loss), None)
+        );
+        let b = parse_fault_spec("sensor:gyro:bias:0.05@2").expect("gyro bias");
+        assert_eq!(b.value, Some(0.05));
+        let l = parse_fault_spec("link:controller@0.8-1").expect("cut");
+        assert_eq!(
+            (l.kind, l.link, l.until_s),
+            (FaultKindName::Link, Some(LinkName::Controller), Some(1.0))
+        );
     }
 
     #[test]
@@ -119,7 +185,10 @@ mod tests {
             ("wind:1,2@1", "VX,VY,VZ"),
             ("wind:1,2,3:stormy@1", "stormy"),
             ("rotor:3:0@a", "the start"),
-            ("rain:1@1", "rotor:... or wind:..."),
+            ("rain:1@1", "sensor:... or link:..."),
+            ("sensor:lidar:loss@1", "lidar"),
+            ("sensor:gyro:stuck@1", "stuck"),
+            ("link:radio@1", "radio"),
         ] {
             let e = parse_fault_spec(spec).expect_err(spec);
             assert!(e.contains(says), "{spec}: {e}");
