@@ -144,7 +144,7 @@ impl Dryden {
             *dz += dt * (input - *z - 2.0 * t * *dz) / (t * t);
             *z += dt * *dz;
         }
-        *z + 3f64.sqrt() * t * *dz
+        *z + crate::math::sqrt(3.0) * t * *dz
     }
 }
 
