@@ -33,6 +33,7 @@ pub fn run_info(s: &Scenario, mode: &str) -> RunInfo {
         mode: mode.to_string(),
         arm_length_m: s.rotors.params().arm_length_m,
         motor_level: false,
+        faults: !s.faults.is_empty(),
         scenario: s.kind.as_str().to_string(),
     }
 }
@@ -129,6 +130,12 @@ pub fn cycle_log(
             rotor_speed: c.rotors.rotor_speed,
             sensors: logs::SensorSample::from_array(c.sensors.unwrap_or([0.0; 12])),
         }),
+        environment: c
+            .environment
+            .map(|(wind, rotor_efficiency)| logs::Environment {
+                wind,
+                rotor_efficiency,
+            }),
     }
 }
 

@@ -38,7 +38,12 @@ pub fn run(scenario: &Scenario, mut observe: impl FnMut(&CycleRecord)) -> RunRes
             outcome = diverged(Divergence::NonFiniteWrench);
             break;
         }
-        observe(&recorder.record(k, &errors, &measured, &command));
+        let mut record = recorder.record(k, &errors, &measured, &command);
+        if let Some(wind) = plant.wind() {
+            let health = crate::cycle::faults::rotor_health(&scenario.faults, k);
+            record.environment = Some((wind, health.efficiency));
+        }
+        observe(&record);
         plant.advance(k, &command.wrench);
     }
     recorder.finish(outcome)

@@ -108,6 +108,15 @@ fn in_the_real_run_the_fault_is_an_event_in_the_report_and_replays_bit_for_bit()
     assert_eq!(r["position"], s["position"]);
     let replay = json_of(&["replay", log, "--json"]);
     assert_eq!(replay["replay"]["identical"], true, "{replay}");
+    let read = logs::RunLog::read(std::path::Path::new(log)).expect("the log");
+    let efficiency = |k: usize| {
+        read.cycles[k]
+            .environment
+            .expect("every cycle")
+            .rotor_efficiency
+    };
+    assert_eq!(efficiency(1999), [1.0; 8]);
+    assert_eq!(efficiency(2000), [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
 }
 
 #[test]
@@ -117,8 +126,23 @@ fn a_steady_wind_pushes_the_tracking_off_and_is_reported() {
         "wind.toml",
         "[[faults]]\nkind = \"wind\"\nat_s = 1.0\nuntil_s = 2.5\nvelocity_mps = [0.0, 5.0, 0.0]\nturbulence = \"moderate\"\n",
     );
-    let c = json_of(&["sim", "--config", &calm, "--json"]);
-    let w = json_of(&["sim", "--config", &windy, "--json"]);
+    let (calm_log, windy_log) = (temp("calm.mcap"), temp("windy.mcap"));
+    let c = json_of(&[
+        "sim",
+        "--config",
+        &calm,
+        "--json",
+        "--log",
+        calm_log.to_str().expect("utf-8"),
+    ]);
+    let w = json_of(&[
+        "sim",
+        "--config",
+        &windy,
+        "--json",
+        "--log",
+        windy_log.to_str().expect("utf-8"),
+    ]);
     let fault = &w["faults"][0];
     assert_eq!(fault["kind"], "wind");
     assert_eq!(fault["turbulence"], "moderate");
@@ -134,6 +158,22 @@ fn a_steady_wind_pushes_the_tracking_off_and_is_reported() {
     // The same seed, the same gusts.
     let again = json_of(&["sim", "--config", &windy, "--json"]);
     assert_eq!(w["position"], again["position"]);
+    // /octohil/environment: every cycle of a run with faults, still air
+    // outside the window, the wind about 5 m/s north inside it.
+    let calm = logs::RunLog::read(&calm_log).expect("the calm log");
+    assert!(
+        calm.cycles.iter().all(|c| c.environment.is_none()),
+        "no faults, no channel"
+    );
+    let windy = logs::RunLog::read(&windy_log).expect("the windy log");
+    let env = |k: usize| windy.cycles[k].environment.expect("every cycle");
+    assert_eq!(env(500).wind, [0.0; 3]);
+    assert_eq!(env(500).rotor_efficiency, [1.0; 8]);
+    let inside: Vec<[f64; 3]> = (1100..2500).map(|k| env(k).wind).collect();
+    let mean_y = inside.iter().map(|w| w[1]).sum::<f64>() / inside.len() as f64;
+    assert!((mean_y - 5.0).abs() < 3.0, "mean northward wind {mean_y}");
+    assert!(inside.windows(2).any(|p| p[0] != p[1]), "the gusts move");
+    assert_eq!(env(2600).wind, [0.0; 3]);
 }
 
 /// The PX4 stand-in's mission (arm, 2 m up, 3 m east, hover 5 s, land) in

@@ -132,6 +132,9 @@ pub struct StateMessage {
     /// at this state, body axes: what an accelerometer reads [m/s²]. Zero
     /// from a plant behind a link, which does not report it.
     pub specific_force_mps2: [f64; 3],
+    /// The air's velocity the cycle ended in, inertial [m/s] (a run with a
+    /// wind fault; zero in still air or from a plant behind a link).
+    pub wind_mps: [f64; 3],
     /// The release this state answers, CLOCK_MONOTONIC [ns] (its
     /// [`Release::due_ns`]), and the poll window [ns] it came with: the
     /// controller places its own poll window on them.
@@ -366,7 +369,7 @@ mod tests {
         assert_eq!(core::mem::size_of::<Release>(), 8 + 4 + 4 + 8 + 8 + 8 + 48);
         assert_eq!(
             core::mem::size_of::<StateMessage>(),
-            8 + 8 + 8 + 104 + 48 + 24 + 8 + 4 + 4
+            8 + 8 + 8 + 104 + 48 + 24 + 24 + 8 + 4 + 4
         );
         assert_eq!(core::mem::size_of::<MavlinkFigures>(), 8 + 12 * 4);
         assert_eq!(core::mem::size_of::<ArdupilotFigures>(), 8 * 4);

@@ -33,7 +33,8 @@ pub mod writer;
 pub use metrics::{AttitudeMetrics, Metrics, MetricsAccumulator, PositionMetrics};
 pub use reader::RunLog;
 pub use record::{
-    Actuators, CycleLog, EventLog, EventRecord, Level, MeasuredState, Pose, RunInfo, SensorSample,
+    Actuators, CycleLog, Environment, EventLog, EventRecord, Level, MeasuredState, Pose, RunInfo,
+    SensorSample,
 };
 pub use timing::{
     CycleStatus, CycleTiming, Latency, LatencySummary, Misses, TimingSummary, Timings,

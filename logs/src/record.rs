@@ -81,6 +81,10 @@ pub struct CycleLog {
     /// the sensor sample it was sent (own channel: `/octohil/actuators`).
     #[serde(skip)]
     pub actuators: Option<Actuators>,
+    /// With a fault schedule: the wind and the rotors' health (own
+    /// channel: `/octohil/environment`).
+    #[serde(skip)]
+    pub environment: Option<Environment>,
 }
 
 impl CycleLog {
@@ -103,6 +107,16 @@ pub struct MeasuredState {
     pub velocity: [f64; 3],
     /// Body angular velocity [rad/s].
     pub angular_velocity: [f64; 3],
+}
+
+/// What the vehicle met in one cycle besides its commands (a run with a
+/// fault schedule).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Environment {
+    /// The air's velocity, inertial [m/s].
+    pub wind: [f64; 3],
+    /// Each model rotor's share of its thrust.
+    pub rotor_efficiency: [f64; 8],
 }
 
 /// A motor-level board's side of one cycle: what it commanded, how the
@@ -240,6 +254,9 @@ pub struct RunInfo {
     /// `/octohil/actuators`.
     #[serde(default)]
     pub motor_level: bool,
+    /// The run had a fault schedule: the log has `/octohil/environment`.
+    #[serde(default)]
+    pub faults: bool,
     /// `paper` or `free` (free flight: no desired pose).
     #[serde(default = "RunInfo::default_scenario")]
     pub scenario: String,

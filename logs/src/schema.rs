@@ -73,6 +73,8 @@ pub mod schemas {
     pub const TIMING: Schema = Schema::octohil("octohil.Timing");
     /// `octohil.Actuators`.
     pub const ACTUATORS: Schema = Schema::octohil("octohil.Actuators");
+    /// `octohil.Environment`.
+    pub const ENVIRONMENT: Schema = Schema::octohil("octohil.Environment");
 
     /// `foxglove.FrameTransforms`.
     #[must_use]
@@ -243,6 +245,35 @@ pub fn timing_of(m: &octohil::Timing) -> (CycleTiming, CycleStatus) {
     )
 }
 
+/// The `/octohil/environment` message of a cycle.
+#[must_use]
+pub fn environment_message(cycle: u64, e: &crate::record::Environment) -> octohil::Environment {
+    octohil::Environment {
+        cycle,
+        wind: e.wind.to_vec(),
+        rotor_efficiency: e.rotor_efficiency.to_vec(),
+    }
+}
+
+/// What a read `/octohil/environment` message holds.
+pub fn environment_of(m: &octohil::Environment) -> Result<crate::record::Environment, String> {
+    let wind = m
+        .wind
+        .as_slice()
+        .try_into()
+        .map_err(|_| format!("environment: {} wind components, not 3", m.wind.len()))?;
+    let rotor_efficiency = m.rotor_efficiency.as_slice().try_into().map_err(|_| {
+        format!(
+            "environment: {} rotor efficiencies, not 8",
+            m.rotor_efficiency.len()
+        )
+    })?;
+    Ok(crate::record::Environment {
+        wind,
+        rotor_efficiency,
+    })
+}
+
 /// Fills `m` with the `/octohil/actuators` message of a cycle.
 pub fn fill_actuators(m: &mut octohil::Actuators, cycle: u64, a: &Actuators) {
     let s = &a.sensors;
@@ -293,6 +324,7 @@ pub fn run_info_message(i: &RunInfo) -> octohil::RunInfo {
         arm_length_m: i.arm_length_m,
         motor_level: i.motor_level,
         scenario: i.scenario.clone(),
+        faults: i.faults,
     }
 }
 
@@ -310,6 +342,7 @@ pub fn run_info_of(m: octohil::RunInfo) -> RunInfo {
         arm_length_m: m.arm_length_m,
         motor_level: m.motor_level,
         scenario: m.scenario,
+        faults: m.faults,
     }
 }
 

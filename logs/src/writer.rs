@@ -94,6 +94,9 @@ pub mod topics {
     /// Motor commands, rotor speeds and sensor samples of a motor-level
     /// board (a PX4 board over MAVLink).
     pub const ACTUATORS: &str = "/octohil/actuators";
+    /// The wind and each rotor's health, every cycle of a run with a fault
+    /// schedule.
+    pub const ENVIRONMENT: &str = "/octohil/environment";
     /// `world -> body` (the vehicle's true pose) and `world -> desired`
     /// (the target), one `foxglove.FrameTransforms` a cycle.
     pub const TF: &str = "/tf";
@@ -229,6 +232,7 @@ struct Channels {
     cycle: u16,
     timing: Option<u16>,
     actuators: Option<u16>,
+    environment: Option<u16>,
     tf: u16,
     events: u16,
 }
@@ -263,6 +267,11 @@ fn add_channels(
         },
         actuators: if info.motor_level {
             Some(channel(topics::ACTUATORS, schemas::ACTUATORS)?)
+        } else {
+            None
+        },
+        environment: if info.faults {
+            Some(channel(topics::ENVIRONMENT, schemas::ENVIRONMENT)?)
         } else {
             None
         },
@@ -466,6 +475,10 @@ impl FileWriter {
             schema::fill_actuators(&mut self.actuators_message, k, a);
             schema::encode(&self.actuators_message, &mut self.buf);
             self.write_encoded(id, k, t, p)?;
+        }
+        if let (Some(id), Some(e)) = (self.channels.environment, &rec.environment) {
+            let m = schema::environment_message(k, e);
+            self.write(id, k, t, p, &m)?;
         }
         foxglove::set_poses(&mut self.transforms, t, &rec.vehicle, &rec.desired);
         schema::encode(&self.transforms, &mut self.buf);

@@ -128,6 +128,13 @@ impl PlantCore {
     pub fn is_finite(&self) -> bool {
         self.state.is_finite()
     }
+
+    /// With a fault schedule: the air's velocity the last step ended in
+    /// [m/s] (zero in still air); `None` without faults.
+    #[must_use]
+    pub fn wind(&self) -> Option<[f64; 3]> {
+        self.faults.as_ref().map(PlantFaults::air)
+    }
 }
 
 /// The control side: desired pose, relative state, control law.
@@ -296,6 +303,7 @@ impl Recorder {
             rotors: report,
             motors: motors.map(|(u, _)| *u),
             sensors: None,
+            environment: None,
         }
     }
 

@@ -273,6 +273,8 @@ pub struct PlantFaults {
     wrench_level: Option<RotorModel>,
     /// The `pose` faults' held states and their noise.
     frozen_pose: Vec<Option<Measurement>>,
+    /// The air's velocity of the last step [m/s].
+    air: Vector3<f64>,
     rng: Rng,
     normal: Ziggurat,
 }
@@ -304,9 +306,16 @@ impl PlantFaults {
             drag: s.drag,
             wrench_level: (s.kind == ScenarioKind::Paper).then_some(s.rotors),
             frozen_pose: vec![None; s.faults.len()],
+            air: Vector3::zeros(),
             rng: Rng::seeded(s.seed ^ 0x9053_FA17_0000_0006),
             normal: Ziggurat::new(),
         })
+    }
+
+    /// The air's velocity the last step ended in, inertial [m/s].
+    #[must_use]
+    pub fn air(&self) -> [f64; 3] {
+        self.air.into()
     }
 
     /// The measured state of cycle `cycle` as the `pose` faults acting then
@@ -364,6 +373,7 @@ impl PlantFaults {
                 air = wind.step(h, state.position.z, &velocity);
             }
         }
+        self.air = air;
         let relative = plant::dual_quaternion::rotate_inverse(&state.attitude, &(velocity - air));
         w.re += self.drag.force(&relative);
         w

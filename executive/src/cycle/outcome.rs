@@ -38,6 +38,9 @@ pub struct CycleRecord {
     /// Under a MAVLink board: the sensor sample it was sent (see
     /// `io::wire::WrenchMessage::sample`).
     pub sensors: Option<[f64; 12]>,
+    /// With a fault schedule: the air's velocity [m/s] and each rotor's
+    /// share of its thrust, for `/octohil/environment`.
+    pub environment: Option<([f64; 3], [f64; 8])>,
 }
 
 /// Why a run stopped early.

@@ -528,6 +528,9 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         if self.settings.motor_level {
             record.sensors = x.wrench.as_ref().map(|w| w.sample);
         }
+        if !self.scenario.faults.is_empty() {
+            record.environment = Some((x.truth.wind_mps, health.efficiency));
+        }
         if !self.observer.cycle(&record, &timing, &status) {
             self.trace_dropped += 1;
         }

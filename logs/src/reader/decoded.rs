@@ -21,6 +21,8 @@ pub enum Decoded {
     Timing(u64, CycleTiming, CycleStatus),
     /// `/octohil/actuators` of a cycle.
     Actuators(u64, Box<Actuators>),
+    /// `/octohil/environment` of a cycle.
+    Environment(u64, crate::record::Environment),
     /// Poses from `world`, by child frame (`/tf`, or the older `/tf/body`
     /// and `/tf/desired`), of the message's cycle.
     Poses(Vec<(Frame, Pose)>),
@@ -44,6 +46,10 @@ pub fn protobuf(topic: &str, data: &[u8]) -> Result<Decoded, String> {
             let m = octohil::Timing::decode(data).map_err(e)?;
             let (t, s) = schema::timing_of(&m);
             Decoded::Timing(m.cycle, t, s)
+        }
+        topics::ENVIRONMENT => {
+            let m = octohil::Environment::decode(data).map_err(e)?;
+            Decoded::Environment(m.cycle, schema::environment_of(&m)?)
         }
         topics::ACTUATORS => {
             let m = octohil::Actuators::decode(data).map_err(e)?;

@@ -438,6 +438,9 @@ impl Parts {
             Decoded::Actuators(k, a) => {
                 part_of(&mut self.cycles, k, topic)?.actuators = Some(*a);
             }
+            Decoded::Environment(k, e) => {
+                part_of(&mut self.cycles, k, topic)?.environment = Some(e);
+            }
             Decoded::Poses(poses) => {
                 let c = part_of(&mut self.cycles, u64::from(sequence), topic)?;
                 for (frame, pose) in poses {

@@ -56,6 +56,7 @@ pub fn serve(
             cycle: release.cycle,
             allocations: allocated,
             specific_force_mps2,
+            wind_mps: core.wind().unwrap_or_default(),
             due_ns: release.due_ns,
             poll_ns: if wake { 0 } else { release.poll_ns },
             ..StateMessage::default()
