@@ -25,6 +25,7 @@ pub fn run_info(controller: &str, noise: &str, mode: &str, cycles: u64) -> RunIn
         mode: mode.to_string(),
         arm_length_m: 0.225,
         motor_level: false,
+        faults: false,
         scenario: "paper".to_string(),
     }
 }
