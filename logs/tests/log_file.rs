@@ -20,6 +20,7 @@ use serde_json::Value;
 fn info(mode: &str, cycles: u64) -> RunInfo {
     RunInfo {
         motor_level: true,
+        faults: true,
         ..common::run_info("fdsm", "default", mode, cycles)
     }
 }
@@ -104,6 +105,10 @@ fn record(k: u64, v: &mut Values) -> CycleLog {
             motors: v.array().map(|x: f64| x.abs().fract()),
             rotor_speed: v.array().map(f64::abs),
             sensors: logs::SensorSample::from_array(v.array()),
+        }),
+        environment: Some(logs::Environment {
+            wind: v.array(),
+            rotor_efficiency: v.array(),
         }),
     }
 }
@@ -233,7 +238,7 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
     let n = 800;
     let (path, records) = write_log("channels.mcap", n, &LogOptions::default());
     let all = messages(&path);
-    for topic in [topics::CYCLE, topics::TIMING, topics::TF] {
+    for topic in [topics::CYCLE, topics::TIMING, topics::TF, topics::ENVIRONMENT] {
         let on: Vec<_> = all.iter().filter(|m| m.0 == topic).collect();
         let sequences: BTreeSet<u32> = on.iter().map(|m| m.2).collect();
         assert_eq!(on.len() as u64, n, "{topic}");
@@ -254,8 +259,8 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
     assert_eq!(names[topics::TF], "foxglove.FrameTransforms");
     assert_eq!(
         names.len(),
-        7,
-        "the run, the drawing, four per-cycle channels (cycle, timing, actuators, tf) and the events: {names:?}"
+        8,
+        "the run, the drawing, five per-cycle channels (cycle, timing, actuators, environment, tf) and the events: {names:?}"
     );
     assert_eq!(names[topics::SCENE], "foxglove.SceneUpdate");
     assert_eq!(names[topics::EVENTS], "foxglove.Log");
@@ -282,7 +287,7 @@ fn every_channel_is_protobuf_with_descriptors_that_define_its_message() {
         );
         names.insert(schema.name.clone());
     }
-    assert_eq!(names.len(), 7, "every schema was checked: {names:?}");
+    assert_eq!(names.len(), 8, "every schema was checked: {names:?}");
     // And every message decodes with them (`messages` fails otherwise).
     assert!(messages(&path).len() > 900);
 }
