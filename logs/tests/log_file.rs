@@ -238,7 +238,12 @@ fn every_per_cycle_channel_has_exactly_one_message_per_cycle() {
     let n = 800;
     let (path, records) = write_log("channels.mcap", n, &LogOptions::default());
     let all = messages(&path);
-    for topic in [topics::CYCLE, topics::TIMING, topics::TF, topics::ENVIRONMENT] {
+    for topic in [
+        topics::CYCLE,
+        topics::TIMING,
+        topics::TF,
+        topics::ENVIRONMENT,
+    ] {
         let on: Vec<_> = all.iter().filter(|m| m.0 == topic).collect();
         let sequences: BTreeSet<u32> = on.iter().map(|m| m.2).collect();
         assert_eq!(on.len() as u64, n, "{topic}");
