@@ -104,9 +104,12 @@ pub struct FaultJson {
     /// `sensor`: the bias or sigma.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
-    /// `link`: the link cut.
+    /// `link`: the link cut or slowed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<&'static str>,
+    /// `link`: the delay added [ms]; absent for an outage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delay_ms: Option<f64>,
 }
 
 impl FaultJson {
@@ -120,7 +123,7 @@ impl FaultJson {
                 let (mut rotor, mut efficiency, mut velocity, mut turbulence) =
                     (None, None, None, None);
                 let (mut sensor, mut mode, mut value) = (None, None, None);
-                let mut link = None;
+                let (mut link, mut delay_ms) = (None, None);
                 match f.effect {
                     FaultEffect::Rotor {
                         rotor: r,
@@ -150,6 +153,10 @@ impl FaultJson {
                         .then_some(v);
                     }
                     FaultEffect::ControllerLinkOutage => link = Some("controller"),
+                    FaultEffect::ControllerLinkDelay { delay_ns } => {
+                        link = Some("controller");
+                        delay_ms = Some(delay_ns as f64 / 1e6);
+                    }
                 }
                 Self {
                     kind: f.kind(),
@@ -167,6 +174,7 @@ impl FaultJson {
                     mode,
                     value,
                     link,
+                    delay_ms,
                 }
             })
             .collect()

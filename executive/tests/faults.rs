@@ -345,3 +345,49 @@ fn a_cut_controller_link_in_real_time_costs_its_cycles_and_control_resumes() {
         "{events:?}"
     );
 }
+
+#[test]
+fn a_slowed_controller_link_in_real_time_makes_its_window_late_and_control_resumes() {
+    // 5 ms on every state at 250 Hz: past the 3.2-ms deadline, so each
+    // cycle of the 0.5-s window is answered late; the process controller.
+    let config = config(
+        "slow.toml",
+        "[[faults]]\nkind = \"link\"\nat_s = 0.5\nuntil_s = 1.0\nlink = \"controller\"\ndelay_ms = 5.0\n",
+    );
+    let r = json_of(&[
+        "run",
+        "--json",
+        "--quiet",
+        "--config",
+        &config,
+        "--rate",
+        "250",
+        "--duration",
+        "2",
+    ]);
+    assert_eq!(r["outcome"], "completed", "{r}");
+    let fault = &r["faults"][0];
+    assert_eq!(fault["delay_ms"], 5.0, "{fault}");
+    assert_eq!(
+        (
+            fault["started_cycle"].as_u64(),
+            fault["ended_cycle"].as_u64()
+        ),
+        (Some(125), Some(250))
+    );
+    let late = r["misses"]["controller_late"].as_u64().expect("misses");
+    assert!(late >= 125, "{} late, {}", late, r["misses"]);
+    let events = r["events"].as_array().expect("events");
+    assert!(
+        events
+            .iter()
+            .any(|e| e["kind"] == "fault_ended" && e["cycle"] == 250),
+        "{events:?}"
+    );
+    assert!(
+        events.iter().any(
+            |e| e["kind"] == "control_resumed" && e["cycle"].as_u64().is_some_and(|c| c >= 250)
+        ),
+        "{events:?}"
+    );
+}

@@ -10,8 +10,9 @@
 //!   (`wind:0,3,0:moderate@2-12`);
 //! - `sensor:NAME:MODE[:VALUE]@AT[-UNTIL]`: a sensor reading wrong
 //!   (`sensor:gps:loss@5-8`, `sensor:gyro:bias:0.05@2`);
-//! - `link:controller@AT[-UNTIL]`: the controller's link cut
-//!   (`link:controller@0.8-1`).
+//! - `link:controller[:DELAY_MS]@AT[-UNTIL]`: the controller's link cut,
+//!   or slowed by DELAY_MS (`link:controller@0.8-1`,
+//!   `link:controller:5@1-2`).
 
 use super::schema::{FaultEntry, FaultKindName, LinkName, SensorMode, SensorName, TurbulenceName};
 
@@ -52,6 +53,7 @@ pub fn parse_fault_spec(spec: &str) -> Result<FaultEntry, String> {
         mode: None,
         value: None,
         link: None,
+        delay_ms: None,
     };
     if let Some(rest) = what.strip_prefix("rotor:") {
         let (r, e) = rest
@@ -94,11 +96,16 @@ pub fn parse_fault_spec(spec: &str) -> Result<FaultEntry, String> {
         sensor_spec(rest, spec, &mut entry)?;
     } else if let Some(rest) = what.strip_prefix("link:") {
         entry.kind = FaultKindName::Link;
-        entry.link = Some(match rest {
+        let (name, delay) = match rest.split_once(':') {
+            Some((n, d)) => (n, Some(number("the delay", d, spec)?)),
+            None => (rest, None),
+        };
+        entry.link = Some(match name {
             "controller" => LinkName::Controller,
             "plant" => LinkName::Plant,
             other => return Err(format!("`{spec}`: link `{other}` is not controller")),
         });
+        entry.delay_ms = delay;
     } else {
         return Err(format!(
             "`{spec}`: a fault is rotor:..., wind:..., sensor:... or link:..."
@@ -169,6 +176,11 @@ mod tests {
         );
         let b = parse_fault_spec("sensor:gyro:bias:0.05@2").expect("gyro bias");
         assert_eq!(b.value, Some(0.05));
+        let slow = parse_fault_spec("link:controller:5@1-2").expect("delay");
+        assert_eq!(
+            (slow.link, slow.delay_ms),
+            (Some(LinkName::Controller), Some(5.0))
+        );
         let l = parse_fault_spec("link:controller@0.8-1").expect("cut");
         assert_eq!(
             (l.kind, l.link, l.until_s),

@@ -66,7 +66,8 @@ pub const FAULTS_EXAMPLE: &[&str] = &[
     "sensor = \"gyro\"                 # sensor: gyro, accel, mag, baro, gps (a board's) or pose",
     "mode = \"bias\"                   # sensor: bias, noise, freeze or loss",
     "value = 0.05                    # sensor: the bias, or the noise's sigma (rad/s, m/s^2, G, hPa)",
-    "link = \"controller\"             # link: the link that carries nothing over the window",
+    "link = \"controller\"             # link: the link that carries nothing over the window,",
+    "delay_ms = 5.0                  # link: or that carries each state this much late",
 ];
 
 /// Every section and key, in order.

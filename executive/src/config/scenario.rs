@@ -71,6 +71,12 @@ pub enum FaultEffect {
     /// The controller's link carries nothing: no state reaches it, no
     /// answer comes back.
     ControllerLinkOutage,
+    /// Every state reaches the controller this long after the plant sent
+    /// it [ns].
+    ControllerLinkDelay {
+        /// The added delay [ns].
+        delay_ns: u64,
+    },
 }
 
 /// One fault of the schedule, checked, with the cycles it covers: it acts
@@ -104,7 +110,7 @@ impl Fault {
             FaultEffect::Rotor { .. } => "rotor",
             FaultEffect::Wind { .. } => "wind",
             FaultEffect::Sensor { .. } => "sensor",
-            FaultEffect::ControllerLinkOutage => "link",
+            FaultEffect::ControllerLinkOutage | FaultEffect::ControllerLinkDelay { .. } => "link",
         }
     }
 }

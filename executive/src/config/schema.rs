@@ -867,9 +867,14 @@ pub struct FaultEntry {
     /// (rad/s, m/s², gauss, hPa).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
-    /// `link`: the link that carries nothing over the window.
+    /// `link`: the link that carries nothing over the window, or, with
+    /// `delay_ms`, carries it late.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkName>,
+    /// `link`: the delay added to every state the controller is sent [ms];
+    /// unset: an outage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay_ms: Option<f64>,
 }
 
 impl Default for ScenarioSection {

@@ -127,7 +127,7 @@ fn fault(
         FaultKindName::Rotor => &["rotor", "efficiency"],
         FaultKindName::Wind => &["velocity_mps", "turbulence"],
         FaultKindName::Sensor => &["sensor", "mode", "value"],
-        FaultKindName::Link => &["link"],
+        FaultKindName::Link => &["link", "delay_ms"],
     };
     let set = [
         ("rotor", f.rotor.is_some()),
@@ -138,6 +138,7 @@ fn fault(
         ("mode", f.mode.is_some()),
         ("value", f.value.is_some()),
         ("link", f.link.is_some()),
+        ("delay_ms", f.delay_ms.is_some()),
     ];
     if let Some((name, _)) = set.iter().find(|(n, on)| *on && !takes.contains(n)) {
         return Err(fail(name, format!("is not a key of kind = \"{kind}\"")));
@@ -148,7 +149,20 @@ fn fault(
             FaultKindName::Wind => wind_fault(&fail, f)?,
             FaultKindName::Sensor => sensor_fault(&fail, f, sensors)?,
             FaultKindName::Link => match f.link {
-                Some(LinkName::Controller) => FaultEffect::ControllerLinkOutage,
+                Some(LinkName::Controller) => match f.delay_ms {
+                    None => FaultEffect::ControllerLinkOutage,
+                    Some(d) if d.is_finite() && d > 0.0 && d <= 60_000.0 => {
+                        FaultEffect::ControllerLinkDelay {
+                            delay_ns: (d * 1e6).round() as u64,
+                        }
+                    }
+                    Some(d) => {
+                        return Err(fail(
+                            "delay_ms",
+                            format!("must be a delay in (0, 60000] ms, got {d}"),
+                        ))
+                    }
+                },
                 Some(LinkName::Plant) => return Err(fail(
                     "link",
                     "plant: the run cannot go on without the plant's state; cut the controller's"

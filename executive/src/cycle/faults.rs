@@ -72,6 +72,10 @@ pub fn edge_detail(f: &Fault, starts: bool) -> &'static str {
         (FaultEffect::Wind { .. }, false) => "the wind drops",
         (FaultEffect::ControllerLinkOutage, true) => "the controller's link is cut",
         (FaultEffect::ControllerLinkOutage, false) => "the controller's link is back",
+        (FaultEffect::ControllerLinkDelay { .. }, true) => "the controller's link is slowed",
+        (FaultEffect::ControllerLinkDelay { .. }, false) => {
+            "the controller's link is back to speed"
+        }
         (FaultEffect::Sensor { sensor, .. }, true) => match sensor {
             SensorName::Gyro => "the gyroscope reads wrong",
             SensorName::Accel => "the accelerometer reads wrong",
@@ -262,6 +266,21 @@ pub fn controller_cut(faults: &[Fault], cycle: u64) -> bool {
         .any(|f| f.effect == FaultEffect::ControllerLinkOutage && f.acts_at(cycle))
 }
 
+/// The delay a `link` fault adds to the controller's states at `cycle`
+/// [ns]; 0 when none acts (the largest when several do).
+#[must_use]
+pub fn controller_delay_ns(faults: &[Fault], cycle: u64) -> u64 {
+    faults
+        .iter()
+        .filter(|f| f.acts_at(cycle))
+        .filter_map(|f| match f.effect {
+            FaultEffect::ControllerLinkDelay { delay_ns } => Some(delay_ns),
+            _ => None,
+        })
+        .max()
+        .unwrap_or(0)
+}
+
 /// What the schedule does to the plant of one run.
 #[derive(Clone, Debug)]
 pub struct PlantFaults {
@@ -297,7 +316,8 @@ impl PlantFaults {
                 } => Some((i, Wind::new(velocity, turbulence, s.seed ^ (i as u64 + 1)))),
                 FaultEffect::Rotor { .. }
                 | FaultEffect::Sensor { .. }
-                | FaultEffect::ControllerLinkOutage => None,
+                | FaultEffect::ControllerLinkOutage
+                | FaultEffect::ControllerLinkDelay { .. } => None,
             })
             .collect();
         Some(Self {

@@ -203,6 +203,11 @@ impl ControllerPorts {
                 idle()?;
                 continue;
             }
+            let delay = crate::cycle::faults::controller_delay_ns(&self.faults, state.cycle);
+            if delay > 0 {
+                // The state arrives this late after the plant sent it.
+                std::thread::sleep(io::clock::until(state.sent_ns.saturating_add(delay)));
+            }
             return Ok(Some(state));
         }
         Ok(None)
