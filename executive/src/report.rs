@@ -71,7 +71,7 @@ pub struct Ran {
 }
 
 /// One fault of `faults`: when it was to act and the cycles it did.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct FaultJson {
     /// `rotor` or `wind`.
     pub kind: &'static str,
@@ -116,49 +116,11 @@ impl FaultJson {
     /// Each fault of `faults` in a run that ran `cycles` cycles.
     #[must_use]
     pub fn of(faults: &[crate::config::Fault], cycles: u64) -> Vec<Self> {
-        use crate::config::FaultEffect;
+        use crate::config::{FaultEffect, SensorMode};
         faults
             .iter()
             .map(|f| {
-                let (mut rotor, mut efficiency, mut velocity, mut turbulence) =
-                    (None, None, None, None);
-                let (mut sensor, mut mode, mut value) = (None, None, None);
-                let (mut link, mut delay_ms) = (None, None);
-                match f.effect {
-                    FaultEffect::Rotor {
-                        rotor: r,
-                        efficiency: e,
-                    } => {
-                        rotor = Some(r + 1);
-                        efficiency = Some(e);
-                    }
-                    FaultEffect::Wind {
-                        velocity: v,
-                        turbulence: t,
-                    } => {
-                        velocity = Some([v.x, v.y, v.z]);
-                        turbulence = t.map(severity_name);
-                    }
-                    FaultEffect::Sensor {
-                        sensor: s,
-                        mode: m,
-                        value: v,
-                    } => {
-                        sensor = Some(s.as_str());
-                        mode = Some(m.as_str());
-                        value = matches!(
-                            m,
-                            crate::config::SensorMode::Bias | crate::config::SensorMode::Noise
-                        )
-                        .then_some(v);
-                    }
-                    FaultEffect::ControllerLinkOutage => link = Some("controller"),
-                    FaultEffect::ControllerLinkDelay { delay_ns } => {
-                        link = Some("controller");
-                        delay_ms = Some(delay_ns as f64 / 1e6);
-                    }
-                }
-                Self {
+                let mut j = Self {
                     kind: f.kind(),
                     at_s: f.at_s,
                     until_s: f.until_s,
@@ -166,16 +128,35 @@ impl FaultJson {
                     ended_cycle: f
                         .ended_cycle
                         .filter(|&e| e < cycles && f.started_cycle < cycles),
-                    rotor,
-                    efficiency,
-                    velocity_mps: velocity,
-                    turbulence,
-                    sensor,
-                    mode,
-                    value,
-                    link,
-                    delay_ms,
+                    ..Self::default()
+                };
+                match f.effect {
+                    FaultEffect::Rotor { rotor, efficiency } => {
+                        (j.rotor, j.efficiency) = (Some(rotor + 1), Some(efficiency));
+                    }
+                    FaultEffect::Wind {
+                        velocity: v,
+                        turbulence,
+                    } => {
+                        j.velocity_mps = Some([v.x, v.y, v.z]);
+                        j.turbulence = turbulence.map(severity_name);
+                    }
+                    FaultEffect::Sensor {
+                        sensor,
+                        mode,
+                        value,
+                    } => {
+                        (j.sensor, j.mode) = (Some(sensor.as_str()), Some(mode.as_str()));
+                        j.value =
+                            matches!(mode, SensorMode::Bias | SensorMode::Noise).then_some(value);
+                    }
+                    FaultEffect::ControllerLinkOutage => j.link = Some("controller"),
+                    FaultEffect::ControllerLinkDelay { delay_ns } => {
+                        j.link = Some("controller");
+                        j.delay_ms = Some(delay_ns as f64 / 1e6);
+                    }
                 }
+                j
             })
             .collect()
     }

@@ -90,10 +90,8 @@ impl Motors {
     /// to hold over it: the rotors' wrench at the step's midpoint (exact
     /// without a lag, second-order with one).
     pub fn step(&mut self, u: &MotorCommand, h: f64) -> DualVector {
-        self.follow(u, 0.5 * h);
-        let w = self.wrench();
-        self.follow(u, 0.5 * h);
-        w
+        // Whole rotors: scaling each thrust by 1 changes no bit.
+        self.step_with(u, h, &[1.0; ROTORS])
     }
 
     /// [`Self::step`] with rotor j making `efficiency[j]` of its thrust (a

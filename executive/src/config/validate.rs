@@ -378,26 +378,22 @@ impl Config {
         self.build(&Checker { file, whole: false })
     }
 
-    fn build(&self, checker: &Checker<'_>) -> Result<Scenario, ConfigError> {
-        let c = Checker {
-            file: checker.file,
-            whole: checker.whole,
-        };
-        self.rules(&c)?;
-        let (rate_hz, cycles) = self.timing(&c)?;
+    fn build(&self, c: &Checker<'_>) -> Result<Scenario, ConfigError> {
+        self.rules(c)?;
+        let (rate_hz, cycles) = self.timing(c)?;
         let noise = self.noise_levels();
-        let (body, gravity) = self.vehicle(&c)?;
+        let (body, gravity) = self.vehicle(c)?;
         let disturbance = self.disturbance();
-        let initial = self.initial(&c)?;
+        let initial = self.initial(c)?;
         let trajectory = self.trajectory();
-        let (limits, model) = self.control_model(&c)?;
+        let (limits, model) = self.control_model(c)?;
         let law = self.law();
-        let rotors = self.rotors(&c)?;
-        self.executive(&c)?;
-        self.logs(&c)?;
-        let mavlink = self.mavlink(&c)?;
-        let ardupilot = self.ardupilot(&c)?;
-        let faults = self.faults(&c, rate_hz)?;
+        let rotors = self.rotors(c)?;
+        self.executive(c)?;
+        self.logs(c)?;
+        let mavlink = self.mavlink(c)?;
+        let ardupilot = self.ardupilot(c)?;
+        let faults = self.faults(c, rate_hz)?;
         let s = &self.scenario;
         let free = s.kind == ScenarioKind::Free;
         Ok(Scenario {

@@ -99,18 +99,14 @@ impl Actuator {
 
     /// The command whose wrench is held over the cycle: a wrench-level
     /// command as it is (a rotor fault acts on it in the plant,
-    /// `super::faults`); a motor-level one through the motors (which then
+    /// `faults.rs`); a motor-level one through the motors (which then
     /// have followed it for the cycle), each rotor making `health`'s share
     /// of its thrust.
     pub fn apply(&mut self, a: &Actuation, health: &RotorHealth) -> Command {
         match a {
             Actuation::Wrench(c) => *c,
             Actuation::Motors(u) => {
-                let w = if health.healthy() {
-                    self.motors.step(u, self.step_s)
-                } else {
-                    self.motors.step_with(u, self.step_s, &health.efficiency)
-                };
+                let w = self.motors.step_with(u, self.step_s, &health.efficiency);
                 Command {
                     wrench: w,
                     unsaturated: w,

@@ -4,7 +4,7 @@
 //!
 //! A rotor fault acts where the thrusts are: here, on the paper's 6-D
 //! wrench through the allocation, when the loop applies a wrench; in the
-//! executive's actuator ([`super::actuation`]), on each rotor's thrust,
+//! executive's actuator stage (`actuation.rs`), on each rotor's thrust,
 //! when a motor-level board commands the rotors. The wind acts here for
 //! both, through the drag on the air-relative velocity: in a run whose
 //! schedule has a wind fault the drag acts from the start, in still air
@@ -151,40 +151,36 @@ impl SensorFaults {
     /// Corrupts `imu`, cycle `cycle`'s sample, as the faults acting then
     /// say; the `fields_updated` bits to send (`all` less the lost ones).
     pub fn imu(&mut self, cycle: u64, imu: &mut ImuSample, all: u32) -> u32 {
+        let Self {
+            faults,
+            frozen,
+            rng,
+            normal,
+            ..
+        } = self;
+        release_frozen(faults, frozen, cycle);
         let mut fields = all;
-        for (i, f) in self.faults.iter().enumerate() {
-            let FaultEffect::Sensor {
-                sensor,
-                mode,
-                value,
-            } = f.effect
-            else {
-                continue;
-            };
-            if !f.acts_at(cycle) {
-                self.frozen[i] = None;
-                continue;
-            }
-            let reading: &mut [f64; 3] = match sensor {
+        for (i, sensor, mode, value) in acting_sensors(faults, cycle) {
+            let reading = match sensor {
                 SensorName::Gyro => &mut imu.gyro,
                 SensorName::Accel => &mut imu.accel,
                 SensorName::Mag => &mut imu.mag,
-                SensorName::Baro => {
-                    if mode == SensorMode::Loss {
+                // The barometer after the three, below.
+                SensorName::Baro | SensorName::Gps | SensorName::Pose => {
+                    if sensor == SensorName::Baro && mode == SensorMode::Loss {
                         fields &= !field_bits(sensor);
                     }
                     continue;
                 }
-                SensorName::Gps | SensorName::Pose => continue,
             };
             match mode {
                 SensorMode::Bias => reading.iter_mut().for_each(|x| *x += value),
                 SensorMode::Noise => {
                     for x in reading.iter_mut() {
-                        *x += value * self.normal.sample(&mut self.rng);
+                        *x += value * normal.sample(rng);
                     }
                 }
-                SensorMode::Freeze => *reading = *self.frozen[i].get_or_insert(*reading),
+                SensorMode::Freeze => *reading = *frozen[i].get_or_insert(*reading),
                 SensorMode::Loss => fields &= !field_bits(sensor),
             }
         }
@@ -195,26 +191,23 @@ impl SensorFaults {
     /// The barometer's bias, noise and freeze (on the pressure; its
     /// altitude follows it).
     fn baro(&mut self, cycle: u64, imu: &mut ImuSample) {
-        for (i, f) in self.faults.iter().enumerate() {
-            let FaultEffect::Sensor {
-                sensor: SensorName::Baro,
-                mode,
-                value,
-            } = f.effect
-            else {
-                continue;
-            };
-            if !f.acts_at(cycle) {
+        let Self {
+            faults,
+            frozen,
+            rng,
+            normal,
+            ..
+        } = self;
+        for (i, sensor, mode, value) in acting_sensors(faults, cycle) {
+            if sensor != SensorName::Baro {
                 continue;
             }
             let held = [imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c];
             match mode {
                 SensorMode::Bias => imu.abs_pressure_hpa += value,
-                SensorMode::Noise => {
-                    imu.abs_pressure_hpa += value * self.normal.sample(&mut self.rng)
-                }
+                SensorMode::Noise => imu.abs_pressure_hpa += value * normal.sample(rng),
                 SensorMode::Freeze => {
-                    let [p, alt, t] = *self.frozen[i].get_or_insert(held);
+                    let [p, alt, t] = *frozen[i].get_or_insert(held);
                     (imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c) = (p, alt, t);
                     continue;
                 }
@@ -228,32 +221,50 @@ impl SensorFaults {
     /// satellites) while lost, the window's first fix while frozen.
     pub fn gps(&mut self, cycle: u64, fix: &mut GpsFix) {
         let mut frozen_now = false;
-        for f in &self.faults {
-            let FaultEffect::Sensor {
-                sensor: SensorName::Gps,
-                mode,
-                ..
-            } = f.effect
-            else {
-                continue;
-            };
-            if !f.acts_at(cycle) {
-                continue;
-            }
-            match mode {
-                SensorMode::Loss => {
+        for (_, sensor, mode, _) in acting_sensors(&self.faults, cycle) {
+            match (sensor, mode) {
+                (SensorName::Gps, SensorMode::Loss) => {
                     fix.fix_type = 0;
                     fix.satellites_visible = 0;
                 }
-                SensorMode::Freeze => {
+                (SensorName::Gps, SensorMode::Freeze) => {
                     frozen_now = true;
                     *fix = *self.frozen_fix.get_or_insert(*fix);
                 }
-                SensorMode::Bias | SensorMode::Noise => {}
+                _ => {}
             }
         }
         if !frozen_now {
             self.frozen_fix = None;
+        }
+    }
+}
+
+/// The `sensor` faults of `faults` acting at `cycle`, with their index in
+/// `faults`: the one shape every sensor's corruption walks.
+fn acting_sensors(
+    faults: &[Fault],
+    cycle: u64,
+) -> impl Iterator<Item = (usize, SensorName, SensorMode, f64)> + '_ {
+    faults
+        .iter()
+        .enumerate()
+        .filter_map(move |(i, f)| match f.effect {
+            FaultEffect::Sensor {
+                sensor,
+                mode,
+                value,
+            } if f.acts_at(cycle) => Some((i, sensor, mode, value)),
+            _ => None,
+        })
+}
+
+/// Forgets the reading held by each fault (by index) not acting at
+/// `cycle`, so a freeze holds its own window's first reading.
+fn release_frozen<T>(faults: &[Fault], frozen: &mut [Option<T>], cycle: u64) {
+    for (held, f) in frozen.iter_mut().zip(faults) {
+        if !f.acts_at(cycle) {
+            *held = None;
         }
     }
 }
@@ -342,17 +353,9 @@ impl PlantFaults {
     /// say: bias or noise on the position [m], or the window's first
     /// measured state held.
     pub fn pose(&mut self, cycle: u64, m: &mut Measurement) {
-        for (i, f) in self.faults.iter().enumerate() {
-            let FaultEffect::Sensor {
-                sensor: SensorName::Pose,
-                mode,
-                value,
-            } = f.effect
-            else {
-                continue;
-            };
-            if !f.acts_at(cycle) {
-                self.frozen_pose[i] = None;
+        release_frozen(&self.faults, &mut self.frozen_pose, cycle);
+        for (i, sensor, mode, value) in acting_sensors(&self.faults, cycle) {
+            if sensor != SensorName::Pose {
                 continue;
             }
             match mode {

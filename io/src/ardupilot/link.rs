@@ -79,6 +79,32 @@ fn readable_by(socket: &UdpSocket, deadline_ns: u64) -> bool {
         || monotonic_ns() < deadline_ns
 }
 
+/// The next datagram into `buf` and its sender, waiting no later than
+/// `deadline_ns`; `None` at the deadline. `name` names the socket in an
+/// error.
+fn next_datagram(
+    socket: &UdpSocket,
+    buf: &mut [u8],
+    deadline_ns: u64,
+    name: &str,
+) -> Result<Option<(usize, SocketAddr)>, ArdupilotError> {
+    loop {
+        match socket.recv_from(buf) {
+            Ok(got) => return Ok(Some(got)),
+            Err(e) if transient(&e) => {}
+            Err(source) => {
+                return Err(ArdupilotError::Io {
+                    addr: name.to_string(),
+                    source,
+                })
+            }
+        }
+        if !readable_by(socket, deadline_ns) {
+            return Ok(None);
+        }
+    }
+}
+
 fn nonblocking(socket: UdpSocket, addr: &str) -> Result<UdpSocket, ArdupilotError> {
     socket
         .set_nonblocking(true)
@@ -136,33 +162,21 @@ impl ArdupilotLink {
         &mut self,
         deadline_ns: u64,
     ) -> Result<Option<ServoPacket>, ArdupilotError> {
-        loop {
-            match self.socket.recv_from(&mut self.buf) {
-                Ok((n, from)) => {
-                    let datagram = &self.buf[..n.min(PACKET_BUFFER)];
-                    match ServoPacket::decode(datagram) {
-                        Ok(packet) => {
-                            self.peer = Some(from);
-                            return Ok(Some(packet));
-                        }
-                        Err(e) => {
-                            self.garbled = self.garbled.saturating_add(1);
-                            self.last_garble = Some(e);
-                        }
-                    }
+        while let Some((n, from)) =
+            next_datagram(&self.socket, &mut self.buf, deadline_ns, &self.name)?
+        {
+            match ServoPacket::decode(&self.buf[..n.min(PACKET_BUFFER)]) {
+                Ok(packet) => {
+                    self.peer = Some(from);
+                    return Ok(Some(packet));
                 }
-                Err(e) if transient(&e) => {}
-                Err(source) => {
-                    return Err(ArdupilotError::Io {
-                        addr: self.name.clone(),
-                        source,
-                    })
+                Err(e) => {
+                    self.garbled = self.garbled.saturating_add(1);
+                    self.last_garble = Some(e);
                 }
-            }
-            if !readable_by(&self.socket, deadline_ns) {
-                return Ok(None);
             }
         }
+        Ok(None)
     }
 
     /// Sends `bytes`, one datagram, to the sender of the newest valid
@@ -285,24 +299,12 @@ impl ArdupilotClient {
         &mut self,
         deadline_ns: u64,
     ) -> Result<Option<PhysicsState>, ArdupilotError> {
-        loop {
-            match self.socket.recv(&mut self.buf) {
-                Ok(n) => {
-                    return PhysicsState::decode(&self.buf[..n.min(REPLY_BUFFER)])
-                        .map(Some)
-                        .map_err(ArdupilotError::Reply)
-                }
-                Err(e) if transient(&e) => {}
-                Err(source) => {
-                    return Err(ArdupilotError::Io {
-                        addr: self.name.clone(),
-                        source,
-                    })
-                }
-            }
-            if !readable_by(&self.socket, deadline_ns) {
-                return Ok(None);
-            }
+        // The socket is connected to the engine: only it is heard.
+        match next_datagram(&self.socket, &mut self.buf, deadline_ns, &self.name)? {
+            Some((n, _)) => PhysicsState::decode(&self.buf[..n.min(REPLY_BUFFER)])
+                .map(Some)
+                .map_err(ArdupilotError::Reply),
+            None => Ok(None),
         }
     }
 

@@ -20,7 +20,6 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use io::ardupilot::{ArdupilotLink, ArdupilotSpec, ReplyBuffer, ServoPacket};
-use io::transport::Sender as _;
 use io::wire::{status, StateMessage, WrenchMessage};
 use plant::nalgebra::Vector3;
 use plant::sensors::Sensors;
@@ -32,7 +31,6 @@ use crate::ardupilot::{motors_from_pwm, physics_state};
 use crate::config::{ArdupilotSettings, Config, Scenario};
 use crate::cycle::convert::from_wire;
 use crate::cycle::faults::SensorFaults;
-use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::Clock;
 
 /// How the bridge waits for a cycle's frame.
@@ -231,14 +229,5 @@ pub fn controller(
         sample: [0.0; 12],
         sensor_faults: SensorFaults::new(scenario),
     };
-    let mut allocations = SinceWarmup::default();
-    track_this_thread();
-    while let Some(state) = ports.next_state(stop)? {
-        allocations.at_cycle(state.cycle);
-        if let Some(mut w) = bridge.cycle(&state)? {
-            w.allocations = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
-            ports.wrench_out.send(&w)?;
-        }
-    }
-    Ok(())
+    ports.answer_each(stop, |state| bridge.cycle(state))
 }

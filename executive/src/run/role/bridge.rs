@@ -936,6 +936,20 @@ mod tests {
     }
 
     /// A controller bridge on `host`, answers awaited up to 2 s.
+    /// A board's answer for `cycle`: 12 N up.
+    fn lift(cycle: u32) -> Message {
+        Message {
+            cycle,
+            precision: Precision::F64,
+            fallback: false,
+            body: Body::Wrench(io::link::WrenchBody {
+                time: io::link::TimeBlock { rx_ns: 1, tx_ns: 2 },
+                wrench: [0.0, 0.0, 12.0, 0.0, 0.0, 0.0],
+                extended: None,
+            }),
+        }
+    }
+
     fn bridge_on(host: SerialLink) -> ControllerBridge<'static, crate::rt::MonotonicClock> {
         ControllerBridge {
             channel: LinkChannel::new(Box::new(host), Precision::F64, POLL),
@@ -967,16 +981,7 @@ mod tests {
                 got.push((io::clock::monotonic_ns(), m));
             }
             if let Some((_, m)) = got.last() {
-                let answer = Message {
-                    cycle: m.cycle,
-                    precision: Precision::F64,
-                    fallback: false,
-                    body: Body::Wrench(io::link::WrenchBody {
-                        time: io::link::TimeBlock { rx_ns: 1, tx_ns: 2 },
-                        wrench: [0.0, 0.0, 12.0, 0.0, 0.0, 0.0],
-                        extended: None,
-                    }),
-                };
+                let answer = lift(m.cycle);
                 let _ = board.send(&answer, io::clock::after(POLL));
             }
             std::thread::sleep(Duration::from_millis(300));
@@ -1012,16 +1017,7 @@ mod tests {
                 };
                 let Body::State(_) = m.body else { continue };
                 flags.push(m.fallback);
-                let answer = Message {
-                    cycle: m.cycle,
-                    precision: Precision::F64,
-                    fallback: false,
-                    body: Body::Wrench(io::link::WrenchBody {
-                        time: io::link::TimeBlock { rx_ns: 1, tx_ns: 2 },
-                        wrench: [0.0, 0.0, 12.0, 0.0, 0.0, 0.0],
-                        extended: None,
-                    }),
-                };
+                let answer = lift(m.cycle);
                 let _ = board.send(&answer, io::clock::after(POLL));
             }
             // Keep the line up while the host reads the last answer.

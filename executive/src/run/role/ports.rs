@@ -14,6 +14,7 @@ use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, Release, StateMessage, WrenchMessage};
 
 use super::options::RoleOptions;
+use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::setup_current_thread;
 use crate::run::topics;
 
@@ -211,6 +212,26 @@ impl ControllerPorts {
             return Ok(Some(state));
         }
         Ok(None)
+    }
+
+    /// A board bridge's loop: each state to `answer`, and the answer it
+    /// gives (if any) to the executive, with the allocations this thread
+    /// made since its warm-up; until the run's last state or `stop`.
+    pub fn answer_each(
+        &mut self,
+        stop: &AtomicBool,
+        mut answer: impl FnMut(&StateMessage) -> anyhow::Result<Option<WrenchMessage>>,
+    ) -> anyhow::Result<()> {
+        let mut allocations = SinceWarmup::default();
+        track_this_thread();
+        while let Some(state) = self.next_state(stop)? {
+            allocations.at_cycle(state.cycle);
+            if let Some(mut w) = answer(&state)? {
+                w.allocations = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
+                self.wrench_out.send(&w)?;
+            }
+        }
+        Ok(())
     }
 }
 

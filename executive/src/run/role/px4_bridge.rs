@@ -18,7 +18,6 @@ use std::time::Duration;
 use anyhow::Context as _;
 use io::mavlink::{MavLink, MavMessage, MavlinkSpec, Received};
 use io::serial::End;
-use io::transport::Sender as _;
 use io::wire::{status, MavlinkFigures, StateMessage, WrenchMessage};
 use plant::nalgebra::Vector3;
 use plant::sensors::{Sensors, FIELDS_UPDATED};
@@ -30,7 +29,6 @@ use crate::cycle::convert::from_wire;
 use crate::cycle::faults::SensorFaults;
 use crate::px4::messages::{self, answer, controls, motors, sensor_time_usec, Request};
 use crate::px4::session::{Answer, CommandTracker, Mode, Schedule};
-use crate::rt::alloc_count::{track_this_thread, SinceWarmup};
 use crate::rt::Clock;
 
 /// How long a lockstep cycle waits for a board that has not spoken yet:
@@ -287,14 +285,5 @@ pub fn controller(
         board_ids: io::mavlink::spec::AUTOPILOT_IDS,
         sensor_faults: SensorFaults::new(scenario),
     };
-    let mut allocations = SinceWarmup::default();
-    track_this_thread();
-    while let Some(state) = ports.next_state(stop)? {
-        allocations.at_cycle(state.cycle);
-        if let Some(mut w) = bridge.cycle(&state)? {
-            w.allocations = u32::try_from(allocations.allocations()).unwrap_or(u32::MAX);
-            ports.wrench_out.send(&w)?;
-        }
-    }
-    Ok(())
+    ports.answer_each(stop, |state| bridge.cycle(state))
 }
