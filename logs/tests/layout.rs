@@ -12,6 +12,8 @@ use serde_json::Value;
 
 const PAPER: &str = include_str!("../foxglove/octohil.layout.json");
 const FREE_FLIGHT: &str = include_str!("../foxglove/octohil-free-flight.layout.json");
+const PAPER_FAULTS: &str = include_str!("../foxglove/octohil-faults.layout.json");
+const FREE_FLIGHT_FAULTS: &str = include_str!("../foxglove/octohil-free-flight-faults.layout.json");
 
 /// The timing a cycle of `mode` measures: no sleep under `afap`, so no
 /// wake-up; no board link in these runs.
@@ -41,6 +43,7 @@ fn sample_messages(info: &RunInfo) -> BTreeMap<String, Value> {
             timing: timing(&info.mode),
             measured: Some(MeasuredState::default()),
             actuators: info.motor_level.then(logs::Actuators::default),
+            environment: info.faults.then(logs::Environment::default),
             ..CycleLog::default()
         });
     }
@@ -176,6 +179,40 @@ fn every_path_of_the_paper_layout_is_in_a_real_time_and_an_afap_log() {
     let infos = ["realtime", "afap"].map(|mode| common::run_info("fdsm", "default", mode, 2));
     let checked = check("octohil.layout.json", PAPER, &infos);
     assert!(checked >= 40, "only {checked} references checked");
+}
+
+#[test]
+fn every_path_of_the_fault_layouts_is_in_a_log_with_a_fault_schedule() {
+    let paper = ["realtime", "afap"].map(|mode| RunInfo {
+        faults: true,
+        ..common::run_info("fdsm", "default", mode, 2)
+    });
+    let checked = check("octohil-faults.layout.json", PAPER_FAULTS, &paper);
+    assert!(checked >= 60, "only {checked} references checked");
+    let free = RunInfo {
+        scenario: "free".to_string(),
+        motor_level: true,
+        faults: true,
+        ..common::run_info("mavlink", "off", "realtime", 2)
+    };
+    let checked = check(
+        "octohil-free-flight-faults.layout.json",
+        FREE_FLIGHT_FAULTS,
+        std::slice::from_ref(&free),
+    );
+    assert!(checked >= 30, "only {checked} references checked");
+    // The environment is what the fault layouts add, and only they.
+    for (name, with, without) in [
+        ("paper", PAPER_FAULTS, PAPER),
+        ("free flight", FREE_FLIGHT_FAULTS, FREE_FLIGHT),
+    ] {
+        assert!(with.contains("/octohil/environment.wind[0]"), "{name}");
+        assert!(
+            with.contains("/octohil/environment.rotor_efficiency[7]"),
+            "{name}"
+        );
+        assert!(!without.contains("/octohil/environment"), "{name}");
+    }
 }
 
 #[test]
