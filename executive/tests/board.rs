@@ -536,3 +536,62 @@ fn a_board_standing_for_the_plant_flies_the_same_trace_as_sim_and_in_real_time()
     assert_eq!(rt["timing"]["plant_link_round_trip"]["count"], 1000);
     assert!(rt["link"].is_null(), "no controller link in this run");
 }
+
+#[test]
+fn a_plant_board_flies_its_own_fault_schedule_as_sim_flies_it() {
+    let _one = serial();
+    let fault = "rotor:3:0@0.5";
+    let board = Board::start_as("plant", "serial", &["--fault", fault]);
+    let link_csv = temp("plant-board-fault.csv");
+    let v = common::afap_second_with(
+        "--plant-link",
+        &board.link(),
+        &["--trace", link_csv.to_str().expect("utf-8")],
+    );
+    assert_eq!(v["outcome"], "completed");
+    let sim_trace = |name: &str, extra: &[&str]| {
+        let csv = temp(name);
+        let mut args = vec![
+            "sim",
+            "--duration",
+            "1",
+            "--trace",
+            csv.to_str().expect("utf-8"),
+        ];
+        args.extend_from_slice(extra);
+        assert!(octohil(&args).status.success());
+        std::fs::read(&csv).expect("sim trace")
+    };
+    let board_trace = std::fs::read(&link_csv).expect("run trace");
+    assert!(
+        board_trace == sim_trace("plant-board-fault-sim.csv", &["--fault", fault]),
+        "the plant board's faulty flight differs from sim's with the same fault"
+    );
+    assert!(
+        board_trace != sim_trace("plant-board-nofault-sim.csv", &[]),
+        "the board's rotor fault changed nothing"
+    );
+}
+
+#[test]
+fn a_board_is_refused_a_scheduled_fault_it_has_nothing_to_apply_to() {
+    for (role, fault, says) in [
+        ("controller", "rotor:1:0@1", "does not fly one"),
+        ("plant", "sensor:gps:loss@1", "only sensor:pose"),
+        ("plant", "link:controller@1", "the host's"),
+        ("plant", "rotor:9:0@1", "faults[0].rotor"),
+    ] {
+        let out = octohil(&[
+            "board",
+            "--role",
+            role,
+            "--link",
+            "serial:pty",
+            "--fault",
+            fault,
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{role} {fault}: {stderr}");
+        assert!(stderr.contains(says), "{role} {fault}: {stderr}");
+    }
+}

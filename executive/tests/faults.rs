@@ -268,6 +268,36 @@ fn a_px4_board_is_sent_the_frozen_gyro_inside_the_window_and_the_live_one_after(
 }
 
 #[test]
+fn a_px4_board_loses_its_gps_fix_over_the_window_and_has_it_again_after() {
+    let config = common::px4::config(
+        "gps-loss.toml",
+        250.0,
+        "[[faults]]\nkind = \"sensor\"\nat_s = 4.0\nuntil_s = 6.0\nsensor = \"gps\"\nmode = \"loss\"\n",
+    );
+    let (json, _) = common::px4::lockstep_over_tcp(&config, "gps-loss", &[], &[]);
+    assert_eq!(json["outcome"], "completed", "{json}");
+    assert_eq!(json["faults"][0]["sensor"], "gps");
+    // The stand-in says when HIL_GPS's fix type changes: a fix from the
+    // first message, none from the window's first GPS sample (at most a
+    // GPS period, 0.1 s, in) to its end, and a fix again after.
+    let said = common::px4::stand_in_said("gps-loss");
+    let changes: Vec<(f64, &str)> = said
+        .lines()
+        .filter_map(|l| l.strip_prefix("octohil autopilot: t = "))
+        .filter_map(|l| l.split_once(" s: "))
+        .filter(|(_, what)| what.starts_with("GPS"))
+        .map(|(t, what)| (t.parse().expect("a time"), what))
+        .collect();
+    assert_eq!(changes.len(), 3, "{said}");
+    assert_eq!(changes[0].1, "GPS fix");
+    assert!(changes[0].0 < 0.2, "{changes:?}");
+    assert_eq!(changes[1].1, "GPS fix lost");
+    assert!((4.0..4.1).contains(&changes[1].0), "{changes:?}");
+    assert_eq!(changes[2].1, "GPS fix");
+    assert!((6.0..6.1).contains(&changes[2].0), "{changes:?}");
+}
+
+#[test]
 fn a_frozen_measured_pose_is_replayed_as_the_plant_drew_it() {
     let frozen = config(
         "pose.toml",

@@ -147,9 +147,23 @@ struct StandIn {
     last_t: Option<f64>,
     phase: Phase,
     answers: u32,
+    /// Whether the last `HIL_GPS` had a fix; `None` before the first.
+    gps_fix: Option<bool>,
 }
 
 impl StandIn {
+    /// Says when the receiver's fix comes and goes, as PX4's `GPS` checks
+    /// would, at the last sample's sensor time (`HIL_GPS` is stamped in
+    /// Unix time); the stand-in does not fly on it.
+    fn gps(&mut self, fix_type: u8) {
+        let fixed = fix_type > 0;
+        if self.gps_fix.replace(fixed) != Some(fixed) {
+            let t = self.last_t.unwrap_or(0.0);
+            let what = if fixed { "GPS fix" } else { "GPS fix lost" };
+            eprintln!("octohil autopilot: t = {t:.3} s: {what}");
+        }
+    }
+
     /// Answers one `HIL_SENSOR` stamped `time_usec`.
     fn sample(&mut self, time_usec: u64) -> anyhow::Result<()> {
         let t = time_usec as f64 / 1e6;
@@ -214,6 +228,7 @@ pub fn run(
         last_t: None,
         phase: Phase::Waiting,
         answers: 0,
+        gps_fix: None,
     };
     loop {
         let r = match s
@@ -235,6 +250,7 @@ pub fn run(
                 s.latest = Some(truth(&h, &q));
             }
             Some(MavMessage::HIL_SENSOR(m)) if m.id == 0 => s.sample(m.time_usec)?,
+            Some(MavMessage::HIL_GPS(g)) => s.gps(g.fix_type),
             _ => {}
         }
     }

@@ -5,6 +5,87 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::{RunOptions, UsageError};
+use executive::board::BoardFault;
+use executive::config::{FaultEntry, FaultKindName, SensorName};
+
+/// One `--fault` of the board: a scheduled fault for the plant the board
+/// stands for (`rotor:3:0@2`), or a way to be broken on purpose (`crc`).
+#[derive(Clone, Debug)]
+pub(crate) enum BoardFaultFlag {
+    /// A `[[faults]]` entry, after the configuration's.
+    Scheduled(FaultEntry),
+    /// A broken board, for `octohil conform` and the run's tests.
+    Broken(BoardFault),
+}
+
+impl std::str::FromStr for BoardFaultFlag {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use executive::config::fault_spec::{is_fault_spec, parse_fault_spec};
+        if is_fault_spec(s) {
+            return parse_fault_spec(s).map(Self::Scheduled);
+        }
+        <BoardFault as clap::ValueEnum>::from_str(s, true)
+            .map(Self::Broken)
+            .map_err(|_| {
+                let broken: Vec<String> = <BoardFault as clap::ValueEnum>::value_variants()
+                    .iter()
+                    .filter_map(|v| clap::ValueEnum::to_possible_value(v))
+                    .map(|v| v.get_name().to_string())
+                    .collect();
+                format!(
+                    "`{s}` is neither a scheduled fault (rotor:R:EFFICIENCY@AT[-UNTIL], wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL], sensor:pose:MODE[:VALUE]@AT[-UNTIL]) nor a broken board ({})",
+                    broken.join(", ")
+                )
+            })
+    }
+}
+
+/// The flags' scheduled faults, refused where the board has no plant to
+/// apply them to, and the one broken-board switch.
+fn board_faults(
+    role: BoardRole,
+    flags: &[BoardFaultFlag],
+) -> Result<(Vec<FaultEntry>, Option<BoardFault>), UsageError> {
+    let mut scheduled = Vec::new();
+    let mut broken = None;
+    for flag in flags {
+        match flag {
+            BoardFaultFlag::Broken(b) if broken.replace(*b).is_some() => {
+                return Err(UsageError(anyhow::anyhow!(
+                    "at most one broken-board --fault (crc, cycle, hang, ...)"
+                )));
+            }
+            BoardFaultFlag::Broken(_) => {}
+            BoardFaultFlag::Scheduled(e) => {
+                plant_board_applies(role, e)?;
+                scheduled.push(e.clone());
+            }
+        }
+    }
+    Ok((scheduled, broken))
+}
+
+/// Whether a board in `role` has what `e` acts on: only a plant board
+/// has a vehicle, and it is sent no sensors and owns no link.
+fn plant_board_applies(role: BoardRole, e: &FaultEntry) -> Result<(), UsageError> {
+    let refuse = |why: &str| Err(UsageError(anyhow::anyhow!("--fault: {why}")));
+    if role != BoardRole::Plant {
+        return refuse(
+            "a scheduled fault acts on the plant, and this board does not fly one: give it to the host (`octohil run --fault ...`), whose plant the board is controlling",
+        );
+    }
+    match e.kind {
+        FaultKindName::Rotor | FaultKindName::Wind => Ok(()),
+        FaultKindName::Sensor if e.sensor == Some(SensorName::Pose) => Ok(()),
+        FaultKindName::Sensor => refuse(
+            "a plant board sends the measured pose and no sensors: only sensor:pose:... acts here",
+        ),
+        FaultKindName::Link => refuse(
+            "the links are the host's to cut or slow: give link:... to `octohil run --fault`",
+        ),
+    }
+}
 
 /// The board's role.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -66,9 +147,15 @@ pub(crate) struct BoardArgs {
     /// Also send the unsaturated wrench and the sliding variable (more bytes).
     #[arg(long)]
     extended: bool,
-    /// Testing: be a broken board, to see `octohil conform` catch it.
-    #[arg(long, value_enum)]
-    fault: Option<executive::board::BoardFault>,
+    /// With --role plant, a scheduled fault of the vehicle the board
+    /// stands for, after the configuration's [[faults]] (repeatable):
+    /// rotor:R:EFFICIENCY@AT[-UNTIL], wind:VX,VY,VZ[:SEVERITY]@AT[-UNTIL] or
+    /// sensor:pose:MODE[:VALUE]@AT[-UNTIL]. Testing, any role: a broken
+    /// board (crc, cycle, precision, no-time-sync, ignore-silence, hang,
+    /// bye, ack-precision, lose-once, withhold), to see `octohil conform`
+    /// or a run catch it.
+    #[arg(long, value_name = "SPEC")]
+    fault: Vec<BoardFaultFlag>,
     /// Hold writes to the byte rate of the link's nominal baud.
     #[arg(long)]
     link_pace: bool,
@@ -90,7 +177,8 @@ pub(crate) struct BoardArgs {
 }
 
 pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
-    let scenario = args.run.board_scenario().map_err(UsageError)?;
+    let (scheduled, broken) = board_faults(args.role, &args.fault)?;
+    let scenario = args.run.board_scenario(scheduled).map_err(UsageError)?;
     let Some(role) = args.role.role() else {
         return autopilot(args, &scenario);
     };
@@ -104,7 +192,7 @@ pub(crate) fn board_command(args: &BoardArgs) -> Result<ExitCode, UsageError> {
         link: args.link.clone(),
         extended: args.extended,
         pace: args.link_pace,
-        fault: args.fault,
+        fault: broken,
         quiet: args.quiet,
         live: args.live.map(|a| (a, args.live_hz)),
     };

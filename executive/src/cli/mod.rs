@@ -123,9 +123,13 @@ impl RunOptions {
     }
 
     /// The checked scenario of [`Self::config`] for `octohil board`
-    /// (`Config::board_scenario`).
-    pub(crate) fn board_scenario(&self) -> anyhow::Result<Scenario> {
-        let (config, source) = self.config()?;
+    /// (`Config::board_scenario`), `faults` after the file's.
+    pub(crate) fn board_scenario(
+        &self,
+        faults: Vec<executive::config::FaultEntry>,
+    ) -> anyhow::Result<Scenario> {
+        let (mut config, source) = self.config()?;
+        config.faults.extend(faults);
         Ok(config.board_scenario(&format!("{source} (with command-line flags)"))?)
     }
 }

@@ -33,6 +33,11 @@ pub struct StandIn {
 
 impl StandIn {
     pub fn start(link: &str, config: &str, extra: &[&str]) -> Self {
+        Self::start_to(link, config, extra, Stdio::null())
+    }
+
+    /// [`Self::start`], its stderr (what it says of its flight) to `stderr`.
+    pub fn start_to(link: &str, config: &str, extra: &[&str], stderr: Stdio) -> Self {
         let mut child = command()
             .args([
                 "board",
@@ -45,7 +50,7 @@ impl StandIn {
             ])
             .args(extra)
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
+            .stderr(stderr)
             .spawn()
             .expect("the stand-in starts");
         let mut first_line = String::new();
@@ -76,7 +81,7 @@ impl Drop for StandIn {
 }
 
 /// `octohil run` against a stand-in started on the same TCP port; the
-/// JSON and the trace.
+/// JSON and the trace. The stand-in's stderr is in `stand_in_said(name)`.
 pub fn lockstep_over_tcp(
     config: &str,
     name: &str,
@@ -89,9 +94,11 @@ pub fn lockstep_over_tcp(
     let board_link = link.clone();
     let board_config = config.to_string();
     let extra: Vec<String> = stand_in.iter().map(|s| (*s).to_string()).collect();
+    let said = std::fs::File::create(temp(&format!("{name}.stand-in.txt")))
+        .expect("the stand-in's stderr file");
     let board = std::thread::spawn(move || {
         let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
-        StandIn::start(&board_link, &board_config, &extra)
+        StandIn::start_to(&board_link, &board_config, &extra, said.into())
     });
     let out = command()
         .args([
@@ -110,6 +117,11 @@ pub fn lockstep_over_tcp(
     drop(board.join().expect("the stand-in thread"));
     let json = super::json(&out);
     (json, std::fs::read_to_string(&trace).expect("the trace"))
+}
+
+/// What the stand-in of `lockstep_over_tcp(.., name, ..)` said on stderr.
+pub fn stand_in_said(name: &str) -> String {
+    std::fs::read_to_string(temp(&format!("{name}.stand-in.txt"))).expect("the stand-in's stderr")
 }
 
 /// The trace's rows as (t, position, first motor command).
