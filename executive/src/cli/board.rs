@@ -30,7 +30,7 @@ impl std::str::FromStr for BoardFaultFlag {
             .map_err(|_| {
                 let broken: Vec<String> = <BoardFault as clap::ValueEnum>::value_variants()
                     .iter()
-                    .filter_map(|v| clap::ValueEnum::to_possible_value(v))
+                    .filter_map(clap::ValueEnum::to_possible_value)
                     .map(|v| v.get_name().to_string())
                     .collect();
                 format!(
