@@ -8,7 +8,6 @@
 use std::fmt::Write as _;
 use std::io::IsTerminal as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -131,39 +130,60 @@ pub fn run_rows(rows: &[Row], threads: usize, source: &str) -> Result<Vec<RowRes
     } else {
         None
     };
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<RowResult>>> = Mutex::new(vec![None; rows.len()]);
-    std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(scenario) = scenarios.get(i) else {
-                    break;
-                };
-                let start = Instant::now();
-                let result = sim::run(scenario, |_| {});
-                let report = RunReport::of_run(scenario, &result, start.elapsed().as_secs_f64());
-                let row = RowResult {
-                    id: rows[i].id.clone(),
-                    params: rows[i].params.clone(),
-                    metrics: report,
-                };
-                if let Ok(mut r) = results.lock() {
-                    r[i] = Some(row);
-                }
-                if let Some(bar) = &progress {
-                    bar.inc(1);
-                }
-            });
-        }
-    });
+    let mut results: Vec<Option<RowResult>> = vec![None; rows.len()];
+    in_parallel(
+        rows.len(),
+        threads,
+        |i| {
+            let scenario = &scenarios[i];
+            let start = Instant::now();
+            let result = sim::run(scenario, |_| {});
+            RowResult {
+                id: rows[i].id.clone(),
+                params: rows[i].params.clone(),
+                metrics: RunReport::of_run(scenario, &result, start.elapsed().as_secs_f64()),
+            }
+        },
+        |i, row| {
+            results[i] = Some(row);
+            if let Some(bar) = &progress {
+                bar.inc(1);
+            }
+        },
+    );
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    let results = results
-        .into_inner()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
     Ok(results.into_iter().flatten().collect())
+}
+
+/// Calls `work(i)` for each `i` in `0..count` on `threads` worker threads
+/// (at least one), and hands each result to `done` on the calling thread
+/// as it comes, in the order they finish.
+pub fn in_parallel<T: Send>(
+    count: usize,
+    threads: usize,
+    work: impl Fn(usize) -> T + Sync,
+    mut done: impl FnMut(usize, T),
+) {
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, count.max(1)) {
+            let tx = tx.clone();
+            let (next, work) = (&next, &work);
+            scope.spawn(move || loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= count || tx.send((i, work(i))).is_err() {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        for (i, t) in rx {
+            done(i, t);
+        }
+    });
 }
 
 /// The `--json` object: `{"rows": [...]}`.

@@ -32,6 +32,7 @@ pub mod autopilot;
 pub mod batch;
 pub mod bench;
 pub mod board;
+pub mod campaign;
 pub mod config;
 pub mod conform;
 pub mod cycle;
