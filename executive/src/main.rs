@@ -50,6 +50,9 @@ enum Command {
     /// Tables 5-6: the four controllers, with and without noise, next to the
     /// paper's figures.
     Compare(cli::batch::BatchArgs),
+    /// A grid of sim runs from a campaign file, in shards a scheduler
+    /// (Slurm) can run apart, merged exactly: `plan`, `run`, `merge`.
+    Campaign(cli::campaign::CampaignArgs),
     /// Read MCAP logs back: the tracking metrics, timing and misses of the
     /// runs that wrote them, and the paper's figures as PNGs.
     Report(cli::report::ReportArgs),
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
         Command::Board(a) => cli::board::board_command(a),
         Command::Sweep(a) => cli::batch::batch_command(a, true),
         Command::Compare(a) => cli::batch::batch_command(a, false),
+        Command::Campaign(a) => cli::campaign::campaign_command(a),
         Command::Report(a) => cli::report::report_command(a),
         Command::Log(a) => cli::log::log_command(a),
         Command::Replay(a) => cli::replay::replay_command(a),

@@ -51,10 +51,17 @@ impl Figure {
             })
     }
 
-    /// Its value in a `sim --json` object: a number, or `None` where the
-    /// run has none (never settled, did not diverge).
+    /// Its value in a `sim --json` object, as written there: a number, or
+    /// null where the run has none (never settled, did not diverge).
     #[must_use]
-    pub fn of(self, report: &Value) -> Option<f64> {
+    pub fn of(self, report: &Value) -> Value {
+        self.find(report)
+            .filter(|v| v.is_number())
+            .cloned()
+            .unwrap_or(Value::Null)
+    }
+
+    fn find(self, report: &Value) -> Option<&Value> {
         let mut at = report;
         for part in self.0.split('.') {
             at = match part.split_once('[') {
@@ -65,6 +72,6 @@ impl Figure {
                 None => at.get(part)?,
             };
         }
-        at.as_f64()
+        Some(at)
     }
 }

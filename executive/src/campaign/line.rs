@@ -58,9 +58,10 @@ pub struct RunLine {
     /// `completed` or `diverged`, as `sim --json` says; absent on an error.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outcome: Option<String>,
-    /// The figures, null where the run has none; absent on an error.
+    /// The figures, each the number `sim --json` prints (null where the
+    /// run has none); absent on an error.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub figures: Option<Ordered<Option<f64>>>,
+    pub figures: Option<Ordered<serde_json::Value>>,
     /// Why the run could not fly (a configuration its values make invalid).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -97,7 +98,10 @@ mod tests {
                 ("seed".into(), serde_json::json!(2)),
             ]),
             outcome: Some("completed".into()),
-            figures: Some(Ordered(vec![("z".into(), Some(1.5)), ("a".into(), None)])),
+            figures: Some(Ordered(vec![
+                ("z".into(), serde_json::json!(1.5)),
+                ("a".into(), serde_json::Value::Null),
+            ])),
             error: None,
         };
         let text = serde_json::to_string(&line).expect("encodes");

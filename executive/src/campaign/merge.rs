@@ -29,7 +29,7 @@ pub struct TableRow {
     pub outcome: Option<String>,
     /// The figures; absent on an error.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub figures: Option<Ordered<Option<f64>>>,
+    pub figures: Option<Ordered<Value>>,
     /// Why the run could not fly.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -132,9 +132,15 @@ fn whole(folder: &Folder) -> Result<Vec<RunLine>, CampaignError> {
         }
     }
     let Some((first_name, first)) = lines.first().cloned() else {
-        return Err(fail(
-            "no runs: the folder has no shard-I-of-N.jsonl with a line in it".into(),
-        ));
+        let mut m = "no runs: the folder has no shard-I-of-N.jsonl with a line in it".to_string();
+        if !folder.partials.is_empty() {
+            let _ = write!(
+                m,
+                "; stopped before they finished (run them again): {}",
+                folder.partials.join(", ")
+            );
+        }
+        return Err(fail(m));
     };
     for (name, l) in &lines {
         if (l.campaign.as_str(), l.runs) != (first.campaign.as_str(), first.runs) {
@@ -273,7 +279,7 @@ fn point(params: Ordered<Value>, runs: &[&RunLine]) -> Point {
         .map(|(i, name)| {
             let values = runs
                 .iter()
-                .filter_map(|l| l.figures.as_ref()?.0.get(i)?.1)
+                .filter_map(|l| l.figures.as_ref()?.0.get(i)?.1.as_f64())
                 .collect();
             (name, Stats::of(values))
         })
@@ -402,8 +408,13 @@ impl Merged {
             row.push(r.outcome.clone().unwrap_or_default());
             row.push(quote(r.error.as_deref().unwrap_or_default()));
             for i in 0..figure_names.len() {
-                let v = r.figures.as_ref().and_then(|f| f.0.get(i)?.1);
-                row.push(v.map(|x| x.to_string()).unwrap_or_default());
+                // As sim --json writes the number; nothing for a null.
+                let v = r.figures.as_ref().and_then(|f| f.0.get(i)).map(|(_, v)| v);
+                row.push(
+                    v.filter(|v| v.is_number())
+                        .map(Value::to_string)
+                        .unwrap_or_default(),
+                );
             }
             o += &(row.join(",") + "\n");
         }
@@ -416,6 +427,7 @@ mod tests {
     use super::*;
 
     fn line(run: u64, shard: [u64; 2], k1: f64, seed: u64, x: Option<f64>) -> String {
+        let x = x.map_or(Value::Null, Value::from);
         let l = RunLine {
             campaign: "c0ffee".into(),
             runs: 4,

@@ -70,3 +70,64 @@ pub enum CampaignError {
     #[error("{0}")]
     Merge(String),
 }
+
+/// Reads the campaign file at `path` and the base it names (relative to
+/// the file's folder).
+pub fn load(path: &std::path::Path) -> Result<Campaign, CampaignError> {
+    let read = |p: &std::path::Path| {
+        std::fs::read_to_string(p).map_err(|error| CampaignError::Io {
+            what: "cannot read",
+            path: p.to_path_buf(),
+            error,
+        })
+    };
+    let name = path.display().to_string();
+    let text = read(path)?;
+    let base = match Campaign::base_file(&text, &name)? {
+        Some(b) => {
+            let at = path.parent().unwrap_or(std::path::Path::new(".")).join(b);
+            Some((read(&at)?, at.display().to_string()))
+        }
+        None => None,
+    };
+    Campaign::parse(
+        &text,
+        &name,
+        base.as_ref().map(|(t, n)| (t.as_str(), n.as_str())),
+    )
+}
+
+/// What the folder `dir` holds of a campaign: its shard files and the
+/// partial files of shards that were stopped.
+pub fn read_folder(dir: &std::path::Path) -> Result<merge::Folder, CampaignError> {
+    let io = |error| CampaignError::Io {
+        what: "cannot read the folder",
+        path: dir.to_path_buf(),
+        error,
+    };
+    let mut folder = merge::Folder::default();
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map_err(io)?
+        .filter_map(Result::ok)
+        .filter_map(|e| e.file_name().into_string().ok())
+        .collect();
+    names.sort();
+    for name in names {
+        let shard = name
+            .strip_prefix("shard-")
+            .and_then(|n| n.strip_suffix(".jsonl"))
+            .is_some_and(|n| n.split_once("-of-").is_some());
+        if shard {
+            let path = dir.join(&name);
+            let text = std::fs::read_to_string(&path).map_err(|error| CampaignError::Io {
+                what: "cannot read",
+                path,
+                error,
+            })?;
+            folder.shards.push((name, text));
+        } else if name.starts_with(".shard-") && name.ends_with(".partial") {
+            folder.partials.push(name);
+        }
+    }
+    Ok(folder)
+}

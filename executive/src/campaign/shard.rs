@@ -167,7 +167,7 @@ mod tests {
         let json = serde_json::to_value(RunReport::of_run(&scenario, &result, 1.0)).expect("json");
         for f in Figure::ALL {
             let v = f.of(&json);
-            assert_eq!(v.is_some(), f.0 != "diverged_at_cycle", "{}: {v:?}", f.0);
+            assert_eq!(v.is_number(), f.0 != "diverged_at_cycle", "{}: {v:?}", f.0);
         }
         // Every number sim --json prints is a figure, the run's identity or
         // the host's.
@@ -213,7 +213,7 @@ mod tests {
         assert_eq!(line.outcome.as_deref(), Some("completed"));
         let figures = line.figures.expect("figures").0;
         assert_eq!(figures.len(), Figure::ALL.len());
-        assert_eq!(figures[0], ("cycles".to_string(), Some(3000.0)));
+        assert_eq!(figures[0], ("cycles".to_string(), serde_json::json!(3000)));
     }
 
     #[test]

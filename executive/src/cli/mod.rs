@@ -11,6 +11,7 @@
 pub(crate) mod batch;
 pub(crate) mod bench;
 pub(crate) mod board;
+pub(crate) mod campaign;
 pub(crate) mod config;
 pub(crate) mod conform;
 pub(crate) mod log;
