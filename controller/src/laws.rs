@@ -186,6 +186,26 @@ impl Default for Pd {
     }
 }
 
+/// `tanh(y)` from one exponential: `(1 - e) / (1 + e)` with
+/// `e = exp(-2|y|)`, the sign of `y` put back. Against libm's `tanh` (an
+/// `expm1` and more) it is within a few units of 1e-16 absolute, and its
+/// relative error grows only where `tanh` itself is below 1e-8, far under
+/// any wrench the law's gains make of it (MATH.md D27).
+#[inline]
+fn tanh(y: f64) -> f64 {
+    let e = math::exp(-2.0 * y.abs());
+    ((1.0 - e) / (1.0 + e)).copysign(y)
+}
+
+/// `cosh(z)` from one exponential, `(E + 1/E) / 2` with `E = exp(|z|)`:
+/// within an ulp or two of libm's, and infinite where it overflows, as
+/// libm's is.
+#[inline]
+fn cosh(z: f64) -> f64 {
+    let e = math::exp(z.abs());
+    0.5 * (e + 1.0 / e)
+}
+
 /// `sgn(x)` with `sgn(0) = 0`.
 #[inline]
 fn sign(x: f64) -> f64 {
@@ -236,8 +256,8 @@ impl Fdsm {
         };
         let (k2, k3, a, b) = (self.k2, self.k3, self.a, self.b);
         let shape = match self.cosh {
-            CoshTerm::Odd => s.map(|x| k2 * math::tanh(a * x) + k3 * math::cosh(b * x) * sign(x)),
-            CoshTerm::Literal => s.map(|x| k2 * math::tanh(a * x) + k3 * math::cosh(b * x)),
+            CoshTerm::Odd => s.map(|x| k2 * tanh(a * x) + k3 * cosh(b * x) * sign(x)),
+            CoshTerm::Literal => s.map(|x| k2 * tanh(a * x) + k3 * cosh(b * x)),
         };
         -pow.component_mul(&shape)
     }

@@ -25,10 +25,13 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 /// grouped, gravity taken straight from its MRP, the zero `v × (m v)` no
 /// longer computed, `1/m` multiplied): the same equations, so the numbers
 /// move by rounding only, and every cut to the offline loop since is held
-/// to these.
+/// to these. FDSM's two were recorded again once more (issue 25), when its
+/// reaching law took `tanh` and `cosh` from one `exp` each (MATH.md D27):
+/// every `sim --json` figure of it moved by at most 2.4e-10 relative, and
+/// `sweep` and `compare` print the same tables to the digit.
 const REFERENCE: [(&str, &str, u64, usize); 8] = [
-    ("fdsm", "off", 0xceb1_9d1f_182a_9a47, 5_835_375),
-    ("fdsm", "default", 0x6832_0c33_ec1a_f4e5, 5_770_890),
+    ("fdsm", "off", 0xb152_6d54_a528_b666, 5_835_375),
+    ("fdsm", "default", 0x2149_c422_8c3b_79f7, 5_770_890),
     ("lsm", "off", 0x3a41_2196_2f6c_30ef, 5_872_843),
     ("lsm", "default", 0xfebb_c738_0c95_7821, 5_764_652),
     ("fsm", "off", 0x648a_a7f3_4df8_2dcb, 5_871_223),

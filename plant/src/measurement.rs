@@ -192,17 +192,35 @@ impl Ziggurat {
         Self { x, ratio }
     }
 
-    /// One standard normal sample.
+    /// One standard normal sample. The rectangle test, taken by 98 % of
+    /// the draws, is inlined into the caller; the wedges and the tail,
+    /// with their logarithms and exponentials, are a cold call, so the
+    /// common path saves no registers for them.
     #[inline]
     pub fn sample(&self, rng: &mut Rng) -> f64 {
+        let bits = rng.next_u64();
+        let i = (bits & (LAYERS as u64 - 1)) as usize;
+        let u = Self::signed_uniform(bits);
+        if u.abs() < self.ratio[i] {
+            return u * self.x[i];
+        }
+        self.outside_rectangle(rng, i, u)
+    }
+
+    /// `bits`' 53 high bits as a uniform on [-1, 1). Below 2^53 the signed
+    /// conversion gives the same double as the unsigned one, in one
+    /// instruction instead of x86's several.
+    #[inline]
+    fn signed_uniform(bits: u64) -> f64 {
+        2.0 * (((bits >> 11) as i64) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0
+    }
+
+    /// The draw `(i, u)` fell outside its layer's rectangle: the wedge test,
+    /// or the tail for the base layer, and new draws until one is taken.
+    #[cold]
+    #[inline(never)]
+    fn outside_rectangle(&self, rng: &mut Rng, mut i: usize, mut u: f64) -> f64 {
         loop {
-            let bits = rng.next_u64();
-            let i = (bits & (LAYERS as u64 - 1)) as usize;
-            // 53 high bits: uniform on [0, 1), then on [-1, 1).
-            let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
-            if u.abs() < self.ratio[i] {
-                return u * self.x[i];
-            }
             if i == 0 {
                 return Self::tail(rng, u < 0.0);
             }
@@ -211,6 +229,12 @@ impl Ziggurat {
             let f1 = math::exp(-0.5 * (self.x[i + 1] * self.x[i + 1] - x * x));
             if f1 + rng.uniform_open0() * (f0 - f1) < 1.0 {
                 return x;
+            }
+            let bits = rng.next_u64();
+            i = (bits & (LAYERS as u64 - 1)) as usize;
+            u = Self::signed_uniform(bits);
+            if u.abs() < self.ratio[i] {
+                return u * self.x[i];
             }
         }
     }
