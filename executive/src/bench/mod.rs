@@ -14,7 +14,10 @@
 //!    wake-up mode (and, for reference, with one long wait), against the
 //!    executive's state -> controller -> wrench round trip of step 1;
 //! 3. `octohil run --afap`: the real-time factor, the median of a few runs;
-//! 4. the logger at 10 kHz on a SCHED_FIFO producer: drops and push cost.
+//! 4. the paper's scenario flown in this process as `campaign run` flies
+//!    it ([`campaign`]): the time of a run on one thread, and runs a second
+//!    per core with every core busy;
+//! 5. the logger at 10 kHz on a SCHED_FIFO producer: drops and push cost.
 //!
 //! It then divides the executive's figures by the references'.
 //!
@@ -28,6 +31,7 @@
 //! and in `errors`). `cargo bench --bench realtime` and `--bench logger`
 //! are thin wrappers over this module.
 
+pub mod campaign;
 pub mod cyclictest;
 pub mod executive;
 pub mod logger;
@@ -47,6 +51,10 @@ use crate::rt::DmaLatencyGuard;
 /// `run --afap` runs whose median is the real-time factor; a short bench
 /// (`--seconds` under [`QUICK_SECONDS`]) runs one.
 pub const AFAP_RUNS: usize = 3;
+
+/// In-process runs of the paper's scenario for the campaign's figures,
+/// on one thread and then on each core.
+const CAMPAIGN_RUNS: usize = 51;
 
 /// Below this `--seconds`, the bench is a quick look: one `--afap` run.
 pub const QUICK_SECONDS: f64 = 5.0;
@@ -307,6 +315,10 @@ pub fn measure(options: &BenchOptions) -> BenchReport {
         &name,
         executive::afap(&options.exe, options.afap_runs),
     );
+    let runs = if s < QUICK_SECONDS { 5 } else { CAMPAIGN_RUNS };
+    let name = format!("campaign, {runs} runs a thread");
+    step(&name);
+    r.campaign = keep(&mut errors, &name, campaign::measure(runs));
     let name = format!("logger {} kHz, {} s", logger::RATE_HZ / 1000, s / 2.0);
     step(&name);
     r.logger = keep(

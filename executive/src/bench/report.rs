@@ -144,6 +144,8 @@ pub struct BenchReport {
     pub executive_round_trip: Option<Figures>,
     /// `run --afap`.
     pub afap: Option<AfapFigures>,
+    /// The paper's scenario flown in process, as a campaign flies it.
+    pub campaign: Option<super::campaign::CampaignFigures>,
     /// The logger at 10 kHz (zstd chunks, as `run` writes).
     pub logger: Option<LoggerFigures>,
     /// Why a measurement has no figures, one line each.
@@ -495,6 +497,13 @@ impl BenchReport {
                     .join(", ")
             )),
             None => out.push("run --afap: no figures".to_string()),
+        }
+        match &self.campaign {
+            Some(c) => out.push(format!(
+                "campaign (the paper's 20-s scenario in process, as `campaign run` flies it): {:.2} ms a run on one thread (median of {}, fastest {:.2}); {:.1} runs/s per core with {} threads at once",
+                c.ms_per_run, c.runs, c.ms_per_run_min, c.runs_per_s_per_core, c.threads
+            )),
+            None => out.push("campaign: no figures".to_string()),
         }
         match &self.logger {
             Some(l) => {
