@@ -20,7 +20,7 @@
 //!
 //! It prints the markdown section for BENCHMARKS.md (`octohil bench
 //! --write BENCHMARKS.md` splices it in). cyclictest comes from Debian's
-//! rt-tests, installed here if missing. Set `REALTIME_BENCH_SECONDS` to
+//! rt-tests (`apt-get install rt-tests`; without it those figures are null). Set `REALTIME_BENCH_SECONDS` to
 //! shorten the runs (default 20 s at 1 kHz, half that at 10 kHz).
 #![allow(missing_docs)]
 

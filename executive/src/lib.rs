@@ -18,9 +18,18 @@
 //! - [`autopilot`]: `octohil board --role autopilot`, a PX4 stand-in on
 //!   MAVLink;
 //! - [`logging`], [`observe`]: a run's cycles into its MCAP log and trace;
+//! - [`live`]: the live view (the Foxglove WebSocket protocol), fed by the
+//!   same records as the log;
+//! - [`progress`]: the status line a run keeps on a terminal;
+//! - [`replay`]: a logged run flown again, and the first cycle that
+//!   differs;
+//! - [`conform`]: `octohil conform`, the host's moves against a board and
+//!   the named checks;
 //! - [`report`]: the JSON object and the table a run prints, the trace
 //!   file;
 //! - [`batch`], [`paper`]: `sweep` and `compare`, and the paper's tables;
+//! - [`campaign`]: `octohil campaign`, a grid of `sim` runs in shards and
+//!   their exact merge;
 //! - [`bench`]: `octohil bench`, the executive against the host's own
 //!   limits.
 //!

@@ -84,8 +84,30 @@ enum Command {
     BenchEcho(cli::bench::BenchEchoArgs),
 }
 
+impl Command {
+    /// Commands that read and print, own no socket, child or board, and
+    /// have written their files before they print: `... | head` may end
+    /// them as it ends `cat`.
+    fn only_prints(&self) -> bool {
+        matches!(
+            self,
+            Self::Sim(_)
+                | Self::Sweep(_)
+                | Self::Compare(_)
+                | Self::Campaign(_)
+                | Self::Report(_)
+                | Self::Log(_)
+                | Self::Replay(_)
+                | Self::Config(_)
+        )
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.command.only_prints() {
+        cli::quiet_on_closed_stdout();
+    }
     let result = match &cli.command {
         Command::Sim(a) => cli::sim::sim_command(a),
         Command::Run(a) => cli::run::run_command(a),

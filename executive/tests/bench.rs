@@ -41,6 +41,7 @@ fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
         "raw_round_trip",
         "executive_round_trip",
         "afap",
+        "campaign",
         "logger",
         "machine",
         "ratios_10000hz",

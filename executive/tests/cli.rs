@@ -332,3 +332,24 @@ fn the_help_says_what_the_tool_does_now() {
     assert!(help.contains("real-time executive"), "{help}");
     assert!(!help.contains("(next)"), "{help}");
 }
+
+#[test]
+fn a_reader_that_closes_the_pipe_ends_a_printing_command_quietly() {
+    use std::os::unix::process::ExitStatusExt as _;
+    for args in [
+        &["config", "--print-default"][..],
+        &["sim", "--duration", "0.1", "--json"],
+    ] {
+        let (reader, writer) = std::io::pipe().expect("a pipe");
+        drop(reader); // `| head` that has already gone
+        let out = common::command()
+            .args(args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .expect("octohil starts");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_eq!(out.status.signal(), Some(13), "{args:?}: SIGPIPE, as cat");
+    }
+}

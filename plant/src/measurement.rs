@@ -3,10 +3,17 @@
 //!
 //! Owns the measured absolute state (the message a flight board receives) and
 //! a deterministic noise source: a xoshiro256++ generator seeded through
-//! splitmix64, Gaussian samples by Box-Muller. The same seed gives the same
-//! noise stream; twelve samples are drawn per measurement whatever the
-//! (non-zero) levels, so changing a level rescales the noise without
-//! reshuffling it. With every level zero nothing is drawn.
+//! splitmix64, Gaussian samples by the ziggurat ([`Ziggurat`]). The same
+//! seed gives the same noise stream; twelve samples are drawn per
+//! measurement whatever the (non-zero) levels, so changing a level rescales
+//! the noise without reshuffling it. With every level zero nothing is drawn.
+//!
+//! **The stream is part of the log format.** `octohil replay` draws each
+//! cycle's measured state again from the seed in the log and holds it to
+//! the one the plant logged, bit for bit, for logs of every earlier
+//! version: the generator, the ziggurat's tables and its accept and reject
+//! decisions must not change. A faster formulation must give the same bits
+//! (the reference traces and `executive/tests/log_formats.rs` tell).
 
 use nalgebra::{Quaternion, Vector3};
 

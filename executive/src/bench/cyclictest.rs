@@ -20,35 +20,15 @@ pub fn available() -> bool {
     Command::new("cyclictest").arg("--help").output().is_ok()
 }
 
-/// Makes sure cyclictest is there: installs Debian's rt-tests with apt-get
-/// if it is missing (which works as root only) (apt-get's output goes to stderr, so that
-/// stdout stays the bench's). The error says how to install it otherwise.
+/// Checks that cyclictest is there. The bench installs nothing (a product
+/// binary that runs a package manager surprises whoever runs it): the error
+/// says what is missing and how to get it, and `.ci/run` installs it.
 pub fn ensure() -> Result<(), MeasureError> {
     if available() {
-        return Ok(());
+        Ok(())
+    } else {
+        Err(MeasureError::NoCyclictest)
     }
-    if Command::new("apt-get").arg("--version").output().is_ok() {
-        eprintln!(
-            "octohil bench: cyclictest is missing; installing Debian's rt-tests with apt-get"
-        );
-        for args in [
-            &["update", "-qq"][..],
-            &["install", "-y", "-qq", "rt-tests"][..],
-        ] {
-            let status = Command::new("apt-get")
-                .args(args)
-                .env("DEBIAN_FRONTEND", "noninteractive")
-                .stdout(std::process::Stdio::null())
-                .status();
-            if !status.is_ok_and(|s| s.success()) {
-                break;
-            }
-        }
-        if available() {
-            return Ok(());
-        }
-    }
-    Err(MeasureError::NoCyclictest)
 }
 
 /// Parses the output of `cyclictest -q -h N`: the histogram lines

@@ -8,7 +8,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// How to install cyclictest where it is missing.
-pub const INSTALL_HINT: &str = "sudo apt-get install rt-tests";
+pub const INSTALL_HINT: &str = "apt-get install rt-tests";
 
 /// SCHED_FIFO priority of every real-time measurement: the executive's
 /// default.
@@ -48,7 +48,7 @@ pub enum MeasureError {
         detail: String,
     },
     /// cyclictest is missing and could not be installed.
-    #[error("cyclictest is not installed and could not be installed here; install it with `{}` (Debian's rt-tests) and run the bench again", INSTALL_HINT)]
+    #[error("cyclictest is not on PATH; install it (Debian and Ubuntu: `{}`, as root) and run the bench again", INSTALL_HINT)]
     NoCyclictest,
     /// iceoryx2 refused.
     #[error(transparent)]

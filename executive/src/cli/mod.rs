@@ -64,6 +64,18 @@ pub(crate) fn scheduled(flags: &[FaultFlag]) -> Vec<executive::config::FaultEntr
         .collect()
 }
 
+/// A reader that closes the pipe (`octohil report --json | head`) ends the
+/// process as it ends `cat`, by SIGPIPE's default action, instead of a
+/// panic in `println!` (Rust ignores SIGPIPE). Only for the commands that
+/// print and own nothing that a signal must not cut short.
+#[allow(unsafe_code)] // signal(2): setting a disposition, no handler code
+pub(crate) fn quiet_on_closed_stdout() {
+    use nix::sys::signal::{signal, SigHandler, Signal};
+    // SAFETY: at the start of main, before any thread exists; the default
+    // action needs no handler code.
+    let _ = unsafe { signal(Signal::SIGPIPE, SigHandler::SigDfl) };
+}
+
 /// A failure that is the user's to fix: exit code 2.
 #[derive(Debug)]
 pub(crate) struct UsageError(pub(crate) anyhow::Error);
