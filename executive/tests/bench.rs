@@ -48,6 +48,18 @@ fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
     ] {
         assert!(v.get(key).is_some(), "missing {key}: {v}");
     }
+    // The executive's own figures are read from a real `run --json`, typed:
+    // a renamed field would leave them null with its name in `errors`.
+    assert!(
+        v["executive_1000hz"]["cycles"].as_u64() > Some(0),
+        "{}",
+        v["errors"]
+    );
+    assert!(
+        v["afap"]["realtime_factor"].as_f64() > Some(0.0),
+        "{}",
+        v["errors"]
+    );
     // Each wake-up ratio: a number, or null over a missing or zero figure.
     for (ratios, exec, ct) in [
         (ratios, &v["executive_1000hz"], &v["cyclictest_1000hz"]),

@@ -1,12 +1,12 @@
 //! The executive itself, as a user runs it: `octohil run --json` in real
-//! time, and `octohil run --afap --json`, read from their JSON objects.
+//! time, and `octohil run --afap --json`, read from their JSON objects
+//! into [`RunJson`], typed.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
-use serde::Serialize;
-use serde_json::Value;
+use serde::{Deserialize, Serialize};
 
 use super::measure::{output_within, MeasureError, PRIORITY};
 use super::stats::{median, Figures};
@@ -67,13 +67,13 @@ pub struct ProcessCpu {
 
 impl ProcessCpu {
     /// From `run --json`'s `processes`.
-    fn of_run(v: &Value) -> Self {
+    fn of_run(v: &RunJson) -> Self {
         let sum = |role: &str| {
-            let times: Option<Vec<f64>> = v["processes"]
-                .as_array()?
+            let times: Option<Vec<f64>> = v
+                .processes
                 .iter()
-                .filter(|p| p["role"] == role)
-                .map(|p| p["cpu_time_s"].as_f64())
+                .filter(|p| p.role == role)
+                .map(|p| p.cpu_time_s)
                 .collect();
             times.filter(|t| !t.is_empty()).map(|t| t.iter().sum())
         };
@@ -94,6 +94,38 @@ pub struct AfapFigures {
     pub runs: Vec<f64>,
     /// Simulated seconds of each run (the default scenario).
     pub simulated_s: f64,
+}
+
+/// What the bench reads of `run --json`, typed: the timing and miss
+/// objects are the very types `run` writes (`logs::TimingSummary`,
+/// `logs::Misses`), and a field missing or renamed is an error naming it,
+/// not a zero.
+#[derive(Clone, Debug, Deserialize)]
+pub struct RunJson {
+    /// Cycles run.
+    pub cycles: u64,
+    /// The scenario's length [s].
+    pub duration_s: f64,
+    /// The latency percentiles.
+    pub timing: logs::TimingSummary,
+    /// Miss counts by cause.
+    pub misses: logs::Misses,
+    /// Log records dropped.
+    pub logger_dropped: u64,
+    /// Every process of the run.
+    pub processes: Vec<ProcessRun>,
+    /// Under `--afap`: simulated seconds per wall second, to the log's end.
+    #[serde(default)]
+    pub realtime_factor_with_log: Option<f64>,
+}
+
+/// One process of `run --json`'s `processes`.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ProcessRun {
+    /// `executive`, `plant` or `controller`.
+    pub role: String,
+    /// Its CPU time [s], `null` when not read.
+    pub cpu_time_s: Option<f64>,
 }
 
 /// A log file for one spawned run, removed when dropped.
@@ -119,7 +151,7 @@ fn run_json(
     args: &[String],
     name: &str,
     timeout: Duration,
-) -> Result<Value, MeasureError> {
+) -> Result<RunJson, MeasureError> {
     let log = TempLog::new(name);
     let mut cmd = Command::new(exe);
     cmd.arg("run")
@@ -132,7 +164,7 @@ fn run_json(
     serde_json::from_slice(&out.stdout).map_err(|e| MeasureError::Output {
         what: what.clone(),
         detail: format!(
-            "no JSON object on stdout ({e}; exit {}): {}",
+            "its JSON is not what the bench reads ({e}; exit {}): {}",
             out.status,
             String::from_utf8_lossy(&out.stderr).trim()
         ),
@@ -140,50 +172,44 @@ fn run_json(
 }
 
 /// Figures of one `timing` histogram of `run --json`.
-fn figures(h: &Value) -> Figures {
+fn figures(h: &logs::LatencySummary) -> Figures {
     Figures {
-        p50_us: h["p50_us"].as_f64(),
-        p90_us: h["p90_us"].as_f64(),
-        p99_us: h["p99_us"].as_f64(),
-        max_us: h["max_us"].as_f64(),
+        p50_us: h.p50_us,
+        p90_us: h.p90_us,
+        p99_us: h.p99_us,
+        max_us: h.max_us,
         late_share: None,
-        count: h["count"].as_u64().unwrap_or(0),
+        count: h.count,
     }
 }
 
 /// Reads the figures of a real-time `run --json` object.
-pub fn from_run_json(v: &Value) -> Result<ExecutiveFigures, MeasureError> {
-    let t = &v["timing"];
-    if !t.is_object() {
-        return Err(MeasureError::Output {
-            what: "octohil run".to_string(),
-            detail: "its JSON has no `timing` object".to_string(),
-        });
-    }
-    let mut wakeup = figures(&t["wakeup"]);
+#[must_use]
+pub fn from_run_json(v: &RunJson) -> ExecutiveFigures {
+    let t = &v.timing;
+    let mut wakeup = figures(&t.wakeup);
     // Like cyclictest's: late wake-ups among the wake-ups from a sleep.
     // (Overdue cycles run at once to catch up, where cyclictest skips.)
-    let late = v["misses"]["late_wakeups"].as_u64().unwrap_or(0);
+    let late = v.misses.late_wakeups;
     wakeup.late_share = (wakeup.count > 0).then(|| late as f64 / wakeup.count as f64);
-    let count = |k: &str| v["misses"][k].as_u64().unwrap_or(0);
-    Ok(ExecutiveFigures {
+    ExecutiveFigures {
         wakeup,
-        round_trip: figures(&t["round_trip"]),
-        cycles: v["cycles"].as_u64().unwrap_or(0),
-        catch_up: count("catch_up"),
-        controller_late: count("controller_late"),
-        logger_dropped: v["logger_dropped"].as_u64().unwrap_or(0),
+        round_trip: figures(&t.round_trip),
+        cycles: v.cycles,
+        catch_up: v.misses.catch_up,
+        controller_late: v.misses.controller_late,
+        logger_dropped: v.logger_dropped,
         timing: StageFigures {
-            wakeup: figures(&t["wakeup"]),
-            release_lag: figures(&t["release_lag"]),
-            state_to_controller: figures(&t["state_to_controller"]),
-            controller_compute: figures(&t["controller_compute"]),
-            wrench_to_apply: figures(&t["wrench_to_apply"]),
-            cycle: figures(&t["cycle"]),
-            round_trip: figures(&t["round_trip"]),
+            wakeup: figures(&t.wakeup),
+            release_lag: figures(&t.release_lag),
+            state_to_controller: figures(&t.state_to_controller),
+            controller_compute: figures(&t.controller_compute),
+            wrench_to_apply: figures(&t.wrench_to_apply),
+            cycle: figures(&t.cycle),
+            round_trip: figures(&t.round_trip),
         },
         cpu_time_s: ProcessCpu::of_run(v),
-    })
+    }
 }
 
 /// How the executive runs in one measurement.
@@ -221,7 +247,7 @@ pub fn realtime(
     ];
     let timeout = Duration::try_from_secs_f64(seconds * 3.0 + 60.0).unwrap_or(Duration::MAX);
     let v = run_json(exe, &args, &format!("{rate}hz"), timeout)?;
-    from_run_json(&v)
+    Ok(from_run_json(&v))
 }
 
 /// `runs` runs of `octohil run --afap` (the default 20-s scenario): their
@@ -234,10 +260,10 @@ pub fn afap(exe: &Path, runs: usize) -> Result<AfapFigures, MeasureError> {
         let args = ["--afap".to_string()];
         match run_json(exe, &args, &format!("afap-{i}"), Duration::from_secs(300)) {
             // Timed until the run's log is complete, not to its last cycle.
-            Ok(v) => match v["realtime_factor_with_log"].as_f64() {
+            Ok(v) => match v.realtime_factor_with_log {
                 Some(f) if f.is_finite() && f > 0.0 => {
                     factors.push(f);
-                    simulated_s = v["duration_s"].as_f64().unwrap_or(simulated_s);
+                    simulated_s = v.duration_s;
                 }
                 _ => {
                     last_error = Some(MeasureError::Output {
@@ -268,21 +294,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn reads_the_figures_of_a_run() {
-        let v: Value = serde_json::from_str(
-            r#"{"cycles": 1000, "logger_dropped": 2,
-                "timing": {"wakeup": {"p50_us": 10.0, "p90_us": 12.5, "p99_us": 20.0, "max_us": 90.0, "count": 998},
-                           "round_trip": {"p50_us": 30.0, "p90_us": null, "p99_us": 50.0, "max_us": 70.0, "count": 1000}},
-                "misses": {"late_wakeups": 1, "catch_up": 2, "controller_late": 0}}"#,
-        )
-        .expect("json");
-        let f = from_run_json(&v).expect("figures");
+    fn reads_the_figures_of_a_run_json_written_by_runs_own_types() {
+        let mut timing = logs::Timings::default().summary();
+        timing.wakeup.p90_us = Some(12.5);
+        timing.wakeup.count = 998;
+        timing.round_trip.p50_us = Some(30.0);
+        let misses = logs::Misses {
+            late_wakeups: 1,
+            catch_up: 2,
+            ..logs::Misses::default()
+        };
+        let v = serde_json::json!({
+            "cycles": 1000, "duration_s": 1.0, "logger_dropped": 2,
+            "timing": timing, "misses": misses,
+            "processes": [{"role": "executive", "pid": 1, "cpu_time_s": 0.5},
+                          {"role": "controller", "pid": 2, "cpu_time_s": 0.25},
+                          {"role": "controller", "pid": 3, "cpu_time_s": 0.25}],
+        });
+        let run: RunJson = serde_json::from_value(v.clone()).expect("reads");
+        let f = from_run_json(&run);
         assert_eq!(f.wakeup.p90_us, Some(12.5));
         assert_eq!(f.wakeup.count, 998);
         assert_eq!(f.wakeup.late_share, Some(1.0 / 998.0));
         assert_eq!(f.round_trip.p50_us, Some(30.0));
-        assert_eq!(f.round_trip.p90_us, None);
         assert_eq!((f.cycles, f.catch_up, f.logger_dropped), (1000, 2, 2));
-        assert!(from_run_json(&serde_json::json!({"error": "x"})).is_err());
+        assert_eq!(f.cpu_time_s.controller, Some(0.5));
+        // A field gone is an error naming it, not a zero.
+        let mut gone = v;
+        gone.as_object_mut()
+            .expect("object")
+            .remove("logger_dropped");
+        let e = serde_json::from_value::<RunJson>(gone).expect_err("refused");
+        assert!(e.to_string().contains("logger_dropped"), "{e}");
     }
 }
