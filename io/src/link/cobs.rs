@@ -1,6 +1,8 @@
 //! COBS (consistent overhead byte stuffing): a frame with no zero byte in
-//! it, so a zero can only be the delimiter. Slices in, slices out, no
-//! allocation.
+//! it, so a zero can only be the delimiter. The `cobs` crate's (no_std, no
+//! allocation) behind the protocol's own rules: a frame here never holds
+//! its delimiter, so a zero inside one is malformed (the crate would end
+//! the frame there), and an empty frame decodes to nothing.
 
 /// Why a COBS frame does not decode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,61 +21,24 @@ pub const fn max_encoded_len(n: usize) -> usize {
 
 /// Encodes `src` into `dst`; returns the encoded length (no delimiter).
 pub fn encode(src: &[u8], dst: &mut [u8]) -> Result<usize, CobsError> {
-    let mut code_at = 0usize;
-    let mut out = 1usize;
-    let mut code = 1u8;
-    for &b in src {
-        if b == 0 {
-            *dst.get_mut(code_at).ok_or(CobsError::TooLong)? = code;
-            code_at = out;
-            out += 1;
-            code = 1;
-        } else {
-            *dst.get_mut(out).ok_or(CobsError::TooLong)? = b;
-            out += 1;
-            code += 1;
-            if code == 0xFF {
-                *dst.get_mut(code_at).ok_or(CobsError::TooLong)? = code;
-                code_at = out;
-                out += 1;
-                code = 1;
-            }
-        }
-    }
-    *dst.get_mut(code_at).ok_or(CobsError::TooLong)? = code;
-    Ok(out)
+    cobs::try_encode(src, dst).map_err(|_| CobsError::TooLong)
 }
 
 /// Decodes one frame (without its delimiter) into `dst`; returns the
 /// decoded length.
 pub fn decode(src: &[u8], dst: &mut [u8]) -> Result<usize, CobsError> {
-    let mut i = 0usize;
-    let mut out = 0usize;
-    while i < src.len() {
-        let code = src[i];
-        if code == 0 {
-            return Err(CobsError::Malformed);
-        }
-        let run = usize::from(code) - 1;
-        let end = i + 1 + run;
-        if end > src.len() {
-            return Err(CobsError::Malformed);
-        }
-        for &b in &src[i + 1..end] {
-            if b == 0 {
-                return Err(CobsError::Malformed);
-            }
-            *dst.get_mut(out).ok_or(CobsError::TooLong)? = b;
-            out += 1;
-        }
-        i = end;
-        // A full run (code 0xFF) carries no implied zero; the last run none.
-        if code != 0xFF && i < src.len() {
-            *dst.get_mut(out).ok_or(CobsError::TooLong)? = 0;
-            out += 1;
-        }
+    if src.is_empty() {
+        return Ok(0);
     }
-    Ok(out)
+    if src.contains(&0) {
+        return Err(CobsError::Malformed);
+    }
+    cobs::decode(src, dst).map_err(|e| match e {
+        cobs::DecodeError::TargetBufTooSmall => CobsError::TooLong,
+        cobs::DecodeError::EmptyFrame | cobs::DecodeError::InvalidFrame { .. } => {
+            CobsError::Malformed
+        }
+    })
 }
 
 #[cfg(test)]
