@@ -105,6 +105,13 @@ impl Latency {
         self.hist.saturating_record(ns.clamp(1, HIGHEST_NS));
     }
 
+    /// Records `n` values of `ns` at once (a histogram read from another
+    /// tool, bucket by bucket); clamped into the histogram's range.
+    #[inline]
+    pub fn record_n(&mut self, ns: u64, n: u64) {
+        self.hist.saturating_record_n(ns.clamp(1, HIGHEST_NS), n);
+    }
+
     /// Records `ns` when there is one.
     #[inline]
     pub fn record_some(&mut self, ns: Option<u64>) {

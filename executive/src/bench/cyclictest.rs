@@ -139,9 +139,11 @@ mod tests {
     fn parses_a_captured_histogram_with_overflows() {
         let f = parse(SAMPLE, 1000).expect("parses");
         assert_eq!(f.count, 200, "2 in the histogram, 198 overflows");
-        // The overflows sit just above the histogram: at 20 us.
-        assert_eq!(f.p50_us, Some(20.0));
-        assert_eq!(f.p99_us, Some(20.0));
+        // The overflows sit just above the histogram: at 20 us (within
+        // HdrHistogram's 0.1 %).
+        let near = |v: Option<f64>, want: f64| v.is_some_and(|v| v >= want && v <= want * 1.001);
+        assert!(near(f.p50_us, 20.0), "{:?}", f.p50_us);
+        assert!(near(f.p99_us, 20.0), "{:?}", f.p99_us);
         assert_eq!(f.max_us, Some(104.0), "from # Max Latencies");
         assert_eq!(f.late_share, Some(0.0), "none above 500 us");
     }
@@ -151,10 +153,11 @@ mod tests {
         let text = "# Histogram\n000005 000089\n000006 000010\n000060 000001\n# Max Latencies: 00060\n# Histogram Overflows: 00000\n";
         let f = parse(text, 100).expect("parses");
         assert_eq!(f.count, 100);
-        assert_eq!(f.p50_us, Some(5.0));
-        assert_eq!(f.p90_us, Some(6.0));
-        assert_eq!(f.p99_us, Some(6.0));
-        assert_eq!(f.max_us, Some(60.0));
+        let near = |v: Option<f64>, want: f64| v.is_some_and(|v| v >= want && v <= want * 1.001);
+        assert!(near(f.p50_us, 5.0), "{:?}", f.p50_us);
+        assert!(near(f.p90_us, 6.0), "{:?}", f.p90_us);
+        assert!(near(f.p99_us, 6.0), "{:?}", f.p99_us);
+        assert!(near(f.max_us, 60.0), "{:?}", f.max_us);
         assert_eq!(f.late_share, Some(0.01));
         // Two threads: counts add up.
         let two = parse(

@@ -171,42 +171,30 @@ fn run_json(
     })
 }
 
-/// Figures of one `timing` histogram of `run --json`.
-fn figures(h: &logs::LatencySummary) -> Figures {
-    Figures {
-        p50_us: h.p50_us,
-        p90_us: h.p90_us,
-        p99_us: h.p99_us,
-        max_us: h.max_us,
-        late_share: None,
-        count: h.count,
-    }
-}
-
 /// Reads the figures of a real-time `run --json` object.
 #[must_use]
 pub fn from_run_json(v: &RunJson) -> ExecutiveFigures {
     let t = &v.timing;
-    let mut wakeup = figures(&t.wakeup);
+    let mut wakeup = Figures::from(&t.wakeup);
     // Like cyclictest's: late wake-ups among the wake-ups from a sleep.
     // (Overdue cycles run at once to catch up, where cyclictest skips.)
     let late = v.misses.late_wakeups;
     wakeup.late_share = (wakeup.count > 0).then(|| late as f64 / wakeup.count as f64);
     ExecutiveFigures {
         wakeup,
-        round_trip: figures(&t.round_trip),
+        round_trip: Figures::from(&t.round_trip),
         cycles: v.cycles,
         catch_up: v.misses.catch_up,
         controller_late: v.misses.controller_late,
         logger_dropped: v.logger_dropped,
         timing: StageFigures {
-            wakeup: figures(&t.wakeup),
-            release_lag: figures(&t.release_lag),
-            state_to_controller: figures(&t.state_to_controller),
-            controller_compute: figures(&t.controller_compute),
-            wrench_to_apply: figures(&t.wrench_to_apply),
-            cycle: figures(&t.cycle),
-            round_trip: figures(&t.round_trip),
+            wakeup: Figures::from(&t.wakeup),
+            release_lag: Figures::from(&t.release_lag),
+            state_to_controller: Figures::from(&t.state_to_controller),
+            controller_compute: Figures::from(&t.controller_compute),
+            wrench_to_apply: Figures::from(&t.wrench_to_apply),
+            cycle: Figures::from(&t.cycle),
+            round_trip: Figures::from(&t.round_trip),
         },
         cpu_time_s: ProcessCpu::of_run(v),
     }

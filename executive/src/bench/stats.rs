@@ -21,47 +21,28 @@ pub struct Figures {
     pub count: u64,
 }
 
-/// Figures from a histogram of `(value [µs], count)` buckets in increasing
-/// order. With `late_above_us`, the late share counts the samples in the
-/// buckets above it (a wake-up later than T/2: `late_above_us` = T/2).
-///
-/// A percentile is the first bucket at which the cumulative count reaches
-/// that fraction of the total; the maximum is the last non-empty bucket.
+/// Figures of a histogram of `(µs, count)` buckets (cyclictest's),
+/// read into the same instrument as the executive's own timings
+/// (`logs::Latency`, HdrHistogram at 3 significant digits), so both sides
+/// of a ratio are quantised alike; the late share counts the buckets above
+/// `late_above_us`.
 #[must_use]
 pub fn from_histogram(hist: &[(u64, u64)], late_above_us: Option<u64>) -> Figures {
-    let total: u64 = hist.iter().map(|&(_, c)| c).sum();
-    let mut f = Figures {
-        count: total,
-        ..Figures::default()
-    };
-    if total == 0 {
-        return f;
-    }
-    // Per mille, exact in integers: acc / total >= q / 1000.
-    let reached = |acc: u64, per_mille: u64| {
-        u128::from(acc) * 1000 >= u128::from(total) * u128::from(per_mille)
-    };
-    let (mut acc, mut late) = (0u64, 0u64);
-    for &(us, c) in hist {
-        acc += c;
-        let v = Some(us as f64);
-        if f.p50_us.is_none() && reached(acc, 500) {
-            f.p50_us = v;
-        }
-        if f.p90_us.is_none() && reached(acc, 900) {
-            f.p90_us = v;
-        }
-        if f.p99_us.is_none() && reached(acc, 990) {
-            f.p99_us = v;
-        }
-        if c > 0 {
-            f.max_us = v;
+    let mut latency = logs::Latency::new();
+    let mut late = 0u64;
+    for &(us, count) in hist {
+        if count > 0 {
+            latency.record_n(us.saturating_mul(1000), count);
         }
         if late_above_us.is_some_and(|t| us > t) {
-            late += c;
+            late += count;
         }
     }
-    f.late_share = late_above_us.map(|_| late as f64 / total as f64);
+    let summary = latency.summary();
+    let mut f = Figures::from(&summary);
+    f.late_share = late_above_us
+        .filter(|_| summary.count > 0)
+        .map(|_| late as f64 / summary.count as f64);
     f
 }
 
@@ -110,10 +91,16 @@ mod tests {
         let hist = [(10, 50), (20, 40), (25, 0), (30, 9), (600, 1), (700, 0)];
         let f = from_histogram(&hist, Some(500));
         assert_eq!(f.count, 100);
-        assert_eq!(f.p50_us, Some(10.0));
-        assert_eq!(f.p90_us, Some(20.0));
-        assert_eq!(f.p99_us, Some(30.0));
-        assert_eq!(f.max_us, Some(600.0), "the last non-empty bucket");
+        // HdrHistogram at 3 significant digits: each within 0.1 % above.
+        let near = |v: Option<f64>, want: f64| v.is_some_and(|v| v >= want && v <= want * 1.001);
+        assert!(near(f.p50_us, 10.0), "{:?}", f.p50_us);
+        assert!(near(f.p90_us, 20.0), "{:?}", f.p90_us);
+        assert!(near(f.p99_us, 30.0), "{:?}", f.p99_us);
+        assert!(
+            near(f.max_us, 600.0),
+            "the last non-empty bucket: {:?}",
+            f.max_us
+        );
         assert_eq!(f.late_share, Some(0.01));
         // The bucket at exactly T/2 is not late.
         let f = from_histogram(&[(500, 1), (501, 1)], Some(500));

@@ -137,25 +137,23 @@ pub struct LoopOutput {
 pub struct MavlinkTally {
     /// The bridge's counts, as last reported.
     pub last: io::wire::MavlinkFigures,
-    /// The age of each cycle's applied command [ns].
-    pub ages: hdrhistogram::Histogram<u64>,
+    /// The age of each cycle's applied command [ns], in the histogram the
+    /// run's timings use (made here, before the cycles, so recording never
+    /// allocates).
+    pub ages: logs::Latency,
 }
 
 impl MavlinkTally {
-    /// Empty; the histogram is made here, before the cycles, so recording
-    /// never allocates (ages up to a minute, 3 significant digits).
     fn new() -> anyhow::Result<Self> {
         Ok(Self {
             last: io::wire::MavlinkFigures::default(),
-            ages: hdrhistogram::Histogram::new_with_bounds(1, 60_000_000_000, 3)
-                .map_err(|e| anyhow::anyhow!("command age histogram: {e}"))?,
+            ages: logs::Latency::new(),
         })
     }
 
     fn add(&mut self, w: &WrenchMessage) {
         self.last = w.mavlink;
-        // Saturates at the top of the range rather than growing.
-        self.ages.saturating_record(w.mavlink.command_age_ns.max(1));
+        self.ages.record(w.mavlink.command_age_ns);
     }
 }
 

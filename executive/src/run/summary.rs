@@ -218,8 +218,8 @@ pub struct AgeJson {
 impl MavlinkJson {
     /// From the bridge's last figures and the ages the loop recorded.
     #[must_use]
-    pub fn new(f: &io::wire::MavlinkFigures, ages: &hdrhistogram::Histogram<u64>) -> Self {
-        let us = |q: f64| (!ages.is_empty()).then(|| ages.value_at_quantile(q) as f64 / 1e3);
+    pub fn new(f: &io::wire::MavlinkFigures, ages: &logs::Latency) -> Self {
+        let ages = ages.summary();
         Self {
             messages: MavlinkMessagesJson {
                 hil_sensor: f.sensor_sent,
@@ -237,9 +237,9 @@ impl MavlinkJson {
             garbled: f.garbled,
             late_sends: f.late_sends,
             command_age_us: AgeJson {
-                p50: us(0.5),
-                p99: us(0.99),
-                max: (!ages.is_empty()).then(|| ages.max() as f64 / 1e3),
+                p50: ages.p50_us,
+                p99: ages.p99_us,
+                max: ages.max_us,
             },
         }
     }
