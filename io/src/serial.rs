@@ -427,6 +427,9 @@ pub struct SlcanLink {
     damage_next: bool,
 }
 
+/// How long a board's SLCAN end has to answer an adapter command.
+const ADAPTER_ANSWER: Duration = Duration::from_millis(100);
+
 impl SlcanLink {
     /// An SLCAN link over `port`. The host end sets the adapter's CAN bit
     /// rate and opens its channel (`C`, `S<n>`, `O`), and fails with a
@@ -535,8 +538,17 @@ impl MessageLink for SlcanLink {
                 }
                 Ok(Line::Other) if self.end == End::Board => {
                     // The host's adapter commands (S, O, C, ...): answer as
-                    // an adapter would.
-                    self.port.write_all(b"\r", deadline_ns)?;
+                    // an adapter would, by a deadline of the answer's own:
+                    // the read's may have passed already on a loaded host,
+                    // which is no reason to fail the read. An answer the
+                    // line will not take in time is dropped, as an
+                    // adapter's would be (the host reads them only while it
+                    // opens, and opens without them).
+                    let answer_by = crate::clock::after(ADAPTER_ANSWER);
+                    match self.port.write_all(b"\r", answer_by) {
+                        Ok(()) | Err(SerialError::WriteTimeout { .. }) => {}
+                        Err(e) => return Err(e),
+                    }
                 }
                 Ok(_) => {}
                 Err(LineError::TooLong) => self.counts.oversize += 1,

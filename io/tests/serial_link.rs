@@ -171,3 +171,32 @@ fn a_damaged_message_is_refused_and_the_next_one_reads() {
         assert!(c.rejected() >= 1, "{scheme}: and counted: {c:?}");
     }
 }
+
+#[test]
+fn a_board_answers_adapter_commands_even_when_its_read_deadline_has_passed() {
+    use io::serial::{End, Port, SlcanLink};
+    let mut board =
+        SlcanLink::on(Port::open_pty().expect("pty"), End::Board, 1_000_000).expect("board");
+    let path = board.path().to_string();
+    let mut host = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&path)
+        .expect("the host's end");
+    host.write_all(b"C\rS8\rO\r").expect("adapter commands");
+    std::thread::sleep(Duration::from_millis(20));
+    // A loaded host: the read gets to the commands only after its deadline.
+    // Reading them must not fail over the answers' writes.
+    let mut deadline = io::clock::monotonic_ns();
+    for _ in 0..3 {
+        match board.receive_until(deadline) {
+            Ok(None) => {}
+            other => panic!("{other:?}"),
+        }
+        deadline = soon(20);
+    }
+    let mut answers = [0u8; 3];
+    use std::io::Read as _;
+    host.read_exact(&mut answers).expect("three answers");
+    assert_eq!(&answers, b"\r\r\r");
+}
