@@ -22,7 +22,7 @@ use io::link::board::{
 use io::link::message::{Hello, HelloStatus};
 use io::link::{Body, Message, Role, StateBody, WrenchBody};
 use io::over_link::vehicle_state;
-use io::serial::{End, MessageLink, SerialError};
+use io::serial::{End, LinkError, MessageLink};
 use io::spec::LinkSpec;
 
 use crate::config::Scenario;
@@ -339,12 +339,12 @@ impl<'a, C: Clock> Board<'a, C> {
             // A reply the link writes while it reads (an SLCAN adapter's
             // answer) missed its deadline: lost, as a frame of ours would
             // be (below), and no reason to end the board.
-            Err(SerialError::WriteTimeout { .. }) => {
+            Err(LinkError::WriteTimeout { .. }) => {
                 self.unwritten += 1;
                 return Ok(());
             }
             // The host closed its end between runs: wait for the next one.
-            Err(SerialError::Disconnected { .. }) if self.options.link.is_pty() => {
+            Err(LinkError::Disconnected { .. }) if self.options.link.is_pty() => {
                 std::thread::sleep(Duration::from_millis(50));
                 return Ok(());
             }
@@ -393,7 +393,7 @@ impl<'a, C: Clock> Board<'a, C> {
             // after a run): the host sees the gap and its rules cover it
             // (a cycle falls back, a heartbeat goes unanswered). A board
             // serves on; it does not end over one frame.
-            Some(SerialError::WriteTimeout { .. }) => {
+            Some(LinkError::WriteTimeout { .. }) => {
                 self.unwritten += 1;
                 if self.unwritten == 1 {
                     eprintln!(
@@ -402,7 +402,7 @@ impl<'a, C: Clock> Board<'a, C> {
                 }
             }
             // The host closed its end between runs: as for a read.
-            Some(SerialError::Disconnected { .. }) if self.options.link.is_pty() => {}
+            Some(LinkError::Disconnected { .. }) if self.options.link.is_pty() => {}
             Some(e) => return Err(e.into()),
         }
         if let Some(p) = self.progress {
@@ -473,17 +473,17 @@ mod tests {
     }
 
     impl MessageLink for FakeLink {
-        fn send(&mut self, m: &Message, _: u64) -> Result<usize, SerialError> {
+        fn send(&mut self, m: &Message, _: u64) -> Result<usize, LinkError> {
             self.sends += 1;
             if self.timed_out.contains(&(self.sends - 1)) {
-                return Err(SerialError::WriteTimeout {
+                return Err(LinkError::WriteTimeout {
                     path: "/dev/fake".to_string(),
                 });
             }
             self.sent.push(*m);
             Ok(1)
         }
-        fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
+        fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, LinkError> {
             match self.inbox.front() {
                 Some(&(at, m)) if at <= deadline_ns => {
                     self.inbox.pop_front();

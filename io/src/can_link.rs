@@ -15,7 +15,7 @@ use socketcan::{
 use crate::link::can::{split_message, CanId, CanKind, Reassembler};
 use crate::link::serial::FrameCounts;
 use crate::link::Message;
-use crate::serial::{nodes, wait_fd, End, MessageLink, SerialError};
+use crate::serial::{nodes, wait_fd, End, LinkError, MessageLink};
 
 /// octolink on a SocketCAN interface.
 pub struct CanLink {
@@ -30,8 +30,8 @@ pub struct CanLink {
 
 impl CanLink {
     /// Opens `iface` (classic frames, or FD frames with `fd`).
-    pub fn open(iface: &str, fd: bool, end: End) -> Result<Self, SerialError> {
-        let fail = |e: std::io::Error| SerialError::Open {
+    pub fn open(iface: &str, fd: bool, end: End) -> Result<Self, LinkError> {
+        let fail = |e: std::io::Error| LinkError::Open {
             path: format!("CAN interface {iface}"),
             reason: e.to_string(),
         };
@@ -48,8 +48,8 @@ impl CanLink {
         })
     }
 
-    fn io_error(&self, e: std::io::Error) -> SerialError {
-        SerialError::Io {
+    fn io_error(&self, e: std::io::Error) -> LinkError {
+        LinkError::Io {
             path: format!("CAN interface {}", self.iface),
             source: e,
         }
@@ -63,7 +63,7 @@ impl CanLink {
 }
 
 impl MessageLink for CanLink {
-    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, LinkError> {
         let mut frames = [(0u32, [0u8; 64], 0usize); 32];
         let mut n = 0;
         let (source, destination) = nodes(self.end);
@@ -99,7 +99,7 @@ impl MessageLink for CanLink {
                     Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                         let left = crate::clock::until(deadline_ns);
                         if left.is_zero() || !self.ready(nix::poll::PollFlags::POLLOUT, left) {
-                            return Err(SerialError::WriteTimeout {
+                            return Err(LinkError::WriteTimeout {
                                 path: format!("CAN interface {}", self.iface),
                             });
                         }
@@ -112,7 +112,7 @@ impl MessageLink for CanLink {
         Ok(bytes)
     }
 
-    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, LinkError> {
         let (me, _) = nodes(self.end);
         loop {
             let frame = match self.socket.read_frame() {

@@ -11,6 +11,8 @@
 //! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory;
 //! - [`serial`] (feature `serial`, default): octolink over serial ports and
 //!   pseudo-terminals;
+//! - [`link_error`]: [`LinkError`], why any of those links failed, with its
+//!   kind;
 //! - [`spec`]: the grammar that names a link (`serial:PATH[@BAUD]`, ...);
 //! - [`can_link`] (feature `socketcan`, default): octolink over SocketCAN;
 //! - [`over_link`] (`no_std`): the one mapping between the wire messages
@@ -34,6 +36,8 @@ pub mod ipc;
 pub mod link;
 #[cfg(feature = "serial")]
 pub mod link_channel;
+#[cfg(feature = "serial")]
+pub mod link_error;
 #[cfg(feature = "mavlink")]
 pub mod mavlink;
 pub mod over_link;
@@ -44,3 +48,6 @@ pub mod spec;
 #[cfg(feature = "std")]
 pub mod transport;
 pub mod wire;
+
+#[cfg(feature = "serial")]
+pub use link_error::LinkError;

@@ -5,13 +5,13 @@
 //! same conformance tests. The host's bridges carry every cycle through
 //! it; the handshake and the clock probes go through [`LinkChannel::link`].
 //! It counts what it hears, for the bridge's silence watch, and reports a
-//! peer's `BYE` as the end of the session ([`SerialError::SessionEnded`]).
+//! peer's `BYE` as the end of the session ([`LinkError::SessionEnded`]).
 
 use std::time::Duration;
 
 use crate::link::{Body, Precision, TimeBlock};
 use crate::over_link::OverLink;
-use crate::serial::{MessageLink, SerialError};
+use crate::serial::{LinkError, MessageLink};
 use crate::transport::{Delivery, Receiver, Sender};
 
 /// A link used through the transport contract.
@@ -71,7 +71,7 @@ impl LinkChannel {
         &mut self,
         message: &T,
         deadline_ns: u64,
-    ) -> Result<usize, SerialError> {
+    ) -> Result<usize, LinkError> {
         self.link
             .send(&message.to_message(self.precision), deadline_ns)
     }
@@ -95,9 +95,9 @@ impl LinkChannel {
 }
 
 impl<T: OverLink> Sender<T> for LinkChannel {
-    type Error = SerialError;
+    type Error = LinkError;
 
-    fn send(&mut self, message: &T) -> Result<(), SerialError> {
+    fn send(&mut self, message: &T) -> Result<(), LinkError> {
         let m = message.to_message(self.precision);
         self.link.send(&m, crate::clock::after(self.send_within))?;
         Ok(())
@@ -105,20 +105,20 @@ impl<T: OverLink> Sender<T> for LinkChannel {
 }
 
 impl<T: OverLink> Receiver<T> for LinkChannel {
-    type Error = SerialError;
+    type Error = LinkError;
 
     fn delivery(&self) -> Delivery {
         Delivery::Queue
     }
 
-    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<T>, SerialError> {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<T>, LinkError> {
         // Messages of other kinds (a handshake, a heartbeat) are not this
         // channel's: skipped, but heard. A `BYE` ends the session, and with
         // it everything this channel was waiting for.
         while let Some(m) = self.link.receive_until(deadline_ns)? {
             self.heard += 1;
             if let Body::Bye { reason } = m.body {
-                return Err(SerialError::SessionEnded {
+                return Err(LinkError::SessionEnded {
                     path: self.link.path().to_string(),
                     reason,
                 });
@@ -138,7 +138,7 @@ impl<T: OverLink> Receiver<T> for LinkChannel {
         Ok(None)
     }
 
-    fn try_receive(&mut self) -> Result<Option<T>, SerialError> {
+    fn try_receive(&mut self) -> Result<Option<T>, LinkError> {
         <Self as Receiver<T>>::receive_until(self, crate::clock::monotonic_ns())
     }
 }
@@ -156,10 +156,10 @@ mod tests {
     struct Scripted(VecDeque<Message>);
 
     impl MessageLink for Scripted {
-        fn send(&mut self, _: &Message, _: u64) -> Result<usize, SerialError> {
+        fn send(&mut self, _: &Message, _: u64) -> Result<usize, LinkError> {
             Ok(0)
         }
-        fn receive_until(&mut self, _: u64) -> Result<Option<Message>, SerialError> {
+        fn receive_until(&mut self, _: u64) -> Result<Option<Message>, LinkError> {
             Ok(self.0.pop_front())
         }
         fn path(&self) -> &str {
@@ -220,7 +220,7 @@ mod tests {
         let e = <LinkChannel as Receiver<WrenchMessage>>::receive_until(&mut c, 0)
             .expect_err("a BYE is the end of the session");
         assert!(
-            matches!(e, SerialError::SessionEnded { reason: 2, .. }),
+            matches!(e, LinkError::SessionEnded { reason: 2, .. }),
             "{e}"
         );
         assert!(e.to_string().contains("stopped hearing its peer"), "{e}");

@@ -19,64 +19,11 @@ use crate::link::can::{split_message, CanId, CanKind, Reassembler};
 use crate::link::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
 use crate::link::slcan::{self, Line, LineDecoder, LineError};
 use crate::link::Message;
-use crate::transport::{ErrorKind, TransportError};
 
 /// The default baud rate of a serial link.
 pub const DEFAULT_BAUD: u32 = 921_600;
 
-/// A serial, SLCAN or CAN link that failed.
-#[derive(Debug, thiserror::Error)]
-pub enum SerialError {
-    /// The port could not be opened or set up.
-    #[error("link {path}: {reason}")]
-    Open {
-        /// The port.
-        path: String,
-        /// Why.
-        reason: String,
-    },
-    /// The peer hung up (a pseudo-terminal closed, a USB device unplugged).
-    #[error("link {path}: the other end is gone ({reason})")]
-    Disconnected {
-        /// The port.
-        path: String,
-        /// What the system said.
-        reason: String,
-    },
-    /// A write did not finish by its deadline (the peer stopped reading).
-    #[error("link {path}: a frame could not be written by its deadline")]
-    WriteTimeout {
-        /// The port.
-        path: String,
-    },
-    /// The peer ended the session (`BYE`) while this side still needed it.
-    #[error("link {path}: the peer ended the session (BYE reason {reason}: {})", crate::link::message::bye_reason(*reason))]
-    SessionEnded {
-        /// The port.
-        path: String,
-        /// The `BYE`'s reason code.
-        reason: u8,
-    },
-    /// Any other I/O error.
-    #[error("link {path}: {source}")]
-    Io {
-        /// The port.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
-}
-
-impl TransportError for SerialError {
-    fn kind(&self) -> ErrorKind {
-        match self {
-            Self::Open { .. } => ErrorKind::Setup,
-            Self::Disconnected { .. } | Self::SessionEnded { .. } => ErrorKind::Disconnected,
-            Self::WriteTimeout { .. } => ErrorKind::Overflow,
-            Self::Io { .. } => ErrorKind::Other,
-        }
-    }
-}
+pub use crate::link_error::LinkError;
 
 /// The bytes of one end of a serial line.
 pub struct Port {
@@ -104,11 +51,11 @@ fn is_hangup(e: &std::io::Error) -> bool {
 
 impl Port {
     /// Opens a serial device (or the path of a pseudo-terminal) at `baud`.
-    pub fn open(path: &str, baud: u32) -> Result<Self, SerialError> {
+    pub fn open(path: &str, baud: u32) -> Result<Self, LinkError> {
         let port = serialport::new(path, baud)
             .timeout(Duration::from_millis(10))
             .open_native()
-            .map_err(|e| SerialError::Open {
+            .map_err(|e| LinkError::Open {
                 path: path.to_string(),
                 reason: e.to_string(),
             })?;
@@ -117,13 +64,13 @@ impl Port {
 
     /// Creates a new pseudo-terminal and takes its controlling end; a peer
     /// opens [`Port::path`] as if it were a serial device.
-    pub fn open_pty() -> Result<Self, SerialError> {
-        let fail = |e: serialport::Error| SerialError::Open {
+    pub fn open_pty() -> Result<Self, LinkError> {
+        let fail = |e: serialport::Error| LinkError::Open {
             path: "a new pseudo-terminal".to_string(),
             reason: e.to_string(),
         };
         let (master, slave) = TTYPort::pair().map_err(fail)?;
-        let path = slave.name().ok_or_else(|| SerialError::Open {
+        let path = slave.name().ok_or_else(|| LinkError::Open {
             path: "a new pseudo-terminal".to_string(),
             reason: "it has no name".to_string(),
         })?;
@@ -155,14 +102,14 @@ impl Port {
         self.pace_bytes_per_s = baud.map(|b| f64::from(b) / 10.0);
     }
 
-    fn io_error(&self, e: std::io::Error) -> SerialError {
+    fn io_error(&self, e: std::io::Error) -> LinkError {
         if is_hangup(&e) {
-            SerialError::Disconnected {
+            LinkError::Disconnected {
                 path: self.path.clone(),
                 reason: e.to_string(),
             }
         } else {
-            SerialError::Io {
+            LinkError::Io {
                 path: self.path.clone(),
                 source: e,
             }
@@ -170,7 +117,7 @@ impl Port {
     }
 
     /// Writes all of `bytes`, giving up at `deadline_ns` (CLOCK_MONOTONIC).
-    pub fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), SerialError> {
+    pub fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), LinkError> {
         // Paced: the bytes take the line for their length at the byte rate,
         // as a real UART's would, and reach the peer when the last one
         // does: so the write waits out their time on the line first.
@@ -185,7 +132,7 @@ impl Port {
         while at < bytes.len() {
             let left = crate::clock::until(deadline_ns);
             if left.is_zero() {
-                return Err(SerialError::WriteTimeout {
+                return Err(LinkError::WriteTimeout {
                     path: self.path.clone(),
                 });
             }
@@ -194,7 +141,7 @@ impl Port {
                 .map_err(|e| self.io_error(e.into()))?;
             match self.port.write(&bytes[at..]) {
                 Ok(0) => {
-                    return Err(SerialError::Disconnected {
+                    return Err(LinkError::Disconnected {
                         path: self.path.clone(),
                         reason: "write returned 0".to_string(),
                     })
@@ -221,7 +168,7 @@ impl Port {
     /// Whatever bytes are there, into `buf`: those already read first, else
     /// one read once the port is readable; 0 when nothing came by
     /// `deadline_ns` (CLOCK_MONOTONIC).
-    pub fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, SerialError> {
+    pub fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, LinkError> {
         let mut n = 0;
         while n < buf.len() {
             let waited = if n == 0 { deadline_ns } else { 0 };
@@ -240,7 +187,7 @@ impl Port {
     }
 
     /// The next byte, waiting no later than `deadline_ns` (CLOCK_MONOTONIC).
-    pub fn next_byte(&mut self, deadline_ns: u64) -> Result<Option<u8>, SerialError> {
+    pub fn next_byte(&mut self, deadline_ns: u64) -> Result<Option<u8>, LinkError> {
         loop {
             if self.rx_at < self.rx_len {
                 self.rx_at += 1;
@@ -261,7 +208,7 @@ impl Port {
                 .map_err(|e| self.io_error(e.into()))?;
             let n = match self.port.read(&mut self.rx) {
                 Ok(0) => {
-                    return Err(SerialError::Disconnected {
+                    return Err(LinkError::Disconnected {
                         path: self.path.clone(),
                         reason: "end of file".to_string(),
                     })
@@ -309,10 +256,10 @@ pub(crate) fn wait_fd(
 pub trait MessageLink: Send {
     /// Sends one message, giving up at `deadline_ns` (CLOCK_MONOTONIC); returns the bytes it put
     /// on the line.
-    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError>;
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, LinkError>;
     /// The next message, waiting no later than `deadline_ns`; what is damaged
     /// or out of order is counted and skipped.
-    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError>;
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, LinkError>;
     /// The path a peer opens.
     fn path(&self) -> &str;
     /// What was received and thrown away, by cause.
@@ -334,12 +281,12 @@ pub struct SerialLink {
 
 impl SerialLink {
     /// Opens a serial device (or a pseudo-terminal's path) at `baud`.
-    pub fn open(path: &str, baud: u32) -> Result<Self, SerialError> {
+    pub fn open(path: &str, baud: u32) -> Result<Self, LinkError> {
         Ok(Self::on(Port::open(path, baud)?))
     }
 
     /// Creates a new pseudo-terminal; a peer opens [`MessageLink::path`].
-    pub fn open_pty() -> Result<Self, SerialError> {
+    pub fn open_pty() -> Result<Self, LinkError> {
         Ok(Self::on(Port::open_pty()?))
     }
 
@@ -355,14 +302,14 @@ impl SerialLink {
 }
 
 impl MessageLink for SerialLink {
-    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, LinkError> {
         let mut frame = [0u8; MAX_ENCODED_FRAME];
         let encode = if std::mem::take(&mut self.damage_next) {
             crate::link::serial::encode_damaged_frame
         } else {
             encode_frame
         };
-        let n = encode(message, &mut frame).map_err(|e| SerialError::Io {
+        let n = encode(message, &mut frame).map_err(|e| LinkError::Io {
             path: self.port.path.clone(),
             source: std::io::Error::other(format!("encoding: {e:?}")),
         })?;
@@ -370,7 +317,7 @@ impl MessageLink for SerialLink {
         Ok(n)
     }
 
-    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, LinkError> {
         while let Some(b) = self.port.next_byte(deadline_ns)? {
             if let Some(Ok(m)) = self.decoder.push(b) {
                 return Ok(Some(m));
@@ -434,7 +381,7 @@ impl SlcanLink {
     /// An SLCAN link over `port`. The host end sets the adapter's CAN bit
     /// rate and opens its channel (`C`, `S<n>`, `O`), and fails with a
     /// clear error if the adapter refuses.
-    pub fn on(port: Port, end: End, bitrate: u32) -> Result<Self, SerialError> {
+    pub fn on(port: Port, end: End, bitrate: u32) -> Result<Self, LinkError> {
         let mut link = Self {
             port,
             end,
@@ -444,7 +391,7 @@ impl SlcanLink {
             damage_next: false,
         };
         if end == End::Host {
-            let speed = slcan::bitrate_command(bitrate).ok_or_else(|| SerialError::Open {
+            let speed = slcan::bitrate_command(bitrate).ok_or_else(|| LinkError::Open {
                 path: link.port.path.clone(),
                 reason: format!("SLCAN has no CAN bit rate {bitrate}"),
             })?;
@@ -456,7 +403,7 @@ impl SlcanLink {
             let settle = crate::clock::after(Duration::from_millis(100));
             while let Some(b) = link.port.next_byte(settle)? {
                 if let Some(Ok(Line::Nack)) = link.lines.push(b) {
-                    return Err(SerialError::Open {
+                    return Err(LinkError::Open {
                         path: link.port.path.clone(),
                         reason: "the SLCAN adapter refused a command (C, S, O)".to_string(),
                     });
@@ -468,7 +415,7 @@ impl SlcanLink {
 }
 
 impl MessageLink for SlcanLink {
-    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, SerialError> {
+    fn send(&mut self, message: &Message, deadline_ns: u64) -> Result<usize, LinkError> {
         // Every frame's line, written in one go.
         let mut text = [0u8; 32 * slcan::MAX_LINE];
         let mut len = 0;
@@ -492,12 +439,12 @@ impl MessageLink for SlcanLink {
                 }
             },
         )
-        .map_err(|e| SerialError::Io {
+        .map_err(|e| LinkError::Io {
             path: self.port.path.clone(),
             source: std::io::Error::other(format!("encoding: {e:?}")),
         })?;
         if overflow {
-            return Err(SerialError::Io {
+            return Err(LinkError::Io {
                 path: self.port.path.clone(),
                 source: std::io::Error::other("a message longer than 32 CAN frames"),
             });
@@ -506,7 +453,7 @@ impl MessageLink for SlcanLink {
         Ok(len)
     }
 
-    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, SerialError> {
+    fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Message>, LinkError> {
         let (me, _) = nodes(self.end);
         while let Some(b) = self.port.next_byte(deadline_ns)? {
             let Some(line) = self.lines.push(b) else {
@@ -546,7 +493,7 @@ impl MessageLink for SlcanLink {
                     // opens, and opens without them).
                     let answer_by = crate::clock::after(ADAPTER_ANSWER);
                     match self.port.write_all(b"\r", answer_by) {
-                        Ok(()) | Err(SerialError::WriteTimeout { .. }) => {}
+                        Ok(()) | Err(LinkError::WriteTimeout { .. }) => {}
                         Err(e) => return Err(e),
                     }
                 }

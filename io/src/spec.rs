@@ -14,7 +14,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::serial::{MessageLink, SerialError, DEFAULT_BAUD};
+use crate::serial::{LinkError, MessageLink, DEFAULT_BAUD};
 
 /// The default CAN bit rate of an SLCAN adapter.
 pub const DEFAULT_CAN_BITRATE: u32 = 1_000_000;
@@ -67,10 +67,10 @@ const MORE_FORMS: &str = "";
 impl LinkSpec {
     /// Opens this link as `end`. A path of `pty` (the board's end only)
     /// makes a new pseudo-terminal, whose path the link then reports.
-    pub fn open(&self, end: crate::serial::End) -> Result<Box<dyn MessageLink>, SerialError> {
+    pub fn open(&self, end: crate::serial::End) -> Result<Box<dyn MessageLink>, LinkError> {
         use crate::serial::{End, Port, SerialLink, SlcanLink};
         if self.is_pty() && end == End::Host {
-            return Err(SerialError::Open {
+            return Err(LinkError::Open {
                 path: "pty".to_string(),
                 reason: format!(
                     "link {self}: `pty` is for the board emulator; give the run the path it printed"
@@ -87,14 +87,14 @@ impl LinkSpec {
         Ok(match self {
             #[cfg(feature = "mavlink")]
             Self::Mavlink(m) => {
-                return Err(SerialError::Open {
+                return Err(LinkError::Open {
                     path: m.to_string(),
                     reason: "a MAVLink link does not carry octolink".to_string(),
                 })
             }
             #[cfg(feature = "mavlink")]
             Self::Ardupilot(a) => {
-                return Err(SerialError::Open {
+                return Err(LinkError::Open {
                     path: a.to_string(),
                     reason: "an ArduPilot link does not carry octolink".to_string(),
                 })
@@ -109,7 +109,7 @@ impl LinkSpec {
             Self::Can { iface, fd } => Box::new(crate::can_link::CanLink::open(iface, *fd, end)?),
             #[cfg(not(feature = "socketcan"))]
             Self::Can { .. } => {
-                return Err(SerialError::Open {
+                return Err(LinkError::Open {
                     path: self.to_string(),
                     reason: "built without the socketcan feature".to_string(),
                 })

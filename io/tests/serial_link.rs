@@ -5,7 +5,7 @@ use std::io::Write as _;
 use std::time::{Duration, Instant};
 
 use io::link::{Body, Message, Precision, TimeBlock, WrenchBody};
-use io::serial::{MessageLink as _, SerialError, SerialLink};
+use io::serial::{LinkError, MessageLink as _, SerialLink};
 
 fn wrench(cycle: u32) -> Message {
     Message {
@@ -95,7 +95,7 @@ fn a_vanished_board_is_reported_not_waited_for() {
     let start = Instant::now();
     let r = host.receive_until(io::clock::after(Duration::from_millis(200)));
     assert!(
-        matches!(r, Err(SerialError::Disconnected { .. }) | Ok(None)),
+        matches!(r, Err(LinkError::Disconnected { .. }) | Ok(None)),
         "{r:?}"
     );
     assert!(start.elapsed() < Duration::from_secs(1));

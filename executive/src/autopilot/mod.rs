@@ -19,7 +19,7 @@ use io::mavlink::common::{
     COMMAND_LONG_DATA, HEARTBEAT_DATA, HIL_ACTUATOR_CONTROLS_DATA, HIL_STATE_QUATERNION_DATA,
 };
 use io::mavlink::{MavLink, MavMessage, MavlinkSpec};
-use io::serial::{End, SerialError};
+use io::serial::{End, LinkError};
 use plant::nalgebra::{Quaternion, Vector3};
 
 use self::flight::{Flight, Output, Phase, Truth};
@@ -237,7 +237,7 @@ pub fn run(
         {
             Ok(Some(r)) => r,
             Ok(None) => continue,
-            Err(SerialError::Disconnected { .. }) => break,
+            Err(LinkError::Disconnected { .. }) => break,
             Err(e) => return Err(e).context("the simulator's link"),
         };
         match r.message {

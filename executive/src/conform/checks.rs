@@ -252,7 +252,7 @@ pub fn silence<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
     let heard = match host.listen(Duration::from_nanos(SESSION_TIMEOUT_NS) + margin) {
         Ok(h) => h,
         // A board that closes the line has stopped cleanly.
-        Err(io::serial::SerialError::Disconnected { .. }) => {
+        Err(io::serial::LinkError::Disconnected { .. }) => {
             return Ok("the board closed the link".to_string())
         }
         Err(e) => return Err(link_error(e)),

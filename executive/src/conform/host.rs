@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use io::link::message::{Hello, HelloAck, VERSION};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
-use io::serial::{MessageLink, SerialError};
+use io::serial::{LinkError, MessageLink};
 
 use crate::rt::Clock;
 
@@ -60,7 +60,7 @@ impl<'a, C: Clock> Host<'a, C> {
     }
 
     /// Sends `m`.
-    pub fn send(&mut self, m: &Message) -> Result<(), SerialError> {
+    pub fn send(&mut self, m: &Message) -> Result<(), LinkError> {
         self.link.send(m, self.deadline(ANSWER_WITHIN))?;
         Ok(())
     }
@@ -73,7 +73,7 @@ impl<'a, C: Clock> Host<'a, C> {
         role: Role,
         version: u16,
         within: Duration,
-    ) -> Result<Option<HelloAck>, SerialError> {
+    ) -> Result<Option<HelloAck>, LinkError> {
         let session = self.next_session;
         self.next_session = self.next_session.wrapping_add(2);
         let hello = Message::outside_cycles(Body::Hello(Hello {
@@ -153,7 +153,7 @@ impl<'a, C: Clock> Host<'a, C> {
     /// Every answer to `cycle` that comes within [`ANSWER_WITHIN`], up to
     /// the number a board owes; other cycles' answers and other kinds are
     /// left out (heartbeats) or counted in `strays`.
-    pub fn collect(&mut self, cycle: u32, strays: &mut u32) -> Result<Vec<Message>, SerialError> {
+    pub fn collect(&mut self, cycle: u32, strays: &mut u32) -> Result<Vec<Message>, LinkError> {
         let want = self.answers_per_request();
         let give_up = self.deadline(ANSWER_WITHIN);
         let mut got = Vec::with_capacity(want);
@@ -171,14 +171,14 @@ impl<'a, C: Clock> Host<'a, C> {
     }
 
     /// Sends the request of `cycle` and collects its answers.
-    pub fn exchange(&mut self, cycle: u32, fallback: bool) -> Result<Vec<Message>, SerialError> {
+    pub fn exchange(&mut self, cycle: u32, fallback: bool) -> Result<Vec<Message>, LinkError> {
         let request = self.request(cycle, fallback);
         self.send(&request)?;
         self.collect(cycle, &mut 0)
     }
 
     /// Every message that comes within `within`.
-    pub fn listen(&mut self, within: Duration) -> Result<Vec<(u64, Message)>, SerialError> {
+    pub fn listen(&mut self, within: Duration) -> Result<Vec<(u64, Message)>, LinkError> {
         let give_up = self.deadline(within);
         let mut got = Vec::new();
         while let Some(m) = self.link.receive_until(give_up)? {
@@ -191,7 +191,7 @@ impl<'a, C: Clock> Host<'a, C> {
     pub fn listen_for(
         &mut self,
         want: impl Fn(&Message) -> bool,
-    ) -> Result<Option<Message>, SerialError> {
+    ) -> Result<Option<Message>, LinkError> {
         let give_up = self.clock.now_ns() + ns(ANSWER_WITHIN);
         while let Some(m) = self.link.receive_until(give_up)? {
             if want(&m) {
@@ -206,7 +206,7 @@ impl<'a, C: Clock> Host<'a, C> {
         &mut self,
         cycle: u32,
         within: Duration,
-    ) -> Result<Vec<Message>, SerialError> {
+    ) -> Result<Vec<Message>, LinkError> {
         let got = self.listen(within)?;
         Ok(got
             .into_iter()

@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use io::link::message::{HelloStatus, VERSION};
 use io::link::{Precision, Role};
-use io::serial::{End, SerialError};
+use io::serial::{End, LinkError};
 use io::spec::LinkSpec;
 use serde::Serialize;
 
@@ -87,7 +87,7 @@ pub enum ConformError {
     NoBoard(String),
     /// The link failed during the first handshake.
     #[error("link {0}: {1}")]
-    Link(String, SerialError),
+    Link(String, LinkError),
 }
 
 /// Runs every check against the board on `options.link`.

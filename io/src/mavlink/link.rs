@@ -10,7 +10,7 @@
 
 use super::frame::{write_v2, Scanned, Scanner, MAX_FRAME};
 use super::stream::ByteStream;
-use crate::serial::SerialError;
+use crate::serial::LinkError;
 use mavlink::dialects::common::MavMessage;
 use mavlink::MavHeader;
 
@@ -100,7 +100,7 @@ impl MavLink {
 
     /// Sends `message` as a MAVLink 2 frame by `deadline_ns`; returns its
     /// length in bytes.
-    pub fn send(&mut self, message: &MavMessage, deadline_ns: u64) -> Result<usize, SerialError> {
+    pub fn send(&mut self, message: &MavMessage, deadline_ns: u64) -> Result<usize, LinkError> {
         let header = MavHeader {
             system_id: u32::from(self.system_id),
             component_id: self.component_id,
@@ -113,13 +113,13 @@ impl MavLink {
     }
 
     /// Sends a frame someone else made, as it is (forwarding).
-    pub fn send_frame(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), SerialError> {
+    pub fn send_frame(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), LinkError> {
         self.stream.write_all(bytes, deadline_ns)
     }
 
     /// The next whole frame, waiting no later than `deadline_ns`; what is
     /// damaged is counted and skipped.
-    pub fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Received>, SerialError> {
+    pub fn receive_until(&mut self, deadline_ns: u64) -> Result<Option<Received>, LinkError> {
         loop {
             if let Some(r) = self.take_frame() {
                 return Ok(Some(r));

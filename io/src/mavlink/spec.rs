@@ -16,7 +16,7 @@ use std::str::FromStr;
 
 use super::link::MavLink;
 use super::stream::{resolve, Tcp, Udp};
-use crate::serial::{End, Port, SerialError, DEFAULT_BAUD};
+use crate::serial::{End, LinkError, Port, DEFAULT_BAUD};
 
 /// PX4 SITL's simulator port for instance 0.
 pub const DEFAULT_TCP_PORT: u16 = 4560;
@@ -136,14 +136,14 @@ impl MavlinkSpec {
 
     /// Opens this link as `end`, waiting for a peer (TCP) no later than
     /// `deadline_ns`. The host sends as a simulator, the board as PX4.
-    pub fn open(&self, end: End, deadline_ns: u64) -> Result<MavLink, SerialError> {
+    pub fn open(&self, end: End, deadline_ns: u64) -> Result<MavLink, LinkError> {
         let (system, component) = match end {
             End::Host => SIMULATOR_IDS,
             End::Board => AUTOPILOT_IDS,
         };
         let stream: Box<dyn super::stream::ByteStream> = match (self, end) {
             (Self::Serial { path, .. }, End::Host) if path == "pty" => {
-                return Err(SerialError::Open {
+                return Err(LinkError::Open {
                     path: "pty".to_string(),
                     reason: format!(
                         "link {self}: `pty` is for the board's side; give the run the path it printed"
@@ -155,7 +155,7 @@ impl MavlinkSpec {
             (Self::Tcp { addr }, End::Host) => Box::new(Tcp::accept(addr, deadline_ns)?),
             (Self::Tcp { addr }, End::Board) => Box::new(Tcp::connect(addr, deadline_ns)?),
             (Self::Udp { addr }, _) => {
-                let unspecified = resolve(addr).map_err(|e| SerialError::Open {
+                let unspecified = resolve(addr).map_err(|e| LinkError::Open {
                     path: addr.clone(),
                     reason: e.to_string(),
                 })?;

@@ -16,15 +16,15 @@ use std::time::Duration;
 use nix::poll::PollFlags;
 
 use crate::clock::{monotonic_ns, until};
-use crate::serial::{wait_fd, Port, SerialError};
+use crate::serial::{wait_fd, LinkError, Port};
 
 /// Bytes out and in, every wait bounded.
 pub trait ByteStream: Send {
     /// Writes all of `bytes`, giving up at `deadline_ns`.
-    fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), SerialError>;
+    fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), LinkError>;
     /// What has arrived, into `buf`, waiting no later than `deadline_ns` for
     /// the first byte; 0 when nothing came.
-    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, SerialError>;
+    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, LinkError>;
     /// Where the stream goes: a path or an address.
     fn describe(&self) -> &str;
     /// Datagrams dropped because they came from a stranger (UDP only).
@@ -34,10 +34,10 @@ pub trait ByteStream: Send {
 }
 
 impl ByteStream for Port {
-    fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), SerialError> {
+    fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), LinkError> {
         Port::write_all(self, bytes, deadline_ns)
     }
-    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, SerialError> {
+    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, LinkError> {
         Port::read_some(self, buf, deadline_ns)
     }
     fn describe(&self) -> &str {
@@ -45,24 +45,24 @@ impl ByteStream for Port {
     }
 }
 
-fn io_error(name: &str, e: std::io::Error) -> SerialError {
+fn io_error(name: &str, e: std::io::Error) -> LinkError {
     match e.kind() {
         std::io::ErrorKind::BrokenPipe
         | std::io::ErrorKind::ConnectionReset
         | std::io::ErrorKind::ConnectionAborted
-        | std::io::ErrorKind::UnexpectedEof => SerialError::Disconnected {
+        | std::io::ErrorKind::UnexpectedEof => LinkError::Disconnected {
             path: name.to_string(),
             reason: e.to_string(),
         },
-        _ => SerialError::Io {
+        _ => LinkError::Io {
             path: name.to_string(),
             source: e,
         },
     }
 }
 
-fn open_error(name: &str, reason: impl std::fmt::Display) -> SerialError {
-    SerialError::Open {
+fn open_error(name: &str, reason: impl std::fmt::Display) -> LinkError {
+    LinkError::Open {
         path: name.to_string(),
         reason: reason.to_string(),
     }
@@ -88,7 +88,7 @@ pub struct Tcp {
 }
 
 impl Tcp {
-    fn on(stream: TcpStream, name: String) -> Result<Self, SerialError> {
+    fn on(stream: TcpStream, name: String) -> Result<Self, LinkError> {
         stream
             .set_nodelay(true)
             .and_then(|()| stream.set_nonblocking(true))
@@ -98,7 +98,7 @@ impl Tcp {
 
     /// Listens on `addr` and takes the first connection that arrives by
     /// `deadline_ns` (octohil's side: PX4 SITL connects as a client).
-    pub fn accept(addr: &str, deadline_ns: u64) -> Result<Self, SerialError> {
+    pub fn accept(addr: &str, deadline_ns: u64) -> Result<Self, LinkError> {
         let name = format!("tcp {addr}");
         let listener = TcpListener::bind(addr).map_err(|e| open_error(&name, e))?;
         listener
@@ -127,7 +127,7 @@ impl Tcp {
 
     /// Connects to `addr`, retrying until `deadline_ns` (the board's side:
     /// how PX4 SITL reaches its simulator).
-    pub fn connect(addr: &str, deadline_ns: u64) -> Result<Self, SerialError> {
+    pub fn connect(addr: &str, deadline_ns: u64) -> Result<Self, LinkError> {
         let name = format!("tcp {addr}");
         loop {
             match TcpStream::connect(addr) {
@@ -140,7 +140,7 @@ impl Tcp {
 }
 
 impl ByteStream for Tcp {
-    fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), SerialError> {
+    fn write_all(&mut self, bytes: &[u8], deadline_ns: u64) -> Result<(), LinkError> {
         let mut at = 0;
         while at < bytes.len() {
             match self.stream.write(&bytes[at..]) {
@@ -149,7 +149,7 @@ impl ByteStream for Tcp {
                 Err(e) if would_block(&e) => {
                     let left = until(deadline_ns);
                     if left.is_zero() {
-                        return Err(SerialError::WriteTimeout {
+                        return Err(LinkError::WriteTimeout {
                             path: self.name.clone(),
                         });
                     }
@@ -161,7 +161,7 @@ impl ByteStream for Tcp {
         Ok(())
     }
 
-    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, SerialError> {
+    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, LinkError> {
         loop {
             match self.stream.read(buf) {
                 Ok(0) => {
@@ -196,12 +196,12 @@ pub struct Udp {
 impl Udp {
     /// Binds `addr` and answers whoever sends first (the peer is unknown,
     /// and writes are dropped, until then).
-    pub fn answering(addr: &str) -> Result<Self, SerialError> {
+    pub fn answering(addr: &str) -> Result<Self, LinkError> {
         Self::bound(addr, None, format!("udp {addr} (answering)"))
     }
 
     /// Sends to `addr` from an ephemeral port, first.
-    pub fn sending_to(addr: &str) -> Result<Self, SerialError> {
+    pub fn sending_to(addr: &str) -> Result<Self, LinkError> {
         let name = format!("udp {addr}");
         let peer = resolve(addr).map_err(|e| open_error(&name, e))?;
         let any = if peer.is_ipv4() {
@@ -212,7 +212,7 @@ impl Udp {
         Self::bound(any, Some(peer), name)
     }
 
-    fn bound(addr: &str, peer: Option<SocketAddr>, name: String) -> Result<Self, SerialError> {
+    fn bound(addr: &str, peer: Option<SocketAddr>, name: String) -> Result<Self, LinkError> {
         let socket = UdpSocket::bind(addr).map_err(|e| open_error(&name, e))?;
         socket
             .set_nonblocking(true)
@@ -240,7 +240,7 @@ pub fn resolve(addr: &str) -> std::io::Result<SocketAddr> {
 }
 
 impl ByteStream for Udp {
-    fn write_all(&mut self, bytes: &[u8], _deadline_ns: u64) -> Result<(), SerialError> {
+    fn write_all(&mut self, bytes: &[u8], _deadline_ns: u64) -> Result<(), LinkError> {
         let Some(peer) = self.peer else {
             return Ok(());
         };
@@ -254,7 +254,7 @@ impl ByteStream for Udp {
         }
     }
 
-    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, SerialError> {
+    fn read_some(&mut self, buf: &mut [u8], deadline_ns: u64) -> Result<usize, LinkError> {
         loop {
             match self.socket.recv_from(buf) {
                 Ok((n, from)) => match self.peer {

@@ -432,7 +432,7 @@ impl<'a, T: OverLink> Request<'a, T> {
             }
             if now >= self.next_repeat_ns {
                 match channel.send_by(self.message, self.deadline_ns) {
-                    Ok(_) | Err(io::serial::SerialError::WriteTimeout { .. }) => {}
+                    Ok(_) | Err(io::serial::LinkError::WriteTimeout { .. }) => {}
                     Err(e) => return Err(e.into()),
                 }
                 self.repeats += 1;
@@ -494,7 +494,7 @@ impl<C: Clock> ControllerBridge<'_, C> {
             // Too late to send this cycle's state (the bridge woke late, or
             // the line is full): this cycle goes unanswered, and the
             // executive applies its fallback. The next cycle tries again.
-            Err(io::serial::SerialError::WriteTimeout { .. }) => {
+            Err(io::serial::LinkError::WriteTimeout { .. }) => {
                 self.tally.late_sends += 1;
                 return Ok(None);
             }

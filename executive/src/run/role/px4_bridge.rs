@@ -122,7 +122,7 @@ impl<C: Clock> Px4Bridge<'_, C> {
     fn send(&mut self, m: &MavMessage, deadline: u64) -> anyhow::Result<()> {
         match self.link.send(m, deadline) {
             Ok(_) => Ok(()),
-            Err(io::serial::SerialError::WriteTimeout { .. }) => {
+            Err(io::serial::LinkError::WriteTimeout { .. }) => {
                 self.figures.late_sends = self.figures.late_sends.saturating_add(1);
                 Ok(())
             }
