@@ -181,27 +181,16 @@ impl Campaign {
             None => Config::default(),
         };
         let mut axes = Vec::new();
-        // As the configuration file spells them.
-        let spelled = |v: Result<toml::Value, toml::ser::Error>| v.map_err(|e| e.to_string());
         if let Some(laws) = f.laws {
-            let v = laws.iter().map(|l| spelled(toml::Value::try_from(l)));
-            let v = v
-                .collect::<Result<_, _>>()
-                .map_err(|why| CampaignError::Axis {
-                    axis: "laws".into(),
-                    why,
-                })?;
-            axes.push(axis("law", "controller.law", v)?);
+            axes.push(spelled("laws", "law", "controller.law", &laws)?);
         }
         if let Some(forms) = f.formulations {
-            let v = forms.iter().map(|l| spelled(toml::Value::try_from(l)));
-            let v = v
-                .collect::<Result<_, _>>()
-                .map_err(|why| CampaignError::Axis {
-                    axis: "formulations".into(),
-                    why,
-                })?;
-            axes.push(axis("formulation", "scenario.formulation", v)?);
+            axes.push(spelled(
+                "formulations",
+                "formulation",
+                "scenario.formulation",
+                &forms,
+            )?);
         }
         let mut written: Vec<_> = f.axes.into_iter().collect();
         written.sort_by_key(|(k, _)| k.span().start);
@@ -333,6 +322,25 @@ fn read(text: &str, file: &str) -> Result<CampaignFile, CampaignError> {
         file: file.to_string(),
         message: e.to_string().trim_end().to_string(),
     })
+}
+
+/// The axis of a `laws` or `formulations` list (`list` names it in
+/// errors), its values as the configuration file spells them.
+fn spelled<T: serde::Serialize>(
+    list: &str,
+    name: &str,
+    key: &str,
+    values: &[T],
+) -> Result<Axis, CampaignError> {
+    let values = values
+        .iter()
+        .map(toml::Value::try_from)
+        .collect::<Result<_, _>>()
+        .map_err(|e| CampaignError::Axis {
+            axis: list.into(),
+            why: e.to_string(),
+        })?;
+    axis(name, key, values)
 }
 
 fn axis(name: &str, key: &str, values: Vec<toml::Value>) -> Result<Axis, CampaignError> {
