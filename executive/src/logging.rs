@@ -196,6 +196,49 @@ pub fn open(
     LogSink::create_tapped(path, &info, metadata, &LogOptions::default(), tap)
 }
 
+/// The log of a run flown offline, as `sim` and a campaign fly it: no
+/// clock, so every cycle is waited for (nothing is dropped) and stamped as
+/// if released on its schedule from the moment the log was opened.
+pub struct OfflineLog {
+    sink: LogSink,
+    time: TimeBase,
+    detail: LogDetail,
+}
+
+impl OfflineLog {
+    /// Opens it (see [`open`]) with `mode` `sim`.
+    pub fn open(path: &Path, scenario: &Scenario, config: &Config) -> Result<Self, LogError> {
+        Ok(Self {
+            sink: open(path, scenario, config, "sim", None)?,
+            time: TimeBase {
+                start_unix_ns: unix_now_ns(),
+                period_ns: (1e9 / scenario.rate_hz).round() as u64,
+            },
+            detail: LogDetail::of(config),
+        })
+    }
+
+    /// Logs one cycle.
+    pub fn push(&self, c: &CycleRecord) {
+        let (timing, status) = (CycleTiming::default(), CycleStatus::default());
+        let scheduled = self.time.release(c.k);
+        self.sink.push_waiting(&cycle_log(
+            c,
+            (&self.time, self.detail),
+            scheduled,
+            &timing,
+            &status,
+        ));
+    }
+
+    /// Writes the summary and closes the file.
+    pub fn finish(self, summary_json: Option<String>) -> Result<(), LogError> {
+        self.sink
+            .finish(attachments(summary_json, None))
+            .map(|_| ())
+    }
+}
+
 /// The end-of-run attachments: the summary JSON and, for runs that measured
 /// timing, each histogram as an HdrHistogram interval log.
 #[must_use]

@@ -217,3 +217,39 @@ fn bad_campaigns_and_folders_are_named() {
     assert_eq!(merge.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("one campaign's shards"), "{stderr}");
 }
+
+#[test]
+fn asked_for_logs_each_run_leaves_one_that_reports_its_figures() {
+    let file = grid("grid-logs");
+    let (out, logs) = (temp("grid-logs-out"), temp("grid-logs-mcap"));
+    let (out, logs) = (out.to_str().expect("utf-8"), logs.to_str().expect("utf-8"));
+    ok(&[
+        "campaign", "run", &file, "--shard", "5/8", "--out", out, "--logs", logs,
+    ]);
+    // Shard 5 of 8 of the 24 runs: 5, 13, 21, and no other log.
+    let mut names: Vec<String> = std::fs::read_dir(logs)
+        .expect("the logs")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["run-13.mcap", "run-21.mcap", "run-5.mcap"]);
+    let line: Value = serde_json::from_str(
+        std::fs::read_to_string(format!("{out}/shard-5-of-8.jsonl"))
+            .expect("shard")
+            .lines()
+            .nth(1)
+            .expect("run 13"),
+    )
+    .expect("a line");
+    assert_eq!(line["run"], 13);
+    let report = json(&ok(&["report", &format!("{logs}/run-13.mcap"), "--json"]));
+    assert_eq!(report["seed"], line["params"]["seed"]);
+    assert_eq!(
+        report["position"]["steady_state_error_m"],
+        line["figures"]["position.steady_state_error_m"]
+    );
+    assert_eq!(
+        report["force_variance"][2],
+        line["figures"]["force_variance[2]"]
+    );
+}

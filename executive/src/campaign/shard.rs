@@ -39,9 +39,10 @@ impl ShardSummary {
     }
 }
 
-/// Flies run `n` of `c` and reports it as its line.
+/// Flies run `n` of `c` and reports it as its line; with `logs`, its MCAP
+/// log goes to `logs/run-N.mcap` (as `sim --log` writes one).
 #[must_use]
-pub fn fly(c: &Campaign, shard: Shard, n: u64) -> RunLine {
+pub fn fly(c: &Campaign, shard: Shard, n: u64, logs: Option<&Path>) -> RunLine {
     let mut line = RunLine {
         campaign: c.hash.clone(),
         runs: c.runs(),
@@ -57,19 +58,41 @@ pub fn fly(c: &Campaign, shard: Shard, n: u64) -> RunLine {
         figures: None,
         error: None,
     };
-    let scenario = c
-        .config(n)
-        .and_then(|config| Ok(config.scenario(&format!("campaign run {n}"))?));
-    let scenario = match scenario {
-        Ok(s) => s,
+    let built = c.config(n).and_then(|config| {
+        let scenario = config.scenario(&format!("campaign run {n}"))?;
+        Ok((config, scenario))
+    });
+    let (config, scenario) = match built {
+        Ok(b) => b,
         Err(e) => {
             line.error = Some(e.to_string());
             return line;
         }
     };
+    let log = match logs.map(|dir| {
+        let path = dir.join(format!("run-{n}.mcap"));
+        crate::logging::OfflineLog::open(&path, &scenario, &config)
+            .map_err(|e| format!("log {}: {e}", path.display()))
+    }) {
+        Some(Err(e)) => {
+            line.error = Some(e);
+            return line;
+        }
+        Some(Ok(l)) => Some(l),
+        None => None,
+    };
     let start = Instant::now();
-    let result = crate::sim::run(&scenario, |_| {});
+    let result = crate::sim::run(&scenario, |record| {
+        if let Some(l) = &log {
+            l.push(record);
+        }
+    });
     let report = RunReport::of_run(&scenario, &result, start.elapsed().as_secs_f64());
+    if let Some(l) = log {
+        if let Err(e) = l.finish(report.to_json().ok()) {
+            line.error = Some(format!("log of run {n}: {e}"));
+        }
+    }
     match serde_json::to_value(&report) {
         Ok(json) => {
             line.outcome = json["outcome"].as_str().map(str::to_string);
@@ -91,15 +114,19 @@ fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> Campaig
 }
 
 /// Flies `shard`'s runs of `c` on `threads` threads and writes
-/// `dir/shard-I-of-N.jsonl`; `progress` hears each finished run.
+/// `dir/shard-I-of-N.jsonl` (and with `logs`, each run's log there);
+/// `progress` hears each finished run.
 pub fn run_shard(
     c: &Campaign,
     shard: Shard,
     dir: &Path,
-    threads: usize,
+    (threads, logs): (usize, Option<&Path>),
     mut progress: impl FnMut(u64),
 ) -> Result<ShardSummary, CampaignError> {
     std::fs::create_dir_all(dir).map_err(io("cannot create the folder", dir))?;
+    if let Some(l) = logs {
+        std::fs::create_dir_all(l).map_err(io("cannot create the folder", l))?;
+    }
     let path = dir.join(shard.file_name());
     let partial = dir.join(format!(".{}.partial", shard.file_name()));
     let file = std::fs::File::create(&partial).map_err(io("cannot create", &partial))?;
@@ -112,7 +139,7 @@ pub fn run_shard(
     crate::batch::in_parallel(
         runs.len(),
         threads,
-        |i| fly(c, shard, runs[i]),
+        |i| fly(c, shard, runs[i], logs),
         |i, line| {
             waiting.insert(i, line);
             while let Some(line) = waiting.remove(&next) {
@@ -209,7 +236,7 @@ mod tests {
                 "{n} is a number of sim --json that no figure names"
             );
         }
-        let line = fly(&c, Shard::WHOLE, 0);
+        let line = fly(&c, Shard::WHOLE, 0, None);
         assert_eq!(line.outcome.as_deref(), Some("completed"));
         let figures = line.figures.expect("figures").0;
         assert_eq!(figures.len(), Figure::ALL.len());
@@ -223,7 +250,7 @@ mod tests {
         let text =
             "[axes]\n\"scenario.rate_hz\" = [1000.0, 1.0]\n\"scenario.duration_s\" = [20.0, 0.4]\n";
         let c = Campaign::parse(text, "c", None).expect("parses");
-        let line = fly(&c, Shard::WHOLE, 3);
+        let line = fly(&c, Shard::WHOLE, 3, None);
         assert!(line.error.is_some() && line.figures.is_none(), "{line:?}");
     }
 }

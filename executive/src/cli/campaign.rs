@@ -40,6 +40,10 @@ enum CampaignCommand {
         /// Worker threads [default: the number of cores].
         #[arg(long, value_name = "J")]
         jobs: Option<usize>,
+        /// Also write each run's MCAP log, LOGS/run-N.mcap (as `sim --log`
+        /// writes one; some 9 MB a 20-s run) [default: no logs].
+        #[arg(long, value_name = "LOGS")]
+        logs: Option<PathBuf>,
     },
     /// Check that DIR holds every run once and print each grid point's
     /// figures over its seeds, then every run (exit 1 if runs are missing).
@@ -68,12 +72,13 @@ pub(crate) fn campaign_command(args: &CampaignArgs) -> Result<ExitCode, UsageErr
             shard,
             out,
             jobs,
+            logs,
         } => {
             let c = campaign::load(file).map_err(usage)?;
             let threads =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let bar = progress(shard.runs(c.runs()).count() as u64);
-            let s = campaign::shard::run_shard(&c, *shard, out, threads, |_| {
+            let s = campaign::shard::run_shard(&c, *shard, out, (threads, logs.as_deref()), |_| {
                 if let Some(b) = &bar {
                     b.inc(1);
                 }

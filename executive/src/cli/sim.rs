@@ -65,30 +65,17 @@ pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
     let mut trace = open_trace(args.trace.as_deref(), false)?;
     let log = match &args.log {
         Some(p) => Some(
-            logging::open(p, &scenario, &config, "sim", None).map_err(|e| UsageError(e.into()))?,
+            logging::OfflineLog::open(p, &scenario, &config).map_err(|e| UsageError(e.into()))?,
         ),
         None => None,
     };
-    let time = logging::TimeBase {
-        start_unix_ns: executive::rt::host::unix_now_ns(),
-        period_ns: (1e9 / scenario.rate_hz).round() as u64,
-    };
     let start = Instant::now();
-    let (no_timing, no_status) = (logs::CycleTiming::default(), logs::CycleStatus::default());
     let result = sim::run(&scenario, |c| {
         if let Some(t) = trace.as_mut() {
             t.write(c);
         }
         if let Some(l) = &log {
-            // Nothing runs against a clock here: wait for room, lose nothing.
-            let scheduled = time.release(c.k);
-            l.push_waiting(&logging::cycle_log(
-                c,
-                (&time, logging::LogDetail::of(&config)),
-                scheduled,
-                &no_timing,
-                &no_status,
-            ));
+            l.push(c);
         }
     });
     let wall = start.elapsed().as_secs_f64();
@@ -97,8 +84,7 @@ pub(crate) fn sim_command(args: &SimArgs) -> Result<ExitCode, UsageError> {
         .with_log_and_memory(args.log.as_deref(), executive::rt::host::peak_rss_kib());
     if let (Some(l), Some(p)) = (log, &args.log) {
         let summary = report.to_json().ok();
-        l.finish(logging::attachments(summary, None))
-            .map_err(|e| UsageError(e.into()))?;
+        l.finish(summary).map_err(|e| UsageError(e.into()))?;
         eprintln!("octohil: log written to {}", p.display());
     }
     if args.json {
