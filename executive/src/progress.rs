@@ -211,9 +211,14 @@ fn draw(progress: &Progress, render: &Render, stop: &AtomicBool) {
         bar.set_style(style);
     }
     let start = Instant::now();
-    while !stop.load(Ordering::Relaxed) {
+    // Drawn once at least: a job done before this thread first ran (a
+    // short replay on a fast host) still shows its line.
+    loop {
         bar.set_message(render(&progress.counts(), start.elapsed().as_secs_f64()));
         bar.tick();
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
         std::thread::sleep(REDRAW);
     }
     bar.finish_and_clear();
