@@ -57,6 +57,34 @@ pub struct Home {
     pub altitude_m: f64,
 }
 
+impl Home {
+    /// The flat-earth projection, on the plane tangent at home: the
+    /// latitude and longitude [deg] of a point `north_m` north and
+    /// `east_m` east of it (a sphere of [`EARTH_RADIUS_M`]; over the few
+    /// hundred metres of a flight, far inside a GPS fix's error).
+    #[must_use]
+    pub fn lat_lon_deg(&self, north_m: f64, east_m: f64) -> (f64, f64) {
+        let lat0 = self.latitude_deg.to_radians();
+        (
+            self.latitude_deg + (north_m / EARTH_RADIUS_M).to_degrees(),
+            self.longitude_deg + (east_m / (EARTH_RADIUS_M * crate::math::cos(lat0))).to_degrees(),
+        )
+    }
+
+    /// Its inverse: how far north and east of home [m] a latitude and
+    /// longitude [deg] are.
+    #[must_use]
+    pub fn north_east_m(&self, latitude_deg: f64, longitude_deg: f64) -> (f64, f64) {
+        let lat0 = self.latitude_deg.to_radians();
+        (
+            (latitude_deg.to_radians() - lat0) * EARTH_RADIUS_M,
+            (longitude_deg.to_radians() - self.longitude_deg.to_radians())
+                * EARTH_RADIUS_M
+                * crate::math::cos(lat0),
+        )
+    }
+}
+
 impl Default for Home {
     /// PX4's default simulation home (Zürich).
     fn default() -> Self {
@@ -370,12 +398,7 @@ impl Sensors {
 
     /// Latitude and longitude [deg·1e7] of a model position.
     fn lat_lon_e7(&self, position: &Vector3<f64>) -> (i32, i32) {
-        let home = self.params.home;
-        let lat0 = home.latitude_deg.to_radians();
-        let (north, east) = (position.y, position.x);
-        let lat = home.latitude_deg + (north / EARTH_RADIUS_M).to_degrees();
-        let lon =
-            home.longitude_deg + (east / (EARTH_RADIUS_M * crate::math::cos(lat0))).to_degrees();
+        let (lat, lon) = self.params.home.lat_lon_deg(position.y, position.x);
         (to_i32(lat * 1e7), to_i32(lon * 1e7))
     }
 
@@ -460,6 +483,22 @@ pub fn pressure_altitude_m(pressure_pa: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_flat_earth_projection_and_its_inverse_undo_each_other() {
+        let home = Home::default();
+        for (n, e) in [(0.0, 0.0), (3.0, -4.0), (-250.0, 1000.0), (1000.0, 1000.0)] {
+            let (lat, lon) = home.lat_lon_deg(n, e);
+            let (n2, e2) = home.north_east_m(lat, lon);
+            assert!(
+                (n2 - n).abs() < 1e-6 && (e2 - e).abs() < 1e-6,
+                "{n} {e}: {n2} {e2}"
+            );
+        }
+        // One degree of latitude is R·π/180 north.
+        let (n, _) = home.north_east_m(home.latitude_deg + 1.0, home.longitude_deg);
+        assert!((n - EARTH_RADIUS_M * core::f64::consts::PI / 180.0).abs() < 1e-6);
+    }
     use crate::dual_quaternion::from_rotation_vector;
     use nalgebra::Quaternion;
 

@@ -25,7 +25,6 @@ use plant::nalgebra::{Quaternion, Vector3};
 use self::flight::{Flight, Output, Phase, Truth};
 use crate::config::Scenario;
 use crate::px4::session::HIL_STATE_QUATERNION_ID;
-use plant::sensors::EARTH_RADIUS_M;
 
 /// The home point, from the first ground truth.
 #[derive(Clone, Copy, Debug)]
@@ -36,15 +35,17 @@ struct Home {
 }
 
 impl Home {
-    /// The NED position of a ground-truth fix relative to home [m].
+    /// The NED position of a ground-truth fix relative to home [m], by the
+    /// plant's own flat-earth projection (`plant::sensors::Home`) undone.
     fn ned(&self, lat_e7: i32, lon_e7: i32, alt_mm: i32) -> Vector3<f64> {
-        let rad = |e7: i32| (f64::from(e7) * 1e-7).to_radians();
-        let lat0 = rad(self.lat_e7);
-        Vector3::new(
-            (rad(lat_e7) - lat0) * EARTH_RADIUS_M,
-            (rad(lon_e7) - rad(self.lon_e7)) * EARTH_RADIUS_M * lat0.cos(),
-            -f64::from(alt_mm - self.alt_mm) / 1000.0,
-        )
+        let deg = |e7: i32| f64::from(e7) * 1e-7;
+        let home = plant::sensors::Home {
+            latitude_deg: deg(self.lat_e7),
+            longitude_deg: deg(self.lon_e7),
+            altitude_m: f64::from(self.alt_mm) / 1000.0,
+        };
+        let (north, east) = home.north_east_m(deg(lat_e7), deg(lon_e7));
+        Vector3::new(north, east, -f64::from(alt_mm - self.alt_mm) / 1000.0)
     }
 }
 
