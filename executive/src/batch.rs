@@ -112,6 +112,22 @@ pub fn compare_rows(base: &Config, noise: &[NoisePreset]) -> Vec<Row> {
     rows
 }
 
+/// A bar of `runs` runs on stderr, when stderr is a terminal (sweeps,
+/// comparisons and campaign shards alike).
+#[must_use]
+pub fn runs_bar(runs: u64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(runs);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}")
+    {
+        bar.set_style(style);
+    }
+    Some(bar)
+}
+
 /// Runs every row on `threads` worker threads; results keep the rows' order.
 /// `source` names the configuration in errors.
 pub fn run_rows(rows: &[Row], threads: usize, source: &str) -> Result<Vec<RowResult>, ConfigError> {
@@ -119,17 +135,7 @@ pub fn run_rows(rows: &[Row], threads: usize, source: &str) -> Result<Vec<RowRes
         .iter()
         .map(|r| r.config.scenario(&format!("{source} (row {})", r.id)))
         .collect::<Result<Vec<_>, _>>()?;
-    let progress = if std::io::stderr().is_terminal() {
-        let bar = indicatif::ProgressBar::new(rows.len() as u64);
-        if let Ok(style) =
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}")
-        {
-            bar.set_style(style);
-        }
-        Some(bar)
-    } else {
-        None
-    };
+    let progress = runs_bar(rows.len() as u64);
     let mut results: Vec<Option<RowResult>> = vec![None; rows.len()];
     in_parallel(
         rows.len(),

@@ -336,13 +336,6 @@ impl<'a, C: Clock> Board<'a, C> {
         let wait_until = self.clock.now_ns() + HEARTBEAT_PERIOD_NS;
         let message = match self.link.receive_until(wait_until) {
             Ok(m) => m,
-            // A reply the link writes while it reads (an SLCAN adapter's
-            // answer) missed its deadline: lost, as a frame of ours would
-            // be (below), and no reason to end the board.
-            Err(LinkError::WriteTimeout { .. }) => {
-                self.unwritten += 1;
-                return Ok(());
-            }
             // The host closed its end between runs: wait for the next one.
             Err(LinkError::Disconnected { .. }) if self.options.link.is_pty() => {
                 std::thread::sleep(Duration::from_millis(50));

@@ -109,6 +109,21 @@ pub struct Folder {
     pub partials: Vec<String>,
 }
 
+impl Folder {
+    /// `; stopped before they finished ...: NAMES` when there are partial
+    /// files, else nothing: the tail of a merge's error.
+    fn partials_note(&self) -> String {
+        if self.partials.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; stopped before they finished (run them again): {}",
+                self.partials.join(", ")
+            )
+        }
+    }
+}
+
 fn fail(why: String) -> CampaignError {
     CampaignError::Merge(why)
 }
@@ -132,15 +147,10 @@ fn whole(folder: &Folder) -> Result<Vec<RunLine>, CampaignError> {
         }
     }
     let Some((first_name, first)) = lines.first().cloned() else {
-        let mut m = "no runs: the folder has no shard-I-of-N.jsonl with a line in it".to_string();
-        if !folder.partials.is_empty() {
-            let _ = write!(
-                m,
-                "; stopped before they finished (run them again): {}",
-                folder.partials.join(", ")
-            );
-        }
-        return Err(fail(m));
+        return Err(fail(format!(
+            "no runs: the folder has no shard-I-of-N.jsonl with a line in it{}",
+            folder.partials_note()
+        )));
     };
     for (name, l) in &lines {
         if (l.campaign.as_str(), l.runs) != (first.campaign.as_str(), first.runs) {
@@ -198,14 +208,7 @@ fn missing_message(
     if !absent.is_empty() {
         let _ = write!(m, "; absent: {}", absent.join(", "));
     }
-    if !folder.partials.is_empty() {
-        let _ = write!(
-            m,
-            "; stopped before they finished (run them again): {}",
-            folder.partials.join(", ")
-        );
-    }
-    m
+    m + &folder.partials_note()
 }
 
 /// Merges a folder's shards.

@@ -77,7 +77,7 @@ pub(crate) fn campaign_command(args: &CampaignArgs) -> Result<ExitCode, UsageErr
             let c = campaign::load(file).map_err(usage)?;
             let threads =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let bar = progress(shard.runs(c.runs()).count() as u64);
+            let bar = executive::batch::runs_bar(shard.runs(c.runs()).count() as u64);
             let s = campaign::shard::run_shard(&c, *shard, out, (threads, logs.as_deref()), |_| {
                 if let Some(b) = &bar {
                     b.inc(1);
@@ -129,20 +129,6 @@ fn merge(
         print!("{}", merged.to_text());
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn progress(runs: u64) -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal as _;
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(runs);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}")
-    {
-        bar.set_style(style);
-    }
-    Some(bar)
 }
 
 /// `plan`'s output.
