@@ -80,25 +80,90 @@ pub(crate) fn quiet_on_closed_stdout() {
 #[derive(Debug)]
 pub(crate) struct UsageError(pub(crate) anyhow::Error);
 
+/// The configuration key each flag of [`RunOptions`] (and, for `run`,
+/// of `RunArgs`) overrides: the help shows that key's embedded default,
+/// so a default is written once, in `config::schema`.
+const FLAG_KEYS: &[(&str, &str)] = &[
+    ("controller", "controller.law"),
+    ("noise", "scenario.noise"),
+    ("seed", "scenario.seed"),
+    ("formulation", "scenario.formulation"),
+    ("rate", "scenario.rate_hz"),
+    ("duration", "scenario.duration_s"),
+];
+
+/// [`FLAG_KEYS`] of `run` alone.
+const RUN_FLAG_KEYS: &[(&str, &str)] = &[
+    ("plant_substeps", "scenario.plant_substeps"),
+    ("policy", "executive.policy"),
+    ("stop_after", "executive.stop_after"),
+    ("priority", "executive.priority"),
+    ("link_precision", "executive.link_precision"),
+    ("spin_us", "executive.spin_us"),
+    ("poll_us", "executive.poll_us"),
+];
+
+/// `command` with each overriding flag's help ending in `[default: V,
+/// or the config's KEY]`, V read from the embedded defaults.
+pub(crate) fn with_config_defaults(command: clap::Command) -> clap::Command {
+    let defaults = toml::Value::try_from(Config::default()).unwrap_or(toml::Value::Boolean(false));
+    let shown = |key: &str| {
+        let value = key.split('.').try_fold(&defaults, |v, part| v.get(part))?;
+        Some(match value {
+            toml::Value::String(s) => s.clone(),
+            v => v.to_string(),
+        })
+    };
+    let mut command = command;
+    let names: Vec<String> = command
+        .get_subcommands()
+        .map(|c| c.get_name().to_string())
+        .collect();
+    for name in names {
+        command = command.mut_subcommand(&name, |mut sub| {
+            let takes_run_options = sub.get_arguments().any(|a| a.get_id() == "config");
+            let mut keys: Vec<&(&str, &str)> = Vec::new();
+            if takes_run_options {
+                keys.extend(FLAG_KEYS);
+            }
+            if name == "run" {
+                keys.extend(RUN_FLAG_KEYS);
+            }
+            for &&(flag, key) in &keys {
+                let has = sub.get_arguments().any(|a| a.get_id() == flag);
+                let Some(value) = shown(key).filter(|_| has) else {
+                    continue;
+                };
+                sub = sub.mut_arg(flag, |a| {
+                    let help = a.get_help().map(ToString::to_string).unwrap_or_default();
+                    a.help(format!("{help} [default: {value}, or the config's {key}]"))
+                });
+            }
+            sub
+        });
+    }
+    command
+}
+
 /// Options every scenario run takes; each overrides the configuration file.
 #[derive(Args, Debug, Clone, Default)]
 pub(crate) struct RunOptions {
-    /// Control law [default: fdsm, or the config's controller.law].
+    /// Control law.
     #[arg(long, value_enum)]
     pub(crate) controller: Option<LawName>,
-    /// Measurement noise preset [default: default, the MATH.md D17 levels].
+    /// Measurement noise preset.
     #[arg(long, value_enum)]
     pub(crate) noise: Option<NoisePreset>,
-    /// Noise seed [default: 2025].
+    /// Noise seed.
     #[arg(long)]
     pub(crate) seed: Option<u64>,
-    /// How the plant and the controller carry the pose [default: twistor].
+    /// How the plant and the controller carry the pose.
     #[arg(long, value_enum)]
     pub(crate) formulation: Option<FormulationName>,
-    /// Control and integration rate in Hz [default: 1000].
+    /// Control and integration rate in Hz.
     #[arg(long)]
     pub(crate) rate: Option<f64>,
-    /// Run length in seconds [default: 20].
+    /// Run length in seconds.
     #[arg(long)]
     pub(crate) duration: Option<f64>,
     /// TOML file overriding the embedded defaults (see `octohil config --print-default`).

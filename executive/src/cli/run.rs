@@ -22,19 +22,19 @@ pub(crate) struct RunArgs {
     /// lockstep (results equal `sim`'s bit for bit).
     #[arg(long)]
     afap: bool,
-    /// RK4 steps of the plant per cycle [default: 1].
+    /// RK4 steps of the plant per cycle.
     #[arg(long, value_name = "N")]
     plant_substeps: Option<u32>,
-    /// What a late, missing, non-finite or out-of-limit wrench gets [default: hold].
+    /// What a late, missing, non-finite or out-of-limit wrench gets.
     #[arg(long, value_enum)]
     policy: Option<Policy>,
-    /// Stop after N consecutive misses [default: never].
+    /// Stop after N consecutive misses; 0 never stops.
     #[arg(long, value_name = "N")]
     stop_after: Option<u64>,
     /// Restart a controller process that exits, and resume control.
     #[arg(long)]
     respawn: bool,
-    /// SCHED_FIFO priority of the cycle threads, 0 for none [default: 80].
+    /// SCHED_FIFO priority of the cycle threads, 0 for none.
     #[arg(long)]
     priority: Option<u8>,
     /// CPU for the cycle threads [default: the last one].
@@ -68,7 +68,7 @@ pub(crate) struct RunArgs {
     /// vehicle): serial:PATH[@BAUD], slcan:..., can:...
     #[arg(long, value_name = "LINK")]
     plant_link: Option<io::spec::LinkSpec>,
-    /// Number width on the board link [default: f64, or the configuration's].
+    /// Number width on the board link.
     #[arg(long, value_enum)]
     link_precision: Option<LinkPrecision>,
     /// Hold the board link to the byte rate of its nominal baud (for a
@@ -91,13 +91,13 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "P")]
     link_loss: Option<f64>,
     /// Spin on the clock for the last US microseconds before each release
-    /// instead of sleeping: on time to the clock, for that much CPU a cycle
-    /// [default: 0, sleep].
+    /// instead of sleeping (0): on time to the clock, for that much CPU a
+    /// cycle.
     #[arg(long, value_name = "US")]
     spin_us: Option<u64>,
     /// Polled hops: each role polls for its input from US microseconds
-    /// before each release until US after it, then blocks; for CPU time on
-    /// both CPUs [default: 0, block on events].
+    /// before each release until US after it, then blocks (0: block on
+    /// events only); for CPU time on both CPUs.
     #[arg(long, value_name = "US")]
     poll_us: Option<u64>,
     /// Serve the run live over the Foxglove WebSocket protocol on ADDR:PORT

@@ -1,12 +1,13 @@
 //! The commented default file that `octohil config --print-default`
-//! prints, written from two sources only: the keys, their order and their
-//! meanings from [`super::keys`], the values from the schema's `Default`s.
-//! Parsing it gives [`Config::default`] (a test holds this).
+//! prints, written from the schema's declarations alone: the sections,
+//! keys and comments from their [`Section`](super::keys::Section) tables,
+//! the values from their `Default`s. Parsing it gives [`Config::default`]
+//! (a test holds this).
 
 use serde_json::Value;
 
-use super::keys::{FAULTS_EXAMPLE, PREAMBLE, SECTIONS};
-use super::schema::Config;
+use super::keys::{FAULTS_EXAMPLE, PREAMBLE};
+use super::schema::{Config, SECTIONS};
 
 /// The value at a dotted path of the serialised defaults.
 fn lookup<'a>(defaults: &'a Value, path: &str) -> &'a Value {
@@ -29,21 +30,30 @@ fn toml_value(v: &Value) -> String {
     }
 }
 
+/// Comment lines: a doc line as a declaration's `///` gives it (one
+/// leading space), or as written.
+fn comment(o: &mut String, lines: &[&str]) {
+    for line in lines {
+        let line = line.strip_prefix(' ').unwrap_or(line);
+        o.push_str(&format!("# {line}\n"));
+    }
+}
+
 /// The embedded defaults as a commented TOML file.
 #[must_use]
 pub fn default_toml() -> String {
     let defaults = serde_json::to_value(Config::default()).unwrap_or(Value::Null);
     let mut o = String::new();
-    for line in PREAMBLE {
-        o.push_str(&format!("# {line}\n"));
-    }
+    comment(&mut o, PREAMBLE);
     for section in SECTIONS {
         o.push_str(&format!("\n[{}]\n", section.name));
+        comment(&mut o, section.doc);
+        if !section.doc.is_empty() {
+            o.push('\n');
+        }
         let values = lookup(&defaults, section.name);
         for key in section.keys {
-            for line in key.doc {
-                o.push_str(&format!("# {line}\n"));
-            }
+            comment(&mut o, key.doc);
             let line = match key.unset_example {
                 Some(example) => match example.strip_prefix('=') {
                     Some(path) => {
@@ -58,9 +68,7 @@ pub fn default_toml() -> String {
         }
     }
     o.push('\n');
-    for line in FAULTS_EXAMPLE {
-        o.push_str(&format!("# {line}\n"));
-    }
+    comment(&mut o, FAULTS_EXAMPLE);
     o
 }
 

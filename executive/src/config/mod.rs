@@ -1,8 +1,10 @@
 //! The run configuration: a typed, defaulted schema checked at load.
 //!
-//! - [`schema`]: every section and key, typed, with its default;
-//! - [`keys`]: the keys' order and meanings, the one table the commented
-//!   default file is written from;
+//! - [`schema`]: every section and key, declared once each: type, default,
+//!   rule and doc, from which the serde types, the defaults, the commented
+//!   file and the range checks all come;
+//! - [`keys`]: the macros that declaration is written with, and the
+//!   table's types;
 //! - `default_file`: that file (`octohil config --print-default`);
 //! - `validate`: every value checked, with errors that name the file, the
 //!   key and the reason, and the conversion into a [`Scenario`];

@@ -1,66 +1,46 @@
 //! The configuration's schema: every section and key of the TOML file,
-//! typed, with its default (the paper's scenario: Table 3, eqs. 49-50,
-//! MATH.md D9-D21). Plain data: checking the values is `validate`'s, the
-//! commented file `default_file`'s.
+//! declared once each (type, default, rule, and the doc that is both the
+//! rustdoc and the default file's comment; see [`super::keys`]), with the
+//! defaults of the paper's scenario (Table 3, eqs. 49-50, MATH.md D9-D21).
+//! Plain data: checking the values is `validate`'s, the commented file
+//! `default_file`'s. Units are in the key names.
 
 use controller::{Fdsm, Fsm, HelixTrajectory, Limits, Lsm, Pd};
 use plant::rotors::RotorParams;
+use plant::sensors::{EarthField, Home, ImuRange, SensorNoise};
 use plant::{Formulation, NoiseLevels};
 use serde::{Deserialize, Serialize};
 
-/// Which control law runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum LawName {
-    /// Finite-time double-hyperbolic sliding mode (the paper's).
-    Fdsm,
-    /// Linear sliding mode.
-    Lsm,
-    /// Fuzzy sliding mode.
-    Fsm,
-    /// PD with model compensation.
-    Pd,
-}
+use super::keys::{Keyed, Section};
+use crate::{named, section};
 
-impl LawName {
-    /// Every law, in the paper's order of Tables 5-6.
-    pub const ALL: [Self; 4] = [Self::Fdsm, Self::Fsm, Self::Lsm, Self::Pd];
-
-    /// The short name used in the CLI, the JSON and the paper's tables.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Fdsm => "fdsm",
-            Self::Lsm => "lsm",
-            Self::Fsm => "fsm",
-            Self::Pd => "pd",
-        }
+named! {
+    /// Which control law runs.
+    pub enum LawName {
+        /// Finite-time double-hyperbolic sliding mode (the paper's).
+        Fdsm = "fdsm",
+        /// Fuzzy sliding mode.
+        Fsm = "fsm",
+        /// Linear sliding mode.
+        Lsm = "lsm",
+        /// PD with model compensation.
+        Pd = "pd",
     }
 }
 
-/// Measurement noise preset: a multiple of the `[noise]` levels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum NoisePreset {
-    /// No noise.
-    Off,
-    /// The `[noise]` levels (MATH.md D17 by default).
-    Default,
-    /// Ten times the `[noise]` levels.
-    X10,
+named! {
+    /// Measurement noise preset: a multiple of the `[noise]` levels.
+    pub enum NoisePreset {
+        /// No noise.
+        Off = "off",
+        /// The `[noise]` levels (MATH.md D17 by default).
+        Default = "default",
+        /// Ten times the `[noise]` levels.
+        X10 = "x10",
+    }
 }
 
 impl NoisePreset {
-    /// The name used in the CLI and the JSON.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Off => "off",
-            Self::Default => "default",
-            Self::X10 => "x10",
-        }
-    }
-
     /// The multiple of the `[noise]` levels.
     #[must_use]
     pub fn scale(self) -> f64 {
@@ -72,18 +52,18 @@ impl NoisePreset {
     }
 }
 
-/// How the pose is carried in the plant and the controller (the `plant`
-/// crate's [`Formulation`]), as the configuration and the CLI spell it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum FormulationName {
-    /// Twistor `Γ = p + ε b`: six numbers, no constraint.
-    #[default]
-    Twistor,
-    /// Unit dual quaternion: eight numbers, normalised after each step.
-    DualQuaternion,
-    /// Position vector and unit quaternion, translation and rotation apart.
-    NewtonEuler,
+named! {
+    /// How the pose is carried in the plant and the controller (the `plant`
+    /// crate's [`Formulation`]).
+    #[default = Twistor]
+    pub enum FormulationName {
+        /// Twistor `Γ = p + ε b`: six numbers, no constraint.
+        Twistor = "twistor",
+        /// Unit dual quaternion: eight numbers, normalised after each step.
+        DualQuaternion = "dual-quaternion",
+        /// Position vector and unit quaternion, translation and rotation apart.
+        NewtonEuler = "newton-euler",
+    }
 }
 
 impl FormulationName {
@@ -98,462 +78,83 @@ impl FormulationName {
     }
 }
 
-/// Disturbance kind.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DisturbanceKind {
-    /// No disturbance.
-    None,
-    /// `force_n`, `torque_nm` held constant.
-    Constant,
-    /// `force_n + amplitude_force_n sin(2π f t + φ)` and likewise for torque.
-    Sinusoidal,
-}
-
-/// What the run flies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ScenarioKind {
-    /// The paper's scenario: a desired pose to track from Table 3's start.
-    #[default]
-    Paper,
-    /// Free flight: landed at the home point on a ground plane, no desired
-    /// trajectory; the board decides everything.
-    Free,
-}
-
-impl ScenarioKind {
-    /// The name used in the TOML and the JSON.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Free => "free",
-        }
+named! {
+    /// Disturbance kind.
+    pub enum DisturbanceKind {
+        /// No disturbance.
+        None = "none",
+        /// `force_n`, `torque_nm` held constant.
+        Constant = "constant",
+        /// `force_n + amplitude_force_n sin(2π f t + φ)` and likewise for torque.
+        Sinusoidal = "sinusoidal",
     }
 }
 
-/// `[scenario]`: timing, seed and noise preset.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ScenarioSection {
-    /// Control and integration rate [Hz].
-    pub rate_hz: f64,
-    /// Length of the run [s].
-    pub duration_s: f64,
-    /// Seed of the measurement noise.
-    pub seed: u64,
-    /// Noise preset.
-    pub noise: NoisePreset,
-    /// RK4 steps of the plant per control cycle.
-    pub plant_substeps: u32,
-    /// How the plant and the controller carry the pose.
-    pub formulation: FormulationName,
-    /// The paper's scenario or free flight.
-    pub kind: ScenarioKind,
-}
-
-/// `[noise]`: the 1σ levels the `default` preset uses (D17).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct NoiseSection {
-    /// Position [m].
-    pub position_m: f64,
-    /// Attitude, rotation vector on the body side [rad].
-    pub attitude_rad: f64,
-    /// Linear velocity [m/s].
-    pub velocity_mps: f64,
-    /// Angular velocity [rad/s].
-    pub angular_velocity_radps: f64,
-}
-
-/// `[vehicle]`: the simulated vehicle (the plant's truth).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct VehicleSection {
-    /// Mass [kg].
-    pub mass_kg: f64,
-    /// Diagonal of the inertia, body frame [kg·m²].
-    pub inertia_kg_m2: [f64; 3],
-    /// Gravity along -z inertial [m/s²].
-    pub gravity_mps2: f64,
-    /// Coulomb friction of the landing gear on the ground (free flight).
-    pub ground_friction: f64,
-    /// The landing gear's spring [N/m] (free flight).
-    pub gear_stiffness_n_per_m: f64,
-    /// The landing gear's damper [N·s/m] (free flight).
-    pub gear_damping_n_s_per_m: f64,
-    /// How far the gear compresses below its rest before a rigid stop [m].
-    pub gear_travel_m: f64,
-    /// Drag on the air-relative velocity, linear, body x, y, z [N/(m/s)].
-    pub drag_linear_n_per_mps: [f64; 3],
-    /// Drag, quadratic (`½ ρ C_d A`), body x, y, z [N/(m/s)²].
-    pub drag_quadratic_n_per_mps2: [f64; 3],
-}
-
-/// `[initial]`: the vehicle's state at t = 0.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct InitialSection {
-    /// Position, inertial frame [m].
-    pub position_m: [f64; 3],
-    /// Attitude as MRP, |p| <= 1.
-    pub attitude_mrp: [f64; 3],
-    /// Linear velocity v^B, body axes [m/s].
-    pub velocity_mps: [f64; 3],
-    /// Angular velocity ω^B, body axes [rad/s].
-    pub angular_velocity_radps: [f64; 3],
-}
-
-/// `[trajectory]`: the desired pose (eqs. 49-50).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TrajectorySection {
-    /// Circle centre, inertial x-y [m].
-    pub center_m: [f64; 2],
-    /// Circle radius [m].
-    pub radius_m: f64,
-    /// Rate along the circle [rad/s].
-    pub circle_rate_radps: f64,
-    /// Height at t = 0 [m].
-    pub start_height_m: f64,
-    /// Climb rate [m/s].
-    pub climb_rate_mps: f64,
-    /// Roll rate of the desired attitude about x [rad/s].
-    pub roll_rate_radps: f64,
-}
-
-/// `[disturbance]`: external wrench on the vehicle, body frame.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DisturbanceSection {
-    /// Kind.
-    pub kind: DisturbanceKind,
-    /// Constant force [N].
-    pub force_n: [f64; 3],
-    /// Constant torque [N·m].
-    pub torque_nm: [f64; 3],
-    /// Sinusoidal force amplitude [N].
-    pub amplitude_force_n: [f64; 3],
-    /// Sinusoidal torque amplitude [N·m].
-    pub amplitude_torque_nm: [f64; 3],
-    /// Frequency of the sinusoid [Hz].
-    pub frequency_hz: f64,
-    /// Phase of the sinusoid at t = 0 [rad].
-    pub phase_rad: f64,
-}
-
-/// `[controller.model]`: the controller's own model; unset keys take the
-/// vehicle's values.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ModelSection {
-    /// Mass the controller assumes [kg].
-    pub mass_kg: Option<f64>,
-    /// Inertia diagonal the controller assumes [kg·m²].
-    pub inertia_kg_m2: Option<[f64; 3]>,
-    /// Gravity the controller assumes [m/s²].
-    pub gravity_mps2: Option<f64>,
-}
-
-/// `[controller.fdsm]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FdsmSection {
-    /// Surface slope [1/s].
-    pub k1: f64,
-    /// tanh gain.
-    pub k2: f64,
-    /// cosh gain.
-    pub k3: f64,
-    /// tanh slope.
-    pub a: f64,
-    /// cosh scale.
-    pub b: f64,
-    /// Exponent of |s|^α, in (0, 1).
-    pub alpha: f64,
-    /// c in s = V + c k1 e.
-    pub surface_gain: f64,
-    /// `odd` or `literal`.
-    pub cosh: CoshReading,
-    /// `elementwise` or `norm`.
-    pub pow_mode: PowReading,
-}
-
-/// `[controller.lsm]` and the sliding part of `[controller.fsm]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LsmSection {
-    /// Surface slope [1/s].
-    pub k1: f64,
-    /// Reaching gain.
-    pub k2: f64,
-    /// Boundary layer width.
-    pub sigma: f64,
-    /// c in s = V + c k1 e.
-    pub surface_gain: f64,
-}
-
-/// `[controller.fsm]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FsmSection {
-    /// Surface slope [1/s].
-    pub k1: f64,
-    /// Reaching gain, scaled by the fuzzy κ.
-    pub k2: f64,
-    /// Boundary layer width.
-    pub sigma: f64,
-    /// c in s = V + c k1 e.
-    pub surface_gain: f64,
-    /// Error that maps to the fuzzy input 1.
-    pub error_scale: f64,
-    /// Velocity that maps to the fuzzy input 1.
-    pub velocity_scale: f64,
-}
-
-/// `[controller.pd]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PdSection {
-    /// Proportional gain [1/s²].
-    pub kp: f64,
-    /// Derivative gain [1/s].
-    pub kd: f64,
-    /// c multiplying the error vector.
-    pub surface_gain: f64,
-    /// `vector` (c·e) or `twistor` (Γ).
-    pub pd_error: PdErrorReading,
-}
-
-/// Reading of eq. 31's cosh term (MATH.md D10).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum CoshReading {
-    /// `-k3 |s|^α cosh(b s) sgn(s)`.
-    Odd,
-    /// `-k3 |s|^α cosh(b s)` as printed.
-    Literal,
-}
-
-/// Reading of `|s|^α` (MATH.md D11).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PowReading {
-    /// Per component.
-    Elementwise,
-    /// One norm per part.
-    Norm,
-}
-
-/// The PD error (MATH.md D14).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PdErrorReading {
-    /// c·e.
-    Vector,
-    /// Γ.
-    Twistor,
-}
-
-/// `[controller]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ControllerSection {
-    /// Which law runs.
-    pub law: LawName,
-    /// Per-axis force limit [N].
-    pub force_limit_n: f64,
-    /// Per-axis torque limit [N·m].
-    pub torque_limit_nm: f64,
-    /// The controller's model.
-    pub model: ModelSection,
-    /// FDSM gains.
-    pub fdsm: FdsmSection,
-    /// LSM gains.
-    pub lsm: LsmSection,
-    /// FSM gains.
-    pub fsm: FsmSection,
-    /// PD gains.
-    pub pd: PdSection,
-}
-
-/// `[rotors]`: the output-only rotor model (D21).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RotorsSection {
-    /// Centre to each coaxial pair [m].
-    pub arm_length_m: f64,
-    /// k_f in T = k_f Ω² [N·s²].
-    pub thrust_coefficient: f64,
-    /// C_M, yaw moment per newton of thrust [m].
-    pub moment_coefficient_m: f64,
-    /// Rotor speed limit [rad/s].
-    pub max_speed_radps: f64,
-    /// First-order time constant of each motor under a motor-level board;
-    /// unset: the speed follows the command at once [s].
-    pub motor_time_constant_s: Option<f64>,
-}
-
-/// `[mavlink]`: a PX4 board over MAVLink (`--controller-link mavlink+...`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MavlinkSection {
-    /// Model rotor (1-8) driven by PX4's output 1, 2, ..., 8.
-    pub motor_map: [u8; 8],
-    /// HIL_GPS rate [Hz]; 0 sends none.
-    pub gps_hz: f64,
-    /// HIL_STATE_QUATERNION rate [Hz] until the board asks for another
-    /// (PX4 SITL asks for 200 Hz); 0 sends none.
-    pub state_quaternion_hz: f64,
-    /// Ground station: the board's other messages go to this UDP address and
-    /// what comes back from it goes to the board; "" forwards nothing.
-    pub ground_station: String,
-    /// In real time, how many cycles old the newest command may be and
-    /// still apply.
-    pub max_command_age_cycles: u64,
-    /// Home point: latitude [deg].
-    pub home_latitude_deg: f64,
-    /// Home point: longitude [deg].
-    pub home_longitude_deg: f64,
-    /// Home point: altitude above mean sea level [m].
-    pub home_altitude_m: f64,
-    /// Earth field at home: total intensity [gauss].
-    pub mag_strength_gauss: f64,
-    /// Earth field: declination, east positive [deg].
-    pub mag_declination_deg: f64,
-    /// Earth field: inclination, down positive [deg].
-    pub mag_inclination_deg: f64,
-    /// Air temperature; unset: ISA at the altitude [°C].
-    pub temperature_c: Option<f64>,
-    /// Accelerometer white noise, 1σ [m/s²].
-    pub accel_noise_mps2: f64,
-    /// Accelerometer bias, FRD [m/s²].
-    pub accel_bias_mps2: [f64; 3],
-    /// Gyroscope white noise, 1σ [rad/s].
-    pub gyro_noise_radps: f64,
-    /// Gyroscope bias, FRD [rad/s].
-    pub gyro_bias_radps: [f64; 3],
-    /// Magnetometer white noise, 1σ [gauss].
-    pub mag_noise_gauss: f64,
-    /// Barometer white noise, 1σ [hPa].
-    pub baro_noise_hpa: f64,
-    /// Accelerometer full scale, each axis [m/s²].
-    pub accel_range_mps2: f64,
-    /// Gyroscope full scale, each axis [rad/s].
-    pub gyro_range_radps: f64,
-    /// Longest wait for a board on TCP (PX4 SITL) to connect when the run
-    /// starts [s].
-    pub connect_timeout_s: f64,
-}
-
-impl Default for MavlinkSection {
-    fn default() -> Self {
-        let home = plant::sensors::Home::default();
-        let field = plant::sensors::EarthField::default();
-        let noise = plant::sensors::SensorNoise::MEMS;
-        let range = plant::sensors::ImuRange::default();
-        Self {
-            motor_map: [1, 2, 3, 4, 5, 6, 7, 8],
-            gps_hz: 10.0,
-            state_quaternion_hz: 0.0,
-            ground_station: "127.0.0.1:14550".to_string(),
-            max_command_age_cycles: 3,
-            home_latitude_deg: home.latitude_deg,
-            home_longitude_deg: home.longitude_deg,
-            home_altitude_m: home.altitude_m,
-            mag_strength_gauss: field.strength_gauss,
-            mag_declination_deg: field.declination_deg,
-            mag_inclination_deg: field.inclination_deg,
-            temperature_c: None,
-            accel_noise_mps2: noise.accel_mps2,
-            accel_bias_mps2: noise.accel_bias_mps2,
-            gyro_noise_radps: noise.gyro_radps,
-            gyro_bias_radps: noise.gyro_bias_radps,
-            mag_noise_gauss: noise.mag_gauss,
-            baro_noise_hpa: noise.baro_hpa,
-            accel_range_mps2: range.accel_mps2,
-            gyro_range_radps: range.gyro_radps,
-            connect_timeout_s: 60.0,
-        }
+named! {
+    /// What the run flies.
+    #[default = Paper]
+    pub enum ScenarioKind {
+        /// The paper's scenario: a desired pose to track from Table 3's start.
+        Paper = "paper",
+        /// Free flight: landed at the home point on a ground plane, no desired
+        /// trajectory; the board decides everything.
+        Free = "free",
     }
 }
 
-/// The model rotor under ArduPilot's OCTAQUAD X motor i (`FRAME_CLASS 4`,
-/// `FRAME_TYPE 1`; `AP_MotorsMatrix::setup_octaquad_matrix`): motor 1
-/// front-right anticlockwise seen from above, 2 front-left clockwise, 3
-/// rear-left anticlockwise, 4 rear-right clockwise, and 5-8 the other rotor
-/// of the front-left, front-right, rear-right and rear-left pairs, turning
-/// the other way. Motors 1-4 are taken as the upper rotors, as ArduPilot's
-/// own pictures draw them; the model's rotors turn as README's table says.
-pub const OCTAQUAD_X_MOTOR_MAP: [u8; 8] = [7, 1, 3, 5, 2, 8, 6, 4];
-
-/// `[ardupilot]`: ArduPilot SITL through its JSON backend
-/// (`--controller-link ardupilot+udp:...`). Its IMU is `[mavlink]`'s.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ArdupilotSection {
-    /// Model rotor (1-8) driven by ArduPilot's motor 1, 2, ..., 8 (its
-    /// servo outputs 1-8 under the default `SERVOn_FUNCTION`).
-    pub motor_map: [u8; 8],
-    /// The PWM of a motor at rest [µs] (`MOT_PWM_MIN`).
-    pub pwm_min_us: u16,
-    /// The PWM of a motor at full command [µs] (`MOT_PWM_MAX`).
-    pub pwm_max_us: u16,
-    /// Longest wait for ArduPilot's first servo packet when the run starts [s].
-    pub connect_timeout_s: f64,
-    /// In lockstep, how long a silent ArduPilot waits before the last state
-    /// is sent to it again [s].
-    pub resend_after_s: f64,
-}
-
-impl Default for ArdupilotSection {
-    fn default() -> Self {
-        Self {
-            motor_map: OCTAQUAD_X_MOTOR_MAP,
-            pwm_min_us: 1000,
-            pwm_max_us: 2000,
-            connect_timeout_s: 60.0,
-            resend_after_s: 0.25,
-        }
+named! {
+    /// Reading of eq. 31's cosh term (MATH.md D10).
+    pub enum CoshReading {
+        /// `-k3 |s|^α cosh(b s) sgn(s)`.
+        Odd = "odd",
+        /// `-k3 |s|^α cosh(b s)` as printed.
+        Literal = "literal",
     }
 }
 
-/// What the executive does when the controller's wrench for a cycle is
-/// late, missing, non-finite or out of limits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum Policy {
-    /// Apply the last good wrench (the safe one before any).
-    Hold,
-    /// Apply the safe wrench: gravity compensation from the last measured
-    /// attitude, or `executive.safe_wrench`.
-    Safe,
-    /// Wait for the wrench (strict lockstep; simulated time slips) up to the
-    /// supervision timeout, then hold.
-    Wait,
-}
-
-impl Policy {
-    /// The name used in the CLI and the JSON.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Hold => "hold",
-            Self::Safe => "safe",
-            Self::Wait => "wait",
-        }
+named! {
+    /// Reading of `|s|^α` (MATH.md D11).
+    pub enum PowReading {
+        /// Per component.
+        Elementwise = "elementwise",
+        /// One norm per part.
+        Norm = "norm",
     }
 }
 
-/// Number width on a flight-board link.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum LinkPrecision {
-    /// IEEE 754 binary64: bit-exact.
-    F64,
-    /// IEEE 754 binary32: half the bytes (tolerance in io/PROTOCOL.md).
-    F32,
+named! {
+    /// The PD error (MATH.md D14).
+    pub enum PdErrorReading {
+        /// c·e.
+        Vector = "vector",
+        /// Γ.
+        Twistor = "twistor",
+    }
+}
+
+named! {
+    /// What the executive does when the controller's wrench for a cycle is
+    /// late, missing, non-finite or out of limits.
+    pub enum Policy {
+        /// Apply the last good wrench (the safe one before any).
+        Hold = "hold",
+        /// Apply the safe wrench: gravity compensation from the last measured
+        /// attitude, or `executive.safe_wrench`.
+        Safe = "safe",
+        /// Wait for the wrench (strict lockstep; simulated time slips) up to the
+        /// supervision timeout, then hold.
+        Wait = "wait",
+    }
+}
+
+named! {
+    /// Number width on a flight-board link.
+    pub enum LinkPrecision {
+        /// IEEE 754 binary64: bit-exact.
+        F64 = "f64",
+        /// IEEE 754 binary32: half the bytes (tolerance in io/PROTOCOL.md).
+        F32 = "f32",
+    }
 }
 
 impl LinkPrecision {
@@ -567,50 +168,300 @@ impl LinkPrecision {
     }
 }
 
-/// `[executive]`: the real-time loop of `octohil run`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ExecutiveSection {
-    /// Fallback policy.
-    pub policy: Policy,
-    /// Stop after this many consecutive misses; 0 never stops.
-    pub stop_after: u64,
-    /// Restart a controller process that exits.
-    pub respawn: bool,
-    /// The controller's deadline, as a fraction of the period, from the
-    /// actual release.
-    pub deadline_fraction: f64,
-    /// Longest wait for any role before it is declared hung [s].
-    pub supervision_timeout_s: f64,
-    /// Longest a role may take to start [s].
-    pub startup_timeout_s: f64,
-    /// SCHED_FIFO priority of the cycle threads (1-99); 0 keeps the normal
-    /// scheduler.
-    pub priority: u8,
-    /// CPU for the cycle threads; unset: the last CPU.
-    pub cpu: Option<usize>,
-    /// Lock memory (mlockall) in every process.
-    pub lock_memory: bool,
-    /// Hold /dev/cpu_dma_latency at 0 while running.
-    pub dma_latency: bool,
-    /// The safe wrench `[f [N], τ [N·m]]`; unset: gravity compensation.
-    pub safe_wrench: Option<[f64; 6]>,
-    /// The controller is a flight board on this link (`serial:PATH[@BAUD]`,
-    /// the grammar of `--controller-link`); unset: the controller process.
-    pub controller_link: Option<String>,
-    /// The plant is a flight board on this link (the grammar of
-    /// `--plant-link`); unset: the plant process.
-    pub plant_link: Option<String>,
-    /// Numbers on the board link.
-    pub link_precision: LinkPrecision,
-    /// Hold the board link to its nominal baud.
-    pub link_pace: bool,
-    /// Spin on the clock for the last this-many µs before each release
-    /// instead of sleeping; 0 sleeps all the way.
-    pub spin_us: u64,
-    /// Polled hops: each role polls for its input in a window of this
-    /// many µs around when it is due, then blocks; 0 blocks on events.
-    pub poll_us: u64,
+section! {
+    /// Timing, seed, noise, and what the run flies.
+    ScenarioSection = "scenario" {
+        /// Control and integration rate: one control update and one RK4 step per cycle.
+        rate_hz: f64 = 1000.0, Positive;
+        /// Run length; 20 s is two periods of the desired roll (D16).
+        duration_s: f64 = 20.0, Positive;
+        /// Seed of the measurement noise generator.
+        seed: u64 = 2025, Any;
+        /// Noise preset: "off", "default" (the [noise] levels) or "x10".
+        noise: NoisePreset = NoisePreset::Default, Any;
+        /// RK4 steps of the plant per control cycle, each 1 / (rate_hz * plant_substeps) s long.
+        plant_substeps: u32 = 1, Any;
+        /// How the plant and the controller carry the pose: "twistor" (six numbers,
+        /// no constraint), "dual-quaternion" or "newton-euler" (position and
+        /// quaternion apart). The three give the same loop to rounding (MATH.md D16).
+        formulation: FormulationName = FormulationName::Twistor, Any;
+        /// What the run flies: "paper" (the desired pose of eqs. 49-50 from Table 3's start)
+        /// or "free" (landed at the home point on a ground plane, no desired pose: a
+        /// motor-level board, such as PX4 over MAVLink, decides everything).
+        kind: ScenarioKind = ScenarioKind::Paper, Any;
+    }
+}
+
+section! {
+    /// White Gaussian measurement noise on the pose the controller is sent, 1 sigma
+    /// (D17; the paper gives none), scaled by [scenario] noise.
+    NoiseSection = "noise" {
+        /// Position.
+        position_m: f64 = NoiseLevels::DEFAULT.position_m, NonNegative;
+        /// Attitude: a rotation vector composed on the body side.
+        attitude_rad: f64 = NoiseLevels::DEFAULT.attitude_rad, NonNegative;
+        /// Linear velocity, body axes.
+        velocity_mps: f64 = NoiseLevels::DEFAULT.velocity_mps, NonNegative;
+        /// Angular velocity, body axes.
+        angular_velocity_radps: f64 = NoiseLevels::DEFAULT.angular_velocity_radps, NonNegative;
+    }
+    into NoiseLevels
+}
+
+section! {
+    /// The simulated octorotor (Table 3; J read as x1e-3, D19).
+    VehicleSection = "vehicle" {
+        /// Mass.
+        mass_kg: f64 = 1.282, Positive;
+        /// Diagonal of the inertia about the centre of mass, body axes.
+        inertia_kg_m2: [f64; 3] = [4.586e-3, 4.856e-3, 8.801e-3], Positive;
+        /// Gravity along -z of the inertial frame (z up, D16).
+        gravity_mps2: f64 = 9.81, NonNegative;
+        /// Coulomb friction of the landing gear on the ground (free flight only).
+        ground_friction: f64 = plant::ground::Ground::default().friction, NonNegative;
+        /// The landing gear (free flight only): a spring and a damper that push, never
+        /// pull, critically damped for Table 3's mass; the vehicle stands at z = 0 with
+        /// the gear carrying its weight (MATH.md D22). The spring:
+        gear_stiffness_n_per_m: f64 = plant::ground::Ground::default().stiffness_n_per_m, Positive;
+        /// The gear's damper.
+        gear_damping_n_s_per_m: f64 = plant::ground::Ground::default().damping_n_s_per_m, NonNegative;
+        /// How far the gear compresses below its rest before it bottoms out.
+        gear_travel_m: f64 = plant::ground::Ground::default().travel_m, Positive;
+        /// Drag on the velocity relative to the air, per body axis x, y, z, in runs with
+        /// a wind fault: F = -(linear v + quadratic |v| v) (MATH.md D25, estimates).
+        drag_linear_n_per_mps: [f64; 3] = plant::environment::Drag::default().linear_n_per_mps, NonNegative;
+        /// The quadratic part (1/2 rho C_d A).
+        drag_quadratic_n_per_mps2: [f64; 3] = plant::environment::Drag::default().quadratic_n_per_mps2, NonNegative;
+    }
+}
+
+section! {
+    /// The vehicle's state at t = 0.
+    InitialSection = "initial" {
+        /// Position in the inertial frame.
+        position_m: [f64; 3] = [0.0; 3], Finite;
+        /// Attitude as modified Rodrigues parameters, |p| <= 1 (Table 3).
+        attitude_mrp: [f64; 3] = [0.1346, -0.1567, 0.0951], Finite;
+        /// Linear velocity, body axes.
+        velocity_mps: [f64; 3] = [0.0; 3], Finite;
+        /// Angular velocity, body axes.
+        angular_velocity_radps: [f64; 3] = [0.0; 3], Finite;
+    }
+}
+
+section! {
+    /// Desired pose (eqs. 49-50): r = [cx + R cos(w t), cy + R sin(w t), z0 + vz t],
+    /// attitude rolling about x at roll_rate_radps (eq. 50: pi/5 rad/s).
+    TrajectorySection = "trajectory" {
+        /// The circle's centre [cx, cy].
+        center_m: [f64; 2] = HelixTrajectory::default().center_m, Finite;
+        /// The circle's radius R.
+        radius_m: f64 = HelixTrajectory::default().radius_m, NonNegative;
+        /// The rate w along the circle.
+        circle_rate_radps: f64 = HelixTrajectory::default().circle_rate_radps, Finite;
+        /// The height z0 at t = 0.
+        start_height_m: f64 = HelixTrajectory::default().start_height_m, Finite;
+        /// The climb rate vz.
+        climb_rate_mps: f64 = HelixTrajectory::default().climb_rate_mps, Finite;
+        /// The roll rate of the desired attitude about x.
+        roll_rate_radps: f64 = HelixTrajectory::default().roll_rate_radps, Finite;
+    }
+    into HelixTrajectory
+}
+
+section! {
+    /// External wrench on the vehicle, body axes, unknown to the controller.
+    DisturbanceSection = "disturbance" {
+        /// "none", "constant" (force_n, torque_nm) or "sinusoidal"
+        /// (force_n + amplitude_force_n * sin(2 pi frequency_hz t + phase_rad), same for torque).
+        kind: DisturbanceKind = DisturbanceKind::None, Any;
+        /// The constant force.
+        force_n: [f64; 3] = [0.0; 3], Finite;
+        /// The constant torque.
+        torque_nm: [f64; 3] = [0.0; 3], Finite;
+        /// The sinusoid's force amplitude.
+        amplitude_force_n: [f64; 3] = [0.0; 3], Finite;
+        /// The sinusoid's torque amplitude.
+        amplitude_torque_nm: [f64; 3] = [0.0; 3], Finite;
+        /// The sinusoid's frequency.
+        frequency_hz: f64 = 0.0, NonNegative;
+        /// The sinusoid's phase at t = 0.
+        phase_rad: f64 = 0.0, Finite;
+    }
+}
+
+section! {
+    /// The control law, and the limits of the wrench it may apply.
+    ControllerSection = "controller" {
+        /// Control law: "fdsm", "lsm", "fsm" or "pd".
+        law: LawName = LawName::Fdsm, Any;
+        /// Per-axis saturation of the applied wrench (Table 3): force.
+        force_limit_n: f64 = Limits::default().force_n, Positive;
+        /// Torque.
+        torque_limit_nm: f64 = Limits::default().torque_nm, Positive;
+    }
+    tables {
+        /// `[controller.model]`.
+        model: ModelSection,
+        /// `[controller.fdsm]`.
+        fdsm: FdsmSection,
+        /// `[controller.lsm]`.
+        lsm: LsmSection,
+        /// `[controller.fsm]`.
+        fsm: FsmSection,
+        /// `[controller.pd]`.
+        pd: PdSection,
+    }
+}
+
+section! {
+    /// The controller's own model of the vehicle, for robustness studies.
+    /// Unset keys take the [vehicle] values.
+    ModelSection = "controller.model" {
+        /// Mass.
+        mass_kg: Option<f64> = None, Positive, unset = "=vehicle.mass_kg";
+        /// Inertia diagonal.
+        inertia_kg_m2: Option<[f64; 3]> = None, Positive, unset = "=vehicle.inertia_kg_m2";
+        /// Gravity.
+        gravity_mps2: Option<f64> = None, NonNegative, unset = "=vehicle.gravity_mps2";
+    }
+}
+
+section! {
+    /// Finite-time double-hyperbolic sliding mode (eqs. 28, 31, 33; D7-D11).
+    /// s = V + surface_gain*k1*e; reach = -k2|s|^alpha tanh(a s) - k3|s|^alpha cosh(b s) sgn(s).
+    FdsmSection = "controller.fdsm" {
+        /// Surface slope k1.
+        k1: f64 = Fdsm::default().k1, Positive;
+        /// tanh gain k2.
+        k2: f64 = Fdsm::default().k2, Positive;
+        /// cosh gain k3.
+        k3: f64 = Fdsm::default().k3, NonNegative;
+        /// tanh slope a.
+        a: f64 = Fdsm::default().a, Positive;
+        /// cosh scale b.
+        b: f64 = Fdsm::default().b, NonNegative;
+        /// Exponent of |s|^alpha, in (0, 1); Table 3 gives none (D9).
+        alpha: f64 = Fdsm::default().alpha, Open01;
+        /// 4 makes k1 the convergence rate and matches Table 4; 1 is eq. 28 as printed (D8).
+        surface_gain: f64 = Fdsm::default().surface_gain, Positive;
+        /// "odd" (times sgn(s), a true reaching term) or "literal" (as printed, D10).
+        cosh: CoshReading = CoshReading::Odd, Any;
+        /// "elementwise" (each of the six components) or "norm" (one norm per part, D11).
+        pow_mode: PowReading = PowReading::Elementwise, Any;
+    }
+}
+
+section! {
+    /// Linear sliding mode with a boundary layer (eqs. 28-29, D12).
+    LsmSection = "controller.lsm" {
+        /// Surface slope k1.
+        k1: f64 = Lsm::default().k1, Positive;
+        /// Reaching gain k2.
+        k2: f64 = Lsm::default().k2, Positive;
+        /// Boundary layer width.
+        sigma: f64 = Lsm::default().sigma, Positive;
+        /// c in s = V + c k1 e.
+        surface_gain: f64 = Lsm::default().surface_gain, Positive;
+    }
+    into Lsm
+}
+
+section! {
+    /// Fuzzy sliding mode (eq. 48, Table 2, D13): LSM with k2 scaled by kappa in [0.5, 1.5].
+    FsmSection = "controller.fsm" {
+        /// Surface slope k1.
+        k1: f64 = Fsm::default().lsm.k1, Positive;
+        /// Reaching gain k2, before kappa.
+        k2: f64 = Fsm::default().lsm.k2, Positive;
+        /// Boundary layer width.
+        sigma: f64 = Fsm::default().lsm.sigma, Positive;
+        /// c in s = V + c k1 e.
+        surface_gain: f64 = Fsm::default().lsm.surface_gain, Positive;
+        /// Fuzzy inputs: e_i / error_scale and V_i / velocity_scale, clipped to [-1, 1].
+        error_scale: f64 = Fsm::default().error_scale, Positive;
+        /// The velocity that maps to the fuzzy input 1.
+        velocity_scale: f64 = Fsm::default().velocity_scale, Positive;
+    }
+}
+
+section! {
+    /// PD with model compensation, gains at acceleration level (D14).
+    PdSection = "controller.pd" {
+        /// Proportional gain.
+        kp: f64 = Pd::default().kp, NonNegative;
+        /// Derivative gain.
+        kd: f64 = Pd::default().kd, NonNegative;
+        /// c multiplying the error vector.
+        surface_gain: f64 = Pd::default().surface_gain, Positive;
+        /// "vector" (surface_gain * e) or "twistor" (the twistor itself).
+        pd_error: PdErrorReading = PdErrorReading::Vector, Any;
+    }
+}
+
+section! {
+    /// Output-only rotor model (D15, D21): reported, never fed back.
+    RotorsSection = "rotors" {
+        /// Centre to each coaxial pair.
+        arm_length_m: f64 = RotorParams::default().arm_length_m, Positive;
+        /// k_f in T = k_f * Omega^2 per rotor.
+        thrust_coefficient: f64 = RotorParams::default().thrust_coefficient, Positive;
+        /// C_M: yaw moment per newton of rotor thrust (Table 3).
+        moment_coefficient_m: f64 = RotorParams::default().moment_coefficient_m, Positive;
+        /// The rotor speed limit.
+        max_speed_radps: f64 = RotorParams::default().max_speed_radps, Positive;
+        /// Under a motor-level board: each motor's first-order time constant;
+        /// unset, a rotor's speed follows its command u at once (Omega = u * max_speed_radps).
+        motor_time_constant_s: Option<f64> = None, Positive, unset = "0.02";
+    }
+}
+
+section! {
+    /// The real-time loop of `octohil run` (plant and controller as separate processes).
+    ExecutiveSection = "executive" {
+        /// A late, missing, non-finite or out-of-limit wrench triggers the policy:
+        /// "hold" (last good wrench), "safe" (gravity compensation, or safe_wrench),
+        /// "wait" (strict lockstep up to supervision_timeout_s, then hold).
+        policy: Policy = Policy::Hold, Any;
+        /// Stop after this many consecutive misses; 0 never stops.
+        stop_after: u64 = 0, Any;
+        /// Restart a controller process that exits, and resume control.
+        respawn: bool = false, Any;
+        /// The controller's deadline, a fraction of the period after the actual release.
+        deadline_fraction: f64 = 0.8, Positive;
+        /// Longest wait for a role before it counts as hung.
+        supervision_timeout_s: f64 = 1.0, Positive;
+        /// Longest a role may take to start.
+        startup_timeout_s: f64 = 10.0, Positive;
+        /// SCHED_FIFO priority of every cycle thread (0: normal scheduling).
+        priority: u8 = 80, Any;
+        /// CPU for the cycle threads; unset means the last CPU.
+        cpu: Option<usize> = None, Any, unset = "1";
+        /// Lock memory (mlockall) in every process.
+        lock_memory: bool = true, Any;
+        /// Hold /dev/cpu_dma_latency at 0 while running (needs root).
+        dma_latency: bool = true, Any;
+        /// The safe wrench [fx, fy, fz, tx, ty, tz]; unset means gravity compensation.
+        safe_wrench: Option<[f64; 6]> = None, Finite, unset = "[0.0, 0.0, 12.57642, 0.0, 0.0, 0.0]";
+        /// The controller is a flight board on this link (as --controller-link):
+        controller_link: Option<String> = None, Any, unset = "\"serial:/dev/ttyACM0@921600\"";
+        /// The plant is a flight board on this link (as --plant-link):
+        plant_link: Option<String> = None, Any, unset = "\"serial:/dev/ttyACM1@921600\"";
+        /// Numbers on the board link: "f64" (bit-exact) or "f32" (half the bytes).
+        link_precision: LinkPrecision = LinkPrecision::F64, Any;
+        /// Hold the board link to its nominal baud (for a pseudo-terminal).
+        link_pace: bool = false, Any;
+        /// Spin on the clock for the last spin_us before each release instead of
+        /// sleeping all the way: releases on time to the clock, for a CPU kept busy
+        /// that long each cycle at real-time priority (0: sleep; under half the period).
+        spin_us: u64 = 0, Any;
+        /// Polled hops: the plant and the controller poll for their input from poll_us
+        /// before each release until poll_us after it, the executive for the answers
+        /// until poll_us after it, then each blocks as with 0 (events only). Faster hops
+        /// for CPU time on both CPUs; needs two CPUs, real time, and no board link
+        /// (under a quarter of the period).
+        poll_us: u64 = 0, Any;
+    }
 }
 
 impl ExecutiveSection {
@@ -641,54 +492,126 @@ impl ExecutiveSection {
     }
 }
 
-impl Default for ExecutiveSection {
-    fn default() -> Self {
-        Self {
-            policy: Policy::Hold,
-            stop_after: 0,
-            respawn: false,
-            deadline_fraction: 0.8,
-            supervision_timeout_s: 1.0,
-            startup_timeout_s: 10.0,
-            priority: 80,
-            cpu: None,
-            lock_memory: true,
-            dma_latency: true,
-            safe_wrench: None,
-            controller_link: None,
-            plant_link: None,
-            link_precision: LinkPrecision::F64,
-            link_pace: false,
-            spin_us: 0,
-            poll_us: 0,
-        }
+section! {
+    /// A PX4 board over MAVLink (--controller-link mavlink+serial:, +tcp:, +udp:).
+    MavlinkSection = "mavlink" {
+        /// The model rotor (1-8, README's numbering) that PX4's output 1, 2, ..., 8 drives.
+        motor_map: [u8; 8] = [1, 2, 3, 4, 5, 6, 7, 8], Any;
+        /// HIL_GPS rate (0: none).
+        gps_hz: f64 = 10.0, NonNegative;
+        /// HIL_STATE_QUATERNION (ground truth) rate until the board asks for another
+        /// with SET_MESSAGE_INTERVAL (PX4 SITL asks for 200 Hz); 0: none. Keep it 0 in
+        /// HITL: PX4 on a board takes it as its real attitude.
+        state_quaternion_hz: f64 = 0.0, NonNegative;
+        /// UDP address the board's other messages are forwarded to (QGroundControl
+        /// listens on 14550), and from which messages go back to the board; "": none.
+        ground_station: String = "127.0.0.1:14550".to_string(), Any;
+        /// In real time: how many cycles old the newest motor command may be and still apply.
+        max_command_age_cycles: u64 = 3, Any;
+        /// Home point (the inertial origin): PX4's default simulation home. Latitude:
+        home_latitude_deg: f64 = Home::default().latitude_deg, Finite;
+        /// Longitude.
+        home_longitude_deg: f64 = Home::default().longitude_deg, Finite;
+        /// Altitude above mean sea level.
+        home_altitude_m: f64 = Home::default().altitude_m, Finite;
+        /// Earth field at home (PX4's WMM table at the default home): total intensity.
+        mag_strength_gauss: f64 = EarthField::default().strength_gauss, Positive;
+        /// Declination, east positive.
+        mag_declination_deg: f64 = EarthField::default().declination_deg, Finite;
+        /// Inclination, down positive.
+        mag_inclination_deg: f64 = EarthField::default().inclination_deg, Finite;
+        /// Air temperature; unset: ISA at the altitude.
+        temperature_c: Option<f64> = None, Finite, unset = "15.0";
+        /// IMU and barometer noise (1 sigma per sample) and bias: a quiet MEMS IMU's
+        /// (MATH.md D23). PX4 refuses a sensor whose readings never change, so keep
+        /// them above 0 for a PX4 board. The [noise] levels act on the pose of the
+        /// paper's scenario, not on these sensors. Accelerometer noise:
+        accel_noise_mps2: f64 = SensorNoise::MEMS.accel_mps2, NonNegative;
+        /// Accelerometer bias, FRD.
+        accel_bias_mps2: [f64; 3] = SensorNoise::MEMS.accel_bias_mps2, Finite;
+        /// Gyroscope noise.
+        gyro_noise_radps: f64 = SensorNoise::MEMS.gyro_radps, NonNegative;
+        /// Gyroscope bias, FRD.
+        gyro_bias_radps: [f64; 3] = SensorNoise::MEMS.gyro_bias_radps, Finite;
+        /// Magnetometer noise.
+        mag_noise_gauss: f64 = SensorNoise::MEMS.mag_gauss, NonNegative;
+        /// Barometer noise.
+        baro_noise_hpa: f64 = SensorNoise::MEMS.baro_hpa, NonNegative;
+        /// IMU full scale, each axis: a reading beyond it saturates (PX4's +-16 g and
+        /// +-2000 deg/s). Accelerometer:
+        accel_range_mps2: f64 = ImuRange::default().accel_mps2, Positive;
+        /// Gyroscope.
+        gyro_range_radps: f64 = ImuRange::default().gyro_radps, Positive;
+        /// Longest wait for a board on TCP (PX4 SITL) to connect when the run starts;
+        /// start PX4 within it. A board on a serial port or UDP is not waited for: until
+        /// its first command every motor stays at 0 and no cycle is a miss.
+        connect_timeout_s: f64 = 60.0, Positive;
     }
 }
 
-/// `[logs]`: what the MCAP log keeps, and the live view.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LogsSection {
-    /// Keep each cycle's measured state, what the controller saw, even when
-    /// `replay` can draw it again from the seed: on by default, since a
-    /// person asking why a controller did something needs its input.
-    pub measured: bool,
-    /// Serve the run live on this address (as `run --live ADDR:PORT`).
-    pub live: Option<String>,
-    /// Thin the live stream of per-cycle messages to this rate [Hz]; unset:
-    /// every cycle.
-    pub live_hz: Option<f64>,
-}
+/// The model rotor under ArduPilot's OCTAQUAD X motor i (`FRAME_CLASS 4`,
+/// `FRAME_TYPE 1`; `AP_MotorsMatrix::setup_octaquad_matrix`): motor 1
+/// front-right anticlockwise seen from above, 2 front-left clockwise, 3
+/// rear-left anticlockwise, 4 rear-right clockwise, and 5-8 the other rotor
+/// of the front-left, front-right, rear-right and rear-left pairs, turning
+/// the other way. Motors 1-4 are taken as the upper rotors, as ArduPilot's
+/// own pictures draw them; the model's rotors turn as README's table says.
+pub const OCTAQUAD_X_MOTOR_MAP: [u8; 8] = [7, 1, 3, 5, 2, 8, 6, 4];
 
-impl Default for LogsSection {
-    fn default() -> Self {
-        Self {
-            measured: true,
-            live: None,
-            live_hz: None,
-        }
+section! {
+    /// ArduPilot SITL through its JSON backend (--controller-link ardupilot+udp:...);
+    /// its IMU noise and range are [mavlink]'s.
+    ArdupilotSection = "ardupilot" {
+        /// The model rotor (1-8) that ArduPilot's motor 1, 2, ..., 8 drives: OCTAQUAD X,
+        /// motors 1-4 on top.
+        motor_map: [u8; 8] = OCTAQUAD_X_MOTOR_MAP, Any;
+        /// PWM of a motor at rest (MOT_PWM_MIN).
+        pwm_min_us: u16 = 1000, Any;
+        /// PWM of a motor at full command (MOT_PWM_MAX).
+        pwm_max_us: u16 = 2000, Any;
+        /// Longest wait for ArduPilot's first servo packet when the run starts.
+        connect_timeout_s: f64 = 60.0, Positive;
+        /// In lockstep: after this long with no servo packet, the last state goes to
+        /// ArduPilot again (a datagram lost either way costs this, not ArduPilot's 1 s).
+        resend_after_s: f64 = 0.25, Positive;
     }
 }
+
+section! {
+    /// What the MCAP log keeps, and the live view.
+    LogsSection = "logs" {
+        /// Keep each cycle's measured state (what the controller saw) in the log even
+        /// when replay can draw it again from the seed; a plant board's is always kept.
+        measured: bool = true, Any;
+        /// Serve every run live to Foxglove on this address, as run --live ADDR:PORT
+        /// (no authentication: keep it on loopback unless the network is yours).
+        live: Option<String> = None, Any, unset = "\"127.0.0.1:8765\"";
+        /// Thin the live stream's per-cycle messages to this rate (the log keeps every
+        /// cycle); unset: every cycle.
+        live_hz: Option<f64> = None, Positive, unset = "50.0";
+    }
+}
+
+/// Every section, in the order of the default file.
+pub const SECTIONS: &[Section] = &[
+    ScenarioSection::SECTION,
+    NoiseSection::SECTION,
+    VehicleSection::SECTION,
+    InitialSection::SECTION,
+    TrajectorySection::SECTION,
+    DisturbanceSection::SECTION,
+    ControllerSection::SECTION,
+    ModelSection::SECTION,
+    FdsmSection::SECTION,
+    LsmSection::SECTION,
+    FsmSection::SECTION,
+    PdSection::SECTION,
+    RotorsSection::SECTION,
+    ExecutiveSection::SECTION,
+    MavlinkSection::SECTION,
+    ArdupilotSection::SECTION,
+    LogsSection::SECTION,
+];
 
 /// The whole configuration file.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
@@ -723,114 +646,73 @@ pub struct Config {
     pub faults: Vec<FaultEntry>,
 }
 
-/// What a scheduled fault is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FaultKindName {
-    /// A rotor makes a share of its thrust (`rotor`, `efficiency`).
-    Rotor,
-    /// The air moves (`velocity_mps`, `turbulence`).
-    Wind,
-    /// A board's sensor reads wrong (`sensor`, `mode`, `value`).
-    Sensor,
-    /// The link to the controller carries nothing (`link`).
-    Link,
-}
-
-impl FaultKindName {
-    /// The name in the TOML and the JSON.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Rotor => "rotor",
-            Self::Wind => "wind",
-            Self::Sensor => "sensor",
-            Self::Link => "link",
-        }
+named! {
+    /// What a scheduled fault is.
+    pub enum FaultKindName {
+        /// A rotor makes a share of its thrust (`rotor`, `efficiency`).
+        Rotor = "rotor",
+        /// The air moves (`velocity_mps`, `turbulence`).
+        Wind = "wind",
+        /// A board's sensor reads wrong (`sensor`, `mode`, `value`).
+        Sensor = "sensor",
+        /// The link to the controller carries nothing (`link`).
+        Link = "link",
     }
 }
 
-/// Which link a `link` fault cuts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LinkName {
-    /// The controller's: the states it is sent and its answers.
-    Controller,
-    /// The plant's (refused: a lockstep run cannot go on without its state).
-    Plant,
-}
-
-/// A board's sensor, for a `sensor` fault.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SensorName {
-    /// The gyroscope.
-    Gyro,
-    /// The accelerometer.
-    Accel,
-    /// The magnetometer.
-    Mag,
-    /// The barometer (pressure, its altitude, the temperature).
-    Baro,
-    /// The GPS fix.
-    Gps,
-    /// The measured pose the paper's controller (or an octolink board) is
-    /// sent: bias and noise on the position [m], freeze of the whole state.
-    Pose,
-}
-
-impl SensorName {
-    /// The name in the TOML and the JSON.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Gyro => "gyro",
-            Self::Accel => "accel",
-            Self::Mag => "mag",
-            Self::Baro => "baro",
-            Self::Gps => "gps",
-            Self::Pose => "pose",
-        }
+named! {
+    /// Which link a `link` fault cuts.
+    pub enum LinkName {
+        /// The controller's: the states it is sent and its answers.
+        Controller = "controller",
+        /// The plant's (refused: a lockstep run cannot go on without its state).
+        Plant = "plant",
     }
 }
 
-/// How a `sensor` fault corrupts its sensor.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SensorMode {
-    /// `value` added to each axis (the sensor's units).
-    Bias,
-    /// White noise of 1 sigma `value` added to each axis.
-    Noise,
-    /// The reading of the window's first cycle, held.
-    Freeze,
-    /// No reading: the field is not marked updated (`gps`: no fix).
-    Loss,
-}
-
-impl SensorMode {
-    /// The name in the TOML and the JSON.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Bias => "bias",
-            Self::Noise => "noise",
-            Self::Freeze => "freeze",
-            Self::Loss => "loss",
-        }
+named! {
+    /// A board's sensor, for a `sensor` fault.
+    pub enum SensorName {
+        /// The gyroscope.
+        Gyro = "gyro",
+        /// The accelerometer.
+        Accel = "accel",
+        /// The magnetometer.
+        Mag = "mag",
+        /// The barometer (pressure, its altitude, the temperature).
+        Baro = "baro",
+        /// The GPS fix.
+        Gps = "gps",
+        /// The measured pose the paper's controller (or an octolink board) is
+        /// sent: bias and noise on the position [m], freeze of the whole state.
+        Pose = "pose",
     }
 }
 
-/// MIL-HDBK-1797's turbulence severities.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TurbulenceName {
-    /// Wind at 6 m of 15 kn.
-    Light,
-    /// 30 kn.
-    Moderate,
-    /// 45 kn.
-    Severe,
+named! {
+    /// How a `sensor` fault corrupts its sensor.
+    pub enum SensorMode {
+        /// `value` added to each axis (the sensor's units).
+        Bias = "bias",
+        /// White noise of 1 sigma `value` added to each axis.
+        Noise = "noise",
+        /// The reading of the window's first cycle, held.
+        Freeze = "freeze",
+        /// No reading: the field is not marked updated (`gps`: no fix).
+        Loss = "loss",
+    }
+}
+
+named! {
+    /// MIL-HDBK-1797's turbulence severities.
+    pub enum TurbulenceName {
+        /// Wind at 6 m of 15 kn.
+        Light = "light",
+        /// 30 kn.
+        Moderate = "moderate",
+        /// 45 kn.
+        Severe = "severe",
+    }
 }
 
 /// One `[[faults]]` table: when, and what. The keys a kind does not use
@@ -875,171 +757,4 @@ pub struct FaultEntry {
     /// unset: an outage.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delay_ms: Option<f64>,
-}
-
-impl Default for ScenarioSection {
-    fn default() -> Self {
-        Self {
-            rate_hz: 1000.0,
-            duration_s: 20.0,
-            seed: 2025,
-            noise: NoisePreset::Default,
-            plant_substeps: 1,
-            formulation: FormulationName::Twistor,
-            kind: ScenarioKind::Paper,
-        }
-    }
-}
-
-impl Default for NoiseSection {
-    fn default() -> Self {
-        let d = NoiseLevels::DEFAULT;
-        Self {
-            position_m: d.position_m,
-            attitude_rad: d.attitude_rad,
-            velocity_mps: d.velocity_mps,
-            angular_velocity_radps: d.angular_velocity_radps,
-        }
-    }
-}
-
-impl Default for VehicleSection {
-    fn default() -> Self {
-        let gear = plant::ground::Ground::default();
-        let drag = plant::environment::Drag::default();
-        Self {
-            mass_kg: 1.282,
-            inertia_kg_m2: [4.586e-3, 4.856e-3, 8.801e-3],
-            gravity_mps2: 9.81,
-            ground_friction: gear.friction,
-            gear_stiffness_n_per_m: gear.stiffness_n_per_m,
-            gear_damping_n_s_per_m: gear.damping_n_s_per_m,
-            gear_travel_m: gear.travel_m,
-            drag_linear_n_per_mps: drag.linear_n_per_mps,
-            drag_quadratic_n_per_mps2: drag.quadratic_n_per_mps2,
-        }
-    }
-}
-
-impl Default for InitialSection {
-    fn default() -> Self {
-        Self {
-            position_m: [0.0; 3],
-            attitude_mrp: [0.1346, -0.1567, 0.0951],
-            velocity_mps: [0.0; 3],
-            angular_velocity_radps: [0.0; 3],
-        }
-    }
-}
-
-impl Default for TrajectorySection {
-    fn default() -> Self {
-        let h = HelixTrajectory::default();
-        Self {
-            center_m: h.center_m,
-            radius_m: h.radius_m,
-            circle_rate_radps: h.circle_rate_radps,
-            start_height_m: h.start_height_m,
-            climb_rate_mps: h.climb_rate_mps,
-            roll_rate_radps: h.roll_rate_radps,
-        }
-    }
-}
-
-impl Default for DisturbanceSection {
-    fn default() -> Self {
-        Self {
-            kind: DisturbanceKind::None,
-            force_n: [0.0; 3],
-            torque_nm: [0.0; 3],
-            amplitude_force_n: [0.0; 3],
-            amplitude_torque_nm: [0.0; 3],
-            frequency_hz: 0.0,
-            phase_rad: 0.0,
-        }
-    }
-}
-
-impl Default for FdsmSection {
-    fn default() -> Self {
-        let f = Fdsm::default();
-        Self {
-            k1: f.k1,
-            k2: f.k2,
-            k3: f.k3,
-            a: f.a,
-            b: f.b,
-            alpha: f.alpha,
-            surface_gain: f.surface_gain,
-            cosh: CoshReading::Odd,
-            pow_mode: PowReading::Elementwise,
-        }
-    }
-}
-
-impl Default for LsmSection {
-    fn default() -> Self {
-        let l = Lsm::default();
-        Self {
-            k1: l.k1,
-            k2: l.k2,
-            sigma: l.sigma,
-            surface_gain: l.surface_gain,
-        }
-    }
-}
-
-impl Default for FsmSection {
-    fn default() -> Self {
-        let f = Fsm::default();
-        Self {
-            k1: f.lsm.k1,
-            k2: f.lsm.k2,
-            sigma: f.lsm.sigma,
-            surface_gain: f.lsm.surface_gain,
-            error_scale: f.error_scale,
-            velocity_scale: f.velocity_scale,
-        }
-    }
-}
-
-impl Default for PdSection {
-    fn default() -> Self {
-        let p = Pd::default();
-        Self {
-            kp: p.kp,
-            kd: p.kd,
-            surface_gain: p.surface_gain,
-            pd_error: PdErrorReading::Vector,
-        }
-    }
-}
-
-impl Default for ControllerSection {
-    fn default() -> Self {
-        let l = Limits::default();
-        Self {
-            law: LawName::Fdsm,
-            force_limit_n: l.force_n,
-            torque_limit_nm: l.torque_nm,
-            model: ModelSection::default(),
-            fdsm: FdsmSection::default(),
-            lsm: LsmSection::default(),
-            fsm: FsmSection::default(),
-            pd: PdSection::default(),
-        }
-    }
-}
-
-impl Default for RotorsSection {
-    fn default() -> Self {
-        let r = RotorParams::default();
-        Self {
-            arm_length_m: r.arm_length_m,
-            thrust_coefficient: r.thrust_coefficient,
-            moment_coefficient_m: r.moment_coefficient_m,
-            max_speed_radps: r.max_speed_radps,
-            motor_time_constant_s: None,
-        }
-    }
 }

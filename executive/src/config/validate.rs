@@ -17,11 +17,11 @@ use plant::rotors::{RotorModel, RotorParams};
 use plant::{DualVector, MassProperties, NoiseLevels, PlantParams, PlantState};
 
 use super::error::ConfigError;
-use super::keys::{Rule, SECTIONS};
+use super::keys::Rule;
 use super::scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 use super::schema::{
-    Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LinkName, LsmSection,
-    PdErrorReading, PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName,
+    Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LinkName,
+    PdErrorReading, PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName, SECTIONS,
 };
 use plant::dryden::Severity;
 use plant::ground::Ground;
@@ -385,7 +385,7 @@ impl Config {
         let (body, gravity) = self.vehicle(c)?;
         let disturbance = self.disturbance();
         let initial = self.initial(c)?;
-        let trajectory = self.trajectory();
+        let trajectory = HelixTrajectory::from(&self.trajectory);
         let (limits, model) = self.control_model(c)?;
         let law = self.law();
         let rotors = self.rotors(c)?;
@@ -590,15 +590,7 @@ impl Config {
 
     /// `[noise]`, scaled by the preset.
     fn noise_levels(&self) -> NoiseLevels {
-        let s = &self.scenario;
-        let n = &self.noise;
-        NoiseLevels {
-            position_m: n.position_m,
-            attitude_rad: n.attitude_rad,
-            velocity_mps: n.velocity_mps,
-            angular_velocity_radps: n.angular_velocity_radps,
-        }
-        .scaled(s.noise.scale())
+        NoiseLevels::from(&self.noise).scaled(self.scenario.noise.scale())
     }
 
     /// `[vehicle]`: the rigid body and gravity.
@@ -651,19 +643,6 @@ impl Config {
         Ok(initial)
     }
 
-    /// `[trajectory]`: the desired pose.
-    fn trajectory(&self) -> HelixTrajectory {
-        let t = &self.trajectory;
-        HelixTrajectory {
-            center_m: t.center_m,
-            radius_m: t.radius_m,
-            circle_rate_radps: t.circle_rate_radps,
-            start_height_m: t.start_height_m,
-            climb_rate_mps: t.climb_rate_mps,
-            roll_rate_radps: t.roll_rate_radps,
-        }
-    }
-
     /// `[controller]` and `[controller.model]`: the limits and the
     /// controller's own model of the vehicle.
     fn control_model(&self, c: &Checker<'_>) -> Result<(Limits, ControlModel), ConfigError> {
@@ -694,16 +673,15 @@ impl Config {
         // Every law's section is checked, not only the one in use, so a typo
         // in a gain never waits for the day that law is selected.
         let fdsm = self.fdsm();
-        let lsm_gains = lsm(&ctl.lsm);
+        let lsm_gains = Lsm::from(&ctl.lsm);
         let f = &ctl.fsm;
-        let sliding = LsmSection {
-            k1: f.k1,
-            k2: f.k2,
-            sigma: f.sigma,
-            surface_gain: f.surface_gain,
-        };
         let fsm = Fsm {
-            lsm: lsm(&sliding),
+            lsm: Lsm {
+                k1: f.k1,
+                k2: f.k2,
+                sigma: f.sigma,
+                surface_gain: f.surface_gain,
+            },
             error_scale: f.error_scale,
             velocity_scale: f.velocity_scale,
         };
@@ -814,15 +792,6 @@ impl Config {
                 PowReading::Norm => PowMode::Norm,
             },
         }
-    }
-}
-
-fn lsm(l: &LsmSection) -> Lsm {
-    Lsm {
-        k1: l.k1,
-        k2: l.k2,
-        sigma: l.sigma,
-        surface_gain: l.surface_gain,
     }
 }
 
