@@ -89,7 +89,7 @@ pub fn scenario_with(
 pub fn scenario_of(log: &RunLog) -> Result<(Config, Scenario), ReplayError> {
     let config = config_of(log)?;
     if let Some(link) = &config.executive.plant_link {
-        return Err(ReplayError::PlantBoard(link.clone()));
+        return Err(ReplayError::PlantBoard(link.to_string()));
     }
     let scenario = scenario_with(&config, None)?;
     Ok((config, scenario))

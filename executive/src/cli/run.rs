@@ -176,8 +176,9 @@ pub(crate) fn run_command(args: &RunArgs) -> Result<ExitCode, UsageError> {
         link: config
             .executive
             .controller_link
-            .clone()
-            .or_else(|| config.executive.plant_link.clone()),
+            .as_ref()
+            .or(config.executive.plant_link.as_ref())
+            .map(ToString::to_string),
     };
     let status = executive::progress::StatusLine::start(
         std::sync::Arc::clone(&progress),
@@ -249,13 +250,13 @@ fn overrides(args: &RunArgs) -> Overrides {
         respawn: args.respawn,
         priority: args.priority,
         cpu: args.cpu,
-        controller_link: args.controller_link.as_ref().map(ToString::to_string),
-        plant_link: args.plant_link.as_ref().map(ToString::to_string),
+        controller_link: args.controller_link.clone(),
+        plant_link: args.plant_link.clone(),
         link_precision: args.link_precision,
         link_pace: args.link_pace,
         spin_us: args.spin_us,
         poll_us: args.poll_us,
-        live: args.live.as_ref().map(ToString::to_string),
+        live: args.live,
         live_hz: args.live_hz,
         faults: scheduled(&args.fault),
         ..args.run.overrides()
@@ -299,14 +300,7 @@ fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageErro
         )));
     }
     let e = &config.executive;
-    // Both links were checked with the rest of the configuration above.
-    let link = |spec: &Option<String>| {
-        spec.as_deref()
-            .map(str::parse::<io::spec::LinkSpec>)
-            .transpose()
-            .map_err(|e| UsageError(anyhow::anyhow!(e)))
-    };
-    let (controller_link, plant_link) = (link(&e.controller_link)?, link(&e.plant_link)?);
+    let (controller_link, plant_link) = (e.controller_link.clone(), e.plant_link.clone());
     let emulation = link_emulation(args, &scenario)?;
     if emulation.is_some() && (controller_link.is_some() || plant_link.is_some()) {
         return Err(UsageError(anyhow::anyhow!(

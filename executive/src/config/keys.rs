@@ -55,7 +55,8 @@ pub trait Keyed {
 /// Declares a section of the file: a struct with one public field a key,
 /// whose doc lines are both its rustdoc and its comment in the default
 /// file, `= default` its default value, then its [`Rule`] and, for an
-/// `Option` unset by default, `unset = "example"`. A `tables { .. }` group
+/// `Option` unset by default, `unset = "example"`; a `#[serde(..)]` after
+/// the doc goes to the field. A `tables { .. }` group
 /// after it holds the section's sub-sections (fields whose type is itself a
 /// section, defaulted). `into Type` adds `From<&Section> for Type` for a
 /// core type with the very same fields.
@@ -66,6 +67,7 @@ macro_rules! section {
         $name:ident = $path:literal {
             $(
                 $(#[doc = $doc:literal])+
+                $(#[serde($($serde:tt)*)])?
                 $key:ident : $ty:ty = $default:expr, $rule:ident $(, unset = $example:literal)? ;
             )*
         }
@@ -76,7 +78,7 @@ macro_rules! section {
         #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
         #[serde(deny_unknown_fields, default)]
         pub struct $name {
-            $( $(#[doc = $doc])+ pub $key: $ty, )*
+            $( $(#[doc = $doc])+ $(#[serde($($serde)*)])? pub $key: $ty, )*
             $($( $(#[doc = $tdoc])+ pub $table: $tty, )*)?
         }
 

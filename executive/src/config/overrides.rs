@@ -32,9 +32,9 @@ pub struct Overrides {
     /// `--cpu`.
     pub cpu: Option<usize>,
     /// `--controller-link`.
-    pub controller_link: Option<String>,
+    pub controller_link: Option<io::spec::LinkSpec>,
     /// `--plant-link`.
-    pub plant_link: Option<String>,
+    pub plant_link: Option<io::spec::LinkSpec>,
     /// `--link-precision`.
     pub link_precision: Option<LinkPrecision>,
     /// `--link-pace` (only ever turns it on).
@@ -44,7 +44,7 @@ pub struct Overrides {
     /// `--poll-us`.
     pub poll_us: Option<u64>,
     /// `--live [ADDR:PORT]`.
-    pub live: Option<String>,
+    pub live: Option<std::net::SocketAddr>,
     /// `--live-hz`.
     pub live_hz: Option<f64>,
     /// `--fault SPEC` (schedule forms), after the file's `[[faults]]`.
@@ -83,7 +83,7 @@ impl Overrides {
         set(&mut e.poll_us, self.poll_us);
         let l = &mut config.logs;
         if self.live.is_some() {
-            l.live.clone_from(&self.live);
+            l.live = self.live;
         }
         if self.live_hz.is_some() {
             l.live_hz = self.live_hz;
@@ -119,13 +119,13 @@ mod tests {
             respawn: true,
             priority: Some(0),
             cpu: Some(1),
-            controller_link: Some("serial:/dev/a".to_string()),
-            plant_link: Some("slcan:/dev/b".to_string()),
+            controller_link: Some("serial:/dev/a".parse().expect("a link")),
+            plant_link: Some("slcan:/dev/b".parse().expect("a link")),
             link_precision: Some(LinkPrecision::F32),
             link_pace: true,
             spin_us: Some(100),
             poll_us: Some(40),
-            live: Some("127.0.0.1:9000".to_string()),
+            live: Some("127.0.0.1:9000".parse().expect("an address")),
             live_hz: Some(25.0),
             faults: vec![
                 crate::config::fault_spec::parse_fault_spec("rotor:2:0.5@1").expect("a fault")
@@ -134,8 +134,8 @@ mod tests {
         o.apply(&mut c);
         assert_eq!(c.faults.len(), 1, "--fault adds to the schedule");
         assert_eq!(
-            (c.logs.live.as_deref(), c.logs.live_hz),
-            (Some("127.0.0.1:9000"), Some(25.0))
+            (c.logs.live.map(|a| a.to_string()), c.logs.live_hz),
+            (Some("127.0.0.1:9000".to_string()), Some(25.0))
         );
         let (s, e) = (&c.scenario, &c.executive);
         assert_eq!(c.controller.law, LawName::Pd);
@@ -146,8 +146,8 @@ mod tests {
         assert_eq!((s.rate_hz, s.duration_s, s.plant_substeps), (250.0, 2.0, 4));
         assert_eq!((e.policy, e.stop_after, e.respawn), (Policy::Safe, 3, true));
         assert_eq!((e.priority, e.cpu), (0, Some(1)));
-        assert_eq!(e.controller_link.as_deref(), Some("serial:/dev/a"));
-        assert_eq!(e.plant_link.as_deref(), Some("slcan:/dev/b"));
+        assert_eq!(e.controller_link, o.controller_link);
+        assert_eq!(e.plant_link, o.plant_link);
         assert_eq!((e.link_precision, e.link_pace), (LinkPrecision::F32, true));
         assert_eq!((e.spin_us, e.poll_us), (100, 40));
         // A file's own values stay where no flag is given.

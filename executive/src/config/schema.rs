@@ -10,6 +10,9 @@ use plant::rotors::RotorParams;
 use plant::sensors::{EarthField, Home, ImuRange, SensorNoise};
 use plant::{Formulation, NoiseLevels};
 use serde::{Deserialize, Serialize};
+use std::net::SocketAddr;
+
+use io::spec::LinkSpec;
 
 use super::keys::{Keyed, Section};
 use crate::{named, section};
@@ -444,9 +447,11 @@ section! {
         /// The safe wrench [fx, fy, fz, tx, ty, tz]; unset means gravity compensation.
         safe_wrench: Option<[f64; 6]> = None, Finite, unset = "[0.0, 0.0, 12.57642, 0.0, 0.0, 0.0]";
         /// The controller is a flight board on this link (as --controller-link):
-        controller_link: Option<String> = None, Any, unset = "\"serial:/dev/ttyACM0@921600\"";
+        #[serde(with = "as_text")]
+        controller_link: Option<LinkSpec> = None, Any, unset = "\"serial:/dev/ttyACM0@921600\"";
         /// The plant is a flight board on this link (as --plant-link):
-        plant_link: Option<String> = None, Any, unset = "\"serial:/dev/ttyACM1@921600\"";
+        #[serde(with = "as_text")]
+        plant_link: Option<LinkSpec> = None, Any, unset = "\"serial:/dev/ttyACM1@921600\"";
         /// Numbers on the board link: "f64" (bit-exact) or "f32" (half the bytes).
         link_precision: LinkPrecision = LinkPrecision::F64, Any;
         /// Hold the board link to its nominal baud (for a pseudo-terminal).
@@ -465,21 +470,19 @@ section! {
 }
 
 impl ExecutiveSection {
-    fn controller_spec(&self) -> Option<io::spec::LinkSpec> {
-        self.controller_link.as_deref().and_then(|l| l.parse().ok())
-    }
-
     /// True when the controller is a PX4 board over MAVLink.
     #[must_use]
     pub fn mavlink_controller(&self) -> bool {
-        self.controller_spec()
+        self.controller_link
+            .as_ref()
             .is_some_and(|l| l.mavlink().is_some())
     }
 
     /// True when the controller is ArduPilot SITL's JSON backend.
     #[must_use]
     pub fn ardupilot_controller(&self) -> bool {
-        self.controller_spec()
+        self.controller_link
+            .as_ref()
             .is_some_and(|l| l.ardupilot().is_some())
     }
 
@@ -585,7 +588,7 @@ section! {
         measured: bool = true, Any;
         /// Serve every run live to Foxglove on this address, as run --live ADDR:PORT
         /// (no authentication: keep it on loopback unless the network is yours).
-        live: Option<String> = None, Any, unset = "\"127.0.0.1:8765\"";
+        live: Option<SocketAddr> = None, Any, unset = "\"127.0.0.1:8765\"";
         /// Thin the live stream's per-cycle messages to this rate (the log keeps every
         /// cycle); unset: every cycle.
         live_hz: Option<f64> = None, Positive, unset = "50.0";
@@ -757,4 +760,30 @@ pub struct FaultEntry {
     /// unset: an outage.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delay_ms: Option<f64>,
+}
+
+/// An optional value the file spells as text (a link): parsed by its
+/// `FromStr` once, at load, its refusal the error; written by `Display`.
+mod as_text {
+    use serde::{de::Error as _, Deserialize, Deserializer, Serializer};
+    use std::fmt::Display;
+    use std::str::FromStr;
+
+    pub fn serialize<T: Display, S: Serializer>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(v) => s.serialize_some(&v.to_string()),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, T, D>(d: D) -> Result<Option<T>, D::Error>
+    where
+        T: FromStr,
+        T::Err: Display,
+        D: Deserializer<'de>,
+    {
+        Option::<String>::deserialize(d)?
+            .map(|text| text.parse().map_err(D::Error::custom))
+            .transpose()
+    }
 }

@@ -358,9 +358,19 @@ impl Config {
 
     /// Parses TOML text, naming `file` in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ConfigError> {
-        let config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let parse = |key: Option<String>, e: toml::de::Error| ConfigError::Parse {
             file: file.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            message: match key {
+                Some(key) => format!("key `{key}`: {}", e.to_string().trim_end()),
+                None => e.to_string().trim_end().to_string(),
+            },
+        };
+        let document = toml::Deserializer::parse(text).map_err(|e| parse(None, e))?;
+        // The path names the dotted key of a value of the wrong type or
+        // refused by its own parser (a link), as a range error names it.
+        let config: Self = serde_path_to_error::deserialize(document).map_err(|e| {
+            let key = e.path().to_string();
+            parse((key != ".").then_some(key), e.into_inner())
         })?;
         config.build(&Checker { file, whole: false })?;
         Ok(config)
@@ -390,7 +400,6 @@ impl Config {
         let law = self.law();
         let rotors = self.rotors(c)?;
         self.executive(c)?;
-        self.logs(c)?;
         let mavlink = self.mavlink(c)?;
         let ardupilot = self.ardupilot(c)?;
         let faults = self.faults(c, rate_hz)?;
@@ -434,24 +443,11 @@ impl Config {
         })
     }
 
-    /// `[logs]`: the live view's address must be one to bind.
-    fn logs(&self, c: &Checker<'_>) -> Result<(), ConfigError> {
-        if let Some(a) = &self.logs.live {
-            a.parse::<std::net::SocketAddr>().map_err(|e| {
-                c.fail(
-                    "logs.live",
-                    format!("expected ADDR:PORT with a numeric address, got {a:?} ({e})"),
-                )
-            })?;
-        }
-        Ok(())
-    }
-
     /// The live view's address, when the run is served live (`[logs] live`
-    /// or `--live`); `None` too for one `scenario` would have refused.
+    /// or `--live`).
     #[must_use]
     pub fn live_address(&self) -> Option<std::net::SocketAddr> {
-        self.logs.live.as_deref().and_then(|a| a.parse().ok())
+        self.logs.live
     }
 
     /// `[[faults]]`: each entry's window and its kind's keys.
@@ -760,15 +756,6 @@ impl Config {
                  (set poll_us = 0 with a controller_link or plant_link)"
                     .to_string(),
             ));
-        }
-        for (key, link) in [
-            ("executive.controller_link", &e.controller_link),
-            ("executive.plant_link", &e.plant_link),
-        ] {
-            if let Some(link) = link {
-                link.parse::<io::spec::LinkSpec>()
-                    .map_err(|why| c.fail(key, why))?;
-            }
         }
         Ok(())
     }
