@@ -83,6 +83,10 @@ struct FakePorts {
     plant_silent_from: u64,
     /// Put growing link counts in the states and the wrenches.
     links: bool,
+    /// At this cycle the answer is sent 1 ms after the release, past the
+    /// deadline, and the loop is handed it at once, as a loop thread
+    /// preempted until after it came finds it waiting.
+    answered_after_deadline_at: u64,
     truth: Option<StateMessage>,
     state: Option<StateMessage>,
     wrench: Option<(u64, WrenchMessage)>,
@@ -97,6 +101,7 @@ impl FakePorts {
             controller_silent_from: u64::MAX,
             plant_silent_from: u64::MAX,
             links: false,
+            answered_after_deadline_at: u64::MAX,
             truth: None,
             state: None,
             wrench: None,
@@ -144,7 +149,11 @@ impl LoopPorts for FakePorts {
             return Ok(());
         }
         let c = self.controller.update(k, &from_wire(&to_wire(&measured)));
-        let sent = now + HOP + COMPUTE;
+        let sent = if k == self.answered_after_deadline_at {
+            now + T
+        } else {
+            now + HOP + COMPUTE
+        };
         self.wrench = Some((
             sent + HOP,
             WrenchMessage {
@@ -171,7 +180,9 @@ impl LoopPorts for FakePorts {
         deadline_ns: u64,
     ) -> anyhow::Result<Option<WrenchMessage>> {
         match self.wrench {
-            Some((ready, w)) if ready <= deadline_ns => {
+            Some((ready, w))
+                if ready <= deadline_ns || w.cycle == self.answered_after_deadline_at =>
+            {
                 self.clock.advance_to(ready);
                 self.wrench = None;
                 Ok(Some(w))
@@ -472,4 +483,25 @@ fn a_spin_window_sleeps_to_its_start_spins_to_the_release_and_counts_an_overslep
         sim_wrenches(&s),
         "spinning changes when, not what"
     );
+}
+
+#[test]
+fn an_answer_sent_after_the_deadline_is_late_even_if_the_loop_first_looks_after_it_came() {
+    let s = scenario(20);
+    let clock = FakeClock::new(Vec::new());
+    let mut ports = FakePorts::new(&clock, &s);
+    ports.answered_after_deadline_at = 7;
+    let (out, seen) = run(&clock, &mut ports, &s, settings(&s), 0);
+    assert_eq!(out.outcome, Outcome::Completed);
+    let late: Vec<u64> = seen
+        .cycles
+        .iter()
+        .filter(|(_, _, st)| st.controller_late)
+        .map(|(r, _, _)| r.k)
+        .collect();
+    assert_eq!(late, [7], "the one answer sent after its deadline");
+    let (r, _, st) = &seen.cycles[7];
+    assert!(st.fallback);
+    assert_eq!(r.command.wrench, seen.cycles[6].0.command.wrench, "held");
+    assert_eq!(out.misses.controller_late, 1);
 }

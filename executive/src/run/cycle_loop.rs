@@ -435,10 +435,16 @@ impl<C: Clock, P: LoopPorts, O: Observer> CycleLoop<'_, C, P, O> {
         let mut answers = self.arbiter.begin(k);
         let mut wrench = None;
         while let Some(w) = self.ports.receive_wrench(generation, deadline)? {
-            if answers.classify(w.cycle, generation) == Arrival::Current
-                && w.status & status::NO_WRENCH != 0
-            {
+            let current = answers.classify(w.cycle, generation) == Arrival::Current;
+            if current && w.status & status::NO_WRENCH != 0 {
                 // An emulated link's lost answer: a late controller, at once.
+                break;
+            }
+            if current && w.sent_ns > deadline {
+                // Sent after the deadline, so it cannot have come by it: a
+                // late answer, though this thread (preempted on a busy
+                // host) first looked when it was already waiting. Every
+                // sender stamps the host's monotonic clock.
                 break;
             }
             let c = if w.status & status::MOTORS != 0 {
