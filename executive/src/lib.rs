@@ -45,7 +45,7 @@ pub mod campaign;
 pub mod config;
 pub mod conform;
 pub mod cycle;
-pub mod live;
+pub use live;
 pub mod logging;
 pub mod observe;
 pub mod paper;

@@ -1,4 +1,6 @@
-//! The live view (`run --live`, `board --live`): the run served over the
+//! The live view of `octohil` (`run --live`, `board --live`), a crate of
+//! its own so that tokio and the WebSocket stack are this crate's alone:
+//! the run served over the
 //! Foxglove WebSocket protocol while it flies, with the log's topics,
 //! schemas and bytes.
 //!
@@ -213,7 +215,12 @@ fn run_server(
     match bound {
         Ok((listener, at)) => {
             let _ = ready.send(Ok(at));
-            let session = crate::rt::host::unix_now_ns().to_string();
+            // A new session each start (the protocol's sessionId): the
+            // wall clock's nanoseconds.
+            let session = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+                .to_string();
             runtime.block_on(server::serve(listener, hub, stop, session));
             runtime.shutdown_timeout(Duration::from_millis(100));
         }

@@ -243,7 +243,7 @@ impl Hub {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::live::protocol::MESSAGE_DATA_HEADER;
+    use crate::protocol::MESSAGE_DATA_HEADER;
 
     fn schema(name: &'static str) -> logs::schema::Schema {
         logs::schema::Schema { name, data: b"" }
