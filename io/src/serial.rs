@@ -5,7 +5,8 @@
 //!   write, and optional pacing to the line's nominal byte rate;
 //! - [`SerialLink`]: octolink's serial framing over a port;
 //! - [`SlcanLink`]: octolink's CAN mapping as SLCAN lines over a port;
-//! - [`MessageLink`]: what both offer the executive and the board emulator.
+//! - [`MessageLink`]: what both offer the executive and the board emulator;
+//! - [`greet`]: a host's handshake ([`HostSession`]) run on any of them.
 //!
 //! It sends and receives [`Message`]s; what they mean (whose state, which
 //! cycle, what to do when one is missing) is the caller's.
@@ -15,7 +16,9 @@ use std::time::{Duration, Instant};
 
 use serialport::{SerialPort as _, TTYPort};
 
+use crate::clock::Clock;
 use crate::link::can::{split_message, CanId, CanKind, Reassembler};
+use crate::link::host::{Greeting, HelloError, HostSession, Next};
 use crate::link::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
 use crate::link::slcan::{self, Line, LineDecoder, LineError};
 use crate::link::Message;
@@ -270,6 +273,39 @@ pub trait MessageLink: Send {
     /// flipped on serial, the first CAN frame's toggle bit cleared on
     /// SLCAN and SocketCAN): for testing that a peer refuses it.
     fn damage_next(&mut self);
+}
+
+/// Runs the host's handshake `session` on `link` to its end, for every
+/// host alike: sends what the session says (each send given
+/// `send_within_ns`), waits as long as it says, and hands it each message
+/// with the time `clock` reads when it came. A `BYE` the session owes the
+/// board goes out best effort. Every decision is the session's; this is
+/// only its link and its clock.
+pub fn greet(
+    link: &mut dyn MessageLink,
+    clock: &impl Clock,
+    session: &mut HostSession,
+    send_within_ns: u64,
+) -> Result<Result<Greeting, HelloError>, LinkError> {
+    loop {
+        match session.poll(clock.now_ns()) {
+            Next::Send(m) => {
+                link.send(&m, clock.now_ns().saturating_add(send_within_ns))?;
+            }
+            Next::Wait { until_ns } => {
+                if let Some(m) = link.receive_until(until_ns)? {
+                    session.receive(&m, clock.now_ns());
+                }
+            }
+            Next::Ready(greeting) => return Ok(Ok(greeting)),
+            Next::Failed { error, bye } => {
+                if let Some(bye) = bye {
+                    let _ = link.send(&bye, clock.now_ns().saturating_add(send_within_ns));
+                }
+                return Ok(Err(error));
+            }
+        }
+    }
 }
 
 /// octolink's serial framing over a port.

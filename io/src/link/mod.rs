@@ -12,7 +12,10 @@
 //! - [`session`]: the lockstep's arithmetic: current, lost, duplicated,
 //!   stale and early answers, and each exchange's round trip and offset;
 //! - [`board`]: the board's side of a session (handshake, time sync, one
-//!   answer per cycle, liveness), for firmware and for `octohil board`.
+//!   answer per cycle, liveness), for firmware and for `octohil board`;
+//! - [`host`]: the host's side of a session's start (`HELLO` and its
+//!   repeats, the verdict on the ack, the clock probes), for the run's
+//!   bridge and for `octohil conform`.
 //!
 //! It owns bytes and the protocol's rules only: no clock (times come in as
 //! arguments), no port. Deciding what a late, stale or missing message means
@@ -22,6 +25,7 @@ pub mod board;
 pub mod can;
 pub mod cobs;
 pub mod crc;
+pub mod host;
 pub mod message;
 pub mod serial;
 pub mod session;
