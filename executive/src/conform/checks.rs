@@ -7,11 +7,12 @@
 use std::time::Duration;
 
 use io::link::board::SESSION_TIMEOUT_NS;
+use io::link::host::Probe;
 use io::link::message::{HelloAck, HelloStatus, VERSION};
 use io::link::session::Exchange;
 use io::link::{Body, Message, Precision, Role};
 
-use super::host::{ns, Host};
+use super::host::{no_ack, ns, Host};
 use crate::rt::Clock;
 
 /// What a check says.
@@ -48,9 +49,9 @@ pub fn refuses<C: Clock>(
     want: HelloStatus,
 ) -> Verdict {
     match host.hello(role, version, Duration::from_secs(2)) {
-        Ok(Some(a)) if a.status == want => Ok(format!("refused with {want:?}")),
-        Ok(Some(a)) => Err(format!("answered {:?}, not {want:?}", a.status)),
-        Ok(None) => Err("no HELLO_ACK".to_string()),
+        Ok(Ok(a)) if a.status == want => Ok(format!("refused with {want:?}")),
+        Ok(Ok(a)) => Err(format!("answered {:?}, not {want:?}", a.status)),
+        Ok(Err(e)) => Err(no_ack("no HELLO_ACK", &e)),
         Err(e) => Err(link_error(e)),
     }
 }
@@ -58,33 +59,10 @@ pub fn refuses<C: Clock>(
 /// `time_sync`: three probes, each answered with its cycle and `t1`
 /// echoed, `t2 <= t3`, and offsets that agree to within the round trips.
 pub fn time_sync<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
-    host.fresh_session()?;
+    let greeting = host.synced_session()?;
     let mut exchanges = Vec::new();
-    for i in 0..3u32 {
-        let t1 = host.clock.now_ns();
-        let probe = Message {
-            cycle: i,
-            ..Message::outside_cycles(Body::TimeSync { t1 })
-        };
-        host.send(&probe).map_err(link_error)?;
-        let reply = host
-            .listen_for(|m| matches!(m.body, Body::TimeSyncReply { .. }))
-            .map_err(link_error)?;
-        let Some(m) = reply else {
-            return Err(format!("no reply to probe {i}"));
-        };
-        let Body::TimeSyncReply { t1: echo, t2, t3 } = m.body else {
-            unreachable!("filtered above")
-        };
-        if echo != t1 || m.cycle != i {
-            return Err(format!("probe {i}: t1 or cycle not echoed"));
-        }
-        if t2 > t3 {
-            return Err(format!("probe {i}: t2 {t2} after t3 {t3}"));
-        }
-        let e = Exchange::measure(t1, t2, t3, host.clock.now_ns())
-            .ok_or_else(|| format!("probe {i}: times that give no exchange"))?;
-        exchanges.push(e);
+    for (i, probe) in greeting.probes.iter().enumerate() {
+        exchanges.push(probe_exchange(i, probe)?);
     }
     let rtt = exchanges.iter().map(|e| e.round_trip_ns).max().unwrap_or(0);
     let (lo, hi) = exchanges.iter().fold((i64::MAX, i64::MIN), |(lo, hi), e| {
@@ -97,9 +75,31 @@ pub fn time_sync<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
         ));
     }
     Ok(format!(
-        "3 probes; offsets within {} ns, round trip up to {rtt} ns",
+        "{} probes; offsets within {} ns, round trip up to {rtt} ns",
+        exchanges.len(),
         hi - lo
     ))
+}
+
+/// Probe `i`'s exchange, or what is wrong with its reply: one that echoed
+/// another `t1` first, or its `t1` with another cycle, none, or times out
+/// of order.
+fn probe_exchange(i: usize, probe: &Probe) -> Result<Exchange, String> {
+    let echoed_cycle = probe
+        .reply
+        .is_none_or(|r| usize::try_from(r.cycle).is_ok_and(|c| c == i));
+    if probe.unechoed > 0 || !echoed_cycle {
+        return Err(format!("probe {i}: t1 or cycle not echoed"));
+    }
+    let Some(reply) = probe.reply else {
+        return Err(format!("no reply to probe {i}"));
+    };
+    if reply.t2 > reply.t3 {
+        return Err(format!("probe {i}: t2 {} after t3 {}", reply.t2, reply.t3));
+    }
+    probe
+        .exchange()
+        .ok_or_else(|| format!("probe {i}: times that give no exchange"))
 }
 
 /// What is wrong with one cycle's answers, if anything.

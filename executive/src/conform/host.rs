@@ -1,13 +1,16 @@
 //! The host's moves that `octohil conform` makes on a board: say `HELLO`
-//! and read the ack, send one cycle's request and collect its answers,
-//! wait and see that nothing comes. Each move is bounded by a deadline on
-//! the clock it is given; none decides whether the board passed.
+//! and read the ack (through the one host session, `io::link::host`, that
+//! the run's bridge drives too), send one cycle's request and collect its
+//! answers, wait and see that nothing comes. Each move is bounded by a
+//! deadline on the clock it is given; none decides whether the board
+//! passed.
 
 use std::time::Duration;
 
+use io::link::host::{Greeting, HelloError, HostSession, Mismatch, Plan};
 use io::link::message::{Hello, HelloAck, VERSION};
 use io::link::{Body, Message, Precision, Role, StateBody, TimeBlock, WrenchBody};
-use io::serial::{LinkError, MessageLink};
+use io::serial::{greet, LinkError, MessageLink};
 
 use crate::rt::Clock;
 
@@ -65,47 +68,73 @@ impl<'a, C: Clock> Host<'a, C> {
         Ok(())
     }
 
-    /// Says `HELLO` (this version unless `version` says another, this role
-    /// unless `role` does), retried every 200 ms for `within`, and returns
-    /// the ack of its session, if one came.
-    pub fn hello(
+    /// A host session that asks `role` in `version`, gives up after
+    /// `within` and probes the clock (each probe awaited `probe_wait`) if
+    /// asked to. It overlooks an acceptance whose echoes disagree: the
+    /// `handshake` check reports those once, and the other checks go on.
+    fn session(
         &mut self,
         role: Role,
         version: u16,
         within: Duration,
-    ) -> Result<Option<HelloAck>, LinkError> {
+        probe_wait: Option<Duration>,
+    ) -> HostSession {
         let session = self.next_session;
         self.next_session = self.next_session.wrapping_add(2);
-        let hello = Message::outside_cycles(Body::Hello(Hello {
+        let hello = Hello {
             version,
             role,
             precision: self.precision,
             rate_mhz: self.rate_mhz,
             planned_cycles: self.planned_cycles,
             session,
-        }));
-        let give_up = self.deadline(within);
-        while self.clock.now_ns() < give_up {
-            self.send(&hello)?;
-            let retry = self.deadline(Duration::from_millis(200)).min(give_up);
-            while let Some(m) = self.link.receive_until(retry)? {
-                if let Body::HelloAck(ack) = m.body {
-                    if ack.session == session {
-                        return Ok(Some(ack));
-                    }
-                }
-            }
-        }
-        Ok(None)
+        };
+        let plan = Plan {
+            give_up_after_ns: ns(within),
+            probe_wait_ns: probe_wait.map(ns),
+            mismatch: Mismatch::Overlook,
+        };
+        HostSession::new(hello, plan, self.clock.now_ns())
+    }
+
+    /// Says `HELLO` (this version unless `version` says another, this role
+    /// unless `role` does), again every 200 ms for `within`, and returns
+    /// the ack of its session whatever it says, or why none came.
+    pub fn hello(
+        &mut self,
+        role: Role,
+        version: u16,
+        within: Duration,
+    ) -> Result<Result<HelloAck, HelloError>, LinkError> {
+        let mut session = self.session(role, version, within, None);
+        let outcome = greet(self.link, self.clock, &mut session, ns(ANSWER_WITHIN))?;
+        Ok(match (session.ack(), outcome) {
+            (Some(ack), _) | (None, Ok(Greeting { ack, .. })) => Ok(ack),
+            (None, Err(e)) => Err(e),
+        })
     }
 
     /// A fresh session in this role and precision; an error message if
     /// the board does not accept it.
     pub fn fresh_session(&mut self) -> Result<(), String> {
-        match self.hello(self.role, VERSION, Duration::from_secs(2)) {
-            Ok(Some(a)) if a.status == io::link::message::HelloStatus::Accepted => Ok(()),
-            Ok(Some(a)) => Err(format!("the board refused a fresh session: {:?}", a.status)),
-            Ok(None) => Err("no HELLO_ACK to a fresh session".to_string()),
+        self.start(None).map(|_| ())
+    }
+
+    /// A fresh session and its clock probes, each awaited
+    /// [`ANSWER_WITHIN`].
+    pub fn synced_session(&mut self) -> Result<Greeting, String> {
+        self.start(Some(ANSWER_WITHIN))
+    }
+
+    fn start(&mut self, probe_wait: Option<Duration>) -> Result<Greeting, String> {
+        let mut session = self.session(self.role, VERSION, Duration::from_secs(2), probe_wait);
+        match greet(self.link, self.clock, &mut session, ns(ANSWER_WITHIN)) {
+            Ok(Ok(greeting)) => Ok(greeting),
+            Ok(Err(HelloError::Refused(r))) => Err(format!(
+                "the board refused a fresh session: {:?}",
+                r.status()
+            )),
+            Ok(Err(e)) => Err(no_ack("no HELLO_ACK to a fresh session", &e)),
             Err(e) => Err(format!("link: {e}")),
         }
     }
@@ -187,20 +216,6 @@ impl<'a, C: Clock> Host<'a, C> {
         Ok(got)
     }
 
-    /// The first message that `want` takes, within the answer time.
-    pub fn listen_for(
-        &mut self,
-        want: impl Fn(&Message) -> bool,
-    ) -> Result<Option<Message>, LinkError> {
-        let give_up = self.clock.now_ns() + ns(ANSWER_WITHIN);
-        while let Some(m) = self.link.receive_until(give_up)? {
-            if want(&m) {
-                return Ok(Some(m));
-            }
-        }
-        Ok(None)
-    }
-
     /// Answers to `cycle` that come within `within`.
     pub fn collect_within(
         &mut self,
@@ -213,5 +228,16 @@ impl<'a, C: Clock> Host<'a, C> {
             .map(|(_, m)| m)
             .filter(|m| m.cycle == cycle && matches!(m.body, Body::State(_) | Body::Wrench(_)))
             .collect())
+    }
+}
+
+/// `what`, and what the host dropped meanwhile when `e` says it dropped
+/// anything.
+pub fn no_ack(what: &str, e: &HelloError) -> String {
+    match e {
+        HelloError::Unanswered { dropped, .. } if !dropped.is_empty() => {
+            format!("{what} the host could take; it dropped {dropped}")
+        }
+        _ => what.to_string(),
     }
 }

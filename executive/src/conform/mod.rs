@@ -13,6 +13,7 @@ pub mod host;
 use std::fmt::Write as _;
 use std::time::Duration;
 
+use io::link::host::{Dropped, HelloError};
 use io::link::message::{HelloStatus, VERSION};
 use io::link::{Precision, Role};
 use io::serial::{End, LinkError};
@@ -85,6 +86,10 @@ pub enum ConformError {
     /// No `HELLO_ACK` came to the first `HELLO`.
     #[error("no board answered HELLO on {0} within 8 s")]
     NoBoard(String),
+    /// What came to the first `HELLO` was all dropped (another session's
+    /// acks, acks with a disagreeing `F32` flag, other messages).
+    #[error("no board answered HELLO on {0} within 8 s with a HELLO_ACK the host could take; it dropped {1}")]
+    Dropped(String, Dropped),
     /// The link failed during the first handshake.
     #[error("link {0}: {1}")]
     Link(String, LinkError),
@@ -112,10 +117,16 @@ pub fn conform(
         options.cycles.max(1),
     );
     let path = options.link.to_string();
-    let ack = host
+    let ack = match host
         .hello(options.role, VERSION, Duration::from_secs(8))
         .map_err(|e| ConformError::Link(path.clone(), e))?
-        .ok_or(ConformError::NoBoard(path))?;
+    {
+        Ok(ack) => ack,
+        Err(HelloError::Unanswered { dropped, .. }) if !dropped.is_empty() => {
+            return Err(ConformError::Dropped(path, dropped))
+        }
+        Err(_) => return Err(ConformError::NoBoard(path)),
+    };
     let board = BoardJson {
         version: ack.version,
         role: ack.role.as_str(),
