@@ -2,15 +2,17 @@
 //! board: a bridge between the executive's shared memory and an octolink
 //! link, through `io::link_channel` (the path the conformance suite tests).
 //!
-//! Owns the host's side of the protocol: the handshake (`HELLO`, retried
-//! until the board answers or the start-up timeout), the first clock
-//! offset (`TIME_SYNC`), and per cycle: the measured state out as `STATE`,
+//! Starts the session through the one host session, `io::link::host` (the
+//! `HELLO`, retried until the board answers or the start-up timeout, the
+//! verdict on the ack, and the `TIME_SYNC` probes whose best gives the
+//! first clock offset): that is the session's to decide, and this bridge
+//! only gives it the link and the clock. Owns the rest of the host's side
+//! of the protocol, per cycle: the measured state out as `STATE`,
 //! the board's `WRENCH` for that same cycle back, by a deadline, the
 //! request sent again every 100 ms of the wait (a lost frame then costs
 //! 100 ms, not the wait, and the board keeps hearing the host). Answers
 //! for other cycles, or in the other precision, are counted (lost,
-//! duplicated, stale, ahead, malformed) and never applied. An ack that
-//! accepts another session than the one asked is refused. A cycle without
+//! duplicated, stale, ahead, malformed) and never applied. A cycle without
 //! an answer by the deadline publishes nothing:
 //! the executive sees a late controller and applies its fallback policy, as
 //! with any controller. A board that has sent nothing at all for the
@@ -23,13 +25,14 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{bail, Context as _};
-use io::link::message::{Hello, HelloAck, HelloStatus, VERSION};
+use io::link::host::{Dropped, Greeting, HelloError, HostSession, Mismatch, Plan};
+use io::link::message::{Hello, VERSION};
 use io::link::serial::FrameCounts;
 use io::link::session::{Arrival, Exchange, Liveness, Lockstep, REQUEST_REPEAT_NS};
 use io::link::{Body, Message, Precision, Role};
 use io::link_channel::LinkChannel;
 use io::over_link::OverLink;
-use io::serial::{End, MessageLink};
+use io::serial::{greet, End, MessageLink};
 use io::spec::LinkSpec;
 use io::transport::{Receiver as _, Sender as _};
 use io::wire::{status, LinkCounts, LinkFigures, Release, StateMessage, WrenchMessage};
@@ -42,25 +45,14 @@ use crate::rt::Clock;
 
 use io::clock::nanos as ns;
 
-/// What the handshake threw away while it waited for its answer.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct Dropped {
-    /// Messages that were not a `HELLO_ACK`.
-    other_kind: u32,
-    /// `HELLO_ACK`s for another session.
-    other_session: u32,
-    /// `HELLO_ACK`s whose `F32` flag disagreed with the precision asked.
-    precision_flag: u32,
-}
-
-/// The `HELLO` of this run. Its flags stay clear, as v1 has them.
+/// The `HELLO` of this run.
 fn hello(
     role: Role,
     scenario: &Scenario,
     precision: Precision,
     session: u32,
-) -> anyhow::Result<Message> {
-    Ok(Message::outside_cycles(Body::Hello(Hello {
+) -> anyhow::Result<Hello> {
+    Ok(Hello {
         version: VERSION,
         role,
         precision,
@@ -68,15 +60,15 @@ fn hello(
         planned_cycles: u32::try_from(scenario.cycles)
             .context("a link run has at most 2^32 cycles")?,
         session,
-    })))
+    })
 }
 
-/// Says HELLO until the board accepts, refuses, or `timeout` passes. A
-/// `HELLO_ACK` is taken with its `F32` flag clear or agreeing with the
-/// precision asked; every answer dropped is counted and, if no board
-/// accepts, said with its reason. An ack that accepts a session other than
-/// the one asked (another precision, role or version echoed) is refused:
-/// the board is told so with `BYE` 2.
+/// Greets the board and probes its clock, as the one host session
+/// (`io::link::host`) decides: `HELLO` until the board accepts, refuses,
+/// or `timeout` passes; then the clock probes, each awaited [`POLL`]. An
+/// ack that accepts a session other than the one asked is refused (the
+/// board is told so with `BYE` 2); what was dropped while no ack came is
+/// said with the reason.
 fn handshake(
     link: &mut dyn MessageLink,
     clock: &impl Clock,
@@ -84,94 +76,25 @@ fn handshake(
     scenario: &Scenario,
     precision: Precision,
     timeout: Duration,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Greeting> {
     let session = std::process::id() ^ (clock.now_ns() as u32);
-    let hello = hello(role, scenario, precision, session)?;
+    let plan = Plan {
+        give_up_after_ns: ns(timeout),
+        probe_wait_ns: Some(ns(POLL)),
+        mismatch: Mismatch::Refuse,
+    };
+    let mut host = HostSession::new(
+        hello(role, scenario, precision, session)?,
+        plan,
+        clock.now_ns(),
+    );
     let frames_before = link.counts();
-    let mut dropped = Dropped::default();
-    let give_up = clock.now_ns().saturating_add(ns(timeout));
-    while clock.now_ns() < give_up {
-        link.send(&hello, clock.now_ns() + ns(POLL))?;
-        let retry = (clock.now_ns() + ns(Duration::from_millis(200))).min(give_up);
-        while let Some(m) = link.receive_until(retry)? {
-            let Body::HelloAck(ack) = m.body else {
-                dropped.other_kind += 1;
-                continue;
-            };
-            if ack.session != session {
-                dropped.other_session += 1;
-            } else if m.precision != Precision::F64 && m.precision != precision {
-                dropped.precision_flag += 1;
-            } else {
-                let asked = Asked {
-                    role,
-                    precision,
-                    rate_hz: scenario.rate_hz,
-                };
-                let verdict = judge(&ack, &asked, link.path());
-                if verdict.is_err() && ack.status == HelloStatus::Accepted {
-                    // The board thinks a session is on: end it.
-                    let bye = Message::outside_cycles(Body::Bye { reason: 2 });
-                    let _ = link.send(&bye, clock.now_ns() + ns(POLL));
-                }
-                return verdict.map_err(|why| anyhow::anyhow!(why));
-            }
+    match greet(link, clock, &mut host, ns(POLL))? {
+        Ok(greeting) => Ok(greeting),
+        Err(HelloError::Refused(why)) => bail!("the board on {} {why}", link.path()),
+        Err(HelloError::Unanswered { dropped, .. }) => {
+            bail!("{}", unanswered(link, timeout, dropped, &frames_before))
         }
-    }
-    bail!(
-        "{}",
-        unanswered(link, timeout, precision, dropped, &frames_before)
-    )
-}
-
-/// What the host asked in its `HELLO`.
-struct Asked {
-    role: Role,
-    precision: Precision,
-    rate_hz: f64,
-}
-
-/// The board's answer, as a result: `Ok` for a session the host can run,
-/// else what was refused, by whom (io/PROTOCOL.md, "Handshake"). A refusal
-/// is said by its status; the ack's version and role (the board's own)
-/// only add to it where they differ from what was asked.
-fn judge(ack: &HelloAck, asked: &Asked, path: &str) -> Result<(), String> {
-    let (role, precision) = (asked.role.as_str(), asked.precision.as_str());
-    let theirs = ack.role.as_str();
-    match ack.status {
-        HelloStatus::Accepted if ack.precision != asked.precision => Err(format!(
-            "the board on {path} accepted the run but its HELLO_ACK echoes {} numbers where {precision} was asked: the host refuses the session",
-            ack.precision.as_str()
-        )),
-        HelloStatus::Accepted if ack.role != asked.role => Err(format!(
-            "the board on {path} accepted the run as the {theirs} where the {role} was asked: the host refuses the session"
-        )),
-        HelloStatus::Accepted if ack.version != VERSION => Err(format!(
-            "the board on {path} accepted the run in protocol version {} where {VERSION} was asked: the host refuses the session",
-            ack.version
-        )),
-        HelloStatus::Accepted => Ok(()),
-        HelloStatus::Version if ack.version != VERSION => Err(format!(
-            "the board on {path} refuses protocol version {VERSION}: it speaks version {}",
-            ack.version
-        )),
-        HelloStatus::Version => Err(format!(
-            "the board on {path} refuses protocol version {VERSION} (status 1), though its HELLO_ACK says it speaks it"
-        )),
-        HelloStatus::Role if ack.role != asked.role => Err(format!(
-            "the board on {path} refuses the {role} role: it plays the {theirs}"
-        )),
-        HelloStatus::Role => Err(format!("the board on {path} refuses the {role} role")),
-        HelloStatus::Precision => Err(format!(
-            "the board on {path} refuses {precision} numbers"
-        )),
-        HelloStatus::Rate => Err(format!(
-            "the board on {path} refuses the rate {} Hz (its configuration has another)",
-            asked.rate_hz
-        )),
-        HelloStatus::Other(s) => Err(format!(
-            "the board on {path} refused the run with status {s}, which protocol version {VERSION} does not name"
-        )),
     }
 }
 
@@ -179,40 +102,23 @@ fn judge(ack: &HelloAck, asked: &Asked, path: &str) -> Result<(), String> {
 fn unanswered(
     link: &dyn MessageLink,
     timeout: Duration,
-    precision: Precision,
     dropped: Dropped,
     frames_before: &FrameCounts,
 ) -> String {
     let f = link.counts();
     let damaged = f.rejected().saturating_sub(frames_before.rejected());
     let (path, s) = (link.path(), timeout.as_secs_f64());
-    if dropped == Dropped::default() && damaged == 0 {
+    if dropped.is_empty() && damaged == 0 {
         return format!(
             "no board answered on {path} within {s:.1} s (is `octohil board` running on the other end?)"
         );
     }
-    let mut why = Vec::new();
-    if dropped.precision_flag > 0 {
-        why.push(format!(
-            "{} HELLO_ACK with the F32 flag set where {} was asked",
-            dropped.precision_flag,
-            precision.as_str()
-        ));
-    }
-    if dropped.other_session > 0 {
-        why.push(format!(
-            "{} HELLO_ACK for another session id",
-            dropped.other_session
-        ));
-    }
-    if dropped.other_kind > 0 {
-        why.push(format!(
-            "{} messages that were not HELLO_ACK",
-            dropped.other_kind
-        ));
-    }
+    let mut why = dropped.to_string();
     if damaged > 0 {
-        why.push(format!(
+        if !why.is_empty() {
+            why.push_str("; ");
+        }
+        why.push_str(&format!(
             "{damaged} damaged frames (crc {}, framing {}, oversize {}, malformed {})",
             f.crc - frames_before.crc,
             f.framing - frames_before.framing,
@@ -221,44 +127,8 @@ fn unanswered(
         ));
     }
     format!(
-        "no board accepted the run on {path} within {s:.1} s; the host dropped what it got: {}",
-        why.join("; ")
+        "no board accepted the run on {path} within {s:.1} s; the host dropped what it got: {why}"
     )
-}
-
-/// Three clock probes; the one with the shortest round trip gives the
-/// offset (the least queueing, so the most symmetric).
-fn first_offset(
-    link: &mut dyn MessageLink,
-    clock: &impl Clock,
-) -> anyhow::Result<Option<Exchange>> {
-    let mut best: Option<Exchange> = None;
-    for i in 0..3 {
-        let t1 = clock.now_ns();
-        let probe = Message {
-            cycle: i,
-            precision: Precision::F64,
-            fallback: false,
-            body: Body::TimeSync { t1 },
-        };
-        link.send(&probe, clock.now_ns() + ns(POLL))?;
-        let deadline = clock.now_ns() + ns(POLL);
-        while let Some(m) = link.receive_until(deadline)? {
-            let Body::TimeSyncReply { t1: echo, t2, t3 } = m.body else {
-                continue;
-            };
-            if echo != t1 {
-                continue;
-            }
-            if let Some(e) = Exchange::measure(t1, t2, t3, clock.now_ns()) {
-                if best.is_none_or(|b| e.round_trip_ns < b.round_trip_ns) {
-                    best = Some(e);
-                }
-            }
-            break;
-        }
-    }
-    Ok(best)
 }
 
 /// Opens the host's end of `spec` and greets the board as `role`, giving up
@@ -277,7 +147,7 @@ fn connect(
         link.set_pace(spec.baud());
     }
     let timeout = Duration::from_secs_f64(0.8 * config.executive.startup_timeout_s);
-    handshake(
+    let greeting = handshake(
         link.as_mut(),
         clock,
         role,
@@ -285,7 +155,7 @@ fn connect(
         options.link_precision,
         timeout,
     )?;
-    match first_offset(link.as_mut(), clock)? {
+    match greeting.offset() {
         Some(e) => eprintln!(
             "octohil {}: board on {} ready: round trip {:.1} us, clock offset {} ns",
             role.as_str(),
@@ -768,7 +638,7 @@ pub fn plant(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use io::link::message::{flags, HelloAck};
+    use io::link::message::{flags, HelloAck, HelloStatus};
     use io::link::serial::{frame_bytes, FrameDecoder};
     use io::serial::{Port, SerialLink};
 
@@ -817,15 +687,16 @@ mod tests {
                 let mut frame = [0u8; 128];
                 let len = frame_bytes(&raw[..n], &mut frame).expect("frame");
                 let _ = port.write_all(&frame[..len], io::clock::after(POLL));
-                // Keep the line up a while so the host reads the answer.
-                std::thread::sleep(Duration::from_millis(400));
+                // Keep the line up while the host reads the answer and
+                // sends its clock probes (3 x 100 ms, unanswered here).
+                std::thread::sleep(Duration::from_millis(800));
                 return;
             }
         });
         (path, board)
     }
 
-    fn greet(path: &str, precision: Precision) -> anyhow::Result<()> {
+    fn hail(path: &str, precision: Precision) -> anyhow::Result<()> {
         let scenario = Config::default().scenario("<test>").expect("scenario");
         let mut link = SerialLink::open(path, 921_600).expect("open the pty");
         handshake(
@@ -836,12 +707,13 @@ mod tests {
             precision,
             Duration::from_millis(300),
         )
+        .map(|_| ())
     }
 
     #[test]
     fn an_ack_marked_f32_is_taken_when_f32_was_asked() {
         let (path, board) = fake_board(Answer::flagged(flags::F32));
-        greet(&path, Precision::F32).expect("accepted");
+        hail(&path, Precision::F32).expect("accepted");
         board.join().expect("board");
     }
 
@@ -849,7 +721,7 @@ mod tests {
     fn an_ack_with_its_flags_clear_is_taken_whatever_was_asked() {
         for precision in [Precision::F64, Precision::F32] {
             let (path, board) = fake_board(Answer::flagged(0));
-            greet(&path, precision).expect("accepted");
+            hail(&path, precision).expect("accepted");
             board.join().expect("board");
         }
     }
@@ -857,7 +729,7 @@ mod tests {
     #[test]
     fn an_ack_dropped_for_its_f32_flag_is_said_instead_of_no_board_answered() {
         let (path, board) = fake_board(Answer::flagged(flags::F32));
-        let e = greet(&path, Precision::F64).expect_err("refused");
+        let e = hail(&path, Precision::F64).expect_err("refused");
         let e = format!("{e:#}");
         assert!(
             e.contains("1 HELLO_ACK with the F32 flag set where f64 was asked"),
@@ -873,7 +745,7 @@ mod tests {
             session_offset: 1,
             ..Answer::flagged(0)
         });
-        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        let e = format!("{:#}", hail(&path, Precision::F64).expect_err("refused"));
         assert!(e.contains("1 HELLO_ACK for another session id"), "{e}");
         board.join().expect("board");
     }
@@ -884,7 +756,7 @@ mod tests {
             echoes: Some(Precision::F32),
             ..Answer::flagged(0)
         });
-        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        let e = format!("{:#}", hail(&path, Precision::F64).expect_err("refused"));
         assert!(
             e.contains("echoes f32 numbers where f64 was asked")
                 && e.contains("refuses the session"),
@@ -899,7 +771,7 @@ mod tests {
             status: HelloStatus::Version,
             ..Answer::flagged(0)
         });
-        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        let e = format!("{:#}", hail(&path, Precision::F64).expect_err("refused"));
         assert!(!e.contains("version 1, not 1"), "{e}");
         assert!(
             e.contains(
@@ -912,7 +784,7 @@ mod tests {
             status: HelloStatus::Other(9),
             ..Answer::flagged(0)
         });
-        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        let e = format!("{:#}", hail(&path, Precision::F64).expect_err("refused"));
         assert!(
             e.contains("status 9, which protocol version 1 does not name"),
             "{e}"
@@ -930,7 +802,7 @@ mod tests {
             let _ = port.write_all(&[1, 2, 3, 4, 5, 6, 7, 0], io::clock::after(POLL));
             std::thread::sleep(Duration::from_millis(400));
         });
-        let e = format!("{:#}", greet(&path, Precision::F64).expect_err("refused"));
+        let e = format!("{:#}", hail(&path, Precision::F64).expect_err("refused"));
         assert!(e.contains("damaged frames"), "{e}");
         board.join().expect("board");
     }
