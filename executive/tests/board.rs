@@ -240,7 +240,25 @@ fn a_board_that_dies_mid_run_is_detected_and_the_run_stops_cleanly() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run starts");
-    std::thread::sleep(Duration::from_millis(1500));
+    // Killed once the run says the board is ready, and a little into the
+    // flight, however long a busy host takes to get there.
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let stderr = run.stderr.take().expect("stderr");
+    let reader = std::thread::spawn(move || {
+        let mut all = String::new();
+        for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)).map_while(Result::ok) {
+            if line.contains("ready") {
+                let _ = ready_tx.send(());
+            }
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    ready_rx
+        .recv_timeout(Duration::from_secs(120))
+        .expect("the run gets the board ready");
+    std::thread::sleep(Duration::from_millis(300));
     board.child.kill().expect("kill the board");
     let _ = board.child.wait();
     let killed = Instant::now();
@@ -257,7 +275,7 @@ fn a_board_that_dies_mid_run_is_detected_and_the_run_stops_cleanly() {
     assert_eq!(out.status.code(), Some(1));
     let v = json(&out);
     assert_eq!(v["stop_reason"], "controller_exited");
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stderr = reader.join().expect("the stderr reader");
     assert!(
         stderr.contains("other end is gone") || stderr.contains("could not be written"),
         "the reason is said: {stderr}"
