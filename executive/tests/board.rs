@@ -76,16 +76,8 @@ fn trace_equals_sim(board: &Board) {
     ]);
     assert_eq!(v["outcome"], "completed");
     assert_eq!(v["misses"]["fallback_applied"], 0);
-    let sim = octohil(&[
-        "sim",
-        "--duration",
-        "2",
-        "--trace",
-        sim_csv.to_str().expect("utf-8"),
-    ]);
-    assert!(sim.status.success());
+    let b = common::sim_trace(&sim_csv, &["--duration", "2"]);
     let a = std::fs::read(&link_csv).expect("run trace");
-    let b = std::fs::read(&sim_csv).expect("sim trace");
     assert!(a.len() > 100_000, "a trace of 2000 rows");
     assert!(a == b, "the trace over the board differs from sim's");
     // The board serves the next run too.
@@ -524,19 +516,9 @@ fn a_board_standing_for_the_plant_flies_the_same_trace_as_sim_and_in_real_time()
         &["--trace", link_csv.to_str().expect("utf-8")],
     );
     assert_eq!(v["outcome"], "completed");
-    let sim = octohil(&[
-        "sim",
-        "--duration",
-        "1",
-        "--trace",
-        sim_csv.to_str().expect("utf-8"),
-    ]);
-    assert!(sim.status.success());
+    let sim = common::sim_trace(&sim_csv, &["--duration", "1"]);
     let a = std::fs::read(&link_csv).expect("run trace");
-    assert!(
-        a == std::fs::read(&sim_csv).expect("sim trace"),
-        "the plant board's trace differs from sim's"
-    );
+    assert!(a == sim, "the plant board's trace differs from sim's");
     // In real time, the board's states come back every cycle.
     let rt = succeeded(&[
         "run",
@@ -569,16 +551,9 @@ fn a_plant_board_flies_its_own_fault_schedule_as_sim_flies_it() {
     assert_eq!(v["outcome"], "completed");
     let sim_trace = |name: &str, extra: &[&str]| {
         let csv = temp(name);
-        let mut args = vec![
-            "sim",
-            "--duration",
-            "1",
-            "--trace",
-            csv.to_str().expect("utf-8"),
-        ];
+        let mut args = vec!["--duration", "1"];
         args.extend_from_slice(extra);
-        assert!(octohil(&args).status.success());
-        std::fs::read(&csv).expect("sim trace")
+        common::sim_trace(&csv, &args)
     };
     let board_trace = std::fs::read(&link_csv).expect("run trace");
     assert!(

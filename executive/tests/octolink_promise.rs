@@ -99,14 +99,7 @@ fn one_lost_answer_under_afap_costs_a_repeat_not_the_session() {
     // would be silent for 3 s, and the board would end the session after 2.
     let config = long_supervision();
     let sim_csv = temp("lose-once-sim.csv");
-    let sim = octohil(&[
-        "sim",
-        "--duration",
-        "1",
-        "--trace",
-        sim_csv.to_str().expect("utf-8"),
-    ]);
-    assert!(sim.status.success());
+    common::sim_trace(&sim_csv, &["--duration", "1"]);
     for (role, flag, json_key) in [
         ("controller", "--controller-link", "link"),
         ("plant", "--plant-link", "plant_link"),

@@ -150,18 +150,9 @@ fn two_runs_at_once_do_not_cross_talk() {
     }
     for (p, seed) in paths.iter().zip(["11", "12"]) {
         let sim_csv = temp(&format!("concurrent-sim-{seed}.csv"));
-        let sim = octohil(&[
-            "sim",
-            "--duration",
-            "3",
-            "--seed",
-            seed,
-            "--trace",
-            sim_csv.to_str().expect("utf-8"),
-        ]);
-        assert!(sim.status.success());
+        let sim = common::sim_trace(&sim_csv, &["--duration", "3", "--seed", seed]);
         assert!(
-            std::fs::read(p).expect("run trace") == std::fs::read(&sim_csv).expect("sim trace"),
+            std::fs::read(p).expect("run trace") == sim,
             "seed {seed}: a concurrent run saw the other's messages"
         );
     }
@@ -307,15 +298,8 @@ fn a_nan_wrench_is_rejected_and_never_applied() {
     let rows: Vec<&str> = trace.lines().skip(1).collect();
     let wrench = |row: &str| row.split(',').skip(7).collect::<Vec<_>>().join(",");
     assert_eq!(wrench(rows[300]), wrench(rows[299]));
-    let sim = octohil(&[
-        "sim",
-        "--duration",
-        "1",
-        "--trace",
-        sim_csv.to_str().expect("utf-8"),
-    ]);
-    assert!(sim.status.success());
-    let sim_trace = std::fs::read_to_string(&sim_csv).expect("sim trace");
+    let sim_trace =
+        String::from_utf8(common::sim_trace(&sim_csv, &["--duration", "1"])).expect("a text trace");
     let sim_rows: Vec<&str> = sim_trace.lines().skip(1).collect();
     assert_eq!(rows[..300], sim_rows[..300], "identical up to the fault");
 }
@@ -634,15 +618,7 @@ fn every_formulation_runs_as_separate_processes_and_says_which_ran() {
         assert!(a == b, "{formulation}: run --afap and sim traces differ");
         // And it is not the twistor loop under another name.
         let twistor = temp(&format!("sim-twistor-vs-{formulation}.csv"));
-        let out = octohil(&[
-            "sim",
-            "--duration",
-            "2",
-            "--trace",
-            twistor.to_str().expect("utf-8"),
-        ]);
-        assert!(out.status.success());
-        assert!(std::fs::read(&twistor).expect("twistor trace") != a);
+        assert!(common::sim_trace(&twistor, &["--duration", "2"]) != a);
     }
     let bad = octohil(&["sim", "--formulation", "euler-angles"]);
     assert_eq!(bad.status.code(), Some(2));

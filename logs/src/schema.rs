@@ -197,18 +197,7 @@ pub fn timing_message(cycle: u64, t: &CycleTiming, s: &CycleStatus) -> octohil::
         link_offset_ns: t.link_offset_ns,
         plant_link_round_trip_ns: t.plant_link_round_trip_ns,
         plant_link_offset_ns: t.plant_link_offset_ns,
-        status: Some(octohil::CycleStatus {
-            host_late: s.host_late,
-            late_wakeup: s.late_wakeup,
-            catch_up: s.catch_up,
-            controller_late: s.controller_late,
-            non_finite: s.non_finite,
-            out_of_limit: s.out_of_limit,
-            stale: s.stale,
-            out_of_order: s.out_of_order,
-            fallback: s.fallback,
-            link_rejected: s.link_rejected,
-        }),
+        status: Some(octohil::CycleStatus::from(s)),
     }
 }
 
@@ -230,20 +219,40 @@ pub fn timing_of(m: &octohil::Timing) -> (CycleTiming, CycleStatus) {
             plant_link_round_trip_ns: m.plant_link_round_trip_ns,
             plant_link_offset_ns: m.plant_link_offset_ns,
         },
-        CycleStatus {
-            host_late: s.host_late,
-            late_wakeup: s.late_wakeup,
-            catch_up: s.catch_up,
-            controller_late: s.controller_late,
-            non_finite: s.non_finite,
-            out_of_limit: s.out_of_limit,
-            stale: s.stale,
-            out_of_order: s.out_of_order,
-            fallback: s.fallback,
-            link_rejected: s.link_rejected,
-        },
+        CycleStatus::from(&s),
     )
 }
+
+/// `From` both ways between a cycle's status and its message: the fields
+/// named once.
+macro_rules! status_both_ways {
+    ($($field:ident),+) => {
+        impl From<&CycleStatus> for octohil::CycleStatus {
+            fn from(s: &CycleStatus) -> Self {
+                Self { $($field: s.$field),+ }
+            }
+        }
+
+        impl From<&octohil::CycleStatus> for CycleStatus {
+            fn from(s: &octohil::CycleStatus) -> Self {
+                Self { $($field: s.$field),+ }
+            }
+        }
+    };
+}
+
+status_both_ways!(
+    host_late,
+    late_wakeup,
+    catch_up,
+    controller_late,
+    non_finite,
+    out_of_limit,
+    stale,
+    out_of_order,
+    fallback,
+    link_rejected
+);
 
 /// The `/octohil/environment` message of a cycle.
 #[must_use]

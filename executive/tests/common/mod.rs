@@ -46,6 +46,23 @@ pub fn octohil(args: &[&str]) -> Output {
     command().args(args).output().expect("octohil starts")
 }
 
+/// The CSV trace `sim` writes to `path` with `args` (it must succeed).
+pub fn sim_trace(path: &std::path::Path, args: &[&str]) -> Vec<u8> {
+    let out = command()
+        .arg("sim")
+        .args(args)
+        .arg("--trace")
+        .arg(path)
+        .output()
+        .expect("octohil starts");
+    assert!(
+        out.status.success(),
+        "sim {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::read(path).expect("sim's trace")
+}
+
 /// A path in this test process's own temporary folder.
 pub fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("octohil-test-{}", std::process::id()));
