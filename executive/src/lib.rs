@@ -25,6 +25,8 @@
 //!   differs;
 //! - [`conform`]: `octohil conform`, the host's moves against a board and
 //!   the named checks;
+//! - [`table`]: a table drawn as aligned text and as markdown (pure;
+//!   it knows nothing of what its cells hold);
 //! - [`report`]: the JSON object and the table a run prints, the trace
 //!   file;
 //! - [`batch`], [`paper`]: `sweep` and `compare`, and the paper's tables;
@@ -56,3 +58,4 @@ pub mod report;
 pub mod rt;
 pub mod run;
 pub mod sim;
+pub mod table;

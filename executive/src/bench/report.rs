@@ -1,6 +1,10 @@
 //! What `octohil bench` prints: the JSON object, the human-readable table,
 //! the markdown section for BENCHMARKS.md, and the splice of that section
 //! into a file between its markers.
+//!
+//! The figures and the ratios are each one [`Table`], built once and drawn
+//! as text or as markdown; only the prose around them differs between the
+//! two. The file I/O here is the splice's alone.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -11,6 +15,7 @@ use serde::Serialize;
 use super::executive::{AfapFigures, ExecutiveFigures};
 use super::logger::LoggerFigures;
 use super::stats::{ratio, Figures};
+use crate::table::{Column, Table};
 
 /// The line that opens the bench's section in a markdown file.
 pub const BEGIN_MARKER: &str = "<!-- octohil bench: begin -->";
@@ -556,6 +561,50 @@ impl BenchReport {
         out
     }
 
+    /// The figures of every measurement, a row each.
+    fn figures_table(&self) -> Table<7> {
+        let figure = |header: &str, markdown: &str, width: usize| {
+            Column::right(header)
+                .markdown_header(markdown)
+                .gap(1)
+                .width(width)
+        };
+        let mut t = Table::new([
+            Column::left("measurement [us]")
+                .markdown_header("measurement")
+                .width(62),
+            figure("p50", "p50 (us)", 8),
+            figure("p90", "p90 (us)", 8),
+            figure("p99", "p99 (us)", 8),
+            figure("max", "max (us)", 9),
+            figure("late>T/2", "late share (> T/2)", 10),
+            figure("count", "samples", 8),
+        ]);
+        for (name, fig) in self.rows() {
+            match fig {
+                Some(x) => {
+                    let [p50, p90, p99, max, late, count] = cells(&x);
+                    t.row([name, p50, p90, p99, max, late, count]);
+                }
+                None => t.absent(name, "(no figures)", "not measured"),
+            }
+        }
+        t
+    }
+
+    /// The ratios, a row each, with the two figures each divides.
+    fn ratios_table(&self) -> Table<3> {
+        let mut t = Table::new([
+            Column::left("ratio").width(46),
+            Column::right("value").gap(1).width(7),
+            Column::left("executive / reference").gap(3),
+        ]);
+        for (name, value, figures) in self.ratio_rows() {
+            t.row([name.to_string(), value, figures]);
+        }
+        t
+    }
+
     /// The human-readable table (the default output).
     #[must_use]
     pub fn to_table(&self) -> String {
@@ -578,30 +627,9 @@ impl BenchReport {
             m.priority, m.cpu
         );
         let _ = writeln!(o);
-        let _ = writeln!(
-            o,
-            "{:<62}{:>9}{:>9}{:>9}{:>10}{:>11}{:>9}",
-            "measurement [us]", "p50", "p90", "p99", "max", "late>T/2", "count"
-        );
-        for (name, fig) in self.rows() {
-            match fig {
-                Some(x) => {
-                    let [p50, p90, p99, max, late, count] = cells(&x);
-                    let _ = writeln!(
-                        o,
-                        "{name:<62}{p50:>9}{p90:>9}{p99:>9}{max:>10}{late:>11}{count:>9}"
-                    );
-                }
-                None => {
-                    let _ = writeln!(o, "{name:<62}{:>9}", "(no figures)");
-                }
-            }
-        }
+        o.push_str(&self.figures_table().text());
         let _ = writeln!(o);
-        let _ = writeln!(o, "{:<46}{:>8}   executive / reference", "ratio", "value");
-        for (name, value, figures) in self.ratio_rows() {
-            let _ = writeln!(o, "{name:<46}{value:>8}   {figures}");
-        }
+        o.push_str(&self.ratios_table().text());
         let _ = writeln!(o);
         for n in self.notes() {
             let _ = writeln!(o, "{n}");
@@ -658,26 +686,11 @@ impl BenchReport {
         let _ = writeln!(o);
         let _ = writeln!(o, "### Figures");
         let _ = writeln!(o);
-        let _ = writeln!(o, "| measurement | p50 (us) | p90 (us) | p99 (us) | max (us) | late share (> T/2) | samples |");
-        let _ = writeln!(o, "|---|---|---|---|---|---|---|");
-        for (name, fig) in self.rows() {
-            match fig {
-                Some(x) => {
-                    let _ = writeln!(o, "| {name} | {} |", cells(&x).join(" | "));
-                }
-                None => {
-                    let _ = writeln!(o, "| {name} | - | - | - | - | - | not measured |");
-                }
-            }
-        }
+        o.push_str(&self.figures_table().markdown());
         let _ = writeln!(o);
         let _ = writeln!(o, "### Ratios");
         let _ = writeln!(o);
-        let _ = writeln!(o, "| ratio | value | executive / reference |");
-        let _ = writeln!(o, "|---|---|---|");
-        for (name, value, figures) in self.ratio_rows() {
-            let _ = writeln!(o, "| {name} | {value} | {figures} |");
-        }
+        o.push_str(&self.ratios_table().markdown());
         let _ = writeln!(o);
         for n in self.notes() {
             let _ = writeln!(o, "- {n}");
@@ -939,5 +952,48 @@ mod tests {
         ] {
             assert!(v["ratios"][k].is_null(), "{k}");
         }
+    }
+
+    #[test]
+    fn the_text_ratios_stay_in_their_column_with_a_spread_beside_them() {
+        use super::super::rounds::RoundRatios;
+        let round = |p50| RoundRatios {
+            ratios: WakeupRatios {
+                wakeup_p50: Some(p50),
+                ..WakeupRatios::default()
+            },
+            ..RoundRatios::default()
+        };
+        let mut r = BenchReport {
+            seconds: 20.0,
+            rounds: vec![round(1.1), round(1.5), round(1.2)],
+            ..BenchReport::default()
+        };
+        r.compute_ratios();
+        let text = r.to_table();
+        let rows: Vec<&str> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("ratio "))
+            .take_while(|l| !l.is_empty())
+            .collect();
+        assert!(
+            rows.iter().any(|l| l.contains("1.20 (1.10-1.50)")),
+            "{text}"
+        );
+        // Every value ends where the header's does.
+        let end = |l: &str, v: &str| l.find(v).map(|i| i + v.len());
+        let at = end(rows[0], "value");
+        for l in &rows[1..] {
+            let value = if l.contains("null") { "null" } else { "1.50)" };
+            assert_eq!(end(l, value), at, "{text}");
+        }
+        // The markdown has the same rows.
+        let md = r.to_markdown();
+        assert!(
+            md.contains(
+                "| wakeup_p50 (1 kHz, executive / cyclictest) | 1.20 (1.10-1.50) | - / - |"
+            ),
+            "{md}"
+        );
     }
 }
