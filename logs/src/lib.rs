@@ -15,11 +15,14 @@
 //! - [`text`]: a log's messages as JSON text, decoded with the file's own
 //!   descriptors;
 //! - [`recover`]: a log cut short, salvaged into a complete file;
+//! - `framing` (private): MCAP's magic and its record-by-record walk over
+//!   raw bytes, which the reader's checks and `recover` share;
 //! - [`plots`]: the paper's figures and the latency plot from logs.
 //!
 //! Nothing here runs a model or a controller, or reads a clock.
 
 pub mod foxglove;
+mod framing;
 pub mod metrics;
 pub mod plots;
 pub mod reader;

@@ -2,9 +2,10 @@
 //! the file holds up to where it stops, written again as a complete,
 //! indexed MCAP file.
 //!
-//! Owns the record-by-record walk of a damaged or truncated file (chunks
-//! decompressed, and a chunk cut short decompressed as far as its bytes go,
-//! its whole records kept) and the writing of what was found. It knows
+//! Owns the salvage of a damaged or truncated file over the record walk of
+//! `framing` (chunks decompressed, and a chunk cut short decompressed as
+//! far as its bytes go, its whole records kept) and the writing of what was
+//! found. It knows
 //! nothing of octohil's messages: any MCAP file is taken, and what is kept
 //! is schemas, channels, messages (with their times and sequence numbers),
 //! metadata and attachments. The walk stops at the first record that does
@@ -17,6 +18,8 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use mcap::records::{op, MessageHeader, Record};
+
+use crate::framing::{ChunkHead, Records, Stop, MAGIC};
 
 /// A file that cannot be recovered.
 #[derive(Debug, thiserror::Error)]
@@ -71,41 +74,9 @@ struct Found {
     footer: bool,
 }
 
-const MAGIC: &[u8] = b"\x89MCAP0\r\n";
-
-/// A record: its opcode and its body.
-type RawRecord<'a> = (u8, &'a [u8]);
-
-/// The whole records of `bytes`, in order, and where the last whole one
-/// ends; a record cut short is returned apart.
-fn records(bytes: &[u8]) -> (Vec<RawRecord<'_>>, usize, Option<RawRecord<'_>>) {
-    let mut out = Vec::new();
-    let mut at = 0usize;
-    while at < bytes.len() {
-        let opcode = bytes[at];
-        let Some(len) = bytes
-            .get(at + 1..at + 9)
-            .and_then(|b| b.try_into().ok())
-            .map(u64::from_le_bytes)
-            .and_then(|l| usize::try_from(l).ok())
-        else {
-            return (out, at, None);
-        };
-        let body = at + 9;
-        match body.checked_add(len) {
-            Some(end) if end <= bytes.len() => {
-                out.push((opcode, &bytes[body..end]));
-                at = end;
-            }
-            _ => return (out, at, Some((opcode, &bytes[body..]))),
-        }
-    }
-    (out, at, None)
-}
-
-/// The records of a chunk's decompressed bytes (whole ones only).
-fn chunk_records(decompressed: &[u8]) -> Vec<RawRecord<'_>> {
-    records(decompressed).0
+/// The whole records of a chunk's decompressed bytes, opcode and body.
+fn chunk_records(decompressed: &[u8]) -> impl Iterator<Item = (u8, &[u8])> {
+    Records::new(decompressed, 0).map(|r| (r.opcode, r.body))
 }
 
 /// The most a chunk may decompress to here [bytes]: a damaged size field
@@ -142,16 +113,16 @@ fn decompress(compression: &str, data: &[u8], size: u64) -> Option<Vec<u8>> {
     Some(out)
 }
 
-/// The header of a chunk cut short: its compression and the compressed
-/// bytes that made it into the file.
+/// The head of a chunk cut short: its compression, the compressed bytes
+/// that made it into the file, and the size it declares.
 fn partial_chunk(body: &[u8]) -> Option<(String, &[u8], u64)> {
-    // start, end, uncompressed size, crc, compression, records.
-    let size = u64::from_le_bytes(body.get(16..24)?.try_into().ok()?);
-    let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
-    let name_end = 32usize.checked_add(name_len)?;
-    let name = std::str::from_utf8(body.get(32..name_end)?).ok()?;
-    let data = body.get(name_end + 8..)?;
-    Some((name.to_string(), data, size))
+    let head = ChunkHead::parse(body)?;
+    let name = std::str::from_utf8(head.compression).ok()?;
+    Some((
+        name.to_string(),
+        body.get(head.records_at..)?,
+        head.uncompressed_size,
+    ))
 }
 
 impl Found {
@@ -236,28 +207,31 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
 
 /// [`recover`] of bytes already read (`input` names them in errors).
 pub fn recover_bytes(bytes: &[u8], input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
-    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+    if !bytes.starts_with(MAGIC) {
         return Err(RecoverError::NotMcap(input.to_path_buf()));
     }
-    let body = &bytes[MAGIC.len()..];
-    let (whole, end, cut) = records(body);
+    let mut walk = Records::new(bytes, MAGIC.len());
     let mut found = Found::default();
     let mut readable = MAGIC.len();
     let mut stopped = false;
-    let mut offset = 0usize;
-    for (opcode, b) in whole {
+    for r in walk.by_ref() {
         // Record boundaries are where the walk may stop.
-        if !found.take(opcode, b, false) {
+        if !found.take(r.opcode, r.body, false) {
             stopped = true;
             break;
         }
-        offset += 9 + b.len();
-        readable = MAGIC.len() + offset;
+        readable = r.end();
     }
-    debug_assert!(stopped || offset == end);
     let mut from_partial = 0;
-    if let (false, Some((op::CHUNK, b))) = (stopped, cut) {
-        from_partial = found.salvage(b);
+    if !stopped {
+        if let Stop::CutBody {
+            opcode: op::CHUNK,
+            body,
+            ..
+        } = walk.finish()
+        {
+            from_partial = found.salvage(body);
+        }
     }
     write(&found, output, readable as u64, from_partial)
 }
@@ -342,20 +316,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn records_stop_at_a_record_cut_short() {
-        let mut b = vec![0x05];
-        b.extend_from_slice(&3u64.to_le_bytes());
-        b.extend_from_slice(b"abc");
-        b.push(0x06);
-        b.extend_from_slice(&10u64.to_le_bytes());
-        b.extend_from_slice(b"xy");
-        let (whole, end, cut) = records(&b);
-        assert_eq!(whole, vec![(0x05, &b"abc"[..])]);
-        assert_eq!(end, 12);
-        assert_eq!(cut, Some((0x06, &b"xy"[..])));
-    }
-
-    #[test]
     fn a_truncated_zstd_stream_gives_its_prefix() {
         // Little to compress, so the stream holds many blocks to cut between.
         let mut x = 0x2545_f491_4f6c_dd1du64;
@@ -376,5 +336,25 @@ mod tests {
         // No more than the chunk declares, whatever the stream holds.
         assert_eq!(decompress("zstd", &z, 1000).expect("zstd"), data[..1000]);
         assert!(decompress("brotli", &z, size).is_none());
+    }
+
+    #[allow(clippy::unwrap_used)]
+    fn old_partial_chunk(body: &[u8]) -> Option<(String, &[u8], u64)> {
+        let size = u64::from_le_bytes(body.get(16..24)?.try_into().ok()?);
+        let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
+        let name_end = 32usize.checked_add(name_len)?;
+        let name = std::str::from_utf8(body.get(32..name_end)?).ok()?;
+        let data = body.get(name_end + 8..)?;
+        Some((name.to_string(), data, size))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(5000))]
+        #[test]
+        fn partial_chunk_as_before(mut body in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..80), name_len in 0u32..12, cut in 0usize..80) {
+            if body.len() >= 32 { body[28..32].copy_from_slice(&name_len.to_le_bytes()); }
+            let body = &body[..cut.min(body.len())];
+            proptest::prop_assert_eq!(partial_chunk(body), old_partial_chunk(body));
+        }
     }
 }

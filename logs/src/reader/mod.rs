@@ -14,8 +14,11 @@ use std::path::{Path, PathBuf};
 mod decoded;
 mod json;
 
+use mcap::records::op;
+
 use self::decoded::Decoded;
 use crate::foxglove::Frame;
+use crate::framing::{ChunkHead, Records, Stop, MAGIC};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::record::{CycleLog, EventRecord, RunInfo};
 use crate::timing::{Misses, Timings};
@@ -205,7 +208,7 @@ fn walk_records(
     if bytes.is_empty() {
         return Err("the file is empty: its run ended before it logged anything".to_string());
     }
-    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+    if !bytes.starts_with(MAGIC) {
         return Err("not MCAP: no MCAP magic at the start".to_string());
     }
     // Read no further than the first uncompressed chunk whose records
@@ -253,77 +256,80 @@ fn walk_records(
     Ok(!damaged)
 }
 
-/// The MCAP magic, at both ends of a file.
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 /// The longest record the reader accepts [bytes]: far above anything this
 /// project writes (chunks of 4 MiB, messages of a few kB), far below what
 /// would exhaust memory.
 pub const MAX_RECORD_BYTES: u64 = 256 << 20;
 
-/// The chunk record's opcode.
-const OP_CHUNK: u8 = 0x06;
-
 /// How many leading bytes of `bytes` hold only uncompressed chunks whose
 /// records fit inside them, and whether anything was cut. Compressed
 /// chunks are left to the decompressor and the reader, which bound them.
 fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
-    let u64_at = |at: usize| -> Option<u64> {
-        Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
-    };
-    let u32_at = |at: usize| -> Option<u32> {
-        Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
-    };
-    // The records of an uncompressed chunk, from `at` to `end`, each
-    // inside the chunk; a file cut short is checked as far as it goes.
-    let records_fit = |mut at: usize, end: usize| -> bool {
-        while at < end {
-            let Some(len) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
-                return at + 9 > bytes.len();
-            };
-            match (at + 9).checked_add(len) {
-                Some(next) if next <= end => at = next,
-                _ => return false,
-            }
+    let mut walk = Records::new(bytes, MAGIC.len());
+    for r in walk.by_ref() {
+        if r.opcode == op::CHUNK && !chunk_sane(bytes, r.at, r.body, r.end()) {
+            return (r.at, true);
         }
-        at == end
-    };
-    let mut at = MAGIC.len();
-    while at + 9 <= bytes.len() {
-        let Some(length) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
-            return (at, true);
-        };
-        let body = at + 9;
-        let Some(end) = body.checked_add(length) else {
-            return (at, true);
-        };
-        if bytes[at] == OP_CHUNK {
-            // start, end, uncompressed size, crc, compression, records.
-            let ok = (|| {
-                let name_len = u32_at(body + 28)? as usize;
-                let name_end = (body + 32).checked_add(name_len)?;
-                let compression = bytes.get(body + 32..name_end)?;
-                let records_len = usize::try_from(u64_at(name_end)?).ok()?;
-                let records = name_end + 8;
-                let records_end = records.checked_add(records_len).filter(|&e| e <= end)?;
-                Some(!compression.is_empty() || records_fit(records, records_end))
-            })();
-            // A chunk header cut short is left to the reader (it stops at
-            // the end of the file); one that is readable must be sane.
-            let header_readable = bytes.len() >= body + 32;
-            if ok == Some(false) || (ok.is_none() && header_readable && end <= bytes.len()) {
-                return (at, true);
-            }
-            if ok.is_none() && header_readable {
-                return (at, true);
-            }
-        }
-        if end > bytes.len() {
-            // Cut short: the reader stops there by itself.
-            return (bytes.len(), false);
-        }
-        at = end;
     }
-    (bytes.len(), false)
+    match walk.finish() {
+        Stop::End | Stop::CutHead { .. } => (bytes.len(), false),
+        // A length past any address: damaged, not cut.
+        Stop::CutBody { at, end: None, .. } => (at, true),
+        Stop::CutBody {
+            at,
+            opcode,
+            body,
+            end: Some(end),
+        } => {
+            if opcode == op::CHUNK && !chunk_sane(bytes, at, body, end) {
+                (at, true)
+            } else {
+                // Cut short: the reader stops there by itself.
+                (bytes.len(), false)
+            }
+        }
+    }
+}
+
+/// Whether the chunk record at `at` of the file `bytes`, with `body` (as
+/// much as the file holds) and ending at `end` (where its length says),
+/// may go to mcap's reader: compressed, or its records inside it.
+fn chunk_sane(bytes: &[u8], at: usize, body: &[u8], end: usize) -> bool {
+    let ok = ChunkHead::parse(body).and_then(|head| {
+        let records = at + 9 + head.records_at;
+        let records_end = usize::try_from(head.records_len)
+            .ok()
+            .and_then(|len| records.checked_add(len))
+            .filter(|&e| e <= end)?;
+        Some(!head.compression.is_empty() || records_fit(bytes, records, records_end))
+    });
+    // A chunk head cut short by the end of the file (its fixed 32 bytes
+    // not all there) is left to the reader, which stops at the end of the
+    // file; one that is there must be readable.
+    let head_in_file = bytes.len() >= at + 9 + 32;
+    ok.unwrap_or(!head_in_file)
+}
+
+/// Whether the records of an uncompressed chunk, from `start` to `end` of
+/// the file `bytes`, each end inside the chunk. A file cut short is
+/// checked as far as it goes: a record whose head or body the file cuts
+/// off passes if what is there fits.
+fn records_fit(bytes: &[u8], start: usize, end: usize) -> bool {
+    if start >= end {
+        return true;
+    }
+    let mut walk = Records::new(bytes, start);
+    for r in walk.by_ref() {
+        match r.end().cmp(&end) {
+            std::cmp::Ordering::Less => {}
+            std::cmp::Ordering::Equal => return true,
+            std::cmp::Ordering::Greater => return false,
+        }
+    }
+    match walk.finish() {
+        Stop::End | Stop::CutHead { .. } => true,
+        Stop::CutBody { end: cut_end, .. } => cut_end.is_some_and(|e| e <= end),
+    }
 }
 
 /// The records the reader uses: footer, schema, channel, message,
@@ -476,4 +482,210 @@ fn part_of<'c>(
         .ok()
         .and_then(|i| cycles.get_mut(i))
         .ok_or_else(|| format!("{topic} message for cycle {k} before its record"))
+}
+
+#[cfg(test)]
+mod equivalence {
+    //! Temporary: the walk on `framing::Records` against the code it
+    //! replaced.
+    #![allow(clippy::unwrap_used, clippy::too_many_lines, clippy::type_complexity)]
+    use super::*;
+    use proptest::prelude::*;
+
+    fn old_sane_prefix(bytes: &[u8]) -> (usize, bool) {
+        let u64_at = |at: usize| -> Option<u64> {
+            Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
+        };
+        let u32_at = |at: usize| -> Option<u32> {
+            Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+        };
+        // The records of an uncompressed chunk, from `at` to `end`, each
+        // inside the chunk; a file cut short is checked as far as it goes.
+        let records_fit = |mut at: usize, end: usize| -> bool {
+            while at < end {
+                let Some(len) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
+                    return at + 9 > bytes.len();
+                };
+                match (at + 9).checked_add(len) {
+                    Some(next) if next <= end => at = next,
+                    _ => return false,
+                }
+            }
+            at == end
+        };
+        let mut at = MAGIC.len();
+        while at + 9 <= bytes.len() {
+            let Some(length) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
+                return (at, true);
+            };
+            let body = at + 9;
+            let Some(end) = body.checked_add(length) else {
+                return (at, true);
+            };
+            if bytes[at] == 0x06 {
+                // start, end, uncompressed size, crc, compression, records.
+                let ok = (|| {
+                    let name_len = u32_at(body + 28)? as usize;
+                    let name_end = (body + 32).checked_add(name_len)?;
+                    let compression = bytes.get(body + 32..name_end)?;
+                    let records_len = usize::try_from(u64_at(name_end)?).ok()?;
+                    let records = name_end + 8;
+                    let records_end = records.checked_add(records_len).filter(|&e| e <= end)?;
+                    Some(!compression.is_empty() || records_fit(records, records_end))
+                })();
+                // A chunk header cut short is left to the reader (it stops at
+                // the end of the file); one that is readable must be sane.
+                let header_readable = bytes.len() >= body + 32;
+                if ok == Some(false) || (ok.is_none() && header_readable && end <= bytes.len()) {
+                    return (at, true);
+                }
+                if ok.is_none() && header_readable {
+                    return (at, true);
+                }
+            }
+            if end > bytes.len() {
+                // Cut short: the reader stops there by itself.
+                return (bytes.len(), false);
+            }
+            at = end;
+        }
+        (bytes.len(), false)
+    }
+
+    fn old_records(bytes: &[u8]) -> (Vec<(u8, &[u8])>, usize, Option<(u8, &[u8])>) {
+        let mut out = Vec::new();
+        let mut at = 0usize;
+        while at < bytes.len() {
+            let opcode = bytes[at];
+            let Some(len) = bytes
+                .get(at + 1..at + 9)
+                .and_then(|b| b.try_into().ok())
+                .map(u64::from_le_bytes)
+                .and_then(|l| usize::try_from(l).ok())
+            else {
+                return (out, at, None);
+            };
+            let body = at + 9;
+            match body.checked_add(len) {
+                Some(end) if end <= bytes.len() => {
+                    out.push((opcode, &bytes[body..end]));
+                    at = end;
+                }
+                _ => return (out, at, Some((opcode, &bytes[body..]))),
+            }
+        }
+        (out, at, None)
+    }
+
+    fn new_records(bytes: &[u8]) -> (Vec<(u8, &[u8])>, usize, Option<(u8, &[u8])>) {
+        let mut walk = Records::new(bytes, 0);
+        let mut out = Vec::new();
+        let mut end = 0;
+        for r in walk.by_ref() {
+            out.push((r.opcode, r.body));
+            end = r.end();
+        }
+        let cut = match walk.finish() {
+            Stop::CutBody { opcode, body, .. } => Some((opcode, body)),
+            _ => None,
+        };
+        (out, end, cut)
+    }
+
+    fn log(compression: crate::Compression, chunk_size: u64, cycles: u64) -> Vec<u8> {
+        let dir = std::env::temp_dir().join(format!("octohil-logs-eq-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{compression:?}-{chunk_size}.mcap"));
+        let info = RunInfo {
+            controller: "fdsm".into(),
+            noise: "off".into(),
+            seed: 1,
+            formulation: "twistor".into(),
+            rate_hz: 1000.0,
+            planned_cycles: cycles,
+            mode: "sim".into(),
+            arm_length_m: 0.225,
+            motor_level: false,
+            faults: false,
+            scenario: "paper".into(),
+        };
+        let options = crate::LogOptions {
+            compression,
+            chunk_size,
+            ..crate::LogOptions::default()
+        };
+        let sink = crate::LogSink::create(&path, &info, BTreeMap::new(), &options).unwrap();
+        for k in 0..cycles {
+            sink.push_waiting(&CycleLog {
+                cycle: k,
+                log_time_ns: k * 1_000_000,
+                ..CycleLog::default()
+            });
+        }
+        sink.finish(Vec::new()).unwrap();
+        std::fs::read(&path).unwrap()
+    }
+
+    fn same(bytes: &[u8]) {
+        assert_eq!(
+            sane_prefix(bytes),
+            old_sane_prefix(bytes),
+            "{}",
+            bytes.len()
+        );
+        let body = bytes.get(8..).unwrap_or(&[]);
+        assert_eq!(new_records(body), old_records(body), "{}", bytes.len());
+    }
+
+    #[test]
+    fn every_prefix_of_real_logs() {
+        for (c, size) in [
+            (crate::Compression::None, 2000),
+            (crate::Compression::Zstd, 2000),
+            (crate::Compression::None, 1 << 20),
+        ] {
+            let b = log(c, size, 60);
+            for n in 0..=b.len() {
+                same(&b[..n]);
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        #[test]
+        fn damaged_logs(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6), cut in any::<usize>()) {
+            static LOG: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+            let base = LOG.get_or_init(|| log(crate::Compression::None, 600, 30));
+            let mut b = base.clone();
+            for (at, v) in edits {
+                let i = 8 + at % (b.len() - 8);
+                b[i] = v;
+            }
+            let n = cut % (b.len() + 1);
+            same(&b[..n]);
+            same(&b);
+        }
+
+        #[test]
+        fn random_bytes(tail in proptest::collection::vec(any::<u8>(), 0..200)) {
+            let mut b = MAGIC.to_vec();
+            b.extend(tail);
+            same(&b);
+        }
+
+        #[test]
+        fn crafted_chunks(parts in proptest::collection::vec((0u8..8, 0u64..80, proptest::collection::vec(any::<u8>(), 0..60)), 0..6)) {
+            // Records with small, often wrong lengths, mostly chunks.
+            let mut b = MAGIC.to_vec();
+            for (op, len, body) in parts {
+                b.push(if op < 5 { 0x06 } else { op });
+                b.extend_from_slice(&len.to_le_bytes());
+                b.extend(body);
+            }
+            for n in 0..=b.len() {
+                same(&b[..n]);
+            }
+        }
+    }
 }
