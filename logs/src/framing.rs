@@ -169,16 +169,35 @@ impl<'a> ChunkHead<'a> {
     }
 }
 
+/// Records and chunk bodies built by hand, for the tests of this crate.
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn record(opcode: u8, len: u64, body: &[u8]) -> Vec<u8> {
+pub(crate) mod build {
+    /// A record of `opcode` whose length says `len`, whatever `body` is.
+    pub fn record(opcode: u8, len: u64, body: &[u8]) -> Vec<u8> {
         let mut b = vec![opcode];
         b.extend_from_slice(&len.to_le_bytes());
         b.extend_from_slice(body);
         b
     }
+
+    /// A chunk's body: zero times and CRC, `size` uncompressed, then
+    /// `compression` and `records` (its length said as it is).
+    pub fn chunk(size: u64, compression: &str, records: &[u8]) -> Vec<u8> {
+        let mut body = vec![0u8; 16];
+        body.extend_from_slice(&size.to_le_bytes());
+        body.extend_from_slice(&[0; 4]);
+        body.extend_from_slice(&(compression.len() as u32).to_le_bytes());
+        body.extend_from_slice(compression.as_bytes());
+        body.extend_from_slice(&(records.len() as u64).to_le_bytes());
+        body.extend_from_slice(records);
+        body
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::build::{chunk, record};
+    use super::*;
 
     #[test]
     fn records_stop_at_a_record_cut_short() {
@@ -232,13 +251,7 @@ mod tests {
 
     #[test]
     fn a_chunk_head_is_read_as_far_as_the_records_length() {
-        let mut body = vec![0u8; 16];
-        body.extend_from_slice(&77u64.to_le_bytes());
-        body.extend_from_slice(&[0; 4]);
-        body.extend_from_slice(&4u32.to_le_bytes());
-        body.extend_from_slice(b"zstd");
-        body.extend_from_slice(&5u64.to_le_bytes());
-        body.extend_from_slice(b"recs!");
+        let body = chunk(77, "zstd", b"recs!");
         let head = ChunkHead::parse(&body).expect("whole head");
         assert_eq!(
             head,

@@ -338,23 +338,17 @@ mod tests {
         assert!(decompress("brotli", &z, size).is_none());
     }
 
-    #[allow(clippy::unwrap_used)]
-    fn old_partial_chunk(body: &[u8]) -> Option<(String, &[u8], u64)> {
-        let size = u64::from_le_bytes(body.get(16..24)?.try_into().ok()?);
-        let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
-        let name_end = 32usize.checked_add(name_len)?;
-        let name = std::str::from_utf8(body.get(32..name_end)?).ok()?;
-        let data = body.get(name_end + 8..)?;
-        Some((name.to_string(), data, size))
-    }
-
-    proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(5000))]
-        #[test]
-        fn partial_chunk_as_before(mut body in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..80), name_len in 0u32..12, cut in 0usize..80) {
-            if body.len() >= 32 { body[28..32].copy_from_slice(&name_len.to_le_bytes()); }
-            let body = &body[..cut.min(body.len())];
-            proptest::prop_assert_eq!(partial_chunk(body), old_partial_chunk(body));
-        }
+    #[test]
+    fn a_chunk_cut_short_gives_its_compression_size_and_bytes() {
+        let mut body = crate::framing::build::chunk(500, "lz4", b"frame");
+        assert_eq!(
+            partial_chunk(&body),
+            Some(("lz4".to_string(), &b"frame"[..], 500))
+        );
+        // Cut before its records' length: nothing to salvage.
+        assert_eq!(partial_chunk(&body[..40]), None);
+        // A name that is not UTF-8: not a chunk this can decompress.
+        body[32] = 0xff;
+        assert_eq!(partial_chunk(&body), None);
     }
 }

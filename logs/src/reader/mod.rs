@@ -485,124 +485,110 @@ fn part_of<'c>(
 }
 
 #[cfg(test)]
-mod equivalence {
-    //! Temporary: the walk on `framing::Records` against the code it
-    //! replaced.
-    #![allow(clippy::unwrap_used, clippy::too_many_lines, clippy::type_complexity)]
+mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn old_sane_prefix(bytes: &[u8]) -> (usize, bool) {
-        let u64_at = |at: usize| -> Option<u64> {
-            Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
-        };
-        let u32_at = |at: usize| -> Option<u32> {
-            Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
-        };
-        // The records of an uncompressed chunk, from `at` to `end`, each
-        // inside the chunk; a file cut short is checked as far as it goes.
-        let records_fit = |mut at: usize, end: usize| -> bool {
-            while at < end {
-                let Some(len) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
-                    return at + 9 > bytes.len();
-                };
-                match (at + 9).checked_add(len) {
-                    Some(next) if next <= end => at = next,
-                    _ => return false,
-                }
-            }
-            at == end
-        };
-        let mut at = MAGIC.len();
-        while at + 9 <= bytes.len() {
-            let Some(length) = u64_at(at + 1).and_then(|l| usize::try_from(l).ok()) else {
-                return (at, true);
-            };
-            let body = at + 9;
-            let Some(end) = body.checked_add(length) else {
-                return (at, true);
-            };
-            if bytes[at] == 0x06 {
-                // start, end, uncompressed size, crc, compression, records.
-                let ok = (|| {
-                    let name_len = u32_at(body + 28)? as usize;
-                    let name_end = (body + 32).checked_add(name_len)?;
-                    let compression = bytes.get(body + 32..name_end)?;
-                    let records_len = usize::try_from(u64_at(name_end)?).ok()?;
-                    let records = name_end + 8;
-                    let records_end = records.checked_add(records_len).filter(|&e| e <= end)?;
-                    Some(!compression.is_empty() || records_fit(records, records_end))
-                })();
-                // A chunk header cut short is left to the reader (it stops at
-                // the end of the file); one that is readable must be sane.
-                let header_readable = bytes.len() >= body + 32;
-                if ok == Some(false) || (ok.is_none() && header_readable && end <= bytes.len()) {
-                    return (at, true);
-                }
-                if ok.is_none() && header_readable {
-                    return (at, true);
-                }
-            }
-            if end > bytes.len() {
-                // Cut short: the reader stops there by itself.
-                return (bytes.len(), false);
-            }
-            at = end;
-        }
-        (bytes.len(), false)
+    fn record(b: &mut Vec<u8>, opcode: u8, body: &[u8]) {
+        b.extend(crate::framing::build::record(
+            opcode,
+            body.len() as u64,
+            body,
+        ));
     }
 
-    fn old_records(bytes: &[u8]) -> (Vec<(u8, &[u8])>, usize, Option<(u8, &[u8])>) {
-        let mut out = Vec::new();
-        let mut at = 0usize;
-        while at < bytes.len() {
-            let opcode = bytes[at];
-            let Some(len) = bytes
-                .get(at + 1..at + 9)
-                .and_then(|b| b.try_into().ok())
-                .map(u64::from_le_bytes)
-                .and_then(|l| usize::try_from(l).ok())
-            else {
-                return (out, at, None);
+    fn chunk(compression: &str, records: &[u8]) -> Vec<u8> {
+        crate::framing::build::chunk(0, compression, records)
+    }
+
+    /// Magic, a header at 8, an uncompressed chunk at 21 (its records from
+    /// 70), a chunk named zstd at 93, a footer, magic. `overrun`: the
+    /// uncompressed chunk ends in a record (at 93) whose length runs 5
+    /// bytes past it.
+    fn file(overrun: bool) -> Vec<u8> {
+        let mut inner = Vec::new();
+        record(&mut inner, 0x05, b"xyz");
+        record(&mut inner, 0x05, b"pq");
+        if overrun {
+            inner.extend(crate::framing::build::record(0x05, 9, b"abcd"));
+        }
+        let mut b = MAGIC.to_vec();
+        record(&mut b, 0x01, b"head");
+        record(&mut b, op::CHUNK, &chunk("", &inner));
+        record(&mut b, op::CHUNK, &chunk("zstd", b"not zstd at all"));
+        record(&mut b, 0x02, &[0; 20]);
+        b.extend_from_slice(MAGIC);
+        b
+    }
+
+    /// `sane_prefix` of every prefix of `bytes`, as runs of prefix lengths
+    /// (first, last) with one answer: `None` for the whole prefix and
+    /// nothing cut, else where it stops (damaged).
+    fn runs(bytes: &[u8]) -> Vec<(usize, usize, Option<usize>)> {
+        let mut runs: Vec<(usize, usize, Option<usize>)> = Vec::new();
+        for n in 0..=bytes.len() {
+            let answer = match sane_prefix(&bytes[..n]) {
+                (at, false) if at == n => None,
+                (at, true) if at < n => Some(at),
+                other => panic!("prefix {n}: {other:?}"),
             };
-            let body = at + 9;
-            match body.checked_add(len) {
-                Some(end) if end <= bytes.len() => {
-                    out.push((opcode, &bytes[body..end]));
-                    at = end;
-                }
-                _ => return (out, at, Some((opcode, &bytes[body..]))),
+            match runs.last_mut() {
+                Some(run) if run.2 == answer => run.1 = n,
+                _ => runs.push((n, n, answer)),
             }
         }
-        (out, at, None)
+        runs
     }
 
-    fn new_records(bytes: &[u8]) -> (Vec<(u8, &[u8])>, usize, Option<(u8, &[u8])>) {
-        let mut walk = Records::new(bytes, 0);
-        let mut out = Vec::new();
-        let mut end = 0;
-        for r in walk.by_ref() {
-            out.push((r.opcode, r.body));
-            end = r.end();
-        }
-        let cut = match walk.finish() {
-            Stop::CutBody { opcode, body, .. } => Some((opcode, body)),
-            _ => None,
-        };
-        (out, end, cut)
+    #[test]
+    fn a_cut_file_is_sane_up_to_its_cut_but_inside_a_chunk_head() {
+        // Recorded from the walk before it moved to `framing`. A chunk
+        // whose fixed 32 bytes are in the file but whose compression name
+        // or records length is not counts as damaged there (62-69 and
+        // 134-145); cut anywhere else, the file is sane as far as it goes.
+        let good = file(false);
+        assert_eq!(good.len(), 198);
+        assert_eq!(
+            runs(&good),
+            [
+                (0, 61, None),
+                (62, 69, Some(21)),
+                (70, 133, None),
+                (134, 145, Some(93)),
+                (146, 198, None),
+            ]
+        );
     }
 
-    fn log(compression: crate::Compression, chunk_size: u64, cycles: u64) -> Vec<u8> {
-        let dir = std::env::temp_dir().join(format!("octohil-logs-eq-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join(format!("{compression:?}-{chunk_size}.mcap"));
+    #[test]
+    fn a_chunk_record_that_overruns_its_chunk_stops_the_file_there() {
+        // Its head cut off by the end of the file (up to 101) passes: what
+        // is there fits. Once its length is there (102 on), the chunk is
+        // damaged, whatever follows.
+        let bad = file(true);
+        assert_eq!(
+            runs(&bad),
+            [
+                (0, 61, None),
+                (62, 69, Some(21)),
+                (70, 101, None),
+                (102, 211, Some(21)),
+            ]
+        );
+    }
+
+    #[test]
+    fn every_prefix_of_a_real_uncompressed_log_is_sane_but_inside_a_chunk_head() {
+        let dir = std::env::temp_dir().join(format!("octohil-reader-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("prefixes.mcap");
         let info = RunInfo {
             controller: "fdsm".into(),
             noise: "off".into(),
             seed: 1,
             formulation: "twistor".into(),
             rate_hz: 1000.0,
-            planned_cycles: cycles,
+            planned_cycles: 40,
             mode: "sim".into(),
             arm_length_m: 0.225,
             motor_level: false,
@@ -610,82 +596,50 @@ mod equivalence {
             scenario: "paper".into(),
         };
         let options = crate::LogOptions {
-            compression,
-            chunk_size,
+            compression: crate::Compression::None,
+            chunk_size: 2000,
             ..crate::LogOptions::default()
         };
-        let sink = crate::LogSink::create(&path, &info, BTreeMap::new(), &options).unwrap();
-        for k in 0..cycles {
+        let sink = crate::LogSink::create(&path, &info, BTreeMap::new(), &options).expect("log");
+        for k in 0..40 {
             sink.push_waiting(&CycleLog {
                 cycle: k,
                 log_time_ns: k * 1_000_000,
                 ..CycleLog::default()
             });
         }
-        sink.finish(Vec::new()).unwrap();
-        std::fs::read(&path).unwrap()
-    }
-
-    fn same(bytes: &[u8]) {
-        assert_eq!(
-            sane_prefix(bytes),
-            old_sane_prefix(bytes),
-            "{}",
-            bytes.len()
-        );
-        let body = bytes.get(8..).unwrap_or(&[]);
-        assert_eq!(new_records(body), old_records(body), "{}", bytes.len());
-    }
-
-    #[test]
-    fn every_prefix_of_real_logs() {
-        for (c, size) in [
-            (crate::Compression::None, 2000),
-            (crate::Compression::Zstd, 2000),
-            (crate::Compression::None, 1 << 20),
-        ] {
-            let b = log(c, size, 60);
-            for n in 0..=b.len() {
-                same(&b[..n]);
-            }
+        sink.finish(Vec::new()).expect("finish");
+        let bytes = std::fs::read(&path).expect("read");
+        let _ = std::fs::remove_dir_all(&dir);
+        // Where each chunk's head is in the file but not yet whole.
+        let heads: Vec<(usize, std::ops::Range<usize>)> = Records::new(&bytes, MAGIC.len())
+            .filter(|r| r.opcode == op::CHUNK)
+            .filter_map(|r| {
+                let head = ChunkHead::parse(r.body)?;
+                Some((r.at, r.at + 9 + 32..r.at + 9 + head.records_at))
+            })
+            .collect();
+        assert!(heads.len() > 3, "{} chunks", heads.len());
+        assert_eq!(sane_prefix(&bytes), (bytes.len(), false));
+        for n in 0..=bytes.len() {
+            let expected = heads
+                .iter()
+                .find(|(_, cut)| cut.contains(&n))
+                .map_or((n, false), |&(at, _)| (at, true));
+            assert_eq!(sane_prefix(&bytes[..n]), expected, "prefix {n}");
         }
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(3000))]
         #[test]
-        fn damaged_logs(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6), cut in any::<usize>()) {
-            static LOG: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-            let base = LOG.get_or_init(|| log(crate::Compression::None, 600, 30));
-            let mut b = base.clone();
-            for (at, v) in edits {
-                let i = 8 + at % (b.len() - 8);
-                b[i] = v;
-            }
-            let n = cut % (b.len() + 1);
-            same(&b[..n]);
-            same(&b);
-        }
-
-        #[test]
-        fn random_bytes(tail in proptest::collection::vec(any::<u8>(), 0..200)) {
+        fn any_bytes_give_a_prefix_damaged_only_before_its_end(
+            tail in proptest::collection::vec(any::<u8>(), 0..300),
+        ) {
             let mut b = MAGIC.to_vec();
             b.extend(tail);
-            same(&b);
-        }
-
-        #[test]
-        fn crafted_chunks(parts in proptest::collection::vec((0u8..8, 0u64..80, proptest::collection::vec(any::<u8>(), 0..60)), 0..6)) {
-            // Records with small, often wrong lengths, mostly chunks.
-            let mut b = MAGIC.to_vec();
-            for (op, len, body) in parts {
-                b.push(if op < 5 { 0x06 } else { op });
-                b.extend_from_slice(&len.to_le_bytes());
-                b.extend(body);
-            }
-            for n in 0..=b.len() {
-                same(&b[..n]);
-            }
+            let (sane, damaged) = sane_prefix(&b);
+            prop_assert!(sane <= b.len());
+            prop_assert_eq!(damaged, sane < b.len());
         }
     }
 }
