@@ -13,7 +13,10 @@
 pub(crate) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
 /// A record's opcode and length: the bytes before its body.
-const HEAD: usize = 9;
+pub(crate) const HEAD: usize = 9;
+/// A chunk body's fixed fields (times, size, CRC, the name's length),
+/// before its compression's name.
+pub(crate) const CHUNK_FIXED: usize = 32;
 
 /// A record wholly inside the bytes walked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -156,9 +159,9 @@ impl<'a> ChunkHead<'a> {
             ))
         };
         let uncompressed_size = u64_at(16)?;
-        let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?);
-        let name_end = 32usize.checked_add(usize::try_from(name_len).ok()?)?;
-        let compression = body.get(32..name_end)?;
+        let name_len = u32::from_le_bytes(body.get(28..CHUNK_FIXED)?.try_into().ok()?);
+        let name_end = CHUNK_FIXED.checked_add(usize::try_from(name_len).ok()?)?;
+        let compression = body.get(CHUNK_FIXED..name_end)?;
         let records_len = u64_at(name_end)?;
         Some(Self {
             uncompressed_size,

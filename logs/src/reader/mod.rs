@@ -18,7 +18,7 @@ use mcap::records::op;
 
 use self::decoded::Decoded;
 use crate::foxglove::Frame;
-use crate::framing::{ChunkHead, Records, Stop, MAGIC};
+use crate::framing::{ChunkHead, Records, Stop, CHUNK_FIXED, HEAD, MAGIC};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::record::{CycleLog, EventRecord, RunInfo};
 use crate::timing::{Misses, Timings};
@@ -296,17 +296,18 @@ fn sane_prefix(bytes: &[u8]) -> (usize, bool) {
 /// may go to mcap's reader: compressed, or its records inside it.
 fn chunk_sane(bytes: &[u8], at: usize, body: &[u8], end: usize) -> bool {
     let ok = ChunkHead::parse(body).and_then(|head| {
-        let records = at + 9 + head.records_at;
+        let records = at + HEAD + head.records_at;
         let records_end = usize::try_from(head.records_len)
             .ok()
             .and_then(|len| records.checked_add(len))
             .filter(|&e| e <= end)?;
         Some(!head.compression.is_empty() || records_fit(bytes, records, records_end))
     });
-    // A chunk head cut short by the end of the file (its fixed 32 bytes
-    // not all there) is left to the reader, which stops at the end of the
-    // file; one that is there must be readable.
-    let head_in_file = bytes.len() >= at + 9 + 32;
+    // A chunk head cut short within its fixed fields is left to the
+    // reader, which stops at the end of the file. Once those are in the
+    // file the whole head must be: a file cut inside the compression's
+    // name or the records' length counts as damaged at this chunk.
+    let head_in_file = bytes.len() >= at + HEAD + CHUNK_FIXED;
     ok.unwrap_or(!head_in_file)
 }
 
@@ -616,7 +617,10 @@ mod tests {
             .filter(|r| r.opcode == op::CHUNK)
             .filter_map(|r| {
                 let head = ChunkHead::parse(r.body)?;
-                Some((r.at, r.at + 9 + 32..r.at + 9 + head.records_at))
+                Some((
+                    r.at,
+                    r.at + HEAD + CHUNK_FIXED..r.at + HEAD + head.records_at,
+                ))
             })
             .collect();
         assert!(heads.len() > 3, "{} chunks", heads.len());
