@@ -25,7 +25,6 @@ fn zero_or_missing(v: &Value) -> bool {
 
 #[test]
 fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
-    let start = std::time::Instant::now();
     // One round: the ratios are exactly the figures' quotients.
     let out = bench(&["bench", "--json", "--seconds", "0.5", "--rounds", "1"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -110,11 +109,9 @@ fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
     assert_eq!(ratios["logger_drops"], v["logger"]["drops"]);
     assert!(v["machine"]["nproc"].as_u64().is_some_and(|n| n >= 1));
     check_polled(&v, &stderr);
-    assert!(
-        start.elapsed().as_secs() < 60,
-        "a 0.5-s bench took {:?}",
-        start.elapsed()
-    );
+    // It kept to --seconds: 0.5 s of 1-kHz cycles, however long a busy
+    // host took to run them (a wall-clock bound here failed beside CPU hogs).
+    assert_eq!(v["executive_1000hz"]["cycles"], 500, "{v}");
 }
 
 /// The polled executive in a bench's JSON: its stages as run --json names
