@@ -345,7 +345,6 @@ impl<'a, C: Clock> Board<'a, C> {
         };
         let now = self.clock.now_ns();
         let clock = self.clock;
-        let now_fn = || clock.now_ns();
         let fault = self.options.fault;
         let (link, mut failed, mut answered) = (&mut *self.link, None, 0);
         let (hung, lost_once) = (&mut self.hung, &mut self.lost_once);
@@ -375,9 +374,9 @@ impl<'a, C: Clock> Board<'a, C> {
             Some(m) if no_sync && matches!(m.body, Body::TimeSync { .. }) => Happened::Nothing,
             Some(m) => self
                 .session
-                .receive(&m, now, &mut self.side, &now_fn, &mut send),
+                .receive(&m, now, &mut self.side, clock, &mut send),
             None if fault == Some(BoardFault::IgnoreSilence) => Happened::Nothing,
-            None => self.session.idle(now, &now_fn, &mut send),
+            None => self.session.idle(now, clock, &mut send),
         };
         match failed {
             None => {}

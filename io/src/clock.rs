@@ -1,25 +1,36 @@
-//! Time as every transport, loop and bridge reads it: nanoseconds on
-//! CLOCK_MONOTONIC, the same clock in every process of a host, so a
-//! deadline or a timestamp means the same thing on both ends of a channel.
+//! Time as every transport, loop, bridge and board reads it: nanoseconds
+//! of one monotonic clock. On a host that clock is CLOCK_MONOTONIC, the
+//! same in every process, so a deadline or a timestamp means the same
+//! thing on both ends of a channel; on a board it is the board's own timer.
 //!
-//! Owns the [`Clock`] trait (now, sleep until) and its real implementation,
-//! [`MonotonicClock`]. Deadlines are plain `u64` nanoseconds of the clock,
-//! never `std::time::Instant`, which is opaque: a fake clock in a test can
-//! move a `u64`, not an `Instant`. The real backends wait in the kernel
-//! against CLOCK_MONOTONIC; a fake port reads its fake clock instead.
-//! Nothing here allocates.
+//! Owns the one [`Clock`] trait (now, and waiting until a time), which is
+//! `no_std` so the host's loops and the board's session (`link::board`)
+//! read time through the same thing, and, with `std`, its real host
+//! implementation, [`MonotonicClock`], with the deadline helpers around it.
+//! Deadlines are plain `u64` nanoseconds of the clock, never
+//! `std::time::Instant`, which is opaque: a fake clock in a test can move a
+//! `u64`, not an `Instant`. The trait reads no hardware itself and nothing
+//! here allocates.
 
-use std::time::Duration;
+#[cfg(feature = "std")]
+mod monotonic;
+#[cfg(feature = "std")]
+pub use monotonic::{after, monotonic_ns, nanos, until, MonotonicClock};
 
-use nix::sys::time::TimeSpec;
-use nix::time::{clock_gettime, clock_nanosleep, ClockId, ClockNanosleepFlags};
-
-/// A monotonic clock with absolute sleeps, in nanoseconds.
+/// A monotonic clock in nanoseconds, with waits until an absolute time.
+///
+/// A board's session only ever asks [`Clock::now_ns`]; a firmware's timer
+/// can be a plain closure (`|| timer_ns()`: every `Fn() -> u64` is a clock).
+/// The host's loops also wait with [`Clock::sleep_until`], which a clock
+/// that can sleep (a kernel's, a fake one) overrides.
 pub trait Clock {
     /// Now [ns].
     fn now_ns(&self) -> u64;
-    /// Returns at `t_ns` or later; at once when `t_ns` has passed.
-    fn sleep_until(&self, t_ns: u64);
+    /// Returns at `t_ns` or later; at once when `t_ns` has passed. A clock
+    /// with no way to sleep waits as [`Clock::spin_until`] does.
+    fn sleep_until(&self, t_ns: u64) {
+        self.spin_until(t_ns);
+    }
     /// Returns at `t_ns` or later by reading the clock in a loop, without
     /// sleeping: on time to the clock's resolution, at the price of a CPU
     /// kept busy until then.
@@ -30,90 +41,27 @@ pub trait Clock {
     }
 }
 
-/// CLOCK_MONOTONIC, with `clock_nanosleep(TIMER_ABSTIME)` sleeps: a late
-/// wake-up never shifts the schedule that follows.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct MonotonicClock;
-
-impl Clock for MonotonicClock {
+impl<F: Fn() -> u64> Clock for F {
     #[inline]
     fn now_ns(&self) -> u64 {
-        monotonic_ns()
+        self()
     }
-
-    fn sleep_until(&self, t_ns: u64) {
-        let ts = TimeSpec::new((t_ns / 1_000_000_000) as i64, (t_ns % 1_000_000_000) as i64);
-        while let Err(nix::errno::Errno::EINTR) = clock_nanosleep(
-            ClockId::CLOCK_MONOTONIC,
-            ClockNanosleepFlags::TIMER_ABSTIME,
-            &ts,
-        ) {}
-    }
-}
-
-/// CLOCK_MONOTONIC now [ns].
-#[must_use]
-#[inline]
-pub fn monotonic_ns() -> u64 {
-    match clock_gettime(ClockId::CLOCK_MONOTONIC) {
-        Ok(ts) => (ts.tv_sec() as u64) * 1_000_000_000 + ts.tv_nsec() as u64,
-        // CLOCK_MONOTONIC cannot fail on Linux; 0 keeps the types simple.
-        Err(_) => 0,
-    }
-}
-
-/// `d` in nanoseconds, saturating at `u64::MAX` (584 years).
-#[must_use]
-#[inline]
-pub fn nanos(d: Duration) -> u64 {
-    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
-}
-
-/// The CLOCK_MONOTONIC deadline `d` from now [ns].
-#[must_use]
-#[inline]
-pub fn after(d: Duration) -> u64 {
-    monotonic_ns().saturating_add(nanos(d))
-}
-
-/// What is left of the CLOCK_MONOTONIC deadline `deadline_ns`, zero once
-/// it has passed.
-#[must_use]
-#[inline]
-pub fn until(deadline_ns: u64) -> Duration {
-    Duration::from_nanos(deadline_ns.saturating_sub(monotonic_ns()))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use super::Clock;
+    use core::cell::Cell;
 
     #[test]
-    fn an_absolute_sleep_never_returns_early_and_a_past_one_returns_at_once() {
-        let clock = MonotonicClock;
-        let target = clock.now_ns() + 2_000_000;
-        clock.sleep_until(target);
-        assert!(clock.now_ns() >= target);
-        let before = clock.now_ns();
-        clock.sleep_until(before - 1_000_000);
-        // Returned at once: far less than the millisecond it was in the past.
-        assert!(clock.now_ns() - before < 1_000_000_000);
-    }
-
-    #[test]
-    fn a_spin_returns_at_its_time_and_not_before() {
-        let clock = MonotonicClock;
-        let target = clock.now_ns() + 200_000;
-        clock.spin_until(target);
-        assert!(clock.now_ns() >= target);
-    }
-
-    #[test]
-    fn deadlines_count_down_to_zero() {
-        let d = after(Duration::from_millis(50));
-        let left = until(d);
-        assert!(left <= Duration::from_millis(50) && left > Duration::from_millis(40));
-        assert_eq!(until(monotonic_ns() - 1), Duration::ZERO);
-        assert_eq!(after(Duration::MAX), u64::MAX);
+    fn a_closure_is_a_clock_and_its_wait_returns_once_its_time_has_come() {
+        let t = Cell::new(0u64);
+        let clock = || {
+            t.set(t.get() + 10);
+            t.get()
+        };
+        assert_eq!(clock.now_ns(), 10);
+        clock.sleep_until(95);
+        assert!(t.get() >= 95, "waited to {}", t.get());
     }
 }

@@ -4,8 +4,10 @@
 //! - [`wire`] (`no_std`): the `#[repr(C)]` message layouts and status bits;
 //! - [`link`] (`no_std`, no allocation): octolink, the framed protocol to
 //!   flight boards over serial and CAN (`io/PROTOCOL.md`);
-//! - [`clock`] (`std`): CLOCK_MONOTONIC nanoseconds, the one time base of
-//!   every deadline, and the [`clock::Clock`] trait a test can fake;
+//! - [`clock`]: the [`clock::Clock`] trait (`no_std`), the one way the
+//!   host's loops and a board's session read time, which a test can fake;
+//!   with `std`, CLOCK_MONOTONIC nanoseconds, the one time base of every
+//!   deadline;
 //! - [`transport`] (`std`): the send / receive-with-deadline contract every
 //!   backend keeps;
 //! - [`ipc`] (feature `ipc`, default): iceoryx2 shared memory;
@@ -29,7 +31,6 @@
 pub mod ardupilot;
 #[cfg(feature = "socketcan")]
 pub mod can_link;
-#[cfg(feature = "std")]
 pub mod clock;
 #[cfg(feature = "ipc")]
 pub mod ipc;

@@ -11,8 +11,9 @@
 //! rules (a `HEARTBEAT` after [`HEARTBEAT_PERIOD_NS`] of having sent
 //! nothing, `BYE` reason 2 after [`SESSION_TIMEOUT_NS`] of hearing
 //! nothing), and the count of what it refused, by cause. It reads no
-//! clock itself (times come in as arguments, and [`Now`] gives a send
-//! time), touches no port and never allocates.
+//! clock itself (times come in as arguments, and the [`Clock`] it is
+//! handed, the same trait the host's loops use, gives a send time),
+//! touches no port and never allocates.
 //!
 //! [`SerialBoard`] adds serial framing (bytes in, frames out) and
 //! [`CanBoard`] the CAN mapping (frames in, frames out), classic or FD.
@@ -21,6 +22,7 @@ use super::can::{split_message, CanId, CanKind, Reassembler, BOARD_NODE, HOST_NO
 use super::message::{Body, Hello, HelloAck, HelloStatus, Message, Precision, Role, VERSION};
 use super::message::{StateBody, TimeBlock, WrenchBody};
 use super::serial::{encode_frame, FrameCounts, FrameDecoder, MAX_ENCODED_FRAME};
+use crate::clock::Clock;
 
 /// A board in a session sends a `HEARTBEAT` after this long without
 /// sending anything [ns].
@@ -28,18 +30,6 @@ pub const HEARTBEAT_PERIOD_NS: u64 = 100_000_000;
 /// A board that hears nothing from the host for this long ends the session
 /// with `BYE` reason 2 [ns].
 pub const SESSION_TIMEOUT_NS: u64 = 2_000_000_000;
-
-/// The board's clock, for the send times of its answers [ns].
-pub trait Now {
-    /// The board's clock now [ns].
-    fn now_ns(&self) -> u64;
-}
-
-impl<F: Fn() -> u64> Now for F {
-    fn now_ns(&self) -> u64 {
-        self()
-    }
-}
 
 /// What a state answer carries: the state without its time block.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -172,7 +162,7 @@ impl BoardSession {
         self.refused
     }
 
-    fn emit(&mut self, m: &Message, clock: &impl Now, send: &mut impl FnMut(&Message)) {
+    fn emit(&mut self, m: &Message, clock: &impl Clock, send: &mut impl FnMut(&Message)) {
         send(m);
         self.last_sent_ns = clock.now_ns();
     }
@@ -184,7 +174,7 @@ impl BoardSession {
         m: &Message,
         rx_ns: u64,
         side: &mut impl BoardSide,
-        clock: &impl Now,
+        clock: &impl Clock,
         send: &mut impl FnMut(&Message),
     ) -> Happened {
         // Any message is a sign of life, a HEARTBEAT too.
@@ -226,7 +216,7 @@ impl BoardSession {
         h: &Hello,
         rx_ns: u64,
         side: &mut impl BoardSide,
-        clock: &impl Now,
+        clock: &impl Clock,
         send: &mut impl FnMut(&Message),
     ) -> Happened {
         let status = if h.version != VERSION {
@@ -260,7 +250,7 @@ impl BoardSession {
         m: &Message,
         rx_ns: u64,
         side: &mut impl BoardSide,
-        clock: &impl Now,
+        clock: &impl Clock,
         send: &mut impl FnMut(&Message),
     ) {
         let Some(active) = self.active else {
@@ -335,7 +325,7 @@ impl BoardSession {
     pub fn idle(
         &mut self,
         now_ns: u64,
-        clock: &impl Now,
+        clock: &impl Clock,
         send: &mut impl FnMut(&Message),
     ) -> Happened {
         let Some(active) = self.active else {
@@ -395,7 +385,7 @@ impl SerialBoard {
         byte: u8,
         rx_ns: u64,
         side: &mut impl BoardSide,
-        clock: &impl Now,
+        clock: &impl Clock,
         write: &mut impl FnMut(&[u8]),
     ) -> Happened {
         match self.decoder.push(byte) {
@@ -410,7 +400,7 @@ impl SerialBoard {
     pub fn idle(
         &mut self,
         now_ns: u64,
-        clock: &impl Now,
+        clock: &impl Clock,
         write: &mut impl FnMut(&[u8]),
     ) -> Happened {
         self.session.idle(now_ns, clock, &mut |a| frame(a, write))
@@ -463,7 +453,7 @@ impl CanBoard {
         data: &[u8],
         rx_ns: u64,
         side: &mut impl BoardSide,
-        clock: &impl Now,
+        clock: &impl Clock,
         send: &mut impl FnMut(u32, &[u8]),
     ) -> Happened {
         let cid = CanId::unpack(id);
@@ -492,7 +482,7 @@ impl CanBoard {
     pub fn idle(
         &mut self,
         now_ns: u64,
-        clock: &impl Now,
+        clock: &impl Clock,
         send: &mut impl FnMut(u32, &[u8]),
     ) -> Happened {
         let kind = self.kind;
