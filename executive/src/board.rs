@@ -17,7 +17,7 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use io::link::board::{
-    BoardSession, BoardSide, Happened, StateAnswer, WrenchAnswer, HEARTBEAT_PERIOD_NS,
+    BoardSession, BoardSide, Happened, SendFailed, StateAnswer, WrenchAnswer, HEARTBEAT_PERIOD_NS,
 };
 use io::link::message::{Hello, HelloStatus};
 use io::link::{Body, Message, Role, StateBody, WrenchBody};
@@ -346,57 +346,42 @@ impl<'a, C: Clock> Board<'a, C> {
         let now = self.clock.now_ns();
         let clock = self.clock;
         let fault = self.options.fault;
-        let (link, mut failed, mut answered) = (&mut *self.link, None, 0);
+        let (link, mut answered) = (&mut *self.link, 0);
         let (hung, lost_once) = (&mut self.hung, &mut self.lost_once);
-        // Answers count once written; after a failed write, nothing more
-        // goes out this poll.
-        let mut send = |m: &Message| {
+        // Answers count once written; a failed write ends what the session
+        // sends this poll and comes back from it.
+        let mut send = |m: &Message| -> Result<(), LinkError> {
             let answer = u64::from(matches!(m.body, Body::State(_) | Body::Wrench(_)));
             *hung |= fault == Some(BoardFault::Hang) && answer == 1 && m.cycle >= FAULTY_CYCLE;
             if *hung {
-                return;
+                return Ok(());
             }
             let lose = fault == Some(BoardFault::LoseOnce) && answer == 1 && !*lost_once;
             if lose && m.cycle == FAULTY_CYCLE {
                 *lost_once = true;
-                return;
+                return Ok(());
             }
             let m = broken(fault, *m, link);
-            if failed.is_none() {
-                match link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS) {
-                    Ok(_) => answered += answer,
-                    Err(e) => failed = Some(e),
-                }
-            }
+            link.send(&m, clock.now_ns() + HEARTBEAT_PERIOD_NS)?;
+            answered += answer;
+            Ok(())
         };
         let no_sync = fault == Some(BoardFault::NoTimeSync);
-        let happened = match message {
-            Some(m) if no_sync && matches!(m.body, Body::TimeSync { .. }) => Happened::Nothing,
+        let step = match message {
+            Some(m) if no_sync && matches!(m.body, Body::TimeSync { .. }) => Ok(Happened::Nothing),
             Some(m) => self
                 .session
                 .receive(&m, now, &mut self.side, clock, &mut send),
-            None if fault == Some(BoardFault::IgnoreSilence) => Happened::Nothing,
+            None if fault == Some(BoardFault::IgnoreSilence) => Ok(Happened::Nothing),
             None => self.session.idle(now, clock, &mut send),
         };
-        match failed {
-            None => {}
-            // A frame the line could not take by its deadline is lost, as
-            // on a real line (a board starved of its CPU, or a host gone
-            // after a run): the host sees the gap and its rules cover it
-            // (a cycle falls back, a heartbeat goes unanswered). A board
-            // serves on; it does not end over one frame.
-            Some(LinkError::WriteTimeout { .. }) => {
-                self.unwritten += 1;
-                if self.unwritten == 1 {
-                    eprintln!(
-                        "octohil board: a frame could not be written in time and was dropped (counted from here on)"
-                    );
-                }
+        let happened = match step {
+            Ok(happened) => happened,
+            Err(SendFailed { error, happened }) => {
+                self.unsent(error)?;
+                happened
             }
-            // The host closed its end between runs: as for a read.
-            Some(LinkError::Disconnected { .. }) if self.options.link.is_pty() => {}
-            Some(e) => return Err(e.into()),
-        }
+        };
         if let Some(p) = self.progress {
             p.add_cycles(answered);
             p.set_rejected(self.link.counts().rejected());
@@ -409,6 +394,29 @@ impl<'a, C: Clock> Board<'a, C> {
         }
         self.say(happened);
         Ok(())
+    }
+
+    /// A write the line refused: the end of the board, or a frame lost.
+    fn unsent(&mut self, error: LinkError) -> anyhow::Result<()> {
+        match error {
+            // A frame the line could not take by its deadline is lost, as
+            // on a real line (a board starved of its CPU, or a host gone
+            // after a run): the host sees the gap and its rules cover it
+            // (a cycle falls back, a heartbeat goes unanswered). A board
+            // serves on; it does not end over one frame.
+            LinkError::WriteTimeout { .. } => {
+                self.unwritten += 1;
+                if self.unwritten == 1 {
+                    eprintln!(
+                        "octohil board: a frame could not be written in time and was dropped (counted from here on)"
+                    );
+                }
+                Ok(())
+            }
+            // The host closed its end between runs: as for a read.
+            LinkError::Disconnected { .. } if self.options.link.is_pty() => Ok(()),
+            e => Err(e.into()),
+        }
     }
 
     /// What the session did that a person watching wants to know.

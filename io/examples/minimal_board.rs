@@ -58,21 +58,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut side = Hover { thrust_n: 12.58 };
     let clock = monotonic_ns;
     // The firmware's main loop: a byte in (or a timeout), answers out, no
-    // allocation.
+    // allocation. A write the port refuses comes back from the session;
+    // this board stops on it (a firmware might count it and serve on, as
+    // the session stands as after a frame lost on the wire).
     loop {
         let byte = port.next_byte(monotonic_ns() + 100_000_000)?;
-        let mut failed = None;
-        let mut write = |frame: &[u8]| {
-            if failed.is_none() {
-                failed = port.write_all(frame, monotonic_ns() + 100_000_000).err();
-            }
-        };
-        match byte {
+        let mut write = |frame: &[u8]| port.write_all(frame, monotonic_ns() + 100_000_000);
+        let step = match byte {
             Some(b) => board.feed(b, monotonic_ns(), &mut side, &clock, &mut write),
             None => board.idle(monotonic_ns(), &clock, &mut write),
         };
-        if let Some(e) = failed {
-            return Err(e.into());
-        }
+        step.map_err(|failed| failed.error)?;
     }
 }

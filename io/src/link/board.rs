@@ -2,8 +2,11 @@
 //! "Cycles"), as a pure, `no_std`, allocation-free session a firmware
 //! drives: it feeds in each message it receives with the time it came,
 //! calls [`BoardSession::idle`] when a wait ends with nothing, and sends
-//! whatever the session hands to its `send` callback. The firmware's own
-//! part, the controller or the plant, is a [`BoardSide`].
+//! whatever the session hands to its `send` callback. That callback may
+//! fail with the link's own error type: the session stops sending there
+//! and hands the error back to the firmware's loop as [`SendFailed`], with
+//! what the message did to the session. The firmware's own part, the
+//! controller or the plant, is a [`BoardSide`].
 //!
 //! Owns: accepting or refusing a `HELLO` (with the reason), answering
 //! `TIME_SYNC` at once, one answer per cycle (the same answer again when a
@@ -42,6 +45,20 @@ pub struct StateAnswer {
     pub velocity: [f64; 3],
     /// Body angular velocity [rad/s].
     pub angular_velocity: [f64; 3],
+}
+
+impl StateAnswer {
+    /// This state as a `STATE` body with its time block.
+    fn with(&self, time: TimeBlock, true_state: bool) -> StateBody {
+        StateBody {
+            time,
+            position: self.position,
+            attitude: self.attitude,
+            velocity: self.velocity,
+            angular_velocity: self.angular_velocity,
+            true_state,
+        }
+    }
 }
 
 /// What a wrench answer carries: the wrench, and the unsaturated wrench
@@ -106,6 +123,20 @@ pub enum Happened {
     HostLost,
 }
 
+/// A send the link refused: its error, and what the message (or the wait)
+/// did to the session all the same. The session stands as though the frame
+/// had been lost on the wire, which the protocol recovers from (the host
+/// asks again, or its timeouts end the run), so a firmware may count the
+/// error and serve on, or stop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the board's message could not be sent: {error}")]
+pub struct SendFailed<E> {
+    /// Why the link did not take it.
+    pub error: E,
+    /// What happened to the session, as when the send succeeds.
+    pub happened: Happened,
+}
+
 /// A session's state while a run is on.
 #[derive(Clone, Copy, Debug)]
 struct Active {
@@ -162,21 +193,30 @@ impl BoardSession {
         self.refused
     }
 
-    fn emit(&mut self, m: &Message, clock: &impl Clock, send: &mut impl FnMut(&Message)) {
-        send(m);
+    /// Hands `m` to the link; the time of the last send moves only when the
+    /// link took it.
+    fn emit<E>(
+        &mut self,
+        m: &Message,
+        clock: &impl Clock,
+        send: &mut impl FnMut(&Message) -> Result<(), E>,
+    ) -> Result<(), E> {
+        send(m)?;
         self.last_sent_ns = clock.now_ns();
+        Ok(())
     }
 
     /// Takes one message that arrived at `rx_ns` and answers it through
-    /// `send`.
-    pub fn receive(
+    /// `send`. A send the link refuses stops the answer there and comes
+    /// back as [`SendFailed`], with what the message did to the session.
+    pub fn receive<E>(
         &mut self,
         m: &Message,
         rx_ns: u64,
         side: &mut impl BoardSide,
         clock: &impl Clock,
-        send: &mut impl FnMut(&Message),
-    ) -> Happened {
+        send: &mut impl FnMut(&Message) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         // Any message is a sign of life, a HEARTBEAT too.
         if let Some(a) = self.active.as_mut() {
             a.last_heard_ns = rx_ns;
@@ -192,33 +232,34 @@ impl BoardSession {
                         t3: clock.now_ns(),
                     })
                 };
-                self.emit(&reply, clock, send);
-                Happened::Nothing
+                sent(self.emit(&reply, clock, send), Happened::Nothing)
             }
             Body::State(_) | Body::Wrench(_) => {
-                self.cycle(m, rx_ns, side, clock, send);
-                Happened::Nothing
+                sent(self.cycle(m, rx_ns, side, clock, send), Happened::Nothing)
             }
-            Body::Bye { reason } => match self.active.take() {
+            Body::Bye { reason } => Ok(match self.active.take() {
                 Some(_) => Happened::Ended(reason),
                 None => Happened::Nothing,
-            },
-            Body::Heartbeat { .. } => Happened::Nothing,
+            }),
+            Body::Heartbeat { .. } => Ok(Happened::Nothing),
             Body::HelloAck(_) | Body::TimeSyncReply { .. } => {
                 self.refused.kind += 1;
-                Happened::Nothing
+                Ok(Happened::Nothing)
             }
         }
     }
 
-    fn hello(
+    /// A `HELLO`: the session starts (or is refused) first, then the ack
+    /// goes out, so an ack the link refuses leaves the board as an ack lost
+    /// on the wire would: the host asks again.
+    fn hello<E>(
         &mut self,
         h: &Hello,
         rx_ns: u64,
         side: &mut impl BoardSide,
         clock: &impl Clock,
-        send: &mut impl FnMut(&Message),
-    ) -> Happened {
+        send: &mut impl FnMut(&Message) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         let status = if h.version != VERSION {
             HelloStatus::Version
         } else if h.role != self.role {
@@ -229,60 +270,62 @@ impl BoardSession {
                 Err(why) => why,
             }
         };
-        let ack = HelloAck::answering(h, self.role, status);
-        self.emit(&Message::outside_cycles(Body::HelloAck(ack)), clock, send);
-        if status != HelloStatus::Accepted {
+        let happened = if status == HelloStatus::Accepted {
+            self.runs += 1;
+            self.active = Some(Active {
+                precision: h.precision,
+                last_heard_ns: rx_ns,
+                answered: None,
+            });
+            Happened::Started(*h)
+        } else {
             self.refused.hello += 1;
-            return Happened::Refused(status);
-        }
-        self.runs += 1;
-        self.active = Some(Active {
-            precision: h.precision,
-            last_heard_ns: rx_ns,
-            answered: None,
-        });
-        Happened::Started(*h)
+            Happened::Refused(status)
+        };
+        let ack = HelloAck::answering(h, self.role, status);
+        let acked = self.emit(&Message::outside_cycles(Body::HelloAck(ack)), clock, send);
+        sent(acked, happened)
     }
 
-    /// A cycle's request: the cached answer again, or a new one.
-    fn cycle(
+    /// A cycle's request: the cached answer again, or a new one. The answer
+    /// is kept before it is sent, so one the link refuses goes out unchanged
+    /// when the host asks again.
+    fn cycle<E>(
         &mut self,
         m: &Message,
         rx_ns: u64,
         side: &mut impl BoardSide,
         clock: &impl Clock,
-        send: &mut impl FnMut(&Message),
-    ) {
+        send: &mut impl FnMut(&Message) -> Result<(), E>,
+    ) -> Result<(), E> {
         let Some(active) = self.active else {
             self.refused.outside_session += 1;
-            return;
+            return Ok(());
         };
         if m.precision != active.precision {
             self.refused.precision += 1;
-            return;
+            return Ok(());
         }
         match active.answered {
+            // Asked again (a lost frame): the same answer again.
             Some((cycle, answers)) if cycle == m.cycle => {
-                // Asked again (a lost frame): the same answer again.
-                for a in answers.iter().flatten() {
-                    self.emit(a, clock, send);
-                }
-                return;
+                return self.emit_all(&answers, clock, send)
             }
             Some((cycle, _)) if m.cycle < cycle => {
                 self.refused.stale += 1;
-                return;
+                return Ok(());
             }
             _ => {}
         }
+        let time = || TimeBlock {
+            rx_ns,
+            tx_ns: clock.now_ns(),
+        };
         let answers = match (self.role, &m.body) {
             (Role::Controller, Body::State(s)) => {
                 let w = side.control(m.cycle, s, m.fallback);
                 let body = Body::Wrench(WrenchBody {
-                    time: TimeBlock {
-                        rx_ns,
-                        tx_ns: clock.now_ns(),
-                    },
+                    time: time(),
                     wrench: w.wrench,
                     extended: w.extended,
                 });
@@ -291,64 +334,71 @@ impl BoardSession {
             (Role::Plant, Body::Wrench(w)) => {
                 let (truth, measured) = side.advance(m.cycle, w, m.fallback);
                 let state = |s: &StateAnswer, true_state| {
-                    let body = Body::State(StateBody {
-                        time: TimeBlock {
-                            rx_ns,
-                            tx_ns: clock.now_ns(),
-                        },
-                        position: s.position,
-                        attitude: s.attitude,
-                        velocity: s.velocity,
-                        angular_velocity: s.angular_velocity,
-                        true_state,
-                    });
+                    let body = Body::State(s.with(time(), true_state));
                     Some(answer(m, active.precision, body))
                 };
                 [state(&truth, true), state(&measured, false)]
             }
             _ => {
                 self.refused.kind += 1;
-                return;
+                return Ok(());
             }
         };
         if let Some(a) = self.active.as_mut() {
             a.answered = Some((m.cycle, answers));
         }
+        self.emit_all(&answers, clock, send)
+    }
+
+    /// Sends a cycle's answers in order, stopping at the first the link
+    /// refuses.
+    fn emit_all<E>(
+        &mut self,
+        answers: &[Option<Message>; 2],
+        clock: &impl Clock,
+        send: &mut impl FnMut(&Message) -> Result<(), E>,
+    ) -> Result<(), E> {
         for a in answers.iter().flatten() {
-            self.emit(a, clock, send);
+            self.emit(a, clock, send)?;
         }
+        Ok(())
     }
 
     /// A wait that ended with nothing, at `now_ns`: in a session, a
     /// `HEARTBEAT` when the board has sent nothing for a period, or `BYE` 2
-    /// and the end of the session when the host has been silent too long.
-    pub fn idle(
+    /// and the end of the session when the host has been silent too long
+    /// (over even when the link refuses the `BYE`).
+    pub fn idle<E>(
         &mut self,
         now_ns: u64,
         clock: &impl Clock,
-        send: &mut impl FnMut(&Message),
-    ) -> Happened {
+        send: &mut impl FnMut(&Message) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         let Some(active) = self.active else {
-            return Happened::Nothing;
+            return Ok(Happened::Nothing);
         };
         if now_ns.saturating_sub(active.last_heard_ns) > SESSION_TIMEOUT_NS {
             self.active = None;
-            self.emit(
-                &Message::outside_cycles(Body::Bye { reason: 2 }),
-                clock,
-                send,
-            );
-            return Happened::HostLost;
+            let bye = Message::outside_cycles(Body::Bye { reason: 2 });
+            return sent(self.emit(&bye, clock, send), Happened::HostLost);
         }
         if now_ns.saturating_sub(self.last_sent_ns) >= HEARTBEAT_PERIOD_NS {
             let beat = Body::Heartbeat {
                 clock_ns: now_ns,
                 status: 1,
             };
-            self.emit(&Message::outside_cycles(beat), clock, send);
+            let beaten = self.emit(&Message::outside_cycles(beat), clock, send);
+            return sent(beaten, Happened::Nothing);
         }
-        Happened::Nothing
+        Ok(Happened::Nothing)
     }
+}
+
+/// `happened`, or, when a send on the way failed, the failure with it.
+fn sent<E>(result: Result<(), E>, happened: Happened) -> Result<Happened, SendFailed<E>> {
+    result
+        .map(|()| happened)
+        .map_err(|error| SendFailed { error, happened })
 }
 
 /// An answer to `request` in the session's precision.
@@ -379,30 +429,31 @@ impl SerialBoard {
     }
 
     /// Takes one received byte (at `rx_ns`); a frame that completes is
-    /// answered through `write`, one whole frame per call.
-    pub fn feed(
+    /// answered through `write`, one whole frame per call. An error of
+    /// `write` comes back as in [`BoardSession::receive`].
+    pub fn feed<E>(
         &mut self,
         byte: u8,
         rx_ns: u64,
         side: &mut impl BoardSide,
         clock: &impl Clock,
-        write: &mut impl FnMut(&[u8]),
-    ) -> Happened {
+        write: &mut impl FnMut(&[u8]) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         match self.decoder.push(byte) {
             Some(Ok(m)) => self
                 .session
                 .receive(&m, rx_ns, side, clock, &mut |a| frame(a, write)),
-            _ => Happened::Nothing,
+            _ => Ok(Happened::Nothing),
         }
     }
 
     /// [`BoardSession::idle`], with its frames through `write`.
-    pub fn idle(
+    pub fn idle<E>(
         &mut self,
         now_ns: u64,
         clock: &impl Clock,
-        write: &mut impl FnMut(&[u8]),
-    ) -> Happened {
+        write: &mut impl FnMut(&[u8]) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         self.session.idle(now_ns, clock, &mut |a| frame(a, write))
     }
 
@@ -413,10 +464,15 @@ impl SerialBoard {
     }
 }
 
-fn frame(m: &Message, write: &mut impl FnMut(&[u8])) {
+/// `m` as one serial frame through `write`.
+fn frame<E>(m: &Message, write: &mut impl FnMut(&[u8]) -> Result<(), E>) -> Result<(), E> {
     let mut out = [0u8; MAX_ENCODED_FRAME];
-    if let Ok(n) = encode_frame(m, &mut out) {
-        write(&out[..n]);
+    match encode_frame(m, &mut out) {
+        Ok(n) => write(&out[..n]),
+        // The buffer holds the longest frame, so a message the session
+        // built always fits; one that did not would be dropped, as a frame
+        // lost on the wire is.
+        Err(_) => Ok(()),
     }
 }
 
@@ -446,23 +502,24 @@ impl CanBoard {
 
     /// Takes one received frame (29-bit `id`, `data`, at `rx_ns`); frames
     /// for other nodes are ignored. A transfer that completes is answered
-    /// through `send`, a frame per call.
-    pub fn feed(
+    /// through `send`, a frame per call. An error of `send` comes back as
+    /// in [`BoardSession::receive`].
+    pub fn feed<E>(
         &mut self,
         id: u32,
         data: &[u8],
         rx_ns: u64,
         side: &mut impl BoardSide,
         clock: &impl Clock,
-        send: &mut impl FnMut(u32, &[u8]),
-    ) -> Happened {
+        send: &mut impl FnMut(u32, &[u8]) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         let cid = CanId::unpack(id);
         if cid.destination != BOARD_NODE {
-            return Happened::Nothing;
+            return Ok(Happened::Nothing);
         }
         let Some(r) = self.transfers.get_mut(usize::from(cid.kind)) else {
             self.dropped_frames += 1;
-            return Happened::Nothing;
+            return Ok(Happened::Nothing);
         };
         match r.push(data) {
             Some(Ok(m)) => {
@@ -472,33 +529,49 @@ impl CanBoard {
             }
             Some(Err(_)) => {
                 self.dropped_frames += 1;
-                Happened::Nothing
+                Ok(Happened::Nothing)
             }
-            None => Happened::Nothing,
+            None => Ok(Happened::Nothing),
         }
     }
 
     /// [`BoardSession::idle`], with its frames through `send`.
-    pub fn idle(
+    pub fn idle<E>(
         &mut self,
         now_ns: u64,
         clock: &impl Clock,
-        send: &mut impl FnMut(u32, &[u8]),
-    ) -> Happened {
+        send: &mut impl FnMut(u32, &[u8]) -> Result<(), E>,
+    ) -> Result<Happened, SendFailed<E>> {
         let kind = self.kind;
         self.session
             .idle(now_ns, clock, &mut |a| frames(a, kind, send))
     }
 }
 
-fn frames(m: &Message, kind: CanKind, send: &mut impl FnMut(u32, &[u8])) {
-    let _ = split_message(m, kind, BOARD_NODE, HOST_NODE, |id, data| send(id, data));
+/// `m` as one CAN transfer through `send`. Once the bus refuses a frame
+/// the rest of the transfer is of no use to the host, so no more of it is
+/// offered and the refusal is the answer.
+fn frames<E>(
+    m: &Message,
+    kind: CanKind,
+    send: &mut impl FnMut(u32, &[u8]) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut result = Ok(());
+    // As for a serial frame: a message the session built always splits, so
+    // the codec's own error cannot come.
+    let _ = split_message(m, kind, BOARD_NODE, HOST_NODE, |id, data| {
+        if result.is_ok() {
+            result = send(id, data);
+        }
+    });
+    result
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use core::cell::Cell;
+    use core::convert::Infallible;
 
     /// A controller that answers fz = cycle, and a plant whose position
     /// moves one metre a cycle.
@@ -577,12 +650,14 @@ mod tests {
         let mut n = 0;
         for (m, at) in script {
             now.set(*at);
-            session.receive(m, *at, side, &clock, &mut |a| {
+            let step = session.receive(m, *at, side, &clock, &mut |a| {
                 if n < sent.len() {
                     sent[n] = Some(*a);
                 }
                 n += 1;
+                Ok::<(), Infallible>(())
             });
+            assert!(step.is_ok());
         }
         n
     }
@@ -708,12 +783,15 @@ mod tests {
         let (mut beats, mut byes, mut lost_at) = (0, 0, 0);
         for i in 1..=25u64 {
             now.set(i * HEARTBEAT_PERIOD_NS);
-            let h = s.idle(now.get(), &clock, &mut |m| match m.body {
-                Body::Heartbeat { .. } => beats += 1,
-                Body::Bye { reason: 2 } => byes += 1,
-                _ => {}
+            let h = s.idle(now.get(), &clock, &mut |m| {
+                match m.body {
+                    Body::Heartbeat { .. } => beats += 1,
+                    Body::Bye { reason: 2 } => byes += 1,
+                    _ => {}
+                }
+                Ok::<(), Infallible>(())
             });
-            if h == Happened::HostLost {
+            if h == Ok(Happened::HostLost) {
                 lost_at = i;
             }
         }
@@ -732,13 +810,15 @@ mod tests {
         let mut decoder = FrameDecoder::new();
         let mut got = None;
         for &b in &bytes[..n] {
-            board.feed(b, 7, &mut side, &clock, &mut |frame| {
+            let step = board.feed(b, 7, &mut side, &clock, &mut |frame| {
                 for &x in frame {
                     if let Some(Ok(m)) = decoder.push(x) {
                         got = Some(m);
                     }
                 }
+                Ok::<(), Infallible>(())
             });
+            assert!(step.is_ok());
         }
         let a = ack_in(got);
         assert_eq!(a.status, HelloStatus::Accepted);
@@ -770,7 +850,7 @@ mod tests {
             let mut wrench_back = Reassembler::new();
             let mut got = [None; 2];
             for i in 0..n {
-                board.feed(
+                let step = board.feed(
                     ids[i],
                     &host_frames[i][..lens[i]],
                     7,
@@ -787,8 +867,10 @@ mod tests {
                         if let Some(Ok(m)) = r.push(data) {
                             got[usize::from(cid.kind != 2)] = Some(m);
                         }
+                        Ok::<(), Infallible>(())
                     },
                 );
+                assert!(step.is_ok());
             }
             let a = ack_in(got[0]);
             assert_eq!(a.status, HelloStatus::Accepted);
@@ -803,5 +885,94 @@ mod tests {
             assert_eq!(w.wrench[2], 0.0, "the toy's fz is the cycle");
             assert_eq!(board.dropped_frames, 0);
         }
+    }
+
+    #[test]
+    fn a_refused_send_comes_back_with_what_happened_and_the_answer_is_kept() {
+        let mut s = BoardSession::new(Role::Controller);
+        let mut side = toy();
+        let clock = || 1u64;
+        let mut refuse = |_: &Message| Err("uart busy");
+        let p = Precision::F64;
+        let h = s.receive(
+            &hello(Role::Controller, p),
+            1,
+            &mut side,
+            &clock,
+            &mut refuse,
+        );
+        assert!(
+            matches!(
+                h,
+                Err(SendFailed {
+                    error: "uart busy",
+                    happened: Happened::Started(_)
+                })
+            ),
+            "{h:?}"
+        );
+        assert!(s.in_session(), "the session stands, as after a lost ack");
+        let h = s.receive(&state(0, p), 2, &mut side, &clock, &mut refuse);
+        assert_eq!(h.map_err(|f| f.happened), Err(Happened::Nothing));
+        // Asked again, the kept answer goes out; the law does not run twice.
+        let mut got = None;
+        let h = s.receive(&state(0, p), 3, &mut side, &clock, &mut |m| {
+            got = Some(*m);
+            Ok::<(), &str>(())
+        });
+        assert_eq!(h, Ok(Happened::Nothing));
+        assert_eq!(side.controls, 1);
+        assert!(
+            matches!(
+                got,
+                Some(Message {
+                    cycle: 0,
+                    body: Body::Wrench(_),
+                    ..
+                })
+            ),
+            "{got:?}"
+        );
+    }
+
+    #[test]
+    fn a_can_transfer_stops_at_the_first_frame_the_bus_refuses() {
+        let mut board = CanBoard::new(Role::Controller, CanKind::Classic);
+        let mut side = toy();
+        let clock = || 7u64;
+        let offered = Cell::new(0);
+        let mut bus = |_: u32, _: &[u8]| {
+            offered.set(offered.get() + 1);
+            if offered.get() >= 2 {
+                Err("bus off")
+            } else {
+                Ok(())
+            }
+        };
+        let mut failed = None;
+        for m in [
+            hello(Role::Controller, Precision::F64),
+            state(0, Precision::F64),
+        ] {
+            offered.set(0);
+            let mut frames_in = [(0u32, [0u8; 8], 0usize); 32];
+            let mut n = 0;
+            split_message(&m, CanKind::Classic, HOST_NODE, BOARD_NODE, |id, data| {
+                frames_in[n].0 = id;
+                frames_in[n].1[..data.len()].copy_from_slice(data);
+                frames_in[n].2 = data.len();
+                n += 1;
+            })
+            .expect("split");
+            for (id, data, len) in &frames_in[..n] {
+                if let Err(f) = board.feed(*id, &data[..*len], 7, &mut side, &clock, &mut bus) {
+                    failed = Some(f);
+                }
+            }
+        }
+        // The wrench takes several classic frames: the second was refused,
+        // and no third was offered.
+        assert_eq!(offered.get(), 2);
+        assert_eq!(failed.map(|f| f.error), Some("bus off"));
     }
 }
