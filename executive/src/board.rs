@@ -4,9 +4,10 @@
 //! it is stopped.
 //!
 //! Owns only what is the emulator's: the link it opens, the paper's
-//! controller or the simulated vehicle as the session's [`BoardSide`], and
-//! what it prints. The protocol's rules (handshake, time sync, one answer
-//! per cycle, heartbeats, the end of a session) are the session's. The host
+//! controller (a [`ControllerBoard`]) or the simulated vehicle (a
+//! [`PlantBoard`]), handed to the session as its [`BoardSide`], and what it
+//! prints. The protocol's rules (handshake, time sync, one answer per
+//! cycle, heartbeats, the end of a session) are the session's. The host
 //! side (the link bridge in the controller or plant process) is
 //! `run::role::bridge`'s. Time comes through the [`Clock`] it is given.
 
@@ -17,7 +18,8 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use io::link::board::{
-    BoardSession, BoardSide, Happened, SendFailed, StateAnswer, WrenchAnswer, HEARTBEAT_PERIOD_NS,
+    BoardSession, BoardSide, ControllerBoard, Happened, PlantBoard, SendFailed, StateAnswer,
+    WrenchAnswer, HEARTBEAT_PERIOD_NS,
 };
 use io::link::message::{Hello, HelloStatus};
 use io::link::{Body, Message, Role, StateBody, WrenchBody};
@@ -32,14 +34,6 @@ use crate::rt::{Clock, MonotonicClock};
 
 mod live_view;
 pub use live_view::BoardView;
-
-/// The side of the loop a session runs (one per session: its size does not
-/// matter).
-#[allow(clippy::large_enum_variant)]
-enum Side {
-    Controller(ControllerCore),
-    Plant(PlantCore),
-}
 
 /// Options of `octohil board`.
 #[derive(Clone, Debug)]
@@ -100,35 +94,57 @@ pub enum BoardFault {
 /// The cycle whose answer the answer faults break.
 const FAULTY_CYCLE: u32 = 50;
 
-/// The emulator's part of the session: the paper's controller, or the
-/// simulated vehicle, new for each run.
-struct Emulated<'a> {
+/// The emulator's part of the session in one role: the paper's controller
+/// or the simulated vehicle (its `Core`), new for each run.
+struct Emulated<'a, Core> {
     scenario: &'a Scenario,
-    role: Role,
     extended: bool,
-    side: Option<Side>,
+    core: Option<Core>,
     /// The live view, with `--live`.
     view: Option<BoardView<'a>>,
 }
 
-impl BoardSide for Emulated<'_> {
+/// A side of the loop the emulator can play: the role it is, and its start
+/// for a run.
+trait RunCore {
+    /// The role of a board running this core.
+    const ROLE: Role;
+    /// The core at the start of a run of `scenario`.
+    fn for_run(scenario: &Scenario) -> Self;
+}
+
+impl RunCore for ControllerCore {
+    const ROLE: Role = Role::Controller;
+    fn for_run(scenario: &Scenario) -> Self {
+        Self::new(scenario)
+    }
+}
+
+impl RunCore for PlantCore {
+    const ROLE: Role = Role::Plant;
+    fn for_run(scenario: &Scenario) -> Self {
+        Self::new(scenario)
+    }
+}
+
+impl<C: RunCore> io::link::board::Board for Emulated<'_, C> {
     fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus> {
         let rate_mhz = (self.scenario.rate_hz * 1000.0).round() as u32;
         if hello.rate_mhz != rate_mhz {
             return Err(HelloStatus::Rate);
         }
-        self.side = Some(match self.role {
-            Role::Controller => Side::Controller(ControllerCore::new(self.scenario)),
-            Role::Plant => Side::Plant(PlantCore::new(self.scenario)),
-        });
+        self.core = Some(C::for_run(self.scenario));
         if let Some(v) = self.view.as_mut() {
-            v.start_run(self.scenario, self.role, hello);
+            v.start_run(self.scenario, C::ROLE, hello);
         }
         Ok(())
     }
+}
 
+impl ControllerBoard for Emulated<'_, ControllerCore> {
     fn control(&mut self, cycle: u32, state: &StateBody, fallback: bool) -> WrenchAnswer {
-        let Some(Side::Controller(core)) = self.side.as_mut() else {
+        // The session asks only once a run has started, so the core is there.
+        let Some(core) = self.core.as_mut() else {
             return WrenchAnswer::default();
         };
         let measured = from_wire(&vehicle_state(state));
@@ -143,14 +159,17 @@ impl BoardSide for Emulated<'_> {
                 .then(|| (command.unsaturated.to_array(), command.surface.to_array())),
         }
     }
+}
 
+impl PlantBoard for Emulated<'_, PlantCore> {
     fn advance(
         &mut self,
         cycle: u32,
         w: &WrenchBody,
         fallback: bool,
     ) -> (StateAnswer, StateAnswer) {
-        let Some(Side::Plant(core)) = self.side.as_mut() else {
+        // As for the controller: no request before a run's start.
+        let Some(core) = self.core.as_mut() else {
             return (StateAnswer::default(), StateAnswer::default());
         };
         // The wrench of cycle k was applied over [t_{k-1}, t_k].
@@ -171,6 +190,47 @@ impl BoardSide for Emulated<'_> {
             }
         };
         (answer(&truth), answer(&measured))
+    }
+}
+
+/// The emulator in the role it was asked to play (one per board: its size
+/// does not matter).
+#[allow(clippy::large_enum_variant)]
+enum Side<'a> {
+    Controller(Emulated<'a, ControllerCore>),
+    Plant(Emulated<'a, PlantCore>),
+}
+
+impl<'a> Side<'a> {
+    fn new(role: Role, scenario: &'a Scenario, extended: bool) -> Self {
+        fn idle<C>(scenario: &Scenario, extended: bool) -> Emulated<'_, C> {
+            Emulated {
+                scenario,
+                extended,
+                core: None,
+                view: None,
+            }
+        }
+        match role {
+            Role::Controller => Self::Controller(idle(scenario, extended)),
+            Role::Plant => Self::Plant(idle(scenario, extended)),
+        }
+    }
+
+    /// This side as the session takes it.
+    fn board(&mut self) -> BoardSide<'_> {
+        match self {
+            Self::Controller(e) => BoardSide::Controller(e),
+            Self::Plant(e) => BoardSide::Plant(e),
+        }
+    }
+
+    /// The live view, whichever the role.
+    fn view(&mut self) -> &mut Option<BoardView<'a>> {
+        match self {
+            Self::Controller(e) => &mut e.view,
+            Self::Plant(e) => &mut e.view,
+        }
     }
 }
 
@@ -214,7 +274,7 @@ pub fn board_main(options: &BoardOptions, scenario: &Scenario) -> anyhow::Result
     };
     let mut board = Board::new(options, scenario, &MonotonicClock, link.as_mut());
     board.progress = Some(&progress);
-    board.side.view = live.as_ref().map(|l| {
+    *board.side.view() = live.as_ref().map(|l| {
         let hz = options.live.and_then(|(_, hz)| hz);
         BoardView::new(l, crate::live::Thinning::at_hz(hz))
     });
@@ -285,7 +345,7 @@ struct Board<'a, C: Clock> {
     clock: &'a C,
     link: &'a mut dyn MessageLink,
     session: BoardSession,
-    side: Emulated<'a>,
+    side: Side<'a>,
     /// The status line's counts, when there is one.
     progress: Option<&'a crate::progress::Progress>,
     /// Frames dropped because the line did not take them in time.
@@ -307,14 +367,8 @@ impl<'a, C: Clock> Board<'a, C> {
             options,
             clock,
             link,
-            session: BoardSession::new(options.role),
-            side: Emulated {
-                scenario,
-                role: options.role,
-                extended: options.extended,
-                side: None,
-                view: None,
-            },
+            session: BoardSession::new(),
+            side: Side::new(options.role, scenario, options.extended),
             progress: None,
             unwritten: 0,
             hung: false,
@@ -371,7 +425,7 @@ impl<'a, C: Clock> Board<'a, C> {
             Some(m) if no_sync && matches!(m.body, Body::TimeSync { .. }) => Ok(Happened::Nothing),
             Some(m) => self
                 .session
-                .receive(&m, now, &mut self.side, clock, &mut send),
+                .receive(&m, now, self.side.board(), clock, &mut send),
             None if fault == Some(BoardFault::IgnoreSilence) => Ok(Happened::Nothing),
             None => self.session.idle(now, clock, &mut send),
         };
@@ -388,7 +442,7 @@ impl<'a, C: Clock> Board<'a, C> {
             p.set_runs(self.session.runs());
         }
         if matches!(happened, Happened::Ended(_) | Happened::HostLost) {
-            if let Some(v) = self.side.view.as_mut() {
+            if let Some(v) = self.side.view().as_mut() {
                 v.end_run();
             }
         }

@@ -1,6 +1,9 @@
 //! A minimal controller board, the shape of a firmware's main loop: the
 //! `no_std` octolink session (`io::link::board::SerialBoard`) over a serial
-//! port, answering each state with a constant hover thrust. On a
+//! port, answering each state with a constant hover thrust. The board
+//! implements only what its role needs (`Board::start` and
+//! `ControllerBoard::control`), and a write the port refuses comes back
+//! from the session as an error of the port's own type. On a
 //! microcontroller, `Port` becomes the UART driver and `monotonic_ns` a
 //! hardware timer; nothing else here uses `std`.
 //!
@@ -13,9 +16,9 @@
 //! run's metrics are poor; the point is the protocol.)
 
 use io::clock::monotonic_ns;
-use io::link::board::{BoardSide, SerialBoard, StateAnswer, WrenchAnswer};
+use io::link::board::{Board, BoardSide, ControllerBoard, SerialBoard, WrenchAnswer};
 use io::link::message::{Hello, HelloStatus};
-use io::link::{Role, StateBody, WrenchBody};
+use io::link::StateBody;
 use io::serial::Port;
 
 /// The firmware's own part: here, a constant thrust along body z.
@@ -23,7 +26,7 @@ struct Hover {
     thrust_n: f64,
 }
 
-impl BoardSide for Hover {
+impl Board for Hover {
     fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus> {
         // This board runs at 1 kHz only.
         if hello.rate_mhz == 1_000_000 {
@@ -32,17 +35,14 @@ impl BoardSide for Hover {
             Err(HelloStatus::Rate)
         }
     }
+}
 
+impl ControllerBoard for Hover {
     fn control(&mut self, _cycle: u32, _state: &StateBody, _fallback: bool) -> WrenchAnswer {
         WrenchAnswer {
             wrench: [0.0, 0.0, self.thrust_n, 0.0, 0.0, 0.0],
             extended: None,
         }
-    }
-
-    fn advance(&mut self, _: u32, _: &WrenchBody, _: bool) -> (StateAnswer, StateAnswer) {
-        // A controller board is never asked to be the plant.
-        (StateAnswer::default(), StateAnswer::default())
     }
 }
 
@@ -54,8 +54,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Port::open(&path, 921_600)?
     };
     println!("{}", port.path());
-    let mut board = SerialBoard::new(Role::Controller);
-    let mut side = Hover { thrust_n: 12.58 };
+    let mut board = SerialBoard::new();
+    let mut hover = Hover { thrust_n: 12.58 };
     let clock = monotonic_ns;
     // The firmware's main loop: a byte in (or a timeout), answers out, no
     // allocation. A write the port refuses comes back from the session;
@@ -65,7 +65,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let byte = port.next_byte(monotonic_ns() + 100_000_000)?;
         let mut write = |frame: &[u8]| port.write_all(frame, monotonic_ns() + 100_000_000);
         let step = match byte {
-            Some(b) => board.feed(b, monotonic_ns(), &mut side, &clock, &mut write),
+            Some(b) => {
+                let side = BoardSide::Controller(&mut hover);
+                board.feed(b, monotonic_ns(), side, &clock, &mut write)
+            }
             None => board.idle(monotonic_ns(), &clock, &mut write),
         };
         step.map_err(|failed| failed.error)?;

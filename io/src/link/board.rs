@@ -5,8 +5,11 @@
 //! whatever the session hands to its `send` callback. That callback may
 //! fail with the link's own error type: the session stops sending there
 //! and hands the error back to the firmware's loop as [`SendFailed`], with
-//! what the message did to the session. The firmware's own part, the
-//! controller or the plant, is a [`BoardSide`].
+//! what the message did to the session. The firmware's own part is a
+//! [`Board`] (its start for a run) and the trait of the one role it plays,
+//! [`ControllerBoard`] (the control law) or [`PlantBoard`] (the vehicle),
+//! handed to each call as a [`BoardSide`], from which the session takes the
+//! role.
 //!
 //! Owns: accepting or refusing a `HELLO` (with the reason), answering
 //! `TIME_SYNC` at once, one answer per cycle (the same answer again when a
@@ -71,17 +74,25 @@ pub struct WrenchAnswer {
     pub extended: Option<([f64; 6], [f64; 6])>,
 }
 
-/// The firmware's part: the control law or the vehicle.
-pub trait BoardSide {
+/// What every board does, whichever its role: take a run or refuse it.
+pub trait Board {
     /// A host asks for a run: accept it (`Ok`) after resetting for a new
     /// run, or say why not (the rate, say). Version and role are the
     /// session's to check.
     fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus>;
-    /// Controller role: the measured state of `cycle` (with `fallback`:
-    /// the last cycle's wrench was the host's, not this board's) in, the
-    /// wrench of `cycle` out.
+}
+
+/// A controller board: its control law, cycle by cycle.
+pub trait ControllerBoard: Board {
+    /// The measured state of `cycle` (with `fallback`: the last cycle's
+    /// wrench was the host's, not this board's) in, the wrench of `cycle`
+    /// out.
     fn control(&mut self, cycle: u32, state: &StateBody, fallback: bool) -> WrenchAnswer;
-    /// Plant role: the wrench applied over the cycle before `cycle` in (with
+}
+
+/// A plant board: its vehicle, cycle by cycle.
+pub trait PlantBoard: Board {
+    /// The wrench applied over the cycle before `cycle` in (with
     /// `fallback`: it was the host's fallback), the true and the measured
     /// state at `t_cycle` out.
     fn advance(
@@ -90,6 +101,34 @@ pub trait BoardSide {
         wrench: &WrenchBody,
         fallback: bool,
     ) -> (StateAnswer, StateAnswer);
+}
+
+/// The firmware's part in a session, by the role it plays: the session
+/// takes the role from it (the role its `HELLO_ACK` says, and the requests
+/// it answers), so a board implements only its own role's trait.
+pub enum BoardSide<'a> {
+    /// A controller board, answering each `STATE` with a `WRENCH`.
+    Controller(&'a mut dyn ControllerBoard),
+    /// A plant board, answering each `WRENCH` with two `STATE`s.
+    Plant(&'a mut dyn PlantBoard),
+}
+
+impl BoardSide<'_> {
+    /// The role this side plays.
+    #[must_use]
+    pub fn role(&self) -> Role {
+        match self {
+            Self::Controller(_) => Role::Controller,
+            Self::Plant(_) => Role::Plant,
+        }
+    }
+
+    fn start(&mut self, hello: &Hello) -> Result<(), HelloStatus> {
+        match self {
+            Self::Controller(b) => b.start(hello),
+            Self::Plant(b) => b.start(hello),
+        }
+    }
 }
 
 /// What the session refused, by cause.
@@ -146,10 +185,9 @@ struct Active {
     answered: Option<(u32, [Option<Message>; 2])>,
 }
 
-/// The board's side of octolink for one role, across runs.
-#[derive(Clone, Copy, Debug)]
+/// The board's side of octolink, across runs.
+#[derive(Clone, Copy, Debug, Default)]
 pub struct BoardSession {
-    role: Role,
     active: Option<Active>,
     last_sent_ns: u64,
     refused: Refused,
@@ -157,11 +195,10 @@ pub struct BoardSession {
 }
 
 impl BoardSession {
-    /// A board playing `role`, waiting for a `HELLO`.
+    /// A board waiting for a `HELLO`.
     #[must_use]
-    pub const fn new(role: Role) -> Self {
+    pub const fn new() -> Self {
         Self {
-            role,
             active: None,
             last_sent_ns: 0,
             refused: Refused {
@@ -213,7 +250,7 @@ impl BoardSession {
         &mut self,
         m: &Message,
         rx_ns: u64,
-        side: &mut impl BoardSide,
+        side: BoardSide<'_>,
         clock: &impl Clock,
         send: &mut impl FnMut(&Message) -> Result<(), E>,
     ) -> Result<Happened, SendFailed<E>> {
@@ -256,13 +293,13 @@ impl BoardSession {
         &mut self,
         h: &Hello,
         rx_ns: u64,
-        side: &mut impl BoardSide,
+        mut side: BoardSide<'_>,
         clock: &impl Clock,
         send: &mut impl FnMut(&Message) -> Result<(), E>,
     ) -> Result<Happened, SendFailed<E>> {
         let status = if h.version != VERSION {
             HelloStatus::Version
-        } else if h.role != self.role {
+        } else if h.role != side.role() {
             HelloStatus::Role
         } else {
             match side.start(h) {
@@ -282,7 +319,7 @@ impl BoardSession {
             self.refused.hello += 1;
             Happened::Refused(status)
         };
-        let ack = HelloAck::answering(h, self.role, status);
+        let ack = HelloAck::answering(h, side.role(), status);
         let acked = self.emit(&Message::outside_cycles(Body::HelloAck(ack)), clock, send);
         sent(acked, happened)
     }
@@ -294,7 +331,7 @@ impl BoardSession {
         &mut self,
         m: &Message,
         rx_ns: u64,
-        side: &mut impl BoardSide,
+        side: BoardSide<'_>,
         clock: &impl Clock,
         send: &mut impl FnMut(&Message) -> Result<(), E>,
     ) -> Result<(), E> {
@@ -321,9 +358,9 @@ impl BoardSession {
             rx_ns,
             tx_ns: clock.now_ns(),
         };
-        let answers = match (self.role, &m.body) {
-            (Role::Controller, Body::State(s)) => {
-                let w = side.control(m.cycle, s, m.fallback);
+        let answers = match (side, &m.body) {
+            (BoardSide::Controller(board), Body::State(s)) => {
+                let w = board.control(m.cycle, s, m.fallback);
                 let body = Body::Wrench(WrenchBody {
                     time: time(),
                     wrench: w.wrench,
@@ -331,8 +368,8 @@ impl BoardSession {
                 });
                 [Some(answer(m, active.precision, body)), None]
             }
-            (Role::Plant, Body::Wrench(w)) => {
-                let (truth, measured) = side.advance(m.cycle, w, m.fallback);
+            (BoardSide::Plant(board), Body::Wrench(w)) => {
+                let (truth, measured) = board.advance(m.cycle, w, m.fallback);
                 let state = |s: &StateAnswer, true_state| {
                     let body = Body::State(s.with(time(), true_state));
                     Some(answer(m, active.precision, body))
@@ -418,12 +455,18 @@ pub struct SerialBoard {
     decoder: FrameDecoder,
 }
 
+impl Default for SerialBoard {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl SerialBoard {
-    /// A board playing `role` on a serial line.
+    /// A board on a serial line, waiting for a `HELLO`.
     #[must_use]
-    pub fn new(role: Role) -> Self {
+    pub fn new() -> Self {
         Self {
-            session: BoardSession::new(role),
+            session: BoardSession::new(),
             decoder: FrameDecoder::new(),
         }
     }
@@ -435,7 +478,7 @@ impl SerialBoard {
         &mut self,
         byte: u8,
         rx_ns: u64,
-        side: &mut impl BoardSide,
+        side: BoardSide<'_>,
         clock: &impl Clock,
         write: &mut impl FnMut(&[u8]) -> Result<(), E>,
     ) -> Result<Happened, SendFailed<E>> {
@@ -489,11 +532,11 @@ pub struct CanBoard {
 }
 
 impl CanBoard {
-    /// A board playing `role` on a bus of `kind` frames.
+    /// A board on a bus of `kind` frames, waiting for a `HELLO`.
     #[must_use]
-    pub fn new(role: Role, kind: CanKind) -> Self {
+    pub fn new(kind: CanKind) -> Self {
         Self {
-            session: BoardSession::new(role),
+            session: BoardSession::new(),
             kind,
             transfers: core::array::from_fn(|_| Reassembler::new()),
             dropped_frames: 0,
@@ -509,7 +552,7 @@ impl CanBoard {
         id: u32,
         data: &[u8],
         rx_ns: u64,
-        side: &mut impl BoardSide,
+        side: BoardSide<'_>,
         clock: &impl Clock,
         send: &mut impl FnMut(u32, &[u8]) -> Result<(), E>,
     ) -> Result<Happened, SendFailed<E>> {
@@ -582,7 +625,7 @@ mod tests {
         refuse_rate: bool,
     }
 
-    impl BoardSide for Toy {
+    impl Board for Toy {
         fn start(&mut self, _: &Hello) -> Result<(), HelloStatus> {
             self.starts += 1;
             if self.refuse_rate {
@@ -591,6 +634,9 @@ mod tests {
                 Ok(())
             }
         }
+    }
+
+    impl ControllerBoard for Toy {
         fn control(&mut self, cycle: u32, _: &StateBody, _: bool) -> WrenchAnswer {
             self.controls += 1;
             WrenchAnswer {
@@ -598,6 +644,9 @@ mod tests {
                 extended: None,
             }
         }
+    }
+
+    impl PlantBoard for Toy {
         fn advance(&mut self, _: u32, _: &WrenchBody, _: bool) -> (StateAnswer, StateAnswer) {
             self.steps += 1;
             let s = StateAnswer {
@@ -606,6 +655,14 @@ mod tests {
                 ..StateAnswer::default()
             };
             (s, s)
+        }
+    }
+
+    /// The toy in `role`.
+    fn playing(role: Role, toy: &mut Toy) -> BoardSide<'_> {
+        match role {
+            Role::Controller => BoardSide::Controller(toy),
+            Role::Plant => BoardSide::Plant(toy),
         }
     }
 
@@ -638,9 +695,11 @@ mod tests {
         }
     }
 
-    /// Feeds `script` (message, arrival time) and returns what was sent.
+    /// Feeds `script` (message, arrival time) to the toy in `role` and
+    /// returns what was sent.
     fn run(
         session: &mut BoardSession,
+        role: Role,
         side: &mut Toy,
         script: &[(Message, u64)],
         sent: &mut [Option<Message>; 16],
@@ -650,7 +709,7 @@ mod tests {
         let mut n = 0;
         for (m, at) in script {
             now.set(*at);
-            let step = session.receive(m, *at, side, &clock, &mut |a| {
+            let step = session.receive(m, *at, playing(role, side), &clock, &mut |a| {
                 if n < sent.len() {
                     sent[n] = Some(*a);
                 }
@@ -675,11 +734,12 @@ mod tests {
 
     #[test]
     fn a_hello_is_accepted_or_refused_with_its_reason() {
-        let mut s = BoardSession::new(Role::Controller);
+        let (mut s, role) = (BoardSession::new(), Role::Controller);
         let mut sent = [None; 16];
         let mut side = toy();
         run(
             &mut s,
+            role,
             &mut side,
             &[(hello(Role::Plant, Precision::F64), 1)],
             &mut sent,
@@ -690,6 +750,7 @@ mod tests {
         side.refuse_rate = true;
         run(
             &mut s,
+            role,
             &mut side,
             &[(hello(Role::Controller, Precision::F32), 2)],
             &mut sent,
@@ -703,6 +764,7 @@ mod tests {
         side.refuse_rate = false;
         run(
             &mut s,
+            role,
             &mut side,
             &[(hello(Role::Controller, Precision::F32), 3)],
             &mut sent,
@@ -715,12 +777,13 @@ mod tests {
 
     #[test]
     fn each_cycle_is_answered_once_asked_again_the_same_and_strays_are_counted() {
-        let mut s = BoardSession::new(Role::Controller);
+        let (mut s, role) = (BoardSession::new(), Role::Controller);
         let mut side = toy();
         let mut sent = [None; 16];
         let p = Precision::F64;
         let n = run(
             &mut s,
+            role,
             &mut side,
             &[
                 (state(0, p), 1),
@@ -745,7 +808,7 @@ mod tests {
 
     #[test]
     fn a_plant_asked_twice_for_a_cycle_integrates_once() {
-        let mut s = BoardSession::new(Role::Plant);
+        let (mut s, role) = (BoardSession::new(), Role::Plant);
         let mut side = toy();
         let mut sent = [None; 16];
         let p = Precision::F64;
@@ -757,6 +820,7 @@ mod tests {
         };
         let n = run(
             &mut s,
+            role,
             &mut side,
             &[(hello(Role::Plant, p), 1), (w(0), 2), (w(1), 3), (w(1), 4)],
             &mut sent,
@@ -769,11 +833,12 @@ mod tests {
 
     #[test]
     fn idle_beats_every_period_then_says_bye_when_the_host_is_lost() {
-        let mut s = BoardSession::new(Role::Controller);
+        let (mut s, role) = (BoardSession::new(), Role::Controller);
         let mut side = toy();
         let mut sent = [None; 16];
         run(
             &mut s,
+            role,
             &mut side,
             &[(hello(Role::Controller, Precision::F64), 0)],
             &mut sent,
@@ -802,7 +867,7 @@ mod tests {
 
     #[test]
     fn a_serial_board_answers_a_frame_with_a_frame() {
-        let mut board = SerialBoard::new(Role::Controller);
+        let mut board = SerialBoard::new();
         let mut side = toy();
         let mut bytes = [0u8; MAX_ENCODED_FRAME];
         let n = encode_frame(&hello(Role::Controller, Precision::F64), &mut bytes).expect("frame");
@@ -810,14 +875,20 @@ mod tests {
         let mut decoder = FrameDecoder::new();
         let mut got = None;
         for &b in &bytes[..n] {
-            let step = board.feed(b, 7, &mut side, &clock, &mut |frame| {
-                for &x in frame {
-                    if let Some(Ok(m)) = decoder.push(x) {
-                        got = Some(m);
+            let step = board.feed(
+                b,
+                7,
+                BoardSide::Controller(&mut side),
+                &clock,
+                &mut |frame| {
+                    for &x in frame {
+                        if let Some(Ok(m)) = decoder.push(x) {
+                            got = Some(m);
+                        }
                     }
-                }
-                Ok::<(), Infallible>(())
-            });
+                    Ok::<(), Infallible>(())
+                },
+            );
             assert!(step.is_ok());
         }
         let a = ack_in(got);
@@ -827,7 +898,7 @@ mod tests {
     #[test]
     fn a_can_board_answers_a_transfer_with_a_transfer_in_both_kinds() {
         for kind in [CanKind::Classic, CanKind::Fd] {
-            let mut board = CanBoard::new(Role::Controller, kind);
+            let mut board = CanBoard::new(kind);
             let mut side = toy();
             let clock = || 7u64;
             let mut host_frames = [[0u8; 64]; 32];
@@ -854,7 +925,7 @@ mod tests {
                     ids[i],
                     &host_frames[i][..lens[i]],
                     7,
-                    &mut side,
+                    BoardSide::Controller(&mut side),
                     &clock,
                     &mut |id, data| {
                         let cid = CanId::unpack(id);
@@ -889,7 +960,7 @@ mod tests {
 
     #[test]
     fn a_refused_send_comes_back_with_what_happened_and_the_answer_is_kept() {
-        let mut s = BoardSession::new(Role::Controller);
+        let (mut s, role) = (BoardSession::new(), Role::Controller);
         let mut side = toy();
         let clock = || 1u64;
         let mut refuse = |_: &Message| Err("uart busy");
@@ -897,7 +968,7 @@ mod tests {
         let h = s.receive(
             &hello(Role::Controller, p),
             1,
-            &mut side,
+            playing(role, &mut side),
             &clock,
             &mut refuse,
         );
@@ -912,14 +983,26 @@ mod tests {
             "{h:?}"
         );
         assert!(s.in_session(), "the session stands, as after a lost ack");
-        let h = s.receive(&state(0, p), 2, &mut side, &clock, &mut refuse);
+        let h = s.receive(
+            &state(0, p),
+            2,
+            playing(role, &mut side),
+            &clock,
+            &mut refuse,
+        );
         assert_eq!(h.map_err(|f| f.happened), Err(Happened::Nothing));
         // Asked again, the kept answer goes out; the law does not run twice.
         let mut got = None;
-        let h = s.receive(&state(0, p), 3, &mut side, &clock, &mut |m| {
-            got = Some(*m);
-            Ok::<(), &str>(())
-        });
+        let h = s.receive(
+            &state(0, p),
+            3,
+            playing(role, &mut side),
+            &clock,
+            &mut |m| {
+                got = Some(*m);
+                Ok::<(), &str>(())
+            },
+        );
         assert_eq!(h, Ok(Happened::Nothing));
         assert_eq!(side.controls, 1);
         assert!(
@@ -937,7 +1020,7 @@ mod tests {
 
     #[test]
     fn a_can_transfer_stops_at_the_first_frame_the_bus_refuses() {
-        let mut board = CanBoard::new(Role::Controller, CanKind::Classic);
+        let mut board = CanBoard::new(CanKind::Classic);
         let mut side = toy();
         let clock = || 7u64;
         let offered = Cell::new(0);
@@ -965,7 +1048,14 @@ mod tests {
             })
             .expect("split");
             for (id, data, len) in &frames_in[..n] {
-                if let Err(f) = board.feed(*id, &data[..*len], 7, &mut side, &clock, &mut bus) {
+                if let Err(f) = board.feed(
+                    *id,
+                    &data[..*len],
+                    7,
+                    BoardSide::Controller(&mut side),
+                    &clock,
+                    &mut bus,
+                ) {
                     failed = Some(f);
                 }
             }
