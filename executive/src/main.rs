@@ -6,7 +6,7 @@ mod cli;
 
 use std::process::ExitCode;
 
-use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 
 use cli::UsageError;
 
@@ -104,11 +104,7 @@ impl Command {
 }
 
 fn main() -> ExitCode {
-    let matches = cli::with_config_defaults(Cli::command()).get_matches();
-    let cli = match Cli::from_arg_matches(&matches) {
-        Ok(cli) => cli,
-        Err(e) => e.exit(),
-    };
+    let cli: Cli = cli::parse();
     if cli.command.only_prints() {
         cli::quiet_on_closed_stdout();
     }

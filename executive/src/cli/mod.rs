@@ -105,16 +105,7 @@ const RUN_FLAG_KEYS: &[(&str, &str)] = &[
 
 /// `command` with each overriding flag's help ending in `[default: V,
 /// or the config's KEY]`, V read from the embedded defaults.
-pub(crate) fn with_config_defaults(command: clap::Command) -> clap::Command {
-    let defaults = toml::Value::try_from(Config::default()).unwrap_or(toml::Value::Boolean(false));
-    let shown = |key: &str| {
-        let value = key.split('.').try_fold(&defaults, |v, part| v.get(part))?;
-        Some(match value {
-            toml::Value::String(s) => s.clone(),
-            v => v.to_string(),
-        })
-    };
-    let mut command = command;
+fn with_config_defaults(mut command: clap::Command) -> clap::Command {
     let names: Vec<String> = command
         .get_subcommands()
         .map(|c| c.get_name().to_string())
@@ -131,7 +122,7 @@ pub(crate) fn with_config_defaults(command: clap::Command) -> clap::Command {
             }
             for &&(flag, key) in &keys {
                 let has = sub.get_arguments().any(|a| a.get_id() == flag);
-                let Some(value) = shown(key).filter(|_| has) else {
+                let Some(value) = executive::config::shown_default(key).filter(|_| has) else {
                     continue;
                 };
                 sub = sub.mut_arg(flag, |a| {
@@ -143,6 +134,13 @@ pub(crate) fn with_config_defaults(command: clap::Command) -> clap::Command {
         });
     }
     command
+}
+
+/// The command line, parsed with [`with_config_defaults`]'s help; exits
+/// as clap does on a usage error or `--help`.
+pub(crate) fn parse<T: clap::Parser>() -> T {
+    let matches = with_config_defaults(T::command()).get_matches();
+    T::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
 }
 
 /// Options every scenario run takes; each overrides the configuration file.

@@ -1,4 +1,4 @@
-//! How a configuration key is declared: once, in [`super::schema`], by the
+//! How a configuration key is declared: once, in `schema.rs`, by the
 //! [`section!`](crate::section) macro, which gives from that one
 //! declaration the serde type, its `Default`, the comment the default file
 //! prints and the rule `validate` checks. This module holds the macro, the
