@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::{RunOptions, UsageError};
 use executive::board::BoardFault;
-use executive::config::{FaultEntry, FaultKindName, SensorName};
+use executive::config::{FaultEntry, FaultWhat, SensorName};
 
 /// One `--fault` of the board: a scheduled fault for the plant the board
 /// stands for (`rotor:3:0@2`), or a way to be broken on purpose (`crc`).
@@ -75,13 +75,16 @@ fn plant_board_applies(role: BoardRole, e: &FaultEntry) -> Result<(), UsageError
             "a scheduled fault acts on the plant, and this board does not fly one: give it to the host (`octohil run --fault ...`), whose plant the board is controlling",
         );
     }
-    match e.kind {
-        FaultKindName::Rotor | FaultKindName::Wind => Ok(()),
-        FaultKindName::Sensor if e.sensor == Some(SensorName::Pose) => Ok(()),
-        FaultKindName::Sensor => refuse(
+    match e.what {
+        FaultWhat::Rotor { .. } | FaultWhat::Wind { .. } => Ok(()),
+        FaultWhat::Sensor {
+            sensor: SensorName::Pose,
+            ..
+        } => Ok(()),
+        FaultWhat::Sensor { .. } => refuse(
             "a plant board sends the measured pose and no sensors: only sensor:pose:... acts here",
         ),
-        FaultKindName::Link => refuse(
+        FaultWhat::Link { .. } => refuse(
             "the links are the host's to cut or slow: give link:... to `octohil run --fault`",
         ),
     }

@@ -77,6 +77,10 @@ pub fn default_toml() -> String {
                 None => format!("{} = {}", key.name, toml_value(&values[key.name])),
             };
             o.push_str(&line);
+            if let Some(asks) = key.rule.asks() {
+                let each = if line.ends_with(']') { "each " } else { "" };
+                o.push_str(&format!("  # {each}{asks}"));
+            }
             o.push('\n');
         }
     }
@@ -153,8 +157,12 @@ mod tests {
             }
         }
         let text = default_toml();
-        assert!(text.contains("\nrate_hz = 1000.0\n"), "{text}");
-        assert!(text.contains("\n# mass_kg = 1.282\n"));
+        assert!(
+            text.contains("\nrate_hz = 1000.0  # in (0, 1000000]\n"),
+            "{text}"
+        );
+        assert!(text.contains("\nseed = 2025\n"), "{text}");
+        assert!(text.contains("\n# mass_kg = 1.282  # finite, > 0\n"));
         assert!(text.contains("\n# plant_link = \"serial:"));
     }
 

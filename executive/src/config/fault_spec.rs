@@ -14,7 +14,7 @@
 //!   or slowed by DELAY_MS (`link:controller@0.8-1`,
 //!   `link:controller:5@1-2`).
 
-use super::schema::{FaultEntry, FaultKindName, LinkName, SensorMode, SensorName, TurbulenceName};
+use super::schema::{FaultEntry, FaultWhat};
 
 /// True when `s` is in this grammar (the other `--fault` forms are the
 /// controller process's testing switch).
@@ -31,160 +31,148 @@ fn number(what: &str, s: &str, spec: &str) -> Result<f64, String> {
         .map_err(|_| format!("`{spec}`: {what} `{s}` is not a number"))
 }
 
+/// A name of one of the schema's enums, spelt as in the file.
+fn name<T: clap::ValueEnum>(what: &str, s: &str, spec: &str) -> Result<T, String> {
+    T::from_str(s, false).map_err(|_| {
+        let names: Vec<String> = T::value_variants()
+            .iter()
+            .filter_map(|v| Some(v.to_possible_value()?.get_name().to_string()))
+            .collect();
+        format!("`{spec}`: {what} `{s}` is not one of {}", names.join(", "))
+    })
+}
+
 /// `SPEC` as a schedule entry (checked further as any entry is).
 pub fn parse_fault_spec(spec: &str) -> Result<FaultEntry, String> {
     let (what, when) = spec
         .rsplit_once('@')
         .ok_or_else(|| format!("`{spec}`: expected KIND:...@AT[-UNTIL]"))?;
-    let (at, until) = match when.split_once('-') {
+    let (at, until_s) = match when.split_once('-') {
         Some((a, u)) => (a, Some(number("the end", u, spec)?)),
         None => (when, None),
     };
     let at_s = number("the start", at, spec)?;
-    let mut entry = FaultEntry {
-        kind: FaultKindName::Rotor,
-        at_s,
-        until_s: until,
-        rotor: None,
-        efficiency: None,
-        velocity_mps: None,
-        turbulence: None,
-        sensor: None,
-        mode: None,
-        value: None,
-        link: None,
-        delay_ms: None,
+    let (kind, rest) = what.split_once(':').unwrap_or((what, ""));
+    // An optional last field after a colon: `wind:V[:SEVERITY]`, ...
+    let (head, tail) = match rest.split_once(':') {
+        Some((h, t)) => (h, Some(t)),
+        None => (rest, None),
     };
-    if let Some(rest) = what.strip_prefix("rotor:") {
-        let (r, e) = rest
-            .split_once(':')
-            .ok_or_else(|| format!("`{spec}`: expected rotor:R:EFFICIENCY@AT"))?;
-        entry.rotor = Some(
-            r.parse::<u8>()
-                .map_err(|_| format!("`{spec}`: rotor `{r}` is not a rotor number 1-8"))?,
-        );
-        entry.efficiency = Some(number("the efficiency", e, spec)?);
-    } else if let Some(rest) = what.strip_prefix("wind:") {
-        entry.kind = FaultKindName::Wind;
-        let (v, severity) = match rest.split_once(':') {
-            Some((v, s)) => (v, Some(s)),
-            None => (rest, None),
-        };
-        let parts: Vec<&str> = v.split(',').collect();
-        let [x, y, z] = parts.as_slice() else {
+    let what = match kind {
+        "rotor" => {
+            let e = tail.ok_or_else(|| format!("`{spec}`: expected rotor:R:EFFICIENCY@AT"))?;
+            FaultWhat::Rotor {
+                rotor: head
+                    .parse::<u8>()
+                    .map_err(|_| format!("`{spec}`: rotor `{head}` is not a rotor number 1-8"))?,
+                efficiency: number("the efficiency", e, spec)?,
+            }
+        }
+        "wind" => {
+            let parts: Vec<&str> = head.split(',').collect();
+            let [x, y, z] = parts.as_slice() else {
+                return Err(format!(
+                    "`{spec}`: expected the wind as VX,VY,VZ, got `{head}`"
+                ));
+            };
+            FaultWhat::Wind {
+                velocity_mps: [
+                    number("the wind's x", x, spec)?,
+                    number("the wind's y", y, spec)?,
+                    number("the wind's z", z, spec)?,
+                ],
+                turbulence: tail.map(|t| name("turbulence", t, spec)).transpose()?,
+            }
+        }
+        "sensor" => {
+            let (mode, value) = match tail.map(|t| t.split_once(':').unwrap_or((t, ""))) {
+                Some((m, "")) => (m, None),
+                Some((m, v)) => (m, Some(number("the value", v, spec)?)),
+                None => ("", None),
+            };
+            FaultWhat::Sensor {
+                sensor: name("sensor", head, spec)?,
+                mode: name("mode", mode, spec)?,
+                value,
+            }
+        }
+        "link" => FaultWhat::Link {
+            link: name("link", head, spec)?,
+            delay_ms: tail.map(|d| number("the delay", d, spec)).transpose()?,
+        },
+        _ => {
             return Err(format!(
-                "`{spec}`: expected the wind as VX,VY,VZ, got `{v}`"
-            ));
-        };
-        entry.velocity_mps = Some([
-            number("the wind's x", x, spec)?,
-            number("the wind's y", y, spec)?,
-            number("the wind's z", z, spec)?,
-        ]);
-        entry.turbulence = severity
-            .map(|s| match s {
-                "light" => Ok(TurbulenceName::Light),
-                "moderate" => Ok(TurbulenceName::Moderate),
-                "severe" => Ok(TurbulenceName::Severe),
-                other => Err(format!(
-                    "`{spec}`: turbulence `{other}` is not light, moderate or severe"
-                )),
-            })
-            .transpose()?;
-    } else if let Some(rest) = what.strip_prefix("sensor:") {
-        entry.kind = FaultKindName::Sensor;
-        sensor_spec(rest, spec, &mut entry)?;
-    } else if let Some(rest) = what.strip_prefix("link:") {
-        entry.kind = FaultKindName::Link;
-        let (name, delay) = match rest.split_once(':') {
-            Some((n, d)) => (n, Some(number("the delay", d, spec)?)),
-            None => (rest, None),
-        };
-        entry.link = Some(match name {
-            "controller" => LinkName::Controller,
-            "plant" => LinkName::Plant,
-            other => return Err(format!("`{spec}`: link `{other}` is not controller")),
-        });
-        entry.delay_ms = delay;
-    } else {
-        return Err(format!(
-            "`{spec}`: a fault is rotor:..., wind:..., sensor:... or link:..."
-        ));
-    }
-    Ok(entry)
-}
-
-/// `NAME:MODE[:VALUE]` of a `sensor:` spec into `entry`.
-fn sensor_spec(rest: &str, spec: &str, entry: &mut FaultEntry) -> Result<(), String> {
-    let mut parts = rest.splitn(3, ':');
-    let name = parts.next().unwrap_or_default();
-    entry.sensor = Some(match name {
-        "gyro" => SensorName::Gyro,
-        "accel" => SensorName::Accel,
-        "mag" => SensorName::Mag,
-        "baro" => SensorName::Baro,
-        "gps" => SensorName::Gps,
-        "pose" => SensorName::Pose,
-        other => {
-            return Err(format!(
-                "`{spec}`: sensor `{other}` is not gyro, accel, mag, baro, gps or pose"
+                "`{spec}`: a fault is rotor:..., wind:..., sensor:... or link:..."
             ))
         }
-    });
-    let mode = parts.next().unwrap_or_default();
-    entry.mode = Some(match mode {
-        "bias" => SensorMode::Bias,
-        "noise" => SensorMode::Noise,
-        "freeze" => SensorMode::Freeze,
-        "loss" => SensorMode::Loss,
-        other => {
-            return Err(format!(
-                "`{spec}`: mode `{other}` is not bias, noise, freeze or loss"
-            ))
-        }
-    });
-    entry.value = parts
-        .next()
-        .map(|v| number("the value", v, spec))
-        .transpose()?;
-    Ok(())
+    };
+    Ok(FaultEntry {
+        at_s,
+        until_s,
+        what,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::{LinkName, SensorMode, SensorName, TurbulenceName};
 
     #[test]
     fn the_readmes_examples_parse() {
-        let r = parse_fault_spec("rotor:3:0@5").expect("rotor");
+        let parsed = |spec: &str| parse_fault_spec(spec).expect(spec);
+        let entry = |at_s, until_s, what| FaultEntry {
+            at_s,
+            until_s,
+            what,
+        };
+        let rotor = FaultWhat::Rotor {
+            rotor: 3,
+            efficiency: 0.0,
+        };
+        assert_eq!(parsed("rotor:3:0@5"), entry(5.0, None, rotor));
+        let wind = |turbulence| FaultWhat::Wind {
+            velocity_mps: [0.0, 3.0, 0.0],
+            turbulence,
+        };
         assert_eq!(
-            (r.kind, r.rotor, r.efficiency, r.at_s, r.until_s),
-            (FaultKindName::Rotor, Some(3), Some(0.0), 5.0, None)
+            parsed("wind:0,3,0:moderate@2-12"),
+            entry(2.0, Some(12.0), wind(Some(TurbulenceName::Moderate)))
         );
-        let w = parse_fault_spec("wind:0,3,0:moderate@2-12").expect("wind");
-        assert_eq!(w.kind, FaultKindName::Wind);
-        assert_eq!(w.velocity_mps, Some([0.0, 3.0, 0.0]));
-        assert_eq!(w.turbulence, Some(TurbulenceName::Moderate));
-        assert_eq!((w.at_s, w.until_s), (2.0, Some(12.0)));
-        let calm = parse_fault_spec("wind:-1.5,0,0@0").expect("steady");
-        assert_eq!(calm.turbulence, None);
+        assert_eq!(parsed("wind:0,3,0@0"), entry(0.0, None, wind(None)));
         assert!(is_fault_spec("rotor:1:0.5@1") && !is_fault_spec("nan@100"));
-        let g = parse_fault_spec("sensor:gps:loss@5-8").expect("gps loss");
+        let sensor = |sensor, mode, value| FaultWhat::Sensor {
+            sensor,
+            mode,
+            value,
+        };
         assert_eq!(
-            (g.sensor, g.mode, g.value),
-            (Some(SensorName::Gps), Some(SensorMode::Loss), None)
+            parsed("sensor:gps:loss@5-8"),
+            entry(
+                5.0,
+                Some(8.0),
+                sensor(SensorName::Gps, SensorMode::Loss, None)
+            )
         );
-        let b = parse_fault_spec("sensor:gyro:bias:0.05@2").expect("gyro bias");
-        assert_eq!(b.value, Some(0.05));
-        let slow = parse_fault_spec("link:controller:5@1-2").expect("delay");
         assert_eq!(
-            (slow.link, slow.delay_ms),
-            (Some(LinkName::Controller), Some(5.0))
+            parsed("sensor:gyro:bias:0.05@2"),
+            entry(
+                2.0,
+                None,
+                sensor(SensorName::Gyro, SensorMode::Bias, Some(0.05))
+            )
         );
-        let l = parse_fault_spec("link:controller@0.8-1").expect("cut");
+        let link = |delay_ms| FaultWhat::Link {
+            link: LinkName::Controller,
+            delay_ms,
+        };
         assert_eq!(
-            (l.kind, l.link, l.until_s),
-            (FaultKindName::Link, Some(LinkName::Controller), Some(1.0))
+            parsed("link:controller:5@1-2"),
+            entry(1.0, Some(2.0), link(Some(5.0)))
+        );
+        assert_eq!(
+            parsed("link:controller@0.8-1"),
+            entry(0.8, Some(1.0), link(None))
         );
     }
 
@@ -200,6 +188,7 @@ mod tests {
             ("rain:1@1", "sensor:... or link:..."),
             ("sensor:lidar:loss@1", "lidar"),
             ("sensor:gyro:stuck@1", "stuck"),
+            ("sensor:gyro@1", "mode ``"),
             ("link:radio@1", "radio"),
         ] {
             let e = parse_fault_spec(spec).expect_err(spec);

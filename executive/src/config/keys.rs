@@ -6,9 +6,9 @@
 //! hold a key.
 
 /// What a key's value must be, checked before anything is built from it
-/// (every element, for an array). Rules that span keys, enums and integer
-/// ranges are `validate`'s own.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// (every element, for an array), and said beside its value in the
+/// default file. Rules that span keys, and enums, are `validate`'s own.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Rule {
     /// Anything its type allows.
     Any,
@@ -20,6 +20,42 @@ pub enum Rule {
     NonNegative,
     /// A number in (0, 1).
     Open01,
+    /// A number > 0 and at most this.
+    PositiveUpTo(f64),
+    /// A number from the first to the second, both included.
+    Between(f64, f64),
+}
+
+impl Rule {
+    /// What the rule asks, in the words of an error (`must be ...`) and of
+    /// the default file; `None` for [`Rule::Any`].
+    #[must_use]
+    pub fn asks(self) -> Option<String> {
+        Some(match self {
+            Self::Any => return None,
+            Self::Finite => "finite".into(),
+            Self::Positive => "finite, > 0".into(),
+            Self::NonNegative => "finite, >= 0".into(),
+            Self::Open01 => "in (0, 1)".into(),
+            Self::PositiveUpTo(hi) => format!("in (0, {hi}]"),
+            Self::Between(lo, hi) => format!("{lo} to {hi}"),
+        })
+    }
+
+    /// True when `x` breaks the rule.
+    #[must_use]
+    pub fn refuses(self, x: f64) -> bool {
+        let holds = match self {
+            Self::Any => return false,
+            Self::Finite => x.is_finite(),
+            Self::Positive => x.is_finite() && x > 0.0,
+            Self::NonNegative => x.is_finite() && x >= 0.0,
+            Self::Open01 => x > 0.0 && x < 1.0,
+            Self::PositiveUpTo(hi) => x > 0.0 && x <= hi,
+            Self::Between(lo, hi) => (lo..=hi).contains(&x),
+        };
+        !holds
+    }
 }
 
 /// A key of a section, as its declaration gives it.
@@ -54,7 +90,8 @@ pub trait Keyed {
 
 /// Declares a section of the file: a struct with one public field a key,
 /// whose doc lines are both its rustdoc and its comment in the default
-/// file, `= default` its default value, then its [`Rule`] and, for an
+/// file, `= default` its default value, then its [`Rule`] (with its
+/// bounds, `Between(1.0, 99.0)`) and, for an
 /// `Option` unset by default, `unset = "example"`; a `#[serde(..)]` after
 /// the doc goes to the field. A `tables { .. }` group
 /// after it holds the section's sub-sections (fields whose type is itself a
@@ -68,7 +105,7 @@ macro_rules! section {
             $(
                 $(#[doc = $doc:literal])+
                 $(#[serde($($serde:tt)*)])?
-                $key:ident : $ty:ty = $default:expr, $rule:ident $(, unset = $example:literal)? ;
+                $key:ident : $ty:ty = $default:expr, $rule:ident $(($($rarg:expr),+))? $(, unset = $example:literal)? ;
             )*
         }
         $(tables { $( $(#[doc = $tdoc:literal])+ $table:ident : $tty:ty ),* $(,)? })?
@@ -98,7 +135,7 @@ macro_rules! section {
                 keys: &[$(
                     $crate::config::keys::Key {
                         name: stringify!($key),
-                        rule: $crate::config::keys::Rule::$rule,
+                        rule: $crate::config::keys::Rule::$rule $(($($rarg),+))?,
                         doc: &[$($doc),+],
                         unset_example: $crate::section!(@example $($example)?),
                     },

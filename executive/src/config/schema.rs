@@ -175,7 +175,7 @@ section! {
     /// Timing, seed, noise, and what the run flies.
     ScenarioSection = "scenario" {
         /// Control and integration rate: one control update and one RK4 step per cycle.
-        rate_hz: f64 = 1000.0, Positive;
+        rate_hz: f64 = 1000.0, PositiveUpTo(1e6);
         /// Run length; 20 s is two periods of the desired roll (D16).
         duration_s: f64 = 20.0, Positive;
         /// Seed of the measurement noise generator.
@@ -183,7 +183,7 @@ section! {
         /// Noise preset: "off", "default" (the [noise] levels) or "x10".
         noise: NoisePreset = NoisePreset::Default, Any;
         /// RK4 steps of the plant per control cycle, each 1 / (rate_hz * plant_substeps) s long.
-        plant_substeps: u32 = 1, Any;
+        plant_substeps: u32 = 1, Between(1.0, 1000.0);
         /// How the plant and the controller carry the pose: "twistor" (six numbers,
         /// no constraint), "dual-quaternion" or "newton-euler" (position and
         /// quaternion apart). The three give the same loop to rounding (MATH.md D16).
@@ -431,13 +431,13 @@ section! {
         /// Restart a controller process that exits, and resume control.
         respawn: bool = false, Any;
         /// The controller's deadline, a fraction of the period after the actual release.
-        deadline_fraction: f64 = 0.8, Positive;
+        deadline_fraction: f64 = 0.8, PositiveUpTo(1.0);
         /// Longest wait for a role before it counts as hung.
         supervision_timeout_s: f64 = 1.0, Positive;
         /// Longest a role may take to start.
         startup_timeout_s: f64 = 10.0, Positive;
         /// SCHED_FIFO priority of every cycle thread (0: normal scheduling).
-        priority: u8 = 80, Any;
+        priority: u8 = 80, Between(0.0, 99.0);
         /// CPU for the cycle threads; unset means the last CPU.
         cpu: Option<usize> = None, Any, unset = "1";
         /// Lock memory (mlockall) in every process.
@@ -650,20 +650,6 @@ pub struct Config {
 }
 
 named! {
-    /// What a scheduled fault is.
-    pub enum FaultKindName {
-        /// A rotor makes a share of its thrust (`rotor`, `efficiency`).
-        Rotor = "rotor",
-        /// The air moves (`velocity_mps`, `turbulence`).
-        Wind = "wind",
-        /// A board's sensor reads wrong (`sensor`, `mode`, `value`).
-        Sensor = "sensor",
-        /// The link to the controller carries nothing (`link`).
-        Link = "link",
-    }
-}
-
-named! {
     /// Which link a `link` fault cuts.
     pub enum LinkName {
         /// The controller's: the states it is sent and its answers.
@@ -718,48 +704,64 @@ named! {
     }
 }
 
-/// One `[[faults]]` table: when, and what. The keys a kind does not use
-/// must be absent.
+/// One `[[faults]]` table: when, and what; a kind takes its own keys and
+/// no other (serde refuses the rest, naming the ones it takes).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct FaultEntry {
-    /// What fails.
-    pub kind: FaultKindName,
     /// When it starts [s].
     pub at_s: f64,
     /// When it ends [s]; unset: at the end of the run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub until_s: Option<f64>,
-    /// `rotor`: the model rotor, 1-8.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rotor: Option<u8>,
-    /// `rotor`: the share of its thrust it still makes, in [0, 1].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub efficiency: Option<f64>,
-    /// `wind`: the steady wind, inertial frame [m/s].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub velocity_mps: Option<[f64; 3]>,
-    /// `wind`: Dryden turbulence about it; unset: none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turbulence: Option<TurbulenceName>,
-    /// `sensor`: which.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sensor: Option<SensorName>,
-    /// `sensor`: how it reads wrong.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mode: Option<SensorMode>,
-    /// `sensor`: the bias, or the noise's sigma, in the sensor's units
-    /// (rad/s, m/s², gauss, hPa).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub value: Option<f64>,
-    /// `link`: the link that carries nothing over the window, or, with
-    /// `delay_ms`, carries it late.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link: Option<LinkName>,
-    /// `link`: the delay added to every state the controller is sent [ms];
-    /// unset: an outage.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub delay_ms: Option<f64>,
+    /// What fails: `kind` and its keys.
+    #[serde(flatten)]
+    pub what: FaultWhat,
+}
+
+/// What a scheduled fault is (`kind`), with the keys of that kind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", deny_unknown_fields)]
+pub enum FaultWhat {
+    /// A rotor makes a share of its thrust.
+    #[serde(rename = "rotor")]
+    Rotor {
+        /// The model rotor, 1-8.
+        rotor: u8,
+        /// The share of its thrust it still makes, in [0, 1].
+        efficiency: f64,
+    },
+    /// The air moves.
+    #[serde(rename = "wind")]
+    Wind {
+        /// The steady wind, inertial frame [m/s].
+        velocity_mps: [f64; 3],
+        /// Dryden turbulence about it; unset: none.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        turbulence: Option<TurbulenceName>,
+    },
+    /// A board's sensor reads wrong.
+    #[serde(rename = "sensor")]
+    Sensor {
+        /// Which.
+        sensor: SensorName,
+        /// How it reads wrong.
+        mode: SensorMode,
+        /// The bias, or the noise's sigma, in the sensor's units (rad/s,
+        /// m/s², gauss, hPa); for `bias` and `noise` only.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        value: Option<f64>,
+    },
+    /// The link to the controller carries nothing over the window, or,
+    /// with `delay_ms`, carries it late.
+    #[serde(rename = "link")]
+    Link {
+        /// Which link.
+        link: LinkName,
+        /// The delay added to every state the controller is sent [ms];
+        /// unset: an outage.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        delay_ms: Option<f64>,
+    },
 }
 
 /// An optional value the file spells as text (a link): parsed by its

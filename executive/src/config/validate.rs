@@ -20,8 +20,8 @@ use super::error::ConfigError;
 use super::keys::Rule;
 use super::scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 use super::schema::{
-    Config, CoshReading, DisturbanceKind, FaultEntry, FaultKindName, LawName, LinkName,
-    PdErrorReading, PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName, SECTIONS,
+    Config, CoshReading, DisturbanceKind, FaultEntry, FaultWhat, LawName, LinkName, PdErrorReading,
+    PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName, SECTIONS,
 };
 use plant::dryden::Severity;
 use plant::ground::Ground;
@@ -73,8 +73,7 @@ impl Checker<'_> {
                 }
             }
             v => {
-                if let Some(why) = number(v).and_then(|x| refusal(rule, x).map(|w| (w, x))) {
-                    let (why, x) = why;
+                if let Some((why, x)) = number(v).and_then(|x| Some((refusal(rule, x)?, x))) {
                     return Err(self.fail(key, format!("{why}, got {x}")));
                 }
             }
@@ -98,7 +97,8 @@ enum BoardSensors {
 }
 
 /// One `[[faults]]` entry (`key`, `faults[i]`), checked, in cycles at
-/// `rate_hz`, for a run whose controller is sent `sensors`.
+/// `rate_hz`, for a run whose controller is sent `sensors`. Which keys a
+/// kind takes, serde has checked.
 fn fault(
     c: &Checker<'_>,
     key: &str,
@@ -121,56 +121,75 @@ fn fault(
             ));
         }
     }
-    let kind = f.kind.as_str();
-    // The keys each kind takes; any other set is an error.
-    let takes: &[&str] = match f.kind {
-        FaultKindName::Rotor => &["rotor", "efficiency"],
-        FaultKindName::Wind => &["velocity_mps", "turbulence"],
-        FaultKindName::Sensor => &["sensor", "mode", "value"],
-        FaultKindName::Link => &["link", "delay_ms"],
+    let effect = match f.what {
+        FaultWhat::Rotor { rotor, efficiency } => {
+            if !(1..=8).contains(&rotor) {
+                return Err(fail(
+                    "rotor",
+                    format!("must be a model rotor 1-8, got {rotor}"),
+                ));
+            }
+            if !(0.0..=1.0).contains(&efficiency) {
+                return Err(fail(
+                    "efficiency",
+                    format!("must be in [0, 1], got {efficiency}"),
+                ));
+            }
+            FaultEffect::Rotor {
+                rotor: usize::from(rotor - 1),
+                efficiency,
+            }
+        }
+        FaultWhat::Wind {
+            velocity_mps: v,
+            turbulence,
+        } => {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(fail("velocity_mps", format!("must be finite, got {v:?}")));
+            }
+            FaultEffect::Wind {
+                velocity: v3(v),
+                turbulence: turbulence.map(|t| match t {
+                    TurbulenceName::Light => Severity::Light,
+                    TurbulenceName::Moderate => Severity::Moderate,
+                    TurbulenceName::Severe => Severity::Severe,
+                }),
+            }
+        }
+        FaultWhat::Sensor {
+            sensor,
+            mode,
+            value,
+        } => sensor_fault(&fail, sensor, mode, value, sensors)?,
+        FaultWhat::Link {
+            link: LinkName::Controller,
+            delay_ms: None,
+        } => FaultEffect::ControllerLinkOutage,
+        FaultWhat::Link {
+            link: LinkName::Controller,
+            delay_ms: Some(d),
+        } => {
+            if !(d.is_finite() && d > 0.0 && d <= 60_000.0) {
+                return Err(fail(
+                    "delay_ms",
+                    format!("must be a delay in (0, 60000] ms, got {d}"),
+                ));
+            }
+            FaultEffect::ControllerLinkDelay {
+                delay_ns: (d * 1e6).round() as u64,
+            }
+        }
+        FaultWhat::Link {
+            link: LinkName::Plant,
+            ..
+        } => {
+            return Err(fail(
+                "link",
+                "plant: the run cannot go on without the plant's state; cut the controller's"
+                    .into(),
+            ))
+        }
     };
-    let set = [
-        ("rotor", f.rotor.is_some()),
-        ("efficiency", f.efficiency.is_some()),
-        ("velocity_mps", f.velocity_mps.is_some()),
-        ("turbulence", f.turbulence.is_some()),
-        ("sensor", f.sensor.is_some()),
-        ("mode", f.mode.is_some()),
-        ("value", f.value.is_some()),
-        ("link", f.link.is_some()),
-        ("delay_ms", f.delay_ms.is_some()),
-    ];
-    if let Some((name, _)) = set.iter().find(|(n, on)| *on && !takes.contains(n)) {
-        return Err(fail(name, format!("is not a key of kind = \"{kind}\"")));
-    }
-    let effect =
-        match f.kind {
-            FaultKindName::Rotor => rotor_fault(&fail, f)?,
-            FaultKindName::Wind => wind_fault(&fail, f)?,
-            FaultKindName::Sensor => sensor_fault(&fail, f, sensors)?,
-            FaultKindName::Link => match f.link {
-                Some(LinkName::Controller) => match f.delay_ms {
-                    None => FaultEffect::ControllerLinkOutage,
-                    Some(d) if d.is_finite() && d > 0.0 && d <= 60_000.0 => {
-                        FaultEffect::ControllerLinkDelay {
-                            delay_ns: (d * 1e6).round() as u64,
-                        }
-                    }
-                    Some(d) => {
-                        return Err(fail(
-                            "delay_ms",
-                            format!("must be a delay in (0, 60000] ms, got {d}"),
-                        ))
-                    }
-                },
-                Some(LinkName::Plant) => return Err(fail(
-                    "link",
-                    "plant: the run cannot go on without the plant's state; cut the controller's"
-                        .into(),
-                )),
-                None => return Err(fail("link", "is needed: \"controller\"".into())),
-            },
-        };
     // The first cycle whose interval starts at or after the time; the
     // tolerance keeps 2.0 s at 1 kHz on cycle 2000.
     let cycle_at = |t: f64| (t * rate_hz - 1e-9).ceil().max(0.0) as u64;
@@ -185,65 +204,14 @@ fn fault(
 
 type Fail<'a> = dyn Fn(&str, String) -> ConfigError + 'a;
 
-fn rotor_fault(fail: &Fail<'_>, f: &FaultEntry) -> Result<FaultEffect, ConfigError> {
-    let rotor = f
-        .rotor
-        .ok_or_else(|| fail("rotor", "is needed: the model rotor, 1-8".into()))?;
-    if !(1..=8).contains(&rotor) {
-        return Err(fail(
-            "rotor",
-            format!("must be a model rotor 1-8, got {rotor}"),
-        ));
-    }
-    let efficiency = f.efficiency.ok_or_else(|| {
-        fail(
-            "efficiency",
-            "is needed: its share of the thrust, 0-1".into(),
-        )
-    })?;
-    if !(0.0..=1.0).contains(&efficiency) {
-        return Err(fail(
-            "efficiency",
-            format!("must be in [0, 1], got {efficiency}"),
-        ));
-    }
-    Ok(FaultEffect::Rotor {
-        rotor: usize::from(rotor - 1),
-        efficiency,
-    })
-}
-
-fn wind_fault(fail: &Fail<'_>, f: &FaultEntry) -> Result<FaultEffect, ConfigError> {
-    let v = f.velocity_mps.ok_or_else(|| {
-        fail(
-            "velocity_mps",
-            "is needed: the steady wind [x, y, z]".into(),
-        )
-    })?;
-    if v.iter().any(|x| !x.is_finite()) {
-        return Err(fail("velocity_mps", format!("must be finite, got {v:?}")));
-    }
-    Ok(FaultEffect::Wind {
-        velocity: v3(v),
-        turbulence: f.turbulence.map(|t| match t {
-            TurbulenceName::Light => Severity::Light,
-            TurbulenceName::Moderate => Severity::Moderate,
-            TurbulenceName::Severe => Severity::Severe,
-        }),
-    })
-}
-
+/// A `sensor` fault, for a run whose controller is sent `sensors`.
 fn sensor_fault(
     fail: &Fail<'_>,
-    f: &FaultEntry,
+    sensor: SensorName,
+    mode: SensorMode,
+    value: Option<f64>,
     sensors: BoardSensors,
 ) -> Result<FaultEffect, ConfigError> {
-    let sensor = f
-        .sensor
-        .ok_or_else(|| fail("sensor", "is needed: gyro, accel, mag, baro or gps".into()))?;
-    let mode = f
-        .mode
-        .ok_or_else(|| fail("mode", "is needed: bias, noise, freeze or loss".into()))?;
     let name = sensor.as_str();
     match sensors {
         BoardSensors::None | BoardSensors::Mavlink | BoardSensors::Ardupilot
@@ -282,7 +250,7 @@ fn sensor_fault(
     }
     let value = match mode {
         SensorMode::Bias | SensorMode::Noise => {
-            let v = f.value.ok_or_else(|| {
+            let v = value.ok_or_else(|| {
                 fail(
                     "value",
                     format!("is needed for mode = \"{}\"", mode.as_str()),
@@ -297,7 +265,7 @@ fn sensor_fault(
             v
         }
         SensorMode::Freeze | SensorMode::Loss => {
-            if f.value.is_some() {
+            if value.is_some() {
                 return Err(fail(
                     "value",
                     format!("is not taken by mode = \"{}\"", mode.as_str()),
@@ -332,15 +300,9 @@ fn motor_map(c: &Checker<'_>, key: &str, map: &[u8; 8]) -> Result<[usize; 8], Co
 }
 
 /// Why `x` breaks `rule`, if it does.
-fn refusal(rule: Rule, x: f64) -> Option<&'static str> {
-    match rule {
-        Rule::Any => None,
-        _ if !x.is_finite() => Some("must be a finite number"),
-        Rule::Positive if x <= 0.0 => Some("must be a finite number > 0"),
-        Rule::NonNegative if x < 0.0 => Some("must be a finite number >= 0"),
-        Rule::Open01 if !(x > 0.0 && x < 1.0) => Some("must be in (0, 1)"),
-        _ => None,
-    }
+fn refusal(rule: Rule, x: f64) -> Option<String> {
+    rule.refuses(x)
+        .then(|| format!("must be {}", rule.asks().unwrap_or_default()))
 }
 
 /// Largest run accepted, in cycles: one hour at 100 kHz.
@@ -560,25 +522,12 @@ impl Config {
     fn timing(&self, c: &Checker<'_>) -> Result<(f64, u64), ConfigError> {
         let s = &self.scenario;
         let rate_hz = s.rate_hz;
-        if rate_hz > 1e6 {
-            return Err(c.fail(
-                "scenario.rate_hz",
-                format!("must be at most 1e6 Hz, got {rate_hz}"),
-            ));
-        }
         let duration = s.duration_s;
         let cycles_f = (duration * rate_hz).round();
         if !(1.0..=MAX_CYCLES).contains(&cycles_f) {
             return Err(c.fail(
                 "scenario.duration_s",
                 format!("gives {cycles_f} cycles at {rate_hz} Hz; must be 1 to {MAX_CYCLES}"),
-            ));
-        }
-
-        if !(1..=1000).contains(&s.plant_substeps) {
-            return Err(c.fail(
-                "scenario.plant_substeps",
-                format!("must be 1 to 1000, got {}", s.plant_substeps),
             ));
         }
         Ok((rate_hz, cycles_f as u64))
@@ -715,19 +664,6 @@ impl Config {
     /// `[executive]`.
     fn executive(&self, c: &Checker<'_>) -> Result<(), ConfigError> {
         let e = &self.executive;
-        let fraction = e.deadline_fraction;
-        if fraction > 1.0 {
-            return Err(c.fail(
-                "executive.deadline_fraction",
-                format!("must be in (0, 1], got {fraction}"),
-            ));
-        }
-        if e.priority > 99 {
-            return Err(c.fail(
-                "executive.priority",
-                format!("must be 0 to 99, got {}", e.priority),
-            ));
-        }
         let period_us = 1e6 / self.scenario.rate_hz;
         if e.spin_us as f64 >= period_us / 2.0 {
             return Err(c.fail(
@@ -879,19 +815,32 @@ mod tests {
     #[test]
     fn each_rule_refuses_its_bad_values_and_names_the_key() {
         for (section, key, rule, value) in shapes() {
-            let bad: &[&str] = match rule {
+            let integer = matches!(value, toml::Value::Integer(_));
+            let bad: Vec<String> = match rule {
                 super::Rule::Any => continue,
-                super::Rule::Finite => &["nan", "inf"],
-                super::Rule::Positive => &["nan", "0.0", "-1.0"],
-                super::Rule::NonNegative => &["nan", "-inf", "-1e-9"],
-                super::Rule::Open01 => &["nan", "0.0", "1.0"],
+                super::Rule::Finite => vec!["nan".into(), "inf".into()],
+                super::Rule::Positive => vec!["nan".into(), "0.0".into(), "-1.0".into()],
+                super::Rule::NonNegative => vec!["nan".into(), "-inf".into(), "-1e-9".into()],
+                super::Rule::Open01 => vec!["nan".into(), "0.0".into(), "1.0".into()],
+                super::Rule::PositiveUpTo(hi) => {
+                    vec!["0.0".into(), format!("{:?}", hi * (1.0 + 1e-9))]
+                }
+                // An unsigned key's type refuses what is under 0 itself.
+                super::Rule::Between(lo, hi) if integer => [lo - 1.0, hi + 1.0]
+                    .iter()
+                    .filter(|x| **x >= 0.0)
+                    .map(|x| format!("{x:.0}"))
+                    .collect(),
+                super::Rule::Between(lo, hi) => {
+                    vec![format!("{:?}", lo - 1.0), format!("{:?}", hi + 1.0)]
+                }
             };
             for b in bad {
                 let text = match &value {
                     toml::Value::Array(a) => {
                         // The bad value in the last place of the array.
                         let mut items = vec!["1.0"; a.len() - 1];
-                        items.push(b);
+                        items.push(b.as_str());
                         format!("[{section}]\n{key} = [{}]\n", items.join(", "))
                     }
                     _ => format!("[{section}]\n{key} = {b}\n"),

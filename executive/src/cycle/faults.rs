@@ -548,7 +548,7 @@ mod tests {
                 .and_then(|c| c.scenario("<test>"))
                 .expect_err(faults)
                 .to_string();
-            assert!(e.contains(key), "{e}");
+            assert!(e.contains("faults[0]") && e.contains(key), "{e}");
         };
         bad(
             "[[faults]]\nkind = \"rotor\"\nat_s = 1.0\nrotor = 9\nefficiency = 0.0\n",
@@ -561,11 +561,11 @@ mod tests {
         bad("[[faults]]\nkind = \"rotor\"\nat_s = 2.0\nuntil_s = 1.0\nrotor = 2\nefficiency = 0.5\n", "faults[0].until_s");
         bad(
             "[[faults]]\nkind = \"wind\"\nat_s = 1.0\n",
-            "faults[0].velocity_mps",
+            "missing field `velocity_mps`",
         );
         bad(
             "[[faults]]\nkind = \"wind\"\nat_s = 1.0\nvelocity_mps = [1.0, 0.0, 0.0]\nrotor = 1\n",
-            "faults[0].rotor",
+            "unknown field `rotor`, expected `velocity_mps` or `turbulence`",
         );
         bad(
             "[[faults]]\nkind = \"sensor\"\nat_s = 1.0\nsensor = \"gyro\"\nmode = \"freeze\"\n",
