@@ -15,7 +15,7 @@ fn fly(law: LawName, formulation: FormulationName) -> Flight {
     c.controller.law = law;
     c.scenario.formulation = formulation;
     let s = c.scenario("<test>").expect("valid test configuration");
-    assert_eq!(s.formulation, formulation.formulation());
+    assert_eq!(s.formulation, formulation.into());
     let mut flight = Vec::with_capacity(20_000);
     let r = sim::run(&s, |c| {
         let q = c.vehicle.attitude;

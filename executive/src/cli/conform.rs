@@ -53,7 +53,7 @@ pub(crate) fn conform_command(args: &ConformArgs) -> Result<ExitCode, UsageError
     let options = ConformOptions {
         link: args.link.clone(),
         role,
-        precision: args.precision.precision(),
+        precision: args.precision.into(),
         cycles: args.cycles.max(1),
         rate_hz: args.rate,
         pace: args.link_pace,

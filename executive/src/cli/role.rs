@@ -74,7 +74,7 @@ pub(crate) fn role_command(args: &RoleArgs, controller: bool) -> Result<ExitCode
         yield_wait: args.yield_wait,
         generation: args.generation,
         link: args.link.clone(),
-        link_precision: args.link_precision.precision(),
+        link_precision: args.link_precision.into(),
         link_pace: args.link_pace,
         emulation: args
             .emulate_delay

@@ -314,7 +314,7 @@ fn resolve(args: &RunArgs) -> Result<(Config, Scenario, run::RunMode), UsageErro
             e.poll_us
         )));
     }
-    let precision = e.link_precision.precision();
+    let precision = io::link::Precision::from(e.link_precision);
     for (link, role) in [
         (controller_link.as_ref(), io::link::Role::Controller),
         (plant_link.as_ref(), io::link::Role::Plant),

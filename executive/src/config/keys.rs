@@ -96,7 +96,7 @@ pub trait Keyed {
 /// the doc goes to the field. A `tables { .. }` group
 /// after it holds the section's sub-sections (fields whose type is itself a
 /// section, defaulted). `into Type` adds `From<&Section> for Type` for a
-/// core type with the very same fields.
+/// core type with the same fields, each converted by `Into`.
 #[macro_export]
 macro_rules! section {
     (
@@ -148,8 +148,10 @@ macro_rules! section {
     (@into $name:ident [$($key:ident),*]) => {};
     (@into $name:ident [$($key:ident),*] $core:path) => {
         impl From<&$name> for $core {
+            // A key whose type is the core's own converts to itself.
+            #[allow(clippy::useless_conversion)]
             fn from(s: &$name) -> Self {
-                Self { $( $key: s.$key, )* }
+                Self { $( $key: s.$key.into(), )* }
             }
         }
     };
@@ -160,6 +162,7 @@ macro_rules! section {
 /// Declares an enum whose values the file, the JSON and the command line
 /// spell one way, given once beside each variant (`Fdsm = "fdsm"`): serde's
 /// names, clap's values (each with its doc as help), `as_str` and `ALL`.
+/// `into Type` after it adds `From` for a core enum with the same variants.
 #[macro_export]
 macro_rules! named {
     (
@@ -168,6 +171,7 @@ macro_rules! named {
         pub enum $name:ident {
             $( $(#[doc = $doc:literal])+ $variant:ident = $text:literal, )+
         }
+        $(into $core:path)?
     ) => {
         $(#[doc = $edoc])*
         #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -204,6 +208,16 @@ macro_rules! named {
                 }
             }
         )?
+
+        $crate::named!(@into $name [$($variant),+] $($core)?);
+    };
+    (@into $name:ident [$($variant:ident),+]) => {};
+    (@into $name:ident [$($variant:ident),+] $core:path) => {
+        impl From<$name> for $core {
+            fn from(v: $name) -> Self {
+                match v { $( $name::$variant => Self::$variant, )+ }
+            }
+        }
     };
 }
 

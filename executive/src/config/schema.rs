@@ -67,18 +67,7 @@ named! {
         /// Position vector and unit quaternion, translation and rotation apart.
         NewtonEuler = "newton-euler",
     }
-}
-
-impl FormulationName {
-    /// The formulation itself.
-    #[must_use]
-    pub fn formulation(self) -> Formulation {
-        match self {
-            Self::Twistor => Formulation::Twistor,
-            Self::DualQuaternion => Formulation::DualQuaternion,
-            Self::NewtonEuler => Formulation::NewtonEuler,
-        }
-    }
+    into Formulation
 }
 
 named! {
@@ -113,6 +102,7 @@ named! {
         /// `-k3 |s|^α cosh(b s)` as printed.
         Literal = "literal",
     }
+    into controller::CoshTerm
 }
 
 named! {
@@ -123,6 +113,7 @@ named! {
         /// One norm per part.
         Norm = "norm",
     }
+    into controller::PowMode
 }
 
 named! {
@@ -133,6 +124,7 @@ named! {
         /// Γ.
         Twistor = "twistor",
     }
+    into controller::PdError
 }
 
 named! {
@@ -158,17 +150,7 @@ named! {
         /// IEEE 754 binary32: half the bytes (tolerance in io/PROTOCOL.md).
         F32 = "f32",
     }
-}
-
-impl LinkPrecision {
-    /// The link's precision.
-    #[must_use]
-    pub fn precision(self) -> io::link::Precision {
-        match self {
-            Self::F64 => io::link::Precision::F64,
-            Self::F32 => io::link::Precision::F32,
-        }
-    }
+    into io::link::Precision
 }
 
 section! {
@@ -353,6 +335,7 @@ section! {
         /// "elementwise" (each of the six components) or "norm" (one norm per part, D11).
         pow_mode: PowReading = PowReading::Elementwise, Any;
     }
+    into Fdsm
 }
 
 section! {
@@ -702,6 +685,7 @@ named! {
         /// 45 kn.
         Severe = "severe",
     }
+    into plant::dryden::Severity
 }
 
 /// One `[[faults]]` table: when, and what; a kind takes its own keys and

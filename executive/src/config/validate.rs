@@ -7,10 +7,7 @@
 
 use std::path::Path;
 
-use controller::{
-    ControlModel, Controller, CoshTerm, Fdsm, Fsm, HelixTrajectory, Law, Limits, Lsm, Pd, PdError,
-    PowMode,
-};
+use controller::{ControlModel, Controller, Fdsm, Fsm, HelixTrajectory, Law, Limits, Lsm, Pd};
 use plant::disturbance::Disturbance;
 use plant::nalgebra::Vector3;
 use plant::rotors::{RotorModel, RotorParams};
@@ -20,10 +17,9 @@ use super::error::ConfigError;
 use super::keys::Rule;
 use super::scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
 use super::schema::{
-    Config, CoshReading, DisturbanceKind, FaultEntry, FaultWhat, LawName, LinkName, PdErrorReading,
-    PowReading, ScenarioKind, SensorMode, SensorName, TurbulenceName, SECTIONS,
+    Config, DisturbanceKind, FaultEntry, FaultWhat, LawName, LinkName, ScenarioKind, SensorMode,
+    SensorName, SECTIONS,
 };
-use plant::dryden::Severity;
 use plant::ground::Ground;
 use plant::sensors::{EarthField, Home, ImuRange, SensorNoise, SensorParams};
 
@@ -149,11 +145,7 @@ fn fault(
             }
             FaultEffect::Wind {
                 velocity: v3(v),
-                turbulence: turbulence.map(|t| match t {
-                    TurbulenceName::Light => Severity::Light,
-                    TurbulenceName::Moderate => Severity::Moderate,
-                    TurbulenceName::Severe => Severity::Severe,
-                }),
+                turbulence: turbulence.map(Into::into),
             }
         }
         FaultWhat::Sensor {
@@ -372,7 +364,7 @@ impl Config {
             cycles,
             seed: s.seed,
             plant_substeps: s.plant_substeps,
-            formulation: s.formulation.formulation(),
+            formulation: s.formulation.into(),
             noise_preset: s.noise,
             noise,
             plant: PlantParams {
@@ -617,7 +609,7 @@ impl Config {
         let ctl = &self.controller;
         // Every law's section is checked, not only the one in use, so a typo
         // in a gain never waits for the day that law is selected.
-        let fdsm = self.fdsm();
+        let fdsm = Fdsm::from(&ctl.fdsm);
         let lsm_gains = Lsm::from(&ctl.lsm);
         let f = &ctl.fsm;
         let fsm = Fsm {
@@ -635,10 +627,7 @@ impl Config {
             kp: p.kp,
             kd: p.kd,
             surface_gain: p.surface_gain,
-            error: match p.pd_error {
-                PdErrorReading::Vector => PdError::Vector,
-                PdErrorReading::Twistor => PdError::Twistor,
-            },
+            error: p.pd_error.into(),
         };
         match ctl.law {
             LawName::Fdsm => Law::Fdsm(fdsm),
@@ -694,27 +683,6 @@ impl Config {
             ));
         }
         Ok(())
-    }
-
-    fn fdsm(&self) -> Fdsm {
-        let f = &self.controller.fdsm;
-        Fdsm {
-            k1: f.k1,
-            k2: f.k2,
-            k3: f.k3,
-            a: f.a,
-            b: f.b,
-            alpha: f.alpha,
-            surface_gain: f.surface_gain,
-            cosh: match f.cosh {
-                CoshReading::Odd => CoshTerm::Odd,
-                CoshReading::Literal => CoshTerm::Literal,
-            },
-            pow_mode: match f.pow_mode {
-                PowReading::Elementwise => PowMode::Elementwise,
-                PowReading::Norm => PowMode::Norm,
-            },
-        }
     }
 }
 
