@@ -491,7 +491,8 @@ section! {
         state_quaternion_hz: f64 = 0.0, NonNegative;
         /// UDP address the board's other messages are forwarded to (QGroundControl
         /// listens on 14550), and from which messages go back to the board; "": none.
-        ground_station: String = "127.0.0.1:14550".to_string(), Any;
+        #[serde(with = "address_or_empty")]
+        ground_station: Option<SocketAddr> = Some(SocketAddr::from(([127, 0, 0, 1], 14550))), Any;
         /// In real time: how many cycles old the newest motor command may be and still apply.
         max_command_age_cycles: u64 = 3, Any;
         /// Home point (the inertial origin): PX4's default simulation home. Latitude:
@@ -771,5 +772,28 @@ mod as_text {
         Option::<String>::deserialize(d)?
             .map(|text| text.parse().map_err(D::Error::custom))
             .transpose()
+    }
+}
+
+/// An address the file may leave empty (`""`: none): parsed once, at
+/// load, into a `SocketAddr`.
+mod address_or_empty {
+    use serde::{de::Error as _, Deserialize, Deserializer, Serializer};
+    use std::net::SocketAddr;
+
+    pub fn serialize<S: Serializer>(v: &Option<SocketAddr>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&v.map(|a| a.to_string()).unwrap_or_default())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<SocketAddr>, D::Error> {
+        let text = String::deserialize(d)?;
+        if text.is_empty() {
+            return Ok(None);
+        }
+        text.parse().map(Some).map_err(|e| {
+            D::Error::custom(format!(
+                "expected HOST:PORT with a numeric host, or \"\" for none, got {text:?} ({e})"
+            ))
+        })
     }
 }

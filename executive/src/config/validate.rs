@@ -448,20 +448,11 @@ impl Config {
     fn mavlink(&self, c: &Checker<'_>) -> Result<MavlinkSettings, ConfigError> {
         let m = &self.mavlink;
         let motor_map = motor_map(c, "mavlink.motor_map", &m.motor_map)?;
-        let ground_station = match m.ground_station.as_str() {
-            "" => None,
-            a => Some(a.parse().map_err(|e| {
-                c.fail(
-                    "mavlink.ground_station",
-                    format!("expected HOST:PORT with a numeric host or \"\", got {a:?} ({e})"),
-                )
-            })?),
-        };
         Ok(MavlinkSettings {
             motor_map,
             gps_hz: m.gps_hz,
             state_quaternion_hz: m.state_quaternion_hz,
-            ground_station,
+            ground_station: m.ground_station,
             max_command_age_cycles: m.max_command_age_cycles,
             sensors: SensorParams {
                 home: Home {
@@ -711,6 +702,19 @@ mod tests {
         let err = Config::parse("[scenario]\nrate_hz = \"fast\"\n", "bad.toml").expect_err("type");
         let msg = err.to_string();
         assert!(msg.contains("bad.toml") && msg.contains("rate_hz"), "{msg}");
+    }
+
+    #[test]
+    fn an_address_is_parsed_at_load_and_empty_means_none() {
+        let none = Config::parse("[mavlink]\nground_station = \"\"\n", "c").expect("empty");
+        assert_eq!(none.mavlink.ground_station, None);
+        let err = Config::parse("[mavlink]\nground_station = \"gcs:14550\"\n", "c")
+            .expect_err("a host name");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("`mavlink.ground_station`") && msg.contains("numeric host"),
+            "{msg}"
+        );
     }
 
     #[test]
