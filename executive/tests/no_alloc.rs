@@ -11,12 +11,14 @@
 //! of the four laws in each of the three formulations. It is the only test in its binary so that nothing else
 //! allocates while it counts. Run with `cargo test -p executive --test no_alloc`.
 
+mod common;
+
 use std::hint::black_box;
 
 use controller::{Controller, Fdsm, Formulation, Fsm, Law, Lsm, Pd, RelativeState};
 use executive::config::{Config, Scenario};
 use executive::cycle::Outcome;
-use executive::rt::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
+use executive::rt::alloc_count::{count as allocations, CountingAllocator};
 use executive::sim;
 use plant::{MeasurementNoise, Vehicle};
 
@@ -57,16 +59,7 @@ fn run_cycles(
 
 #[test]
 fn the_closed_loop_allocates_nothing_per_cycle() {
-    // Count this thread's allocations from here on.
-    track_this_thread();
-
-    // The counter sees allocations at all (the allocator is installed).
-    let before = allocations();
-    drop(black_box(Vec::<u64>::with_capacity(16)));
-    assert!(
-        allocations() > before,
-        "the counting allocator is not in use"
-    );
+    common::count_this_threads_allocations();
 
     // Setup may allocate: the configuration, the scenario, the closure.
     let scenario = Config::default()

@@ -9,13 +9,15 @@
 //! counting allocator, without processes or sockets. It is the only test in
 //! its binary so that nothing else allocates while it counts.
 
+mod common;
+
 use std::hint::black_box;
 
 use executive::config::{Config, ScenarioKind};
 use executive::cycle::{Actuation, Actuator};
 use executive::px4::messages::{self, controls, motors, sensor_time_usec};
 use executive::px4::session::{CommandTracker, Mode, Schedule};
-use executive::rt::alloc_count::{count as allocations, track_this_thread, CountingAllocator};
+use executive::rt::alloc_count::{count as allocations, CountingAllocator};
 use io::mavlink::common::{MavModeFlag, HIL_ACTUATOR_CONTROLS_DATA};
 use io::mavlink::frame::{write_v2, Scanned, Scanner, MAX_FRAME};
 use io::mavlink::{MavHeader, MavMessage};
@@ -30,13 +32,7 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn the_mavlink_cycle_path_allocates_nothing() {
-    track_this_thread();
-    let before = allocations();
-    drop(black_box(Vec::<u64>::with_capacity(16)));
-    assert!(
-        allocations() > before,
-        "the counting allocator is not in use"
-    );
+    common::count_this_threads_allocations();
 
     let mut config = Config::default();
     config.scenario.kind = ScenarioKind::Free;

@@ -63,6 +63,18 @@ pub fn sim_trace(path: &std::path::Path, args: &[&str]) -> Vec<u8> {
     std::fs::read(path).expect("sim's trace")
 }
 
+/// Counts the calling thread's allocations from now on, having checked
+/// that the counter sees allocations at all: a binary that forgot to
+/// install the counting allocator would otherwise pass every "allocates
+/// nothing" assertion.
+pub fn count_this_threads_allocations() {
+    use executive::rt::alloc_count::{count, track_this_thread};
+    track_this_thread();
+    let before = count();
+    drop(std::hint::black_box(Vec::<u64>::with_capacity(16)));
+    assert!(count() > before, "the counting allocator is not in use");
+}
+
 /// A path in this test process's own temporary folder.
 pub fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("octohil-test-{}", std::process::id()));
