@@ -102,6 +102,23 @@ fn plot_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
+/// The legend of `chart`'s labelled series, in every figure's one style.
+fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    path: &Path,
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    font_size: u32,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, font_size))
+        .draw()
+        .map_err(|e| plot_error(path, e))
+}
+
 /// The per-cycle quantities the time plots draw.
 #[derive(Clone, Copy, Debug)]
 enum Field {
@@ -172,13 +189,7 @@ fn components(
             }
         }
         if i == 0 && !runs.is_empty() {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 14))
-                .draw()
-                .map_err(|e| plot_error(path, e))?;
+            legend(path, &mut chart, SeriesLabelPosition::MiddleRight, 14)?;
         }
     }
     root.present().map_err(|e| plot_error(path, e))
@@ -241,13 +252,7 @@ fn trajectory(path: &Path, runs: &[Labelled<'_>]) -> Result<(), PlotError> {
             .label(run.label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 16))
-        .draw()
-        .map_err(|e| plot_error(path, e))?;
+    legend(path, &mut chart, SeriesLabelPosition::MiddleRight, 16)?;
     root.draw(&Text::new(
         "x [m] across, z [m] up, y [m] into the page",
         (20, (SIZE.1 - 30) as i32),
@@ -334,14 +339,7 @@ fn latency(path: &Path, runs: &[Labelled<'_>]) -> Result<(), PlotError> {
                 PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(width))
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 14))
-        .draw()
-        .map_err(|e| plot_error(path, e))?;
+    legend(path, &mut chart, SeriesLabelPosition::UpperLeft, 14)?;
     root.present().map_err(|e| plot_error(path, e))
 }
 
