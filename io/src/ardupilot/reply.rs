@@ -253,21 +253,18 @@ impl PhysicsState {
         r.punct(b',', "`,`")?;
         r.key("imu", "imu")?;
         r.punct(b'{', "`{` opening imu")?;
-        r.key("gyro", "imu.gyro")?;
-        r.array(&mut s.gyro_radps, "imu.gyro")?;
+        r.array_field("gyro", "imu.gyro", &mut s.gyro_radps)?;
         r.punct(b',', "`,`")?;
-        r.key("accel_body", "imu.accel_body")?;
-        r.array(&mut s.accel_body_mps2, "imu.accel_body")?;
+        r.array_field("accel_body", "imu.accel_body", &mut s.accel_body_mps2)?;
         r.punct(b'}', "`}` closing imu")?;
-        r.punct(b',', "`,`")?;
-        r.key("position", "position")?;
-        r.array(&mut s.position_ned_m, "position")?;
-        r.punct(b',', "`,`")?;
-        r.key("quaternion", "quaternion")?;
-        r.array(&mut s.quaternion, "quaternion")?;
-        r.punct(b',', "`,`")?;
-        r.key("velocity", "velocity")?;
-        r.array(&mut s.velocity_ned_mps, "velocity")?;
+        for (key, into) in [
+            ("position", &mut s.position_ned_m[..]),
+            ("quaternion", &mut s.quaternion[..]),
+            ("velocity", &mut s.velocity_ned_mps[..]),
+        ] {
+            r.punct(b',', "`,`")?;
+            r.array_field(key, key, into)?;
+        }
         r.punct(b'}', "`}` closing the reply")?;
         r.optional(b'\n');
         if r.at != text.len() {
@@ -368,6 +365,17 @@ impl Reader<'_> {
         } else {
             Err(ReplyError::NonFinite { key })
         }
+    }
+
+    /// `"name":[a,b,...]` into `into`; `path` names it in errors.
+    fn array_field(
+        &mut self,
+        name: &str,
+        path: &'static str,
+        into: &mut [f64],
+    ) -> Result<(), ReplyError> {
+        self.key(name, path)?;
+        self.array(into, path)
     }
 
     /// `[a,b,...]` with exactly `into.len()` numbers.
