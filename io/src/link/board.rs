@@ -695,30 +695,50 @@ mod tests {
         }
     }
 
-    /// Feeds `script` (message, arrival time) to the toy in `role` and
-    /// returns what was sent.
-    fn run(
-        session: &mut BoardSession,
+    /// A session with the toy in `role`, and the first answers of the
+    /// last script fed to it.
+    struct Rig {
+        s: BoardSession,
         role: Role,
-        side: &mut Toy,
-        script: &[(Message, u64)],
-        sent: &mut [Option<Message>; 16],
-    ) -> usize {
-        let now = Cell::new(0u64);
-        let clock = || now.get();
-        let mut n = 0;
-        for (m, at) in script {
-            now.set(*at);
-            let step = session.receive(m, *at, playing(role, side), &clock, &mut |a| {
-                if n < sent.len() {
-                    sent[n] = Some(*a);
-                }
-                n += 1;
-                Ok::<(), Infallible>(())
-            });
-            assert!(step.is_ok());
+        side: Toy,
+        sent: [Option<Message>; 16],
+    }
+
+    impl Rig {
+        fn new(role: Role) -> Self {
+            Self {
+                s: BoardSession::new(),
+                role,
+                side: toy(),
+                sent: [None; 16],
+            }
         }
-        n
+
+        /// Feeds `script` (message, arrival time) to the toy and returns
+        /// how many answers were sent.
+        fn feed(&mut self, script: &[(Message, u64)]) -> usize {
+            let Self {
+                s,
+                role,
+                side,
+                sent,
+            } = self;
+            let now = Cell::new(0u64);
+            let clock = || now.get();
+            let mut n = 0;
+            for (m, at) in script {
+                now.set(*at);
+                let step = s.receive(m, *at, playing(*role, side), &clock, &mut |a| {
+                    if n < sent.len() {
+                        sent[n] = Some(*a);
+                    }
+                    n += 1;
+                    Ok::<(), Infallible>(())
+                });
+                assert!(step.is_ok());
+            }
+            n
+        }
     }
 
     /// The `HELLO_ACK` in `m`; a test failure naming what came instead.
@@ -734,83 +754,54 @@ mod tests {
 
     #[test]
     fn a_hello_is_accepted_or_refused_with_its_reason() {
-        let (mut s, role) = (BoardSession::new(), Role::Controller);
-        let mut sent = [None; 16];
-        let mut side = toy();
-        run(
-            &mut s,
-            role,
-            &mut side,
-            &[(hello(Role::Plant, Precision::F64), 1)],
-            &mut sent,
-        );
-        let a = ack_in(sent[0]);
+        let mut rig = Rig::new(Role::Controller);
+        rig.feed(&[(hello(Role::Plant, Precision::F64), 1)]);
+        let a = ack_in(rig.sent[0]);
         assert_eq!(a.status, HelloStatus::Role);
-        assert!(!s.in_session());
-        side.refuse_rate = true;
-        run(
-            &mut s,
-            role,
-            &mut side,
-            &[(hello(Role::Controller, Precision::F32), 2)],
-            &mut sent,
-        );
-        let a = ack_in(sent[0]);
+        assert!(!rig.s.in_session());
+        rig.side.refuse_rate = true;
+        rig.feed(&[(hello(Role::Controller, Precision::F32), 2)]);
+        let a = ack_in(rig.sent[0]);
         assert_eq!(
             (a.status, a.precision, a.session),
             (HelloStatus::Rate, Precision::F32, 5)
         );
-        assert_eq!(s.refused().hello, 2);
-        side.refuse_rate = false;
-        run(
-            &mut s,
-            role,
-            &mut side,
-            &[(hello(Role::Controller, Precision::F32), 3)],
-            &mut sent,
-        );
-        let a = ack_in(sent[0]);
+        assert_eq!(rig.s.refused().hello, 2);
+        rig.side.refuse_rate = false;
+        rig.feed(&[(hello(Role::Controller, Precision::F32), 3)]);
+        let a = ack_in(rig.sent[0]);
         assert_eq!(a.status, HelloStatus::Accepted);
-        assert!(s.in_session());
-        assert_eq!(s.runs(), 1);
+        assert!(rig.s.in_session());
+        assert_eq!(rig.s.runs(), 1);
     }
 
     #[test]
     fn each_cycle_is_answered_once_asked_again_the_same_and_strays_are_counted() {
-        let (mut s, role) = (BoardSession::new(), Role::Controller);
-        let mut side = toy();
-        let mut sent = [None; 16];
+        let mut rig = Rig::new(Role::Controller);
         let p = Precision::F64;
-        let n = run(
-            &mut s,
-            role,
-            &mut side,
-            &[
-                (state(0, p), 1),
-                (hello(Role::Controller, p), 2),
-                (state(0, p), 3),
-                (state(1, p), 4),
-                (state(1, p), 5),
-                (state(0, p), 6),
-                (state(2, Precision::F32), 7),
-            ],
-            &mut sent,
-        );
+        let n = rig.feed(&[
+            (state(0, p), 1),
+            (hello(Role::Controller, p), 2),
+            (state(0, p), 3),
+            (state(1, p), 4),
+            (state(1, p), 5),
+            (state(0, p), 6),
+            (state(2, Precision::F32), 7),
+        ]);
         // The ack, then cycles 0, 1 and 1 again.
         assert_eq!(n, 4);
+        let sent = rig.sent;
         let cycles: [u32; 3] = core::array::from_fn(|i| sent[i + 1].map_or(99, |m| m.cycle));
         assert_eq!(cycles, [0, 1, 1]);
         assert_eq!(sent[2], sent[3], "the same answer, time block and all");
-        assert_eq!(side.controls, 2, "cycle 1's law ran once");
-        let r = s.refused();
+        assert_eq!(rig.side.controls, 2, "cycle 1's law ran once");
+        let r = rig.s.refused();
         assert_eq!((r.outside_session, r.stale, r.precision), (1, 1, 1));
     }
 
     #[test]
     fn a_plant_asked_twice_for_a_cycle_integrates_once() {
-        let (mut s, role) = (BoardSession::new(), Role::Plant);
-        let mut side = toy();
-        let mut sent = [None; 16];
+        let mut rig = Rig::new(Role::Plant);
         let p = Precision::F64;
         let w = |cycle| Message {
             cycle,
@@ -818,31 +809,18 @@ mod tests {
             fallback: false,
             body: Body::Wrench(WrenchBody::default()),
         };
-        let n = run(
-            &mut s,
-            role,
-            &mut side,
-            &[(hello(Role::Plant, p), 1), (w(0), 2), (w(1), 3), (w(1), 4)],
-            &mut sent,
-        );
+        let n = rig.feed(&[(hello(Role::Plant, p), 1), (w(0), 2), (w(1), 3), (w(1), 4)]);
         assert_eq!(n, 1 + 2 + 2 + 2);
-        assert_eq!(side.steps, 2, "cycle 1 integrated once");
-        assert_eq!(sent[3], sent[5]);
-        assert_eq!(sent[4], sent[6]);
+        assert_eq!(rig.side.steps, 2, "cycle 1 integrated once");
+        assert_eq!(rig.sent[3], rig.sent[5]);
+        assert_eq!(rig.sent[4], rig.sent[6]);
     }
 
     #[test]
     fn idle_beats_every_period_then_says_bye_when_the_host_is_lost() {
-        let (mut s, role) = (BoardSession::new(), Role::Controller);
-        let mut side = toy();
-        let mut sent = [None; 16];
-        run(
-            &mut s,
-            role,
-            &mut side,
-            &[(hello(Role::Controller, Precision::F64), 0)],
-            &mut sent,
-        );
+        let mut rig = Rig::new(Role::Controller);
+        rig.feed(&[(hello(Role::Controller, Precision::F64), 0)]);
+        let s = &mut rig.s;
         let now = Cell::new(0u64);
         let clock = || now.get();
         let (mut beats, mut byes, mut lost_at) = (0, 0, 0);
