@@ -21,7 +21,7 @@
 //! set `W20`: light 15 kn, moderate 30 kn, severe 45 kn. Pure: the noise
 //! comes from a seeded stream of its own.
 
-use crate::measurement::{Rng, Ziggurat};
+use crate::measurement::NormalStream;
 
 /// One knot [m/s].
 const KNOT_MPS: f64 = 1852.0 / 3600.0;
@@ -96,8 +96,7 @@ pub struct Dryden {
     u: f64,
     /// `v` and `w`: the filter's `z` and `dz/dt`.
     lateral: [[f64; 2]; 2],
-    rng: Rng,
-    normal: Ziggurat,
+    normal: NormalStream,
 }
 
 impl Dryden {
@@ -108,8 +107,7 @@ impl Dryden {
             u: 0.0,
             lateral: [[0.0; 2]; 2],
             // A stream of its own: no other noise of the same seed is reused.
-            rng: Rng::seeded(seed ^ 0xD12D_E000_0000_0003),
-            normal: Ziggurat::new(),
+            normal: NormalStream::seeded(seed ^ 0xD12D_E000_0000_0003),
         }
     }
 
@@ -119,8 +117,7 @@ impl Dryden {
         let t_u = scales.length_m[0] / v;
         let a = crate::math::exp(-h / t_u);
         let sigma_u = scales.sigma_mps[0];
-        self.u = a * self.u
-            + sigma_u * crate::math::sqrt(1.0 - a * a) * self.normal.sample(&mut self.rng);
+        self.u = a * self.u + sigma_u * crate::math::sqrt(1.0 - a * a) * self.normal.sample();
         let mut out = [self.u, 0.0, 0.0];
         for (i, axis) in [1usize, 2].into_iter().enumerate() {
             let t = scales.length_m[axis] / v;
@@ -140,7 +137,7 @@ impl Dryden {
         let noise = crate::math::sqrt(sigma * sigma * t / dt);
         let [z, dz] = &mut self.lateral[i];
         for _ in 0..n {
-            let input = noise * self.normal.sample(&mut self.rng);
+            let input = noise * self.normal.sample();
             *dz += dt * (input - *z - 2.0 * t * *dz) / (t * t);
             *z += dt * *dz;
         }

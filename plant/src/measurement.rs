@@ -262,12 +262,37 @@ impl Ziggurat {
     }
 }
 
+/// A seeded stream of standard normal samples: the generator and the
+/// ziggurat that every noise source (measurements, gusts, sensors, faults)
+/// draws from, each with a seed of its own.
+#[derive(Clone, Debug)]
+pub struct NormalStream {
+    rng: Rng,
+    normal: Ziggurat,
+}
+
+impl NormalStream {
+    /// The stream of `seed`.
+    #[must_use]
+    pub fn seeded(seed: u64) -> Self {
+        Self {
+            rng: Rng::seeded(seed),
+            normal: Ziggurat::new(),
+        }
+    }
+
+    /// The next sample.
+    #[inline]
+    pub fn sample(&mut self) -> f64 {
+        self.normal.sample(&mut self.rng)
+    }
+}
+
 /// A seeded noise source that corrupts measurements.
 #[derive(Clone, Debug)]
 pub struct MeasurementNoise {
     levels: NoiseLevels,
-    rng: Rng,
-    normal: Ziggurat,
+    normal: NormalStream,
 }
 
 impl MeasurementNoise {
@@ -276,8 +301,7 @@ impl MeasurementNoise {
     pub fn new(levels: NoiseLevels, seed: u64) -> Self {
         Self {
             levels,
-            rng: Rng::seeded(seed),
-            normal: Ziggurat::new(),
+            normal: NormalStream::seeded(seed),
         }
     }
 
@@ -295,7 +319,7 @@ impl MeasurementNoise {
             // Nothing to add, so nothing to draw.
             return *truth;
         }
-        let z: [f64; 12] = core::array::from_fn(|_| self.normal.sample(&mut self.rng));
+        let z: [f64; 12] = core::array::from_fn(|_| self.normal.sample());
         let l = &self.levels;
         let dp = Vector3::new(z[0], z[1], z[2]) * l.position_m;
         let dtheta = Vector3::new(z[3], z[4], z[5]) * l.attitude_rad;

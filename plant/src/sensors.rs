@@ -32,7 +32,7 @@
 use nalgebra::Vector3;
 
 use crate::dual_quaternion::rotate;
-use crate::measurement::{Measurement, Rng, Ziggurat};
+use crate::measurement::{Measurement, NormalStream};
 use crate::ned;
 
 /// Equatorial radius of WGS-84 [m], for the local tangent plane.
@@ -304,8 +304,7 @@ pub struct GroundTruth {
 pub struct Sensors {
     params: SensorParams,
     field_ned: Vector3<f64>,
-    rng: Rng,
-    normal: Ziggurat,
+    normal: NormalStream,
 }
 
 /// Saturating conversion to a MAVLink integer field.
@@ -325,8 +324,7 @@ impl Sensors {
             params,
             field_ned: params.field.ned(),
             // A stream of its own: the pose noise of the same seed is not reused.
-            rng: Rng::seeded(seed ^ 0x5E45_0125_0000_0001),
-            normal: Ziggurat::new(),
+            normal: NormalStream::seeded(seed ^ 0x5E45_0125_0000_0001),
         }
     }
 
@@ -340,7 +338,7 @@ impl Sensors {
         let mut out = [0.0; 3];
         for i in 0..3 {
             let n = if sigma > 0.0 {
-                sigma * self.normal.sample(&mut self.rng)
+                sigma * self.normal.sample()
             } else {
                 0.0
             };
@@ -386,7 +384,7 @@ impl Sensors {
     fn baro_noise(&mut self) -> f64 {
         let sigma = self.params.noise.baro_hpa;
         if sigma > 0.0 {
-            sigma * self.normal.sample(&mut self.rng)
+            sigma * self.normal.sample()
         } else {
             0.0
         }

@@ -16,7 +16,7 @@ use plant::nalgebra::Vector3;
 use plant::rotors::RotorModel;
 use plant::{DualVector, Measurement};
 
-use plant::measurement::{Rng, Ziggurat};
+use plant::measurement::NormalStream;
 use plant::sensors::{GpsFix, ImuSample};
 
 use crate::config::{Fault, FaultEffect, Scenario, ScenarioKind, SensorMode, SensorName};
@@ -125,8 +125,7 @@ pub struct SensorFaults {
     /// The held reading of each fault, once its window began.
     frozen: Vec<Option<[f64; 3]>>,
     frozen_fix: Option<GpsFix>,
-    rng: Rng,
-    normal: Ziggurat,
+    normal: NormalStream,
 }
 
 impl SensorFaults {
@@ -143,8 +142,7 @@ impl SensorFaults {
             frozen: vec![None; faults.len()],
             faults,
             frozen_fix: None,
-            rng: Rng::seeded(s.seed ^ 0x5E45_FA17_0000_0005),
-            normal: Ziggurat::new(),
+            normal: NormalStream::seeded(s.seed ^ 0x5E45_FA17_0000_0005),
         })
     }
 
@@ -154,7 +152,6 @@ impl SensorFaults {
         let Self {
             faults,
             frozen,
-            rng,
             normal,
             ..
         } = self;
@@ -177,7 +174,7 @@ impl SensorFaults {
                 SensorMode::Bias => reading.iter_mut().for_each(|x| *x += value),
                 SensorMode::Noise => {
                     for x in reading.iter_mut() {
-                        *x += value * normal.sample(rng);
+                        *x += value * normal.sample();
                     }
                 }
                 SensorMode::Freeze => *reading = *frozen[i].get_or_insert(*reading),
@@ -194,7 +191,6 @@ impl SensorFaults {
         let Self {
             faults,
             frozen,
-            rng,
             normal,
             ..
         } = self;
@@ -205,7 +201,7 @@ impl SensorFaults {
             let held = [imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c];
             match mode {
                 SensorMode::Bias => imu.abs_pressure_hpa += value,
-                SensorMode::Noise => imu.abs_pressure_hpa += value * normal.sample(rng),
+                SensorMode::Noise => imu.abs_pressure_hpa += value * normal.sample(),
                 SensorMode::Freeze => {
                     let [p, alt, t] = *frozen[i].get_or_insert(held);
                     (imu.abs_pressure_hpa, imu.pressure_alt_m, imu.temperature_c) = (p, alt, t);
@@ -305,8 +301,7 @@ pub struct PlantFaults {
     frozen_pose: Vec<Option<Measurement>>,
     /// The air's velocity of the last step [m/s].
     air: Vector3<f64>,
-    rng: Rng,
-    normal: Ziggurat,
+    normal: NormalStream,
 }
 
 impl PlantFaults {
@@ -338,8 +333,7 @@ impl PlantFaults {
             wrench_level: (s.kind == ScenarioKind::Paper).then_some(s.rotors),
             frozen_pose: vec![None; s.faults.len()],
             air: Vector3::zeros(),
-            rng: Rng::seeded(s.seed ^ 0x9053_FA17_0000_0006),
-            normal: Ziggurat::new(),
+            normal: NormalStream::seeded(s.seed ^ 0x9053_FA17_0000_0006),
         })
     }
 
@@ -362,7 +356,7 @@ impl PlantFaults {
                 SensorMode::Bias => m.position.add_scalar_mut(value),
                 SensorMode::Noise => {
                     for x in m.position.iter_mut() {
-                        *x += value * self.normal.sample(&mut self.rng);
+                        *x += value * self.normal.sample();
                     }
                 }
                 SensorMode::Freeze => *m = *self.frozen_pose[i].get_or_insert(*m),
