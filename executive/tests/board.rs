@@ -63,17 +63,15 @@ fn trace_equals_sim(board: &Board) {
         temp(&format!("board-{name}-f64.csv")),
         temp(&format!("board-{name}-sim.csv")),
     );
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
+    let v = common::afap_json(
         "2",
-        "--json",
-        "--controller-link",
-        &board.link(),
-        "--trace",
-        link_csv.to_str().expect("utf-8"),
-    ]);
+        &[
+            "--controller-link",
+            &board.link(),
+            "--trace",
+            link_csv.to_str().expect("utf-8"),
+        ],
+    );
     assert_eq!(v["outcome"], "completed");
     assert_eq!(v["misses"]["fallback_applied"], 0);
     let b = common::sim_trace(&sim_csv, &["--duration", "2"]);
@@ -81,15 +79,7 @@ fn trace_equals_sim(board: &Board) {
     assert!(a.len() > 100_000, "a trace of 2000 rows");
     assert!(a == b, "the trace over the board differs from sim's");
     // The board serves the next run too.
-    let again = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "0.2",
-        "--json",
-        "--controller-link",
-        &board.link(),
-    ]);
+    let again = common::afap_json("0.2", &["--controller-link", &board.link()]);
     assert_eq!(again["outcome"], "completed");
 }
 
@@ -108,19 +98,17 @@ fn over_a_pty_with_f32_the_run_stays_within_the_documented_tolerance() {
     let _one = serial();
     let board = Board::start(&[]);
     let (link_csv, sim_csv) = (temp("board-f32.csv"), temp("board-f32-sim.csv"));
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
+    let v = common::afap_json(
         "5",
-        "--json",
-        "--controller-link",
-        &board.link(),
-        "--link-precision",
-        "f32",
-        "--trace",
-        link_csv.to_str().expect("utf-8"),
-    ]);
+        &[
+            "--controller-link",
+            &board.link(),
+            "--link-precision",
+            "f32",
+            "--trace",
+            link_csv.to_str().expect("utf-8"),
+        ],
+    );
     let s = succeeded(&[
         "sim",
         "--duration",
@@ -483,15 +471,7 @@ fn the_toml_names_the_link_with_the_same_grammar() {
         ),
     )
     .expect("config");
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "0.5",
-        "--json",
-        "--config",
-        config.to_str().expect("utf-8"),
-    ]);
+    let v = common::afap_json("0.5", &["--config", config.to_str().expect("utf-8")]);
     assert_eq!(v["link"]["precision"], "f32");
     assert_eq!(v["link"]["spec"], board.link() + "@921600");
     let bad = temp("bad-link.toml");

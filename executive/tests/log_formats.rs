@@ -92,16 +92,7 @@ fn log_cat_prints_a_json_log_with_wide_integers_as_strings() {
 #[test]
 fn a_log_of_today_lies_in_the_run_and_prints_every_cycle_with_its_measured_state() {
     let log = temp("today.mcap");
-    let run = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "0.5",
-        "--json",
-        "--quiet",
-        "--log",
-        path(&log),
-    ]);
+    let run = common::afap_json("0.5", &["--quiet", "--log", path(&log)]);
     assert_eq!(run["cycles"], 500);
     let all = cat(&log, &[]);
     let time = |m: &Value, key: &str| -> u64 {

@@ -15,7 +15,7 @@ mod common;
 
 use std::sync::Mutex;
 
-use common::{json, octohil, succeeded, temp, Board};
+use common::{json, octohil, temp, Board};
 
 /// Runs share two CPUs: one at a time.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -43,15 +43,7 @@ fn stderr(out: &std::process::Output) -> String {
 fn an_ack_that_accepts_another_precision_than_asked_is_refused_with_a_clear_error() {
     let _one = serial();
     let board = Board::start(&["--fault", "ack-precision"]);
-    let out = octohil(&[
-        "run",
-        "--afap",
-        "--duration",
-        "0.2",
-        "--json",
-        "--controller-link",
-        &board.link(),
-    ]);
+    let out = common::afap("0.2", &["--controller-link", &board.link()]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let v = json(&out);
     assert_eq!(v["stop_reason"], "startup_failed", "{v}");
@@ -70,15 +62,7 @@ fn a_wrench_in_the_wrong_precision_is_refused_counted_and_not_applied() {
     // Every answer to cycle 50 (the repeats too) goes out marked F32 in an
     // f64 session.
     let board = Board::start(&["--fault", "precision"]);
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "1",
-        "--json",
-        "--controller-link",
-        &board.link(),
-    ]);
+    let v = common::afap_json("1", &["--controller-link", &board.link()]);
     assert_eq!(v["outcome"], "completed", "{v}");
     // Not applied: cycle 50 got the fallback, as a cycle without an answer.
     assert_eq!(v["misses"]["fallback_applied"], 1, "{v}");
@@ -106,19 +90,17 @@ fn one_lost_answer_under_afap_costs_a_repeat_not_the_session() {
     ] {
         let board = Board::start_as(role, "serial", &["--fault", "lose-once"]);
         let link_csv = temp(&format!("lose-once-{role}.csv"));
-        let out = octohil(&[
-            "run",
-            "--afap",
-            "--duration",
+        let out = common::afap(
             "1",
-            "--json",
-            "--config",
-            &config,
-            flag,
-            &board.link(),
-            "--trace",
-            link_csv.to_str().expect("utf-8"),
-        ]);
+            &[
+                "--config",
+                &config,
+                flag,
+                &board.link(),
+                "--trace",
+                link_csv.to_str().expect("utf-8"),
+            ],
+        );
         assert!(out.status.success(), "{role}: {}", stderr(&out));
         let v = json(&out);
         assert_eq!(v["outcome"], "completed", "{role}: {v}");
@@ -159,17 +141,15 @@ fn a_board_that_ends_a_session_after_2_s_of_silence_keeps_one_through_a_3_s_lock
         &["--fault", "withhold"],
         file.into(),
     );
-    let out = octohil(&[
-        "run",
-        "--afap",
-        "--duration",
+    let out = common::afap(
         "1",
-        "--json",
-        "--config",
-        &long_supervision(),
-        "--controller-link",
-        &board.link(),
-    ]);
+        &[
+            "--config",
+            &long_supervision(),
+            "--controller-link",
+            &board.link(),
+        ],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let v = json(&out);
     assert_eq!(v["outcome"], "completed", "{v}");

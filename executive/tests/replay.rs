@@ -25,15 +25,7 @@ fn path(p: &std::path::Path) -> &str {
 
 /// A 1-s `run --afap` logged to `log`.
 fn afap_log(log: &std::path::Path) -> Value {
-    succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "1",
-        "--json",
-        "--log",
-        path(log),
-    ])
+    common::afap_json("1", &["--log", path(log)])
 }
 
 /// `replay LOG --json`: its exit code and object.
@@ -52,17 +44,7 @@ fn an_afap_run_replays_bit_for_bit_with_its_trace_and_metrics() {
         temp("replay-afap-run.csv"),
         temp("replay-afap-replay.csv"),
     );
-    let v = succeeded(&[
-        "run",
-        "--afap",
-        "--duration",
-        "2",
-        "--json",
-        "--log",
-        path(&log),
-        "--trace",
-        path(&run_csv),
-    ]);
+    let v = common::afap_json("2", &["--log", path(&log), "--trace", path(&run_csv)]);
     let (code, r) = replay(&log, &["--trace", path(&replay_csv)]);
     assert_eq!(code, Some(0), "{r}");
     assert_eq!(r["replay"]["identical"], true, "{r}");
@@ -276,17 +258,7 @@ fn a_plant_board_s_log_and_what_is_no_log_are_refused_with_the_reason() {
     {
         let board = Board::start_as("plant", "serial", &[]);
         let link = board.link();
-        succeeded(&[
-            "run",
-            "--afap",
-            "--duration",
-            "0.5",
-            "--json",
-            "--plant-link",
-            &link,
-            "--log",
-            path(&log),
-        ]);
+        common::afap_json("0.5", &["--plant-link", &link, "--log", path(&log)]);
     }
     let out = octohil(&["replay", path(&log)]);
     assert_eq!(out.status.code(), Some(2));

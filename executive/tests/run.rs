@@ -106,7 +106,7 @@ fn afap_trace_equals_sim_trace_for_every_controller_with_and_without_noise() {
 #[test]
 fn roles_are_separate_processes_and_none_is_left_after_the_run() {
     let _one = serial();
-    let v = succeeded(&["run", "--afap", "--duration", "1", "--json"]);
+    let v = common::afap_json("1", &[]);
     assert_eq!(v["outcome"], "completed");
     assert_eq!(v["mode"], "afap");
     let exec = role_pids(&v, "executive");
@@ -351,7 +351,7 @@ fn after_sigkill_of_the_executive_its_children_exit_within_a_second_and_a_new_ru
             "pid {p} still alive 1 s after the executive was killed"
         );
     }
-    let out = octohil(&["run", "--afap", "--duration", "0.5", "--json"]);
+    let out = common::afap("0.5", &[]);
     assert!(
         out.status.success(),
         "{}",
@@ -397,15 +397,7 @@ fn a_dead_plant_stops_the_run_cleanly() {
 fn every_cycle_is_in_the_log_and_report_gives_the_run_metrics() {
     let _one = serial();
     let log = temp("afap.mcap");
-    let out = octohil(&[
-        "run",
-        "--afap",
-        "--duration",
-        "2",
-        "--json",
-        "--log",
-        log.to_str().expect("utf-8"),
-    ]);
+    let out = common::afap("2", &["--log", log.to_str().expect("utf-8")]);
     assert!(out.status.success());
     let v = json(&out);
     assert_eq!(v["logger_dropped"], 0);

@@ -234,10 +234,26 @@ pub fn terminal() -> (std::process::Stdio, std::thread::JoinHandle<String>) {
     (slave, reader)
 }
 
+/// `run --afap --duration DURATION --json EXTRA`: the run most tests read
+/// the JSON of.
+fn afap_args<'a>(duration: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["run", "--afap", "--duration", duration, "--json"];
+    args.extend_from_slice(extra);
+    args
+}
+
+/// `octohil run --afap --duration DURATION --json EXTRA`, waited for.
+pub fn afap(duration: &str, extra: &[&str]) -> Output {
+    octohil(&afap_args(duration, extra))
+}
+
+/// [`afap`], which must succeed: its JSON.
+pub fn afap_json(duration: &str, extra: &[&str]) -> serde_json::Value {
+    succeeded(&afap_args(duration, extra))
+}
+
 /// A 1-s `run --afap --json` with a board on `flag` (`--controller-link`
 /// or `--plant-link`) at `link`, and `extra`: its JSON, having succeeded.
 pub fn afap_second_with(flag: &str, link: &str, extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["run", "--afap", "--duration", "1", "--json", flag, link];
-    args.extend_from_slice(extra);
-    succeeded(&args)
+    afap_json("1", &[&[flag, link], extra].concat())
 }
