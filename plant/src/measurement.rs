@@ -366,13 +366,11 @@ mod tests {
         (s1 / n, s2 / n, s4 / n, tail / n)
     }
 
-    #[test]
-    fn box_muller_samples_are_standard_normal() {
-        let mut rng = Rng::seeded(2025);
-        let (mean, var, m4, tail) = moments((0..100_000).flat_map(|_| {
-            let (a, b) = rng.normal_pair();
-            [a, b]
-        }));
+    /// The moments of 2e5 `samples` are a standard normal's: mean,
+    /// variance, the fourth moment (3 for a normal; a wrong ziggurat layer
+    /// table shows here) and the 3σ tail share.
+    fn assert_standard_normal(samples: impl Iterator<Item = f64>) {
+        let (mean, var, m4, tail) = moments(samples);
         // 5σ bounds for n = 2e5: mean ±0.011, variance ±0.016.
         assert!(mean.abs() < 0.011, "mean {mean}");
         assert!((var - 1.0).abs() < 0.016, "variance {var}");
@@ -381,16 +379,19 @@ mod tests {
     }
 
     #[test]
+    fn box_muller_samples_are_standard_normal() {
+        let mut rng = Rng::seeded(2025);
+        assert_standard_normal((0..100_000).flat_map(|_| {
+            let (a, b) = rng.normal_pair();
+            [a, b]
+        }));
+    }
+
+    #[test]
     fn ziggurat_samples_are_standard_normal() {
         let mut rng = Rng::seeded(2025);
         let z = Ziggurat::new();
-        let (mean, var, m4, tail) = moments((0..200_000).map(|_| z.sample(&mut rng)));
-        // Same bounds as Box-Muller: mean, variance, the fourth moment (3 for a
-        // normal; a wrong layer table shows here) and the 3σ tail share.
-        assert!(mean.abs() < 0.011, "mean {mean}");
-        assert!((var - 1.0).abs() < 0.016, "variance {var}");
-        assert!((m4 - 3.0).abs() < 0.12, "fourth moment {m4}");
-        assert!((tail - 0.0027).abs() < 0.0006, "share beyond 3σ {tail}");
+        assert_standard_normal((0..200_000).map(|_| z.sample(&mut rng)));
     }
 
     #[test]

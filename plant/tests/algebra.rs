@@ -25,6 +25,8 @@
 //! `PLANT_TEST_RESIDUALS=1` (and run with `--nocapture`) to print every
 //! residual beside its tolerance.
 
+mod common;
+
 use plant::dual::{Dual, DualVector};
 use plant::dual_quaternion::{
     from_rotation_vector, rotate, rotate_inverse, rotation_matrix, transform_to_inner,
@@ -38,20 +40,11 @@ use plant::nalgebra::{
 use plant::twistor::{b_times, Twistor};
 use proptest::prelude::*;
 
+use common::{m_dist, max_abs, report, tw_dist};
+
 // ---------------------------------------------------------------- helpers --
 
-/// Largest absolute value, NaN-propagating (a NaN residual must fail).
-fn max_abs(xs: impl IntoIterator<Item = f64>) -> f64 {
-    xs.into_iter()
-        .map(f64::abs)
-        .fold(0.0, |m, d| if d.is_nan() || d > m { d } else { m })
-}
-
 fn dq_dist(a: &DualQuaternion, b: &DualQuaternion) -> f64 {
-    max_abs(a.to_array().iter().zip(b.to_array()).map(|(x, y)| x - y))
-}
-
-fn tw_dist(a: &Twistor, b: &Twistor) -> f64 {
     max_abs(a.to_array().iter().zip(b.to_array()).map(|(x, y)| x - y))
 }
 
@@ -63,10 +56,6 @@ fn v_dist(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     max_abs((a - b).iter().copied())
 }
 
-fn m_dist(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
-    max_abs((a - b).iter().copied())
-}
-
 /// Largest absolute scalar part (`w` of the real and of the dual quaternion).
 fn scalar_parts(x: &DualQuaternion) -> f64 {
     max_abs([x.re.w, x.du.w])
@@ -74,9 +63,7 @@ fn scalar_parts(x: &DualQuaternion) -> f64 {
 
 /// `residual <= tol`, printing both when `PLANT_TEST_RESIDUALS` is set.
 fn within(label: &str, residual: f64, tol: f64) -> Result<(), TestCaseError> {
-    if std::env::var_os("PLANT_TEST_RESIDUALS").is_some() {
-        eprintln!("RESIDUAL {label} {residual:e} {tol:e}");
-    }
+    report(label, residual, tol);
     prop_assert!(
         residual <= tol,
         "{}: residual {:e} exceeds tolerance {:e}",

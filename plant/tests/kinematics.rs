@@ -14,36 +14,19 @@
 //! Set `PLANT_TEST_RESIDUALS=1` (and run with `--nocapture`) to print the
 //! residuals beside their tolerances.
 
+mod common;
+
 use core::f64::consts::PI;
 
 use plant::dual::DualVector;
 use plant::dual_quaternion::{from_rotation_vector, rotation_matrix, DualQuaternion};
-use plant::nalgebra::{Matrix3, Quaternion, Vector3};
+use plant::nalgebra::{Quaternion, Vector3};
 use plant::twistor::Twistor;
 use proptest::prelude::*;
 
+use common::{m_dist, max_abs, report, tw_dist};
+
 // ---------------------------------------------------------------- helpers --
-
-/// Largest absolute value, NaN-propagating (a NaN residual must fail).
-fn max_abs(xs: impl IntoIterator<Item = f64>) -> f64 {
-    xs.into_iter()
-        .map(f64::abs)
-        .fold(0.0, |m, d| if d.is_nan() || d > m { d } else { m })
-}
-
-fn tw_dist(a: &Twistor, b: &Twistor) -> f64 {
-    max_abs(a.to_array().iter().zip(b.to_array()).map(|(x, y)| x - y))
-}
-
-fn m_dist(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
-    max_abs((a - b).iter().copied())
-}
-
-fn report(label: &str, residual: f64, tol: f64) {
-    if std::env::var_os("PLANT_TEST_RESIDUALS").is_some() {
-        eprintln!("RESIDUAL {label} {residual:e} {tol:e}");
-    }
-}
 
 /// `V` as the pure dual quaternion `[0, ω] + ε [0, v]`.
 fn pure_dq(v: &DualVector) -> DualQuaternion {
