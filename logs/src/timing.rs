@@ -396,6 +396,17 @@ mod tests {
         assert_eq!(Latency::new().summary().p99_us, None);
     }
 
+    /// A histogram's base64 V2 deflate form read back by HdrHistogram's
+    /// own deserializer, not ours.
+    fn decoded(b64: &str) -> Histogram<u64> {
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(b64)
+            .expect("base64");
+        Deserializer::new()
+            .deserialize(&mut bytes.as_slice())
+            .expect("V2 deflate")
+    }
+
     #[test]
     fn the_base64_form_decodes_to_the_same_histogram() {
         let mut l = Latency::new();
@@ -406,13 +417,7 @@ mod tests {
         // HdrHistogram's compressed V2 form starts with the cookie 0x1c849304,
         // which base64 renders as "HISTF".
         assert!(text.starts_with("HISTF"), "{}", &text[..8]);
-        let bytes = base64::engine::general_purpose::STANDARD
-            .decode(text)
-            .expect("base64");
-        let back: Histogram<u64> = Deserializer::new()
-            .deserialize(&mut bytes.as_slice())
-            .expect("V2 deflate");
-        assert_eq!(&back, l.histogram());
+        assert_eq!(&decoded(&text), l.histogram());
     }
 
     #[test]
@@ -429,13 +434,7 @@ mod tests {
         let line = text.lines().last().expect("an interval line");
         assert!(line.starts_with("Tag=wakeup,0.000,20.000,"), "{line}");
         let b64 = line.rsplit(',').next().expect("payload");
-        let bytes = base64::engine::general_purpose::STANDARD
-            .decode(b64)
-            .expect("base64");
-        let back: Histogram<u64> = Deserializer::new()
-            .deserialize(&mut bytes.as_slice())
-            .expect("V2 deflate");
-        assert_eq!(&back, t.wakeup.histogram());
+        assert_eq!(&decoded(b64), t.wakeup.histogram());
     }
 
     #[test]
