@@ -667,12 +667,7 @@ impl LogSink {
     /// when the queue is full. For the real-time cycle thread.
     #[inline]
     pub fn push(&self, record: &CycleLog) -> bool {
-        if self.queue.push(*record).is_ok() {
-            true
-        } else {
-            self.dropped.fetch_add(1, Ordering::Relaxed);
-            false
-        }
+        offer(&self.queue, &self.dropped, *record)
     }
 
     /// Hands a record to the logger, waiting for room: for loops that run
@@ -689,12 +684,7 @@ impl LogSink {
     /// when its queue is full.
     #[inline]
     pub fn push_event(&self, event: &EventLog) -> bool {
-        if self.events.push(*event).is_ok() {
-            true
-        } else {
-            self.events_dropped.fetch_add(1, Ordering::Relaxed);
-            false
-        }
+        offer(&self.events, &self.events_dropped, *event)
     }
 
     /// Adds a metadata record (it allocates: not for the cycle loop).
@@ -743,6 +733,18 @@ impl LogSink {
 /// An event is written after the records of the cycles up to its own that
 /// are queued with it, so the file is in time order and a file cut short
 /// holds no event later than its last cycle.
+/// `item` into `queue` without waiting; false, and counted in `dropped`,
+/// when the queue is full.
+#[inline]
+fn offer<T>(queue: &ArrayQueue<T>, dropped: &AtomicU64, item: T) -> bool {
+    if queue.push(item).is_ok() {
+        true
+    } else {
+        dropped.fetch_add(1, Ordering::Relaxed);
+        false
+    }
+}
+
 fn writer_loop(
     mut file: FileWriter,
     queue: &ArrayQueue<CycleLog>,
