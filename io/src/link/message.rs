@@ -453,6 +453,14 @@ impl Get<'_> {
             tx_ns: self.u64(),
         }
     }
+    /// The version, role and precision that `HELLO` and `HELLO_ACK` both
+    /// open with.
+    fn handshake(&mut self) -> Result<(u16, Role, Precision), CodecError> {
+        let version = self.u16();
+        let role = Role::from_u8(self.u8()).ok_or(CodecError::BadField)?;
+        let precision = Precision::from_width(self.u8()).ok_or(CodecError::BadField)?;
+        Ok((version, role, precision))
+    }
 }
 
 impl Body {
@@ -654,9 +662,7 @@ impl Message {
         let cycle = r.u32();
         let body = match kind {
             Kind::Hello => {
-                let version = r.u16();
-                let role = Role::from_u8(r.u8()).ok_or(CodecError::BadField)?;
-                let precision = Precision::from_width(r.u8()).ok_or(CodecError::BadField)?;
+                let (version, role, precision) = r.handshake()?;
                 Body::Hello(Hello {
                     version,
                     role,
@@ -667,9 +673,7 @@ impl Message {
                 })
             }
             Kind::HelloAck => {
-                let version = r.u16();
-                let role = Role::from_u8(r.u8()).ok_or(CodecError::BadField)?;
-                let precision = Precision::from_width(r.u8()).ok_or(CodecError::BadField)?;
+                let (version, role, precision) = r.handshake()?;
                 Body::HelloAck(HelloAck {
                     version,
                     role,
