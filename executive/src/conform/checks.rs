@@ -164,22 +164,39 @@ pub fn lockstep<C: Clock>(host: &mut Host<'_, C>, cycles: u32) -> Verdict {
     ))
 }
 
-/// `fallback_accepted`: a request with `FALLBACK` is answered like any.
-pub fn fallback<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
+/// A new session with cycle 0 asked and answered: where the checks of
+/// one cycle's request start.
+fn session_past_cycle_0<C: Clock>(host: &mut Host<'_, C>) -> Result<(), String> {
     host.fresh_session()?;
     host.exchange(0, false).map_err(link_error)?;
-    let got = host.exchange(1, true).map_err(link_error)?;
-    match bad_answers(host.role, host.precision, 1, &got) {
-        None => Ok("answered".to_string()),
+    Ok(())
+}
+
+/// After cycle 0 of a new session, `cycle` asked (with `FALLBACK` when
+/// `fallback`): `said` when its answers are right.
+fn answered_after_cycle_0<C: Clock>(
+    host: &mut Host<'_, C>,
+    cycle: u32,
+    fallback: bool,
+    said: &str,
+) -> Verdict {
+    session_past_cycle_0(host)?;
+    let got = host.exchange(cycle, fallback).map_err(link_error)?;
+    match bad_answers(host.role, host.precision, cycle, &got) {
+        None => Ok(said.to_string()),
         Some(why) => Err(why),
     }
+}
+
+/// `fallback_accepted`: a request with `FALLBACK` is answered like any.
+pub fn fallback<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
+    answered_after_cycle_0(host, 1, true, "answered")
 }
 
 /// `corrupted_frame`: a damaged request is dropped (no answer), and the
 /// same request sent again is answered.
 pub fn corrupted<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
-    host.fresh_session()?;
-    host.exchange(0, false).map_err(link_error)?;
+    session_past_cycle_0(host)?;
     host.link.damage_next();
     let request = host.request(1, false);
     host.send(&request).map_err(link_error)?;
@@ -198,8 +215,7 @@ pub fn corrupted<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
 
 /// `repeated_cycle`: a cycle asked twice gets the same answer twice.
 pub fn repeated<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
-    host.fresh_session()?;
-    host.exchange(0, false).map_err(link_error)?;
+    session_past_cycle_0(host)?;
     let first = host.exchange(1, false).map_err(link_error)?;
     let again = host.exchange(1, false).map_err(link_error)?;
     if let Some(why) = bad_answers(host.role, host.precision, 1, &first) {
@@ -213,13 +229,7 @@ pub fn repeated<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
 
 /// `skipped_cycle`: a cycle skipped by the host does not stop the board.
 pub fn skipped<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
-    host.fresh_session()?;
-    host.exchange(0, false).map_err(link_error)?;
-    let got = host.exchange(2, false).map_err(link_error)?;
-    match bad_answers(host.role, host.precision, 2, &got) {
-        None => Ok("cycle 2 answered after cycle 0".to_string()),
-        Some(why) => Err(why),
-    }
+    answered_after_cycle_0(host, 2, false, "cycle 2 answered after cycle 0")
 }
 
 /// `bye`: nobody answers a `BYE`, and the board takes a new `HELLO` after
@@ -245,8 +255,7 @@ pub fn bye<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
 /// `BYE` 2 within its timeout (heartbeats before it are fine), or stops
 /// cleanly by closing the link.
 pub fn silence<C: Clock>(host: &mut Host<'_, C>) -> Verdict {
-    host.fresh_session()?;
-    host.exchange(0, false).map_err(link_error)?;
+    session_past_cycle_0(host)?;
     let start = host.clock.now_ns();
     let margin = Duration::from_millis(1500);
     let heard = match host.listen(Duration::from_nanos(SESSION_TIMEOUT_NS) + margin) {
