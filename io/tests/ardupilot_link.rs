@@ -34,6 +34,13 @@ fn servos(frame_count: u32, channels: u8) -> ServoPacket {
     }
 }
 
+/// The next servo packet `link` takes, within two seconds.
+fn next_packet(link: &mut ArdupilotLink) -> ServoPacket {
+    link.receive_until(after(Duration::from_secs(2)))
+        .expect("up")
+        .expect("the packet arrives")
+}
+
 fn state(t: f64) -> PhysicsState {
     PhysicsState {
         timestamp_s: t,
@@ -82,10 +89,7 @@ fn a_servo_packet_goes_in_and_the_state_comes_back_to_its_sender() {
     let packet = servos(7, 16);
     client.send(&packet).expect("sent");
 
-    let got = link
-        .receive_until(after(Duration::from_secs(2)))
-        .expect("up")
-        .expect("the packet arrives");
+    let got = next_packet(&mut link);
     assert_eq!(got, packet);
     assert_eq!(got.frame_count, 7);
     assert_eq!(&got.pwm[..3], &[1100, 1110, 1120]);
@@ -110,10 +114,7 @@ fn a_servo_packet_goes_in_and_the_state_comes_back_to_its_sender() {
     // A 32-channel packet the same way; nothing more is queued for either.
     let packet = servos(8, 32);
     client.send(&packet).expect("sent");
-    let got = link
-        .receive_until(after(Duration::from_secs(2)))
-        .expect("up")
-        .expect("the packet arrives");
+    let got = next_packet(&mut link);
     assert_eq!((got.channels, got.pwm[31]), (32, 1100 + 310));
     assert!(link.receive_until(0).expect("up").is_none());
     assert!(client

@@ -73,17 +73,19 @@ fn exchange(host: &mut MavLink, board: &mut MavLink, stream: bool) {
     }
 }
 
+/// `spec` opened as `end`, within a second.
+fn opened(spec: &str, end: End) -> MavLink {
+    let parsed: MavlinkSpec = spec.parse().expect("valid");
+    parsed
+        .open(end, after(Duration::from_secs(1)))
+        .unwrap_or_else(|e| panic!("{spec} opens: {e}"))
+}
+
 #[test]
 fn over_a_pseudo_terminal() {
-    let spec: MavlinkSpec = "mavlink+serial:pty".parse().expect("valid");
-    let mut board = spec
-        .open(End::Board, after(Duration::from_secs(1)))
-        .expect("pty opens");
+    let mut board = opened("mavlink+serial:pty", End::Board);
     let path = board.describe().to_string();
-    let host_spec: MavlinkSpec = format!("mavlink+serial:{path}").parse().expect("valid");
-    let mut host = host_spec
-        .open(End::Host, after(Duration::from_secs(1)))
-        .expect("opens");
+    let mut host = opened(&format!("mavlink+serial:{path}"), End::Host);
     exchange(&mut host, &mut board, true);
 }
 
@@ -135,18 +137,8 @@ fn over_udp_either_end_may_send_first() {
         .map(|a| a.port())
         .expect("a free port");
     // The board binds and answers; octohil sends first.
-    let board_spec: MavlinkSpec = format!("mavlink+udp:0.0.0.0:{port}")
-        .parse()
-        .expect("valid");
-    let mut board = board_spec
-        .open(End::Board, after(Duration::from_secs(1)))
-        .expect("binds");
-    let host_spec: MavlinkSpec = format!("mavlink+udp:127.0.0.1:{port}")
-        .parse()
-        .expect("valid");
-    let mut host = host_spec
-        .open(End::Host, after(Duration::from_secs(1)))
-        .expect("binds");
+    let mut board = opened(&format!("mavlink+udp:0.0.0.0:{port}"), End::Board);
+    let mut host = opened(&format!("mavlink+udp:127.0.0.1:{port}"), End::Host);
     exchange(&mut host, &mut board, false);
 }
 
