@@ -18,6 +18,14 @@ fn bench(args: &[&str]) -> std::process::Output {
     octohil(args)
 }
 
+/// `bench ARGS`, which must succeed: its JSON and its stderr.
+fn bench_json(args: &[&str]) -> (Value, String) {
+    let out = bench(args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    (json(&out), stderr)
+}
+
 /// True when `v` is null or zero: a denominator that allows a null ratio.
 fn zero_or_missing(v: &Value) -> bool {
     v.is_null() || v.as_f64() == Some(0.0)
@@ -26,10 +34,7 @@ fn zero_or_missing(v: &Value) -> bool {
 #[test]
 fn bench_json_has_every_ratio_and_nulls_only_over_missing_figures() {
     // One round: the ratios are exactly the figures' quotients.
-    let out = bench(&["bench", "--json", "--seconds", "0.5", "--rounds", "1"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    let v = json(&out);
+    let (v, stderr) = bench_json(&["bench", "--json", "--seconds", "0.5", "--rounds", "1"]);
     let ratios = &v["ratios"];
     assert!(ratios.is_object(), "{v}");
     for key in [
@@ -198,10 +203,7 @@ fn bench_write_refuses_a_file_with_one_marker_before_measuring() {
 
 #[test]
 fn bench_rounds_give_medians_within_their_spreads() {
-    let out = bench(&["bench", "--json", "--seconds", "0.6", "--rounds", "3"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    let v = json(&out);
+    let (v, stderr) = bench_json(&["bench", "--json", "--seconds", "0.6", "--rounds", "3"]);
     let rounds = v["rounds"].as_array().expect("rounds");
     assert_eq!(rounds.len(), 3, "{v}");
     assert_eq!(v["spin_us"], 100);
