@@ -31,6 +31,15 @@ fn ok(args: &[&str]) -> std::process::Output {
     out
 }
 
+/// `campaign merge ARGS`, which must refuse (exit 1): its stderr and
+/// its stdout.
+fn merge_refused(args: &[&str]) -> (String, Vec<u8>) {
+    let out = octohil(&[&["campaign", "merge"][..], args].concat());
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    (stderr, out.stdout)
+}
+
 /// `campaign merge DIR` as its JSON, text and CSV bytes.
 fn merged(dir: &str) -> (Vec<u8>, Vec<u8>, Vec<u8>) {
     let csv = format!("{dir}.csv");
@@ -75,10 +84,8 @@ fn three_shards_merge_to_the_bytes_of_one_and_a_missing_shard_is_named() {
     assert!(stats["median"].as_f64() <= stats["max"].as_f64());
     // A shard deleted: its runs and its file are named, and nothing printed.
     std::fs::remove_file(format!("{three}/shard-1-of-3.jsonl")).expect("remove");
-    let out = octohil(&["campaign", "merge", three, "--json"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(out.stdout.is_empty());
+    let (stderr, stdout) = merge_refused(&[three, "--json"]);
+    assert!(stdout.is_empty());
     assert!(
         stderr.contains("8 of 24 runs missing: 1, 4, 7,"),
         "{stderr}"
@@ -163,9 +170,7 @@ fn a_shard_killed_mid_run_leaves_no_shard_file_and_the_merge_says_so() {
         !out.join("shard-0-of-1.jsonl").exists(),
         "a partial shard file"
     );
-    let merge = octohil(&["campaign", "merge", out_s]);
-    let stderr = String::from_utf8_lossy(&merge.stderr);
-    assert_eq!(merge.status.code(), Some(1), "{stderr}");
+    let (stderr, _) = merge_refused(&[out_s]);
     assert!(stderr.contains(".shard-0-of-1.jsonl.partial"), "{stderr}");
 }
 
@@ -212,9 +217,7 @@ fn bad_campaigns_and_folders_are_named() {
         "--out",
         out_s,
     ]);
-    let merge = octohil(&["campaign", "merge", out_s]);
-    let stderr = String::from_utf8_lossy(&merge.stderr);
-    assert_eq!(merge.status.code(), Some(1), "{stderr}");
+    let (stderr, _) = merge_refused(&[out_s]);
     assert!(stderr.contains("one campaign's shards"), "{stderr}");
 }
 
