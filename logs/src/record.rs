@@ -131,7 +131,9 @@ pub struct Actuators {
     pub sensors: SensorSample,
 }
 
-/// One synthesized sensor sample, in MAVLink's frames (FRD).
+/// One synthesized sensor sample, in MAVLink's frames (FRD). The shape of
+/// `plant::sensors::ImuSample`, declared again because `logs` depends on no
+/// crate of the project's: the log's format is its own.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct SensorSample {
     /// Specific force [m/s²].

@@ -121,7 +121,9 @@ pub struct RunExtras {
 }
 
 /// The `ardupilot` object of `run --json`: the servo packets the bridge
-/// had from ArduPilot SITL and what it did with them.
+/// had from ArduPilot SITL and what it did with them. Field for field
+/// `io::wire::ArdupilotFigures`, which is the zero-copy wire type of a crate
+/// without serde: the orphan rule keeps a derive off it here.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct ArdupilotJson {
     /// Packets of a new frame.
