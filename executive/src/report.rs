@@ -16,6 +16,7 @@ use serde::Serialize;
 
 use crate::config::Scenario;
 use crate::cycle::{CycleRecord, Outcome, RotorSummary, RunResult};
+use crate::table::{Column, Table};
 
 /// What ran: the keys every report of a finished run has, whatever ran it
 /// (`sim`, `run`) or read it back (`report`).
@@ -388,40 +389,41 @@ impl RunReport {
         if let (Some(c), Some(r)) = (ran.diverged_at_cycle, &ran.divergence_reason) {
             let _ = writeln!(o, "diverged at cycle {c}: {r}");
         }
-        let _ = writeln!(o, "{:<26}{:>18}{:>18}", "", "position", "attitude (MRP)");
-        let row = |o: &mut String, name: &str, a: String, b: String| {
-            let _ = writeln!(o, "{name:<26}{a:>18}{b:>18}");
-        };
-        row(
-            &mut o,
-            "overshoot",
-            format!("{:.4} m", m.position.overshoot_m),
-            format!("{:.4}", m.attitude.overshoot),
-        );
-        row(
-            &mut o,
-            "settling time (2 %)",
-            opt(m.position.settling_time_s, "s"),
-            opt(m.attitude.settling_time_s, "s"),
-        );
-        row(
-            &mut o,
-            "settling time (5 %)",
-            opt(m.position.settling_time_5pct_s, "s"),
-            opt(m.attitude.settling_time_5pct_s, "s"),
-        );
-        row(
-            &mut o,
-            "steady-state error",
-            opt_e(m.position.steady_state_error_m, "m"),
-            opt_e(m.attitude.steady_state_error, ""),
-        );
-        row(
-            &mut o,
-            "variance sum (AFV/ATV)",
-            format!("{:.4} N²", m.position.force_variance_sum),
-            format!("{:.4e} N²m²", m.attitude.torque_variance_sum),
-        );
+        let mut figures = Table::new([
+            Column::left("").width(26),
+            Column::right("position").width(18),
+            Column::right("attitude (MRP)").width(18),
+        ]);
+        for (name, position, attitude) in [
+            (
+                "overshoot",
+                format!("{:.4} m", m.position.overshoot_m),
+                format!("{:.4}", m.attitude.overshoot),
+            ),
+            (
+                "settling time (2 %)",
+                opt(m.position.settling_time_s, "s"),
+                opt(m.attitude.settling_time_s, "s"),
+            ),
+            (
+                "settling time (5 %)",
+                opt(m.position.settling_time_5pct_s, "s"),
+                opt(m.attitude.settling_time_5pct_s, "s"),
+            ),
+            (
+                "steady-state error",
+                opt_e(m.position.steady_state_error_m, "m"),
+                opt_e(m.attitude.steady_state_error, ""),
+            ),
+            (
+                "variance sum (AFV/ATV)",
+                format!("{:.4} N²", m.position.force_variance_sum),
+                format!("{:.4e} N²m²", m.attitude.torque_variance_sum),
+            ),
+        ] {
+            figures.row([name.to_string(), position, attitude]);
+        }
+        o.push_str(&figures.text());
         let _ = writeln!(
             o,
             "force variance  [N²]     fx {:.4}  fy {:.4}  fz {:.4}",

@@ -16,6 +16,7 @@ use serde_json::Value;
 
 use super::line::{Ordered, RunLine};
 use super::CampaignError;
+use crate::table::{Column, Table};
 
 /// A run in the merged table: its line without the shard that wrote it.
 #[derive(Clone, Debug, Serialize)]
@@ -349,23 +350,28 @@ impl Merged {
                 },
                 outcomes.join(", ")
             );
-            let _ = writeln!(
-                o,
-                "  {:<30} {:>3} {:>13} {:>13} {:>13} {:>13} {:>13}",
-                "figure", "n", "median", "p5", "p95", "min", "max"
-            );
+            let spread = |header| Column::right(header).gap(1).width(13);
+            let mut figures = Table::new([
+                Column::left("figure").gap(2).width(30),
+                Column::right("n").gap(1).width(3),
+                spread("median"),
+                spread("p5"),
+                spread("p95"),
+                spread("min"),
+                spread("max"),
+            ]);
             for (name, s) in &p.figures.0 {
-                let _ = writeln!(
-                    o,
-                    "  {name:<30} {:>3} {:>13} {:>13} {:>13} {:>13} {:>13}",
-                    s.n,
+                figures.row([
+                    name.clone(),
+                    s.n.to_string(),
                     num(s.median),
                     num(s.p5),
                     num(s.p95),
                     num(s.min),
-                    num(s.max)
-                );
+                    num(s.max),
+                ]);
             }
+            o.push_str(&figures.text());
         }
         let _ = writeln!(
             o,

@@ -22,6 +22,7 @@ use serde::Serialize;
 
 use self::host::Host;
 use crate::rt::Clock;
+use crate::table::{Column, Table};
 
 /// What to test.
 #[derive(Clone, Debug)]
@@ -189,11 +190,16 @@ impl ConformReport {
             "board: version {}, role {}, precision {}, session {} ({})",
             b.version, b.role, b.precision, b.session, b.status
         );
-        let _ = writeln!(o, "{:<26}{:<6}detail", "check", "");
+        let mut checks = Table::new([
+            Column::left("check").width(26),
+            Column::left("").width(6),
+            Column::left("detail"),
+        ]);
         for c in &self.checks {
             let mark = if c.passed { "pass" } else { "FAIL" };
-            let _ = writeln!(o, "{:<26}{mark:<6}{}", c.name, c.detail);
+            checks.row([c.name.to_string(), mark.to_string(), c.detail.clone()]);
         }
+        o.push_str(&checks.text());
         let _ = writeln!(
             o,
             "{}",

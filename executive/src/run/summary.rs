@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::cycle::events::{EventJson, Misses, TimingSummary, Timings};
 use crate::cycle::RunResult;
 use crate::rt::RealtimeJson;
+use crate::table::{Column, Table};
 
 /// Why the loop stopped before its last cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -290,11 +291,16 @@ impl RunExtras {
             x.realtime.mlockall,
             x.realtime.dma_latency_held
         );
-        let _ = writeln!(
-            o,
-            "{:<22}{:>10}{:>10}{:>10}{:>10}{:>10}{:>9}",
-            "timing [us]", "p50", "p90", "p99", "p99.9", "max", "count"
-        );
+        let figure = |header| Column::right(header).width(10);
+        let mut timing = Table::new([
+            Column::left("timing [us]").width(22),
+            figure("p50"),
+            figure("p90"),
+            figure("p99"),
+            figure("p99.9"),
+            figure("max"),
+            Column::right("count").width(9),
+        ]);
         let t = &x.timing;
         for (name, s) in [
             ("wakeup", &t.wakeup),
@@ -313,17 +319,17 @@ impl RunExtras {
                 continue;
             }
             let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1}"));
-            let _ = writeln!(
-                o,
-                "{name:<22}{:>10}{:>10}{:>10}{:>10}{:>10}{:>9}",
+            timing.row([
+                name.to_string(),
                 f(s.p50_us),
                 f(s.p90_us),
                 f(s.p99_us),
                 f(s.p999_us),
                 f(s.max_us),
-                s.count
-            );
+                s.count.to_string(),
+            ]);
         }
+        o.push_str(&timing.text());
         let m = &x.misses;
         let _ = writeln!(
             o,
