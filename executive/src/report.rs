@@ -117,7 +117,7 @@ impl FaultJson {
     /// Each fault of `faults` in a run that ran `cycles` cycles.
     #[must_use]
     pub fn of(faults: &[crate::config::Fault], cycles: u64) -> Vec<Self> {
-        use crate::config::{FaultEffect, SensorMode};
+        use crate::config::{FaultEffect, SensorMode, TurbulenceName};
         faults
             .iter()
             .map(|f| {
@@ -140,7 +140,7 @@ impl FaultJson {
                         turbulence,
                     } => {
                         j.velocity_mps = Some([v.x, v.y, v.z]);
-                        j.turbulence = turbulence.map(severity_name);
+                        j.turbulence = turbulence.map(|s| TurbulenceName::from(s).as_str());
                     }
                     FaultEffect::Sensor {
                         sensor,
@@ -160,14 +160,6 @@ impl FaultJson {
                 j
             })
             .collect()
-    }
-}
-
-fn severity_name(s: plant::dryden::Severity) -> &'static str {
-    match s {
-        plant::dryden::Severity::Light => "light",
-        plant::dryden::Severity::Moderate => "moderate",
-        plant::dryden::Severity::Severe => "severe",
     }
 }
 

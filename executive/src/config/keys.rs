@@ -162,7 +162,8 @@ macro_rules! section {
 /// Declares an enum whose values the file, the JSON and the command line
 /// spell one way, given once beside each variant (`Fdsm = "fdsm"`): serde's
 /// names, clap's values (each with its doc as help), `as_str` and `ALL`.
-/// `into Type` after it adds `From` for a core enum with the same variants.
+/// `into Type` after it adds `From` both ways for a core enum with the same
+/// variants (so the core's value has the file's name).
 #[macro_export]
 macro_rules! named {
     (
@@ -216,6 +217,12 @@ macro_rules! named {
         impl From<$name> for $core {
             fn from(v: $name) -> Self {
                 match v { $( $name::$variant => Self::$variant, )+ }
+            }
+        }
+
+        impl From<$core> for $name {
+            fn from(v: $core) -> Self {
+                match v { $( <$core>::$variant => Self::$variant, )+ }
             }
         }
     };
