@@ -728,11 +728,6 @@ impl LogSink {
     }
 }
 
-/// The writer thread: records until told to finish, then the rest.
-///
-/// An event is written after the records of the cycles up to its own that
-/// are queued with it, so the file is in time order and a file cut short
-/// holds no event later than its last cycle.
 /// `item` into `queue` without waiting; false, and counted in `dropped`,
 /// when the queue is full.
 #[inline]
@@ -745,6 +740,11 @@ fn offer<T>(queue: &ArrayQueue<T>, dropped: &AtomicU64, item: T) -> bool {
     }
 }
 
+/// The writer thread: records until told to finish, then the rest.
+///
+/// An event is written after the records of the cycles up to its own that
+/// are queued with it, so the file is in time order and a file cut short
+/// holds no event later than its last cycle.
 fn writer_loop(
     mut file: FileWriter,
     queue: &ArrayQueue<CycleLog>,
