@@ -106,6 +106,7 @@ const RUN_FLAG_KEYS: &[(&str, &str)] = &[
 /// `command` with each overriding flag's help ending in `[default: V,
 /// or the config's KEY]`, V read from the embedded defaults.
 fn with_config_defaults(mut command: clap::Command) -> clap::Command {
+    let shown = executive::config::shown_defaults();
     let names: Vec<String> = command
         .get_subcommands()
         .map(|c| c.get_name().to_string())
@@ -122,7 +123,7 @@ fn with_config_defaults(mut command: clap::Command) -> clap::Command {
             }
             for &&(flag, key) in &keys {
                 let has = sub.get_arguments().any(|a| a.get_id() == flag);
-                let Some(value) = executive::config::shown_default(key).filter(|_| has) else {
+                let Some(value) = has.then(|| shown(key)).flatten() else {
                     continue;
                 };
                 sub = sub.mut_arg(flag, |a| {

@@ -39,13 +39,12 @@ fn comment(o: &mut String, lines: &[&str]) {
     }
 }
 
-/// The embedded default of the dotted `key` as a person reads it (a
-/// string without its quotes), for the command line's help; `None` for a
-/// key unset by default.
-#[must_use]
-pub fn shown_default(key: &str) -> Option<String> {
-    let defaults = serde_json::to_value(Config::default()).ok()?;
-    match lookup(&defaults, key) {
+/// The embedded defaults, serialised once, as a lookup of a dotted key's
+/// value as a person reads it (a string without its quotes), for the
+/// command line's help; `None` for a key unset by default.
+pub fn shown_defaults() -> impl Fn(&str) -> Option<String> {
+    let defaults = serde_json::to_value(Config::default()).unwrap_or(Value::Null);
+    move |key| match lookup(&defaults, key) {
         Value::String(s) => Some(s.clone()),
         Value::Null | Value::Object(_) => None,
         v => Some(toml_value(v)),

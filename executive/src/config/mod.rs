@@ -22,7 +22,7 @@ mod scenario;
 pub mod schema;
 mod validate;
 
-pub use default_file::{default_toml, shown_default};
+pub use default_file::{default_toml, shown_defaults};
 pub use error::ConfigError;
 pub use overrides::Overrides;
 pub use scenario::{ArdupilotSettings, Fault, FaultEffect, MavlinkSettings, Scenario};
